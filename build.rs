@@ -1,0 +1,53 @@
+//! Generates the MuJoCo 2.2 + OSMesa bindings (bindgen) and links both libraries.
+
+use std::path::{Path, PathBuf};
+
+/// Headers we bind, with the Debian package that provides each one.
+const HEADERS: &[(&str, &str)] = &[
+    ("mujoco/mujoco.h", "libmujoco-dev"),
+    ("GL/osmesa.h", "libosmesa6-dev"),
+];
+
+fn main() {
+    println!("cargo:rerun-if-changed=build.rs");
+    let include_dirs = ["/usr/include", "/usr/local/include"];
+    for (header, package) in HEADERS {
+        if !include_dirs.iter().any(|d| Path::new(d).join(header).exists()) {
+            panic!(
+                "\n\nfloatsim: <{header}> was not found in {include_dirs:?}.\n\
+                 Install it with: sudo apt-get install -y {package}\n\
+                 (all build dependencies: sudo apt-get install -y libmujoco-dev libosmesa6-dev libclang-dev)\n"
+            );
+        }
+    }
+
+    println!("cargo:rustc-link-lib=mujoco");
+    println!("cargo:rustc-link-lib=OSMesa");
+
+    let bindings = bindgen::Builder::default()
+        .header_contents("floatsim_wrapper.h", "#include <mujoco/mujoco.h>\n#include <GL/osmesa.h>\n")
+        // Only what src/mujoco/ uses: keeps the generated surface small and reviewable.
+        .allowlist_function("mj_(version|loadXML|deleteModel|makeData|deleteData|resetData|resetDataKeyframe|copyData|forward|step|kinematics|comPos|crb|makeM|fullM|comVel|subtreeVel|jac|jacBody|jacBodyCom|jacSite|integratePos|differentiatePos|name2id|id2name|defaultVFS|makeEmptyFileVFS|deleteVFS|fwdPosition|collision)")
+        .allowlist_function("mjv_(defaultOption|defaultCamera|defaultScene|defaultPerturb|makeScene|freeScene|updateScene)")
+        .allowlist_function("mjr_(defaultContext|makeContext|freeContext|setBuffer|render|readPixels)")
+        .allowlist_function("OSMesa(CreateContextExt|DestroyContext|MakeCurrent)")
+        .allowlist_var("mju_user_(error|warning)")
+        .allowlist_var("mjVERSION_HEADER|mjNWARNING|OSMESA_RGBA|GL_UNSIGNED_BYTE")
+        .allowlist_type("mjtObj|mjtFramebuffer|mjtCatBit|mjtCamera|mjtWarning|mjtRndFlag|mjtVisFlag")
+        .rustified_enum("mjtObj_|mjtFramebuffer_|mjtCatBit_|mjtCamera_|mjtWarning_")
+        .layout_tests(false)
+        .derive_default(false)
+        .generate_comments(false)
+        .generate()
+        .unwrap_or_else(|e| {
+            panic!(
+                "\n\nfloatsim: bindgen failed on the MuJoCo/OSMesa headers: {e}\n\
+                 bindgen needs libclang: sudo apt-get install -y libclang-dev\n"
+            )
+        });
+
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    bindings
+        .write_to_file(out.join("mujoco_sys.rs"))
+        .expect("OUT_DIR is writable");
+}

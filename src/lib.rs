@@ -1,0 +1,11 @@
+//! floatsim: MuJoCo co-simulation of the COMAN humanoid floating in a space cabin.
+//!
+//! MuJoCo ([`mujoco`]) simulates the robot and renders its on-board camera; the controller
+//! ([`control`]) sees only what the camera sees ([`vision`]) and its own kinematic copy of the
+//! robot ([`robot`]), and solves the paper's prioritized velocity QP with centroidal momentum
+//! conservation; [`sim`] runs the loop and [`report`] compares what was commanded with what
+//! MuJoCo says happened.
+#![warn(missing_docs)]
+
+pub mod mujoco;
+pub mod robot;

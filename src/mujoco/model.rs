@@ -1,0 +1,526 @@
+//! Model: owns an `mjModel` (immutable after loading) and loads it from files, strings or memory.
+
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int};
+use std::path::Path;
+use std::ptr::NonNull;
+use std::sync::Mutex;
+
+use super::error::{init, MujocoError};
+use super::ids::{BodyId, CameraId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId};
+use super::sys;
+
+/// MuJoCo's parser and compiler keep global state; one load at a time.
+static LOAD_LOCK: Mutex<()> = Mutex::new(());
+
+/// The type of a joint (`mjtJoint`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointType {
+    /// 7 qpos (position, quaternion w x y z), 6 dofs (linear world-frame, angular body-frame).
+    Free,
+    /// 4 qpos, 3 dofs.
+    Ball,
+    /// 1 qpos, 1 dof, translation.
+    Slide,
+    /// 1 qpos, 1 dof, rotation.
+    Hinge,
+}
+
+/// An owned, immutable MuJoCo model. `Send + Sync`: after loading nothing writes to it.
+pub struct Model {
+    raw: NonNull<sys::mjModel>,
+}
+
+// SAFETY: an mjModel is plain memory that MuJoCo only reads after mj_loadXML returns; we hand
+// out no mutable access, so sharing it across threads (each with its own mjData) is sound —
+// MuJoCo's own multi-threaded samples do exactly this.
+unsafe impl Send for Model {}
+// SAFETY: see Send.
+unsafe impl Sync for Model {}
+
+impl Drop for Model {
+    fn drop(&mut self) {
+        // SAFETY: raw came from mj_loadXML and is freed exactly once, here.
+        unsafe { sys::mj_deleteModel(self.raw.as_ptr()) }
+    }
+}
+
+/// A heap-allocated `mjVFS` (it is ~2 MB, too large for the stack), freed on drop.
+struct Vfs(Box<sys::mjVFS>);
+
+impl Vfs {
+    fn new() -> Self {
+        // SAFETY: mjVFS is plain old data (ints, chars, pointers); all-zero is a valid value,
+        // and mj_defaultVFS then initialises it as MuJoCo expects.
+        let mut vfs: Box<sys::mjVFS> = unsafe { Box::new_zeroed().assume_init() };
+        // SAFETY: vfs points to a live mjVFS.
+        unsafe { sys::mj_defaultVFS(vfs.as_mut()) };
+        Vfs(vfs)
+    }
+
+    fn add(&mut self, name: &str, contents: &[u8]) -> Result<(), MujocoError> {
+        let cname = CString::new(name).map_err(|_| MujocoError::Load {
+            file: name.to_string(),
+            message: "file name contains a NUL byte".into(),
+        })?;
+        let size = c_int::try_from(contents.len()).map_err(|_| MujocoError::Load {
+            file: name.to_string(),
+            message: "file too large for MuJoCo's virtual file system".into(),
+        })?;
+        // SAFETY: cname is NUL-terminated; MuJoCo allocates `size` bytes for the new file.
+        let rc = unsafe { sys::mj_makeEmptyFileVFS(self.0.as_mut(), cname.as_ptr(), size) };
+        if rc != 0 {
+            return Err(MujocoError::Load {
+                file: name.to_string(),
+                message: format!("cannot add to MuJoCo's virtual file system (code {rc}: 1 = full, 2 = duplicate name)"),
+            });
+        }
+        let slot = (self.0.nfile - 1) as usize;
+        // SAFETY: mj_makeEmptyFileVFS just allocated filedata[slot] with exactly `size` bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                contents.as_ptr(),
+                self.0.filedata[slot] as *mut u8,
+                contents.len(),
+            )
+        };
+        Ok(())
+    }
+}
+
+impl Drop for Vfs {
+    fn drop(&mut self) {
+        // SAFETY: frees the buffers mj_makeEmptyFileVFS allocated; the box itself is Rust's.
+        unsafe { sys::mj_deleteVFS(self.0.as_mut()) }
+    }
+}
+
+impl Model {
+    /// Loads an MJCF file from disk; `<include>`s resolve relative to its directory.
+    pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
+        // Read it ourselves first so a missing or unreadable file gets the OS's reason.
+        std::fs::metadata(path).map_err(|source| MujocoError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        std::fs::File::open(path).map_err(|source| MujocoError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let cpath = CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
+            file: path.display().to_string(),
+            message: "path contains a NUL byte".into(),
+        })?;
+        Self::load(&cpath, None, &path.display().to_string())
+    }
+
+    /// Loads a model from in-memory files (MuJoCo's VFS): `main` names the file to load among
+    /// `files` (name, contents); its `<include file=...>`s resolve to the other files by name.
+    pub fn from_memory(main: &str, files: &[(&str, &str)]) -> Result<Model, MujocoError> {
+        let mut vfs = Vfs::new();
+        for (name, contents) in files {
+            vfs.add(name, contents.as_bytes())?;
+        }
+        let cmain = CString::new(main).map_err(|_| MujocoError::Load {
+            file: main.to_string(),
+            message: "file name contains a NUL byte".into(),
+        })?;
+        Self::load(&cmain, Some(&vfs), main)
+    }
+
+    /// Loads a model from one MJCF string (no includes).
+    pub fn from_xml_string(xml: &str) -> Result<Model, MujocoError> {
+        Self::from_memory("model.xml", &[("model.xml", xml)])
+    }
+
+    fn load(filename: &CStr, vfs: Option<&Vfs>, shown: &str) -> Result<Model, MujocoError> {
+        init()?;
+        let mut error = vec![0 as c_char; 1024];
+        let vfs_ptr = vfs.map_or(std::ptr::null(), |v| v.0.as_ref() as *const sys::mjVFS);
+        let raw = {
+            let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
+            // SAFETY: filename is NUL-terminated, vfs is null or a live VFS, error has the
+            // length we pass.
+            unsafe { sys::mj_loadXML(filename.as_ptr(), vfs_ptr, error.as_mut_ptr(), error.len() as c_int) }
+        };
+        match NonNull::new(raw) {
+            Some(raw) => Ok(Model { raw }),
+            None => {
+                // SAFETY: MuJoCo writes a NUL-terminated message into the buffer on failure
+                // (it was zeroed, so it is terminated even if MuJoCo wrote nothing).
+                let message = unsafe { CStr::from_ptr(error.as_ptr()) }.to_string_lossy().trim().to_string();
+                Err(MujocoError::Load { file: shown.to_string(), message })
+            }
+        }
+    }
+
+    pub(crate) fn raw(&self) -> &sys::mjModel {
+        // SAFETY: raw is a live mjModel for as long as self lives.
+        unsafe { self.raw.as_ref() }
+    }
+
+    pub(crate) fn as_ptr(&self) -> *const sys::mjModel {
+        self.raw.as_ptr()
+    }
+
+    fn array<T>(&self, ptr: *const T, len: usize) -> &[T] {
+        if len == 0 || ptr.is_null() {
+            return &[];
+        }
+        // SAFETY: every array of mjModel that we expose is allocated by MuJoCo with the length
+        // the model states (callers pass that length), and lives as long as the model.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+
+    /// Number of generalized coordinates `nq`.
+    pub fn nq(&self) -> usize {
+        self.raw().nq as usize
+    }
+    /// Number of degrees of freedom `nv`.
+    pub fn nv(&self) -> usize {
+        self.raw().nv as usize
+    }
+    /// Number of actuators `nu`.
+    pub fn nu(&self) -> usize {
+        self.raw().nu as usize
+    }
+    /// Number of bodies, the world included.
+    pub fn nbody(&self) -> usize {
+        self.raw().nbody as usize
+    }
+    /// Number of joints.
+    pub fn njnt(&self) -> usize {
+        self.raw().njnt as usize
+    }
+    /// Number of geoms.
+    pub fn ngeom(&self) -> usize {
+        self.raw().ngeom as usize
+    }
+    /// Number of sites.
+    pub fn nsite(&self) -> usize {
+        self.raw().nsite as usize
+    }
+    /// Number of cameras.
+    pub fn ncam(&self) -> usize {
+        self.raw().ncam as usize
+    }
+    /// Number of keyframes.
+    pub fn nkey(&self) -> usize {
+        self.raw().nkey as usize
+    }
+    /// Number of equality constraints.
+    pub fn neq(&self) -> usize {
+        self.raw().neq as usize
+    }
+    /// Simulation timestep [s].
+    pub fn timestep(&self) -> f64 {
+        self.raw().opt.timestep
+    }
+    /// Gravity [m/s²].
+    pub fn gravity(&self) -> [f64; 3] {
+        self.raw().opt.gravity
+    }
+    /// The integrator's name (`Euler`, `RK4`, `implicit`).
+    pub fn integrator(&self) -> &'static str {
+        match self.raw().opt.integrator {
+            0 => "Euler",
+            1 => "RK4",
+            2 => "implicit",
+            _ => "unknown",
+        }
+    }
+
+    /// The name of object `index` of `kind` ("" if unnamed).
+    pub fn name_of(&self, kind: ObjectKind, index: usize) -> String {
+        // SAFETY: mj_id2name returns null or a NUL-terminated string inside m->names.
+        let p = unsafe { sys::mj_id2name(self.as_ptr(), kind.raw() as c_int, index as c_int) };
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: see above; the string lives as long as the model.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    }
+
+    fn count(&self, kind: ObjectKind) -> usize {
+        let m = self.raw();
+        (match kind {
+            ObjectKind::Body => m.nbody,
+            ObjectKind::Joint => m.njnt,
+            ObjectKind::Geom => m.ngeom,
+            ObjectKind::Site => m.nsite,
+            ObjectKind::Camera => m.ncam,
+            ObjectKind::Actuator => m.nu,
+            ObjectKind::Key => m.nkey,
+            ObjectKind::Equality => m.neq,
+        }) as usize
+    }
+
+    /// All names of one kind, in id order.
+    pub fn names(&self, kind: ObjectKind) -> Vec<String> {
+        (0..self.count(kind)).map(|i| self.name_of(kind, i)).collect()
+    }
+
+    /// Looks up a typed id by name; a miss lists the valid names.
+    pub fn id<I: ObjectId>(&self, name: &str) -> Result<I, MujocoError> {
+        let unknown = || MujocoError::UnknownName {
+            kind: I::KIND.word(),
+            name: name.to_string(),
+            valid: self.names(I::KIND).into_iter().filter(|n| !n.is_empty()).collect(),
+        };
+        let cname = CString::new(name).map_err(|_| unknown())?;
+        // SAFETY: cname is NUL-terminated; mj_name2id only reads the model.
+        let id = unsafe { sys::mj_name2id(self.as_ptr(), I::KIND.raw() as c_int, cname.as_ptr()) };
+        if id < 0 {
+            Err(unknown())
+        } else {
+            Ok(I::from_index(id as usize))
+        }
+    }
+
+    /// Checks an index and makes it a typed id.
+    pub fn checked<I: ObjectId>(&self, index: usize) -> Result<I, MujocoError> {
+        let count = self.count(I::KIND);
+        if index < count {
+            Ok(I::from_index(index))
+        } else {
+            Err(MujocoError::BadId { kind: I::KIND.word(), id: index, count })
+        }
+    }
+
+    /// The body named `name`.
+    pub fn body(&self, name: &str) -> Result<BodyId, MujocoError> {
+        self.id(name)
+    }
+    /// The joint named `name`.
+    pub fn joint(&self, name: &str) -> Result<JointId, MujocoError> {
+        self.id(name)
+    }
+    /// The site named `name`.
+    pub fn site(&self, name: &str) -> Result<SiteId, MujocoError> {
+        self.id(name)
+    }
+    /// The camera named `name`.
+    pub fn camera(&self, name: &str) -> Result<CameraId, MujocoError> {
+        self.id(name)
+    }
+    /// The keyframe named `name`.
+    pub fn key(&self, name: &str) -> Result<KeyId, MujocoError> {
+        self.id(name)
+    }
+
+    /// Mass of each body [kg] (length nbody).
+    pub fn body_mass(&self) -> &[f64] {
+        self.array(self.raw().body_mass, self.nbody())
+    }
+    /// Mass of each body's subtree [kg].
+    pub fn body_subtreemass(&self) -> &[f64] {
+        self.array(self.raw().body_subtreemass, self.nbody())
+    }
+    /// Parent body of each body (the world is its own parent).
+    pub fn body_parent(&self, body: BodyId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().body_parentid, self.nbody())[body.index()] as usize)
+    }
+    /// Parent of each body, as raw indices (length nbody).
+    pub fn body_parents(&self) -> &[c_int] {
+        self.array(self.raw().body_parentid, self.nbody())
+    }
+    /// The root body (child of the world) above each body.
+    pub fn body_root(&self, body: BodyId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().body_rootid, self.nbody())[body.index()] as usize)
+    }
+    /// The body a dof moves (length nv).
+    pub fn dof_body(&self) -> &[c_int] {
+        self.array(self.raw().dof_bodyid, self.nv())
+    }
+    /// The parent dof of each dof (-1 for none), MuJoCo's kinematic tree over dofs.
+    pub fn dof_parent(&self) -> &[c_int] {
+        self.array(self.raw().dof_parentid, self.nv())
+    }
+    /// The joint's type.
+    pub fn joint_type(&self, joint: JointId) -> JointType {
+        match self.array(self.raw().jnt_type, self.njnt())[joint.index()] {
+            0 => JointType::Free,
+            1 => JointType::Ball,
+            2 => JointType::Slide,
+            _ => JointType::Hinge,
+        }
+    }
+    /// Index of the joint's first coordinate in qpos.
+    pub fn joint_qposadr(&self, joint: JointId) -> usize {
+        self.array(self.raw().jnt_qposadr, self.njnt())[joint.index()] as usize
+    }
+    /// Index of the joint's first dof in qvel.
+    pub fn joint_dofadr(&self, joint: JointId) -> usize {
+        self.array(self.raw().jnt_dofadr, self.njnt())[joint.index()] as usize
+    }
+    /// The body the joint moves.
+    pub fn joint_body(&self, joint: JointId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().jnt_bodyid, self.njnt())[joint.index()] as usize)
+    }
+    /// Joint axis in the body frame.
+    pub fn joint_axis(&self, joint: JointId) -> [f64; 3] {
+        let a = self.array(self.raw().jnt_axis, 3 * self.njnt());
+        let i = 3 * joint.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// Joint range [rad or m], `None` if the joint is not limited.
+    pub fn joint_range(&self, joint: JointId) -> Option<(f64, f64)> {
+        let limited = self.array(self.raw().jnt_limited, self.njnt())[joint.index()] != 0;
+        let r = self.array(self.raw().jnt_range, 2 * self.njnt());
+        limited.then(|| (r[2 * joint.index()], r[2 * joint.index() + 1]))
+    }
+    /// Joint armature (rotor inertia added to the dof) of each dof.
+    pub fn dof_armature(&self) -> &[f64] {
+        self.array(self.raw().dof_armature, self.nv())
+    }
+    /// Joint damping of each dof [N·m·s/rad].
+    pub fn dof_damping(&self) -> &[f64] {
+        self.array(self.raw().dof_damping, self.nv())
+    }
+    /// The joint an actuator drives, if it has a joint transmission.
+    pub fn actuator_joint(&self, actuator: usize) -> Option<JointId> {
+        let trntype = self.array(self.raw().actuator_trntype, self.nu())[actuator];
+        let trnid = self.array(self.raw().actuator_trnid, 2 * self.nu())[2 * actuator];
+        (trntype == 0 && trnid >= 0).then(|| JointId::from_index(trnid as usize))
+    }
+    /// The actuator's control range, `None` if unlimited.
+    pub fn actuator_ctrlrange(&self, actuator: usize) -> Option<(f64, f64)> {
+        let limited = self.array(self.raw().actuator_ctrllimited, self.nu())[actuator] != 0;
+        let r = self.array(self.raw().actuator_ctrlrange, 2 * self.nu());
+        limited.then(|| (r[2 * actuator], r[2 * actuator + 1]))
+    }
+    /// The actuator's gain parameters (`gainprm[0]` is kp for a position servo).
+    pub fn actuator_gain(&self, actuator: usize) -> f64 {
+        self.array(self.raw().actuator_gainprm, 10 * self.nu())[10 * actuator]
+    }
+    /// The body a geom belongs to.
+    pub fn geom_body(&self, geom: GeomId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().geom_bodyid, self.ngeom())[geom.index()] as usize)
+    }
+    /// The body a site belongs to.
+    pub fn site_body(&self, site: SiteId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().site_bodyid, self.nsite())[site.index()] as usize)
+    }
+    /// The body a camera is attached to.
+    pub fn camera_body(&self, camera: CameraId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().cam_bodyid, self.ncam())[camera.index()] as usize)
+    }
+    /// The camera's position in its body frame [m].
+    pub fn camera_pos(&self, camera: CameraId) -> [f64; 3] {
+        let a = self.array(self.raw().cam_pos, 3 * self.ncam());
+        let i = 3 * camera.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// The camera's orientation in its body frame (w, x, y, z).
+    pub fn camera_quat(&self, camera: CameraId) -> [f64; 4] {
+        let a = self.array(self.raw().cam_quat, 4 * self.ncam());
+        let i = 4 * camera.index();
+        [a[i], a[i + 1], a[i + 2], a[i + 3]]
+    }
+    /// The camera's vertical field of view [deg].
+    pub fn camera_fovy_deg(&self, camera: CameraId) -> f64 {
+        self.array(self.raw().cam_fovy, self.ncam())[camera.index()]
+    }
+    /// Size of the offscreen buffer (`<visual><global offwidth offheight>`) [px].
+    pub fn offscreen_size(&self) -> (usize, usize) {
+        let g = &self.raw().vis.global;
+        (g.offwidth.max(0) as usize, g.offheight.max(0) as usize)
+    }
+    /// Near and far clipping planes [m] (`znear`, `zfar` times the model extent).
+    pub fn clip_planes(&self) -> (f64, f64) {
+        let m = self.raw();
+        (m.vis.map.znear as f64 * m.stat.extent, m.vis.map.zfar as f64 * m.stat.extent)
+    }
+    /// A keyframe's qpos (length nq).
+    pub fn key_qpos(&self, key: KeyId) -> &[f64] {
+        let all = self.array(self.raw().key_qpos, self.nq() * self.nkey());
+        &all[key.index() * self.nq()..(key.index() + 1) * self.nq()]
+    }
+    /// A keyframe's ctrl (length nu).
+    pub fn key_ctrl(&self, key: KeyId) -> &[f64] {
+        let all = self.array(self.raw().key_ctrl, self.nu() * self.nkey());
+        &all[key.index() * self.nu()..(key.index() + 1) * self.nu()]
+    }
+    /// The default configuration `qpos0` (length nq).
+    pub fn qpos0(&self) -> &[f64] {
+        self.array(self.raw().qpos0, self.nq())
+    }
+
+    /// `qpos ← qpos ⊕ qvel·dt` on the configuration manifold (`mj_integratePos`): quaternions stay unit.
+    pub fn integrate_pos(&self, qpos: &mut [f64], qvel: &[f64], dt: f64) -> Result<(), MujocoError> {
+        self.check_len("qpos", qpos.len(), self.nq())?;
+        self.check_len("qvel", qvel.len(), self.nv())?;
+        // SAFETY: lengths checked against the model above.
+        unsafe { sys::mj_integratePos(self.as_ptr(), qpos.as_mut_ptr(), qvel.as_ptr(), dt) };
+        Ok(())
+    }
+
+    /// `qvel = (qpos2 ⊖ qpos1) / dt` (`mj_differentiatePos`), the velocity that takes qpos1 to qpos2 in dt.
+    pub fn differentiate_pos(&self, qvel: &mut [f64], dt: f64, qpos1: &[f64], qpos2: &[f64]) -> Result<(), MujocoError> {
+        self.check_len("qvel", qvel.len(), self.nv())?;
+        self.check_len("qpos1", qpos1.len(), self.nq())?;
+        self.check_len("qpos2", qpos2.len(), self.nq())?;
+        // SAFETY: lengths checked against the model above.
+        unsafe { sys::mj_differentiatePos(self.as_ptr(), qvel.as_mut_ptr(), dt, qpos1.as_ptr(), qpos2.as_ptr()) };
+        Ok(())
+    }
+
+    pub(crate) fn check_len(&self, what: &'static str, got: usize, expected: usize) -> Result<(), MujocoError> {
+        if got == expected {
+            Ok(())
+        } else {
+            Err(MujocoError::Length { what, got, expected })
+        }
+    }
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model").field("nq", &self.nq()).field("nv", &self.nv()).field("nu", &self.nu()).finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PENDULUM: &str = r#"<mujoco><compiler angle="radian"/><worldbody><body name="link"><joint name="hinge" type="hinge" axis="0 1 0" range="-1 1" limited="true"/><geom type="capsule" size="0.02" fromto="0 0 0 0 0 -0.5" mass="1"/></body></worldbody></mujoco>"#;
+
+    #[test]
+    fn loads_from_a_string_and_reports_sizes() {
+        let m = Model::from_xml_string(PENDULUM).expect("valid MJCF");
+        assert_eq!((m.nq(), m.nv(), m.nbody()), (1, 1, 2));
+        let j = m.joint("hinge").unwrap();
+        assert_eq!(m.joint_range(j), Some((-1.0, 1.0)));
+    }
+
+    #[test]
+    fn load_error_carries_mujocos_message_and_the_file() {
+        let err = Model::from_xml_string("<mujoco><worldbody><body><geom type='sphere'/></body></worldbdy></mujoco>").unwrap_err();
+        let text = err.to_string();
+        assert!(text.starts_with("MuJoCo could not load 'model.xml': "), "{text}");
+        assert!(text.to_lowercase().contains("line"), "MuJoCo's text names the line: {text}");
+    }
+
+    #[test]
+    fn missing_file_is_an_io_error_naming_the_path() {
+        let err = Model::from_xml_file(Path::new("/nonexistent/scene.xml")).unwrap_err();
+        assert!(err.to_string().contains("/nonexistent/scene.xml"), "{err}");
+    }
+
+    #[test]
+    fn unknown_names_list_the_valid_ones() {
+        let m = Model::from_xml_string(PENDULUM).unwrap();
+        let err = m.joint("hinje").unwrap_err().to_string();
+        assert_eq!(err, "joint 'hinje' not found in the model; joints: [hinge]");
+        assert!(m.checked::<JointId>(3).is_err());
+    }
+
+    #[test]
+    fn integrate_checks_lengths_before_calling_mujoco() {
+        let m = Model::from_xml_string(PENDULUM).unwrap();
+        let mut q = vec![0.0; 2];
+        assert!(m.integrate_pos(&mut q, &[1.0], 0.1).is_err());
+    }
+}

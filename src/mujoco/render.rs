@@ -1,0 +1,318 @@
+//! OffscreenRenderer: an OSMesa GL context, MuJoCo's mjrContext and mjvScene, RGB + depth readback.
+
+use std::marker::PhantomData;
+use std::os::raw::c_void;
+use std::sync::Arc;
+
+use super::data::Data;
+use super::error::MujocoError;
+use super::ids::{CameraId, ObjectId};
+use super::model::Model;
+use super::sys;
+
+/// Render settings: `Fast` (the default: no shadows, no reflections, one sample per pixel) or
+/// `High` (shadows, reflections and 2×2 supersampling, for report frames).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RenderQuality {
+    /// About 10 ms per 640×480 frame on llvmpipe.
+    #[default]
+    Fast,
+    /// Report quality; several times slower.
+    High,
+}
+
+/// Where the picture is taken from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// A camera of the model.
+    Camera(CameraId),
+    /// A free external camera looking at `lookat` [m] from `distance` [m], `azimuth` and `elevation` [deg].
+    Orbit {
+        /// Point looked at, world frame [m].
+        lookat: [f64; 3],
+        /// Distance from it [m].
+        distance: f64,
+        /// Azimuth [deg].
+        azimuth: f64,
+        /// Elevation [deg].
+        elevation: f64,
+    },
+}
+
+/// One rendered frame, rows top-down.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Width [px].
+    pub width: usize,
+    /// Height [px].
+    pub height: usize,
+    /// RGB, 3 bytes per pixel, row-major from the top-left pixel.
+    pub rgb: Vec<u8>,
+    /// Metric depth along the optical axis [m] per pixel, same layout (empty if not asked for).
+    pub depth: Vec<f32>,
+}
+
+/// The OSMesa context and the pixel buffer it draws into.
+struct GlContext {
+    ctx: sys::OSMesaContext,
+    buffer: Vec<u8>,
+    width: i32,
+    height: i32,
+}
+
+impl GlContext {
+    fn make_current(&mut self) -> Result<(), MujocoError> {
+        // SAFETY: ctx is a live OSMesa context and buffer holds width·height RGBA bytes.
+        let ok = unsafe {
+            sys::OSMesaMakeCurrent(
+                self.ctx,
+                self.buffer.as_mut_ptr() as *mut c_void,
+                sys::GL_UNSIGNED_BYTE,
+                self.width,
+                self.height,
+            )
+        };
+        if ok == 0 {
+            Err(MujocoError::Render("OSMesaMakeCurrent failed".into()))
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl Drop for GlContext {
+    fn drop(&mut self) {
+        // SAFETY: ctx was created by OSMesaCreateContextExt and is destroyed once, after the
+        // mjrContext that used it (field order of OffscreenRenderer).
+        unsafe { sys::OSMesaDestroyContext(self.ctx) }
+    }
+}
+
+/// MuJoCo's GPU-side resources (textures, buffers) for one model.
+struct RenderContext(Box<sys::mjrContext>);
+
+impl Drop for RenderContext {
+    fn drop(&mut self) {
+        // SAFETY: made by mjr_makeContext; OffscreenRenderer::drop made its GL context current.
+        unsafe { sys::mjr_freeContext(self.0.as_mut()) }
+    }
+}
+
+/// MuJoCo's abstract scene (the geoms to draw).
+struct Scene(Box<sys::mjvScene>);
+
+impl Drop for Scene {
+    fn drop(&mut self) {
+        // SAFETY: made by mjv_makeScene, freed once.
+        unsafe { sys::mjv_freeScene(self.0.as_mut()) }
+    }
+}
+
+/// Renders views of one model offscreen. Not `Send`: an OSMesa context belongs to its thread;
+/// make one renderer per thread.
+pub struct OffscreenRenderer {
+    // Field order is drop order: MuJoCo's GL resources must be freed while the GL context
+    // still exists, so `context` comes before `gl`.
+    context: RenderContext,
+    scene: Scene,
+    option: Box<sys::mjvOption>,
+    perturb: Box<sys::mjvPerturb>,
+    gl: GlContext,
+    model: Arc<Model>,
+    width: usize,
+    height: usize,
+    quality: RenderQuality,
+    _not_send: PhantomData<*const ()>,
+}
+
+impl OffscreenRenderer {
+    /// A renderer for images of `width × height` pixels; the model's offscreen buffer
+    /// (`<visual><global offwidth offheight>`) must be at least that large (twice that for `High`).
+    pub fn new(model: Arc<Model>, width: usize, height: usize, quality: RenderQuality) -> Result<Self, MujocoError> {
+        if width == 0 || height == 0 {
+            return Err(MujocoError::Render(format!("image size {width}×{height} must be positive")));
+        }
+        let scale = if quality == RenderQuality::High { 2 } else { 1 };
+        let (offw, offh) = model.offscreen_size();
+        if width * scale > offw || height * scale > offh {
+            return Err(MujocoError::Render(format!(
+                "image {}×{} is larger than the model's offscreen buffer {offw}×{offh}; raise <visual><global offwidth=.. offheight=..> in the MJCF",
+                width * scale,
+                height * scale
+            )));
+        }
+        // SAFETY: OSMesaCreateContextExt has no preconditions; null means failure.
+        let ctx = unsafe { sys::OSMesaCreateContextExt(sys::OSMESA_RGBA, 24, 8, 8, std::ptr::null_mut()) };
+        if ctx.is_null() {
+            return Err(MujocoError::Render("OSMesaCreateContextExt failed (is libosmesa6 installed?)".into()));
+        }
+        let mut gl = GlContext { ctx, buffer: vec![0; offw * offh * 4], width: offw as i32, height: offh as i32 };
+        gl.make_current()?;
+
+        // SAFETY: the structs are plain data; the mjv/mjr default functions initialise them,
+        // the make functions allocate with the model (live) while our GL context is current.
+        let (context, scene, option, perturb) = unsafe {
+            let mut option: Box<sys::mjvOption> = Box::new_zeroed().assume_init();
+            sys::mjv_defaultOption(option.as_mut());
+            let mut perturb: Box<sys::mjvPerturb> = Box::new_zeroed().assume_init();
+            sys::mjv_defaultPerturb(perturb.as_mut());
+            let mut scene: Box<sys::mjvScene> = Box::new_zeroed().assume_init();
+            sys::mjv_defaultScene(scene.as_mut());
+            sys::mjv_makeScene(model.as_ptr(), scene.as_mut(), 2000);
+            let mut context: Box<sys::mjrContext> = Box::new_zeroed().assume_init();
+            sys::mjr_defaultContext(context.as_mut());
+            sys::mjr_makeContext(model.as_ptr(), context.as_mut(), 100);
+            sys::mjr_setBuffer(sys::mjtFramebuffer::mjFB_OFFSCREEN as i32, context.as_mut());
+            (RenderContext(context), Scene(scene), option, perturb)
+        };
+        if context.0.currentBuffer != sys::mjtFramebuffer::mjFB_OFFSCREEN as i32 {
+            return Err(MujocoError::Render("MuJoCo could not select its offscreen framebuffer".into()));
+        }
+        let mut renderer = OffscreenRenderer {
+            context,
+            scene,
+            option,
+            perturb,
+            gl,
+            model,
+            width,
+            height,
+            quality,
+            _not_send: PhantomData,
+        };
+        renderer.apply_quality();
+        Ok(renderer)
+    }
+
+    fn apply_quality(&mut self) {
+        let on = (self.quality == RenderQuality::High) as u8;
+        self.scene.0.flags[sys::mjtRndFlag__mjRND_SHADOW as usize] = on;
+        self.scene.0.flags[sys::mjtRndFlag__mjRND_REFLECTION as usize] = on;
+        self.scene.0.flags[sys::mjtRndFlag__mjRND_SKYBOX as usize] = 0;
+    }
+
+    /// Image size [px].
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// Renders `view` of the state `data` (whose kinematics must be current, e.g. after
+    /// `mj_forward`); depth is read back only if `with_depth`.
+    pub fn render(&mut self, data: &mut Data, view: View, with_depth: bool) -> Result<Frame, MujocoError> {
+        if !Arc::ptr_eq(data.model_arc(), &self.model) {
+            return Err(MujocoError::Render("the Data belongs to another Model than the renderer".into()));
+        }
+        let mut camera = sys::mjvCamera { type_: 0, fixedcamid: -1, trackbodyid: -1, lookat: [0.0; 3], distance: 2.0, azimuth: 90.0, elevation: -20.0 };
+        match view {
+            View::Camera(id) => {
+                let id = self.model.checked::<CameraId>(id.index())?;
+                camera.type_ = sys::mjtCamera::mjCAMERA_FIXED as i32;
+                camera.fixedcamid = id.index() as i32;
+            }
+            View::Orbit { lookat, distance, azimuth, elevation } => {
+                camera.type_ = sys::mjtCamera::mjCAMERA_FREE as i32;
+                camera.lookat = lookat;
+                camera.distance = distance;
+                camera.azimuth = azimuth;
+                camera.elevation = elevation;
+            }
+        }
+        self.gl.make_current()?;
+        let scale = if self.quality == RenderQuality::High { 2 } else { 1 };
+        let (w, h) = (self.width * scale, self.height * scale);
+        let viewport = sys::mjrRect { left: 0, bottom: 0, width: w as i32, height: h as i32 };
+        let mut rgb = vec![0u8; w * h * 3];
+        let mut depth = if with_depth { vec![0f32; w * h] } else { Vec::new() };
+        // SAFETY: model, data, option, perturb, camera and scene are live and belong together;
+        // our GL context is current; the buffers hold w·h pixels of the requested viewport.
+        unsafe {
+            sys::mjv_updateScene(
+                self.model.as_ptr(),
+                data.as_mut_ptr(),
+                self.option.as_ref(),
+                self.perturb.as_ref(),
+                &mut camera,
+                sys::mjtCatBit::mjCAT_ALL as i32,
+                self.scene.0.as_mut(),
+            );
+            sys::mjr_render(viewport, self.scene.0.as_mut(), self.context.0.as_ref());
+            sys::mjr_readPixels(
+                rgb.as_mut_ptr(),
+                if with_depth { depth.as_mut_ptr() } else { std::ptr::null_mut() },
+                viewport,
+                self.context.0.as_ref(),
+            );
+        }
+        let (near, far) = self.model.clip_planes();
+        let rgb = flip_rows(&rgb, w, 3);
+        let depth: Vec<f32> = flip_rows(&depth, w, 1)
+            .into_iter()
+            // Undo the perspective z-buffer mapping (MuJoCo's near/far): z = n / (1 − d·(1 − n/f)).
+            .map(|d| (near / (1.0 - d as f64 * (1.0 - near / far))) as f32)
+            .collect();
+        if scale == 1 {
+            return Ok(Frame { width: w, height: h, rgb, depth });
+        }
+        Ok(Frame {
+            width: self.width,
+            height: self.height,
+            rgb: downsample(&rgb, w, h, 3, scale),
+            depth: if with_depth { downsample_min(&depth, w, h, scale) } else { Vec::new() },
+        })
+    }
+}
+
+impl Drop for OffscreenRenderer {
+    fn drop(&mut self) {
+        // mjr_freeContext must run with our context current (another renderer of this thread
+        // may have made its own current since); the fields then drop in order.
+        let _ = self.gl.make_current();
+    }
+}
+
+/// OpenGL reads rows bottom-up; images are top-down.
+fn flip_rows<T: Copy>(pixels: &[T], width: usize, channels: usize) -> Vec<T> {
+    let row = width * channels;
+    if row == 0 {
+        return Vec::new();
+    }
+    pixels.chunks_exact(row).rev().flatten().copied().collect()
+}
+
+/// Box-filters `scale × scale` blocks (supersampling anti-aliasing).
+fn downsample(pixels: &[u8], w: usize, h: usize, channels: usize, scale: usize) -> Vec<u8> {
+    let (ow, oh) = (w / scale, h / scale);
+    let mut out = vec![0u8; ow * oh * channels];
+    for y in 0..oh {
+        for x in 0..ow {
+            for c in 0..channels {
+                let mut sum = 0u32;
+                for dy in 0..scale {
+                    for dx in 0..scale {
+                        sum += pixels[((y * scale + dy) * w + x * scale + dx) * channels + c] as u32;
+                    }
+                }
+                out[(y * ow + x) * channels + c] = ((sum + (scale * scale / 2) as u32) / (scale * scale) as u32) as u8;
+            }
+        }
+    }
+    out
+}
+
+/// Depth of a supersampled block: the nearest sample (averaging depths across an edge invents surfaces).
+fn downsample_min(depth: &[f32], w: usize, h: usize, scale: usize) -> Vec<f32> {
+    let (ow, oh) = (w / scale, h / scale);
+    let mut out = vec![f32::INFINITY; ow * oh];
+    for y in 0..oh {
+        for x in 0..ow {
+            for dy in 0..scale {
+                for dx in 0..scale {
+                    let d = depth[(y * scale + dy) * w + x * scale + dx];
+                    let o = &mut out[y * ow + x];
+                    *o = o.min(d);
+                }
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,6 @@
+//! What COMAN is and its kinematics on the controller's side: configuration, frames, centroidal momentum.
+
+pub mod centroidal;
+pub mod coman;
+pub mod configuration;
+pub mod frames;

@@ -1,0 +1,52 @@
+//! The cabin scene: the MJCF files built into the binary (MuJoCo's VFS) or a user's file on disk.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::mujoco::{Model, MujocoError};
+
+/// The built-in files, by the names their `<include>`s use.
+const BUILTIN: &[(&str, &str)] = &[
+    ("space_vehicle.xml", include_str!("../mjcf/space_vehicle.xml")),
+    ("space_vehicle_feet_held.xml", include_str!("../mjcf/space_vehicle_feet_held.xml")),
+    ("coman.xml", include_str!("../mjcf/coman.xml")),
+    ("cabin.xml", include_str!("../mjcf/cabin.xml")),
+];
+
+/// Which scene to load.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum SceneSource {
+    /// The built-in cabin with the robot floating free.
+    #[default]
+    Cabin,
+    /// The built-in cabin with the feet held by a foot restraint (for `S_VS-CONT`).
+    CabinFeetHeld,
+    /// An MJCF file on disk.
+    File(PathBuf),
+}
+
+impl SceneSource {
+    /// `--mjcf PATH` if given, else the built-in cabin.
+    pub fn from_option(path: Option<&Path>) -> Self {
+        path.map_or(SceneSource::Cabin, |p| SceneSource::File(p.to_path_buf()))
+    }
+
+    /// Loads the model.
+    pub fn load(&self) -> Result<Arc<Model>, MujocoError> {
+        let model = match self {
+            SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
+            SceneSource::CabinFeetHeld => Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?,
+            SceneSource::File(p) => Model::from_xml_file(p)?,
+        };
+        Ok(Arc::new(model))
+    }
+
+    /// How a user would name it.
+    pub fn describe(&self) -> String {
+        match self {
+            SceneSource::Cabin => "built-in mjcf/space_vehicle.xml".into(),
+            SceneSource::CabinFeetHeld => "built-in mjcf/space_vehicle_feet_held.xml".into(),
+            SceneSource::File(p) => p.display().to_string(),
+        }
+    }
+}
