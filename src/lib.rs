@@ -9,3 +9,6 @@
 
 pub mod mujoco;
 pub mod robot;
+pub mod vision;
+pub mod report;
+pub mod scene;

@@ -13,6 +13,11 @@ const BUILTIN: &[(&str, &str)] = &[
     ("cabin.xml", include_str!("../mjcf/cabin.xml")),
 ];
 
+/// The built-in MJCF files (name, contents), e.g. to load a variant of them from memory.
+pub fn builtin_files() -> &'static [(&'static str, &'static str)] {
+    BUILTIN
+}
+
 /// Which scene to load.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum SceneSource {

@@ -398,6 +398,11 @@ impl Model {
     pub fn geom_body(&self, geom: GeomId) -> BodyId {
         BodyId::from_index(self.array(self.raw().geom_bodyid, self.ngeom())[geom.index()] as usize)
     }
+    /// Whether a geom takes part in collisions (`contype` or `conaffinity` nonzero).
+    pub fn geom_collides(&self, geom: GeomId) -> bool {
+        let i = geom.index();
+        self.array(self.raw().geom_contype, self.ngeom())[i] != 0 || self.array(self.raw().geom_conaffinity, self.ngeom())[i] != 0
+    }
     /// The body a site belongs to.
     pub fn site_body(&self, site: SiteId) -> BodyId {
         BodyId::from_index(self.array(self.raw().site_bodyid, self.nsite())[site.index()] as usize)

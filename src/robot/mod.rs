@@ -4,3 +4,4 @@ pub mod centroidal;
 pub mod coman;
 pub mod configuration;
 pub mod frames;
+pub mod summary;

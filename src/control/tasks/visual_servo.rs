@@ -1,0 +1,99 @@
+//! VisualServoTask `VS`: `J_s = L · ᶜV_h · ʰJ_h` and `ṡ_r = ṡ_d + λ (s_d − s)` (paper eq. 5).
+
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix6};
+
+use crate::control::task::{check_gain, ParameterError, TaskTerm};
+use crate::mujoco::{BodyId, MujocoError};
+use crate::robot::configuration::{Axes, Configuration, FrameRef};
+use crate::robot::frames::twist_transform;
+use crate::vision::camera::ImagePoint;
+use crate::vision::interaction::{interaction_matrix, DepthChoice};
+
+/// What the camera measured: four normalized points (matched to the desired ones) and their depths Z [m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureMeasurement {
+    /// `s`: normalized points (x, y) in the optical frame.
+    pub points: [ImagePoint; 4],
+    /// Depth of each point along the optical axis [m].
+    pub depths: [f64; 4],
+}
+
+impl FeatureMeasurement {
+    /// `s` as a vector (x₀, y₀, …, x₃, y₃).
+    pub fn vector(&self) -> DVector<f64> {
+        DVector::from_iterator(8, self.points.iter().flat_map(|p| [p.x, p.y]))
+    }
+}
+
+/// Image-based visual servo of four point features.
+#[derive(Debug, Clone)]
+pub struct VisualServoTask {
+    body: BodyId,
+    cam_from_body_twist: Matrix6<f64>,
+    desired: FeatureMeasurement,
+    gain: f64,
+    weight: f64,
+    depth: DepthChoice,
+}
+
+impl VisualServoTask {
+    /// `body` is the control frame h the camera is fixed to, `optical_from_body` the constant
+    /// pose `c_from_h`, `desired` the features `s_d` with their depths, gain λ [1/s], a scalar weight.
+    pub fn new(
+        body: BodyId,
+        optical_from_body: Isometry3<f64>,
+        desired: FeatureMeasurement,
+        gain: f64,
+        weight: f64,
+        depth: DepthChoice,
+    ) -> Result<Self, ParameterError> {
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(ParameterError::Weight { task: "VS", index: 0, value: weight });
+        }
+        if let Some(i) = desired.depths.iter().position(|z| !(z.is_finite() && *z > 0.0)) {
+            return Err(ParameterError::Invalid { task: "VS", message: format!("desired depth of point {i} must be > 0 m") });
+        }
+        Ok(VisualServoTask {
+            body,
+            cam_from_body_twist: twist_transform(&optical_from_body),
+            desired,
+            gain: check_gain("VS", gain)?,
+            weight,
+            depth,
+        })
+    }
+
+    /// The desired features `s_d`.
+    pub fn desired(&self) -> &FeatureMeasurement {
+        &self.desired
+    }
+
+    /// `L` (8 × 6) at the configured depth choice.
+    pub fn interaction(&self, s: &FeatureMeasurement) -> nalgebra::SMatrix<f64, 8, 6> {
+        let current = || interaction_matrix(&s.points, &s.depths);
+        let desired = || interaction_matrix(&self.desired.points, &self.desired.depths);
+        match self.depth {
+            DepthChoice::Current => current(),
+            DepthChoice::Desired => desired(),
+            DepthChoice::Mean => (current() + desired()) * 0.5,
+        }
+    }
+
+    /// The feature Jacobian `J_s = L · ᶜV_h · ʰJ_h` (8 × nv) on the controller's configuration.
+    pub fn feature_jacobian(&self, cfg: &mut Configuration, s: &FeatureMeasurement) -> Result<DMatrix<f64>, MujocoError> {
+        let body_jacobian = cfg.jacobian(FrameRef::Body(self.body), Axes::Local)?;
+        let l_cv = self.interaction(s) * self.cam_from_body_twist;
+        let l_cv = DMatrix::from_column_slice(8, 6, l_cv.as_slice());
+        Ok(l_cv * body_jacobian)
+    }
+
+    /// `J = J_s`, `v_r = λ (s_d − s)` (the pattern is fixed, `ṡ_d = 0`), weight on all 8 rows.
+    pub fn terms(&self, cfg: &mut Configuration, s: &FeatureMeasurement) -> Result<TaskTerm, MujocoError> {
+        let reference = (self.desired.vector() - s.vector()) * self.gain;
+        Ok(TaskTerm {
+            jacobian: self.feature_jacobian(cfg, s)?,
+            reference,
+            weight: DVector::from_element(8, self.weight),
+        })
+    }
+}

@@ -1,0 +1,6 @@
+//! What a run writes: atomic files, per-tick records, summaries, plots and the report.
+
+pub mod atomic;
+pub mod image_io;
+pub mod record;
+pub mod summary;

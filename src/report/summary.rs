@@ -1,0 +1,176 @@
+//! Summary: the figures of one run (`summary.json`), accumulated tick by tick.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+/// Threshold under which the visual error counts as zeroed [px per point].
+pub const CONVERGED_PX: f64 = 2.0;
+
+/// Self-collisions seen during a run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SelfCollisions {
+    /// Control ticks with at least one robot self-contact.
+    pub ticks: u64,
+    /// The body pairs that touched.
+    pub pairs: Vec<String>,
+}
+
+/// A QP failure or lost-features event, with its time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// What happened.
+    pub what: String,
+}
+
+/// The figures of one run; repeatable bit for bit (wall-clock figures go to `timing.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The stack expression as solved.
+    pub stack: String,
+    /// Simulated time [s].
+    pub sim_time_s: f64,
+    /// Mean distance per point between s and s_d at the first frame [px].
+    pub initial_visual_error_px: f64,
+    /// Same at the last frame that saw the features [px].
+    pub final_visual_error_px: f64,
+    /// First time after which the error stays below 2 px [s] (null if never).
+    pub converged_at_s: Option<f64>,
+    /// Largest |commanded − measured| base yaw [deg].
+    pub max_base_yaw_error_deg: f64,
+    /// Largest angle between commanded and measured base orientation [deg].
+    pub max_base_orientation_error_deg: f64,
+    /// Final commanded base yaw, unwrapped [deg].
+    pub final_base_yaw_commanded_deg: f64,
+    /// Final measured base yaw, unwrapped [deg].
+    pub final_base_yaw_measured_deg: f64,
+    /// Final measured yaw of the camera relative to its initial heading [deg].
+    pub final_camera_yaw_measured_deg: f64,
+    /// Largest distance of the measured CoM from its initial position [mm].
+    pub com_drift_mm: f64,
+    /// Largest distance of the controller's own CoM from its initial position [mm].
+    pub commanded_com_drift_mm: f64,
+    /// Largest measured ‖linear momentum‖ [kg·m/s].
+    pub max_linear_momentum: f64,
+    /// Largest measured ‖angular momentum about the CoM‖ [kg·m²/s].
+    pub max_angular_momentum: f64,
+    /// Largest ‖A q̇*‖ of the commands on the controller's model.
+    pub max_commanded_momentum: f64,
+    /// max |WaistYaw| / its limit (measured).
+    pub max_torso_yaw_ratio: f64,
+    /// max |WaistYaw| [rad] (measured).
+    pub max_torso_yaw_rad: f64,
+    /// Robot self-collisions.
+    pub self_collisions: SelfCollisions,
+    /// Control ticks at which a QP level failed (the controller held still).
+    pub qp_failures: u64,
+    /// Control ticks without the four features (VS dropped).
+    pub features_lost_ticks: u64,
+    /// Largest drift of a held foot [mm] (null without foot restraint).
+    pub feet_drift_mm: Option<f64>,
+    /// True if the run was interrupted (Ctrl-C) before its duration.
+    pub interrupted: bool,
+    /// Why the run stopped early, if it did (physics trouble).
+    pub stopped_early: Option<String>,
+    /// The first QP failures and feature losses, with their times.
+    pub events: Vec<Event>,
+}
+
+/// Accumulates the summary while the run goes.
+#[derive(Debug, Clone)]
+pub struct SummaryBuilder {
+    /// The summary so far.
+    pub summary: Summary,
+    pairs: BTreeSet<String>,
+    below_since: Option<f64>,
+    seen_error: bool,
+}
+
+/// At most this many events are listed (they are all counted).
+const MAX_EVENTS: usize = 50;
+
+impl SummaryBuilder {
+    /// For a run of `stack`.
+    pub fn new(stack: String) -> Self {
+        SummaryBuilder {
+            summary: Summary {
+                stack,
+                sim_time_s: 0.0,
+                initial_visual_error_px: f64::NAN,
+                final_visual_error_px: f64::NAN,
+                converged_at_s: None,
+                max_base_yaw_error_deg: 0.0,
+                max_base_orientation_error_deg: 0.0,
+                final_base_yaw_commanded_deg: 0.0,
+                final_base_yaw_measured_deg: 0.0,
+                final_camera_yaw_measured_deg: 0.0,
+                com_drift_mm: 0.0,
+                commanded_com_drift_mm: 0.0,
+                max_linear_momentum: 0.0,
+                max_angular_momentum: 0.0,
+                max_commanded_momentum: 0.0,
+                max_torso_yaw_ratio: 0.0,
+                max_torso_yaw_rad: 0.0,
+                self_collisions: SelfCollisions::default(),
+                qp_failures: 0,
+                features_lost_ticks: 0,
+                feet_drift_mm: None,
+                interrupted: false,
+                stopped_early: None,
+                events: Vec::new(),
+            },
+            pairs: BTreeSet::new(),
+            below_since: None,
+            seen_error: false,
+        }
+    }
+
+    /// A camera frame's visual error at time t [s].
+    pub fn visual_error(&mut self, t: f64, error_px: f64) {
+        let s = &mut self.summary;
+        if !self.seen_error {
+            s.initial_visual_error_px = error_px;
+            self.seen_error = true;
+        }
+        s.final_visual_error_px = error_px;
+        if error_px < CONVERGED_PX {
+            self.below_since.get_or_insert(t);
+        } else {
+            self.below_since = None;
+        }
+        s.converged_at_s = self.below_since;
+    }
+
+    /// Records an event (counted by the caller).
+    pub fn event(&mut self, t: f64, what: String) {
+        if self.summary.events.len() < MAX_EVENTS {
+            self.summary.events.push(Event { time_s: t, what });
+        }
+    }
+
+    /// Self-contacts at a tick.
+    pub fn contacts(&mut self, pairs: &[String]) {
+        if !pairs.is_empty() {
+            self.summary.self_collisions.ticks += 1;
+            for p in pairs {
+                if self.pairs.insert(p.clone()) {
+                    self.summary.self_collisions.pairs = self.pairs.iter().cloned().collect();
+                }
+            }
+        }
+    }
+
+    /// Keeps the maximum of `field`.
+    pub fn max(field: &mut f64, value: f64) {
+        if value > *field || value.is_nan() {
+            *field = value;
+        }
+    }
+
+    /// The finished summary.
+    pub fn finish(self) -> Summary {
+        self.summary
+    }
+}

@@ -1,0 +1,157 @@
+//! ModelSummary: what `floatsim model` prints — sizes, mass, joints, bodies, cameras.
+
+use serde::Serialize;
+
+use crate::mujoco::{BodyId, CameraId, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind};
+
+/// Default render size of every camera [px] (MuJoCo 2.2 cameras carry no resolution).
+pub const DEFAULT_IMAGE_SIZE: (usize, usize) = (640, 480);
+
+/// One joint of the summary.
+#[derive(Debug, Serialize)]
+pub struct JointSummary {
+    /// Name.
+    pub name: String,
+    /// free, ball, slide or hinge.
+    pub kind: String,
+    /// Axis in the body frame (hinge and slide).
+    pub axis: Option<[f64; 3]>,
+    /// Range [rad], if limited.
+    pub range: Option<(f64, f64)>,
+    /// The actuator driving it and its position gain kp [N·m/rad].
+    pub actuator: Option<(String, f64)>,
+}
+
+/// One body of the summary.
+#[derive(Debug, Serialize)]
+pub struct BodySummary {
+    /// Name.
+    pub name: String,
+    /// Mass [kg].
+    pub mass: f64,
+}
+
+/// One camera of the summary.
+#[derive(Debug, Serialize)]
+pub struct CameraSummary {
+    /// Name.
+    pub name: String,
+    /// Body it is fixed to.
+    pub body: String,
+    /// Render resolution (width, height) [px].
+    pub resolution: (usize, usize),
+    /// Vertical field of view [deg].
+    pub fovy_deg: f64,
+    /// Horizontal field of view [deg] at that resolution.
+    pub fovx_deg: f64,
+}
+
+/// The summary of a model.
+#[derive(Debug, Serialize)]
+pub struct ModelSummary {
+    /// Where the model came from.
+    pub source: String,
+    /// Generalized coordinates.
+    pub nq: usize,
+    /// Degrees of freedom.
+    pub nv: usize,
+    /// Actuators.
+    pub nu: usize,
+    /// Timestep [s].
+    pub timestep: f64,
+    /// Integrator.
+    pub integrator: String,
+    /// Gravity [m/s²].
+    pub gravity: [f64; 3],
+    /// Mass of all bodies [kg].
+    pub total_mass: f64,
+    /// Joints in model order.
+    pub joints: Vec<JointSummary>,
+    /// Bodies with mass.
+    pub bodies: Vec<BodySummary>,
+    /// Cameras.
+    pub cameras: Vec<CameraSummary>,
+}
+
+impl ModelSummary {
+    /// Summarizes `model`.
+    pub fn new(model: &Model, source: &str) -> Result<Self, MujocoError> {
+        let mut joints = Vec::new();
+        for j in 0..model.njnt() {
+            let id: JointId = model.checked(j)?;
+            let kind = model.joint_type(id);
+            let actuator = (0..model.nu())
+                .find(|&a| model.actuator_joint(a) == Some(id))
+                .map(|a| (model.name_of(ObjectKind::Actuator, a), model.actuator_gain(a)));
+            joints.push(JointSummary {
+                name: model.name_of(ObjectKind::Joint, j),
+                kind: format!("{kind:?}").to_lowercase(),
+                axis: matches!(kind, JointType::Hinge | JointType::Slide).then(|| model.joint_axis(id)),
+                range: model.joint_range(id),
+                actuator,
+            });
+        }
+        let bodies = (1..model.nbody())
+            .filter(|&b| model.body_mass()[b] > 0.0)
+            .map(|b| BodySummary { name: model.name_of(ObjectKind::Body, b), mass: model.body_mass()[b] })
+            .collect();
+        let mut cameras = Vec::new();
+        for c in 0..model.ncam() {
+            let id: CameraId = model.checked(c)?;
+            let (w, h) = DEFAULT_IMAGE_SIZE;
+            let fovy = model.camera_fovy_deg(id);
+            let fovx = 2.0 * ((w as f64 / h as f64) * (fovy.to_radians() / 2.0).tan()).atan().to_degrees();
+            let body: BodyId = model.camera_body(id);
+            cameras.push(CameraSummary {
+                name: model.name_of(ObjectKind::Camera, c),
+                body: model.name_of(ObjectKind::Body, body.index()),
+                resolution: (w, h),
+                fovy_deg: fovy,
+                fovx_deg: fovx,
+            });
+        }
+        Ok(ModelSummary {
+            source: source.to_string(),
+            nq: model.nq(),
+            nv: model.nv(),
+            nu: model.nu(),
+            timestep: model.timestep(),
+            integrator: model.integrator().to_string(),
+            gravity: model.gravity(),
+            total_mass: model.body_mass().iter().sum(),
+            joints,
+            bodies,
+            cameras,
+        })
+    }
+}
+
+impl std::fmt::Display for ModelSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "model: {}", self.source)?;
+        writeln!(f, "nq = {}, nv = {}, nu = {}", self.nq, self.nv, self.nu)?;
+        writeln!(f, "integrator {} at {} s, gravity {:?} m/s²", self.integrator, self.timestep, self.gravity)?;
+        writeln!(f, "total mass {:.6} kg", self.total_mass)?;
+        writeln!(f, "\njoints ({}):", self.joints.len())?;
+        writeln!(f, "  {:<14} {:<6} {:>22} {:>20}  actuator (kp)", "name", "type", "axis", "range [rad]")?;
+        for j in &self.joints {
+            let axis = j.axis.map_or(String::from("-"), |a| format!("({:.3} {:.3} {:.3})", a[0], a[1], a[2]));
+            let range = j.range.map_or(String::from("unlimited"), |(lo, hi)| format!("[{lo:.4}, {hi:.4}]"));
+            let act = j.actuator.as_ref().map_or(String::from("-"), |(n, kp)| format!("{n} ({kp})"));
+            writeln!(f, "  {:<14} {:<6} {:>22} {:>20}  {}", j.name, j.kind, axis, range, act)?;
+        }
+        writeln!(f, "\nbodies with mass ({}):", self.bodies.len())?;
+        for b in &self.bodies {
+            writeln!(f, "  {:<16} {:>9.5} kg", b.name, b.mass)?;
+        }
+        writeln!(f, "\ncameras ({}):", self.cameras.len())?;
+        for c in &self.cameras {
+            writeln!(
+                f,
+                "  {} on {}: {}×{} px, fovy {:.1}°, fovx {:.1}°",
+                c.name, c.body, c.resolution.0, c.resolution.1, c.fovy_deg, c.fovx_deg
+            )?;
+        }
+        Ok(())
+    }
+}

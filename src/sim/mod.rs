@@ -1,0 +1,6 @@
+//! Running experiments: the scenario, the clock, the setup and the co-simulation loop.
+
+pub mod clock;
+pub mod cosim;
+pub mod scenario;
+pub mod setup;

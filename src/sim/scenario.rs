@@ -1,0 +1,179 @@
+//! Scenario: every parameter of a run (serde/TOML), with the paper's values as defaults.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::vision::interaction::DepthChoice;
+
+/// Which scene the physics runs.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SceneChoice {
+    /// Built-in cabin, robot floating free.
+    #[default]
+    Cabin,
+    /// Built-in cabin, feet held by the foot restraint.
+    CabinFeetHeld,
+}
+
+/// All the parameters of one run; `floatsim run` writes it as `config.toml` into the run
+/// directory, and `floatsim run --config that-file` repeats the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// The stack in the Math-of-Tasks notation, e.g. `(VS / P) << (CMC + JOINTS)`.
+    pub stack: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Task: rotation of the camera about the world vertical through the initial CoM [rad].
+    pub yaw_target: f64,
+    /// Controller rate [Hz] (divides the physics rate).
+    pub control_rate: f64,
+    /// Camera rate [Hz] (divides the control rate).
+    pub camera_rate: f64,
+    /// Rows per second in timeseries.csv (divides the control rate); default: the camera rate.
+    pub log_rate: Option<f64>,
+    /// Regularization ε of every level.
+    pub epsilon: f64,
+    /// Visual-servo gain λ_VS [1/s].
+    pub vs_gain: f64,
+    /// Weight of the VS task.
+    pub vs_weight: f64,
+    /// Depth used in the interaction matrix.
+    pub vs_depth: DepthChoice,
+    /// Postural gain λ_P [1/s].
+    pub posture_gain: f64,
+    /// Postural weight of the six base dofs.
+    pub posture_weight_base: f64,
+    /// Postural weight of the torso yaw.
+    pub posture_weight_torso_yaw: f64,
+    /// Postural weight of every other joint.
+    pub posture_weight_joints: f64,
+    /// Joint velocity limit [rad/s].
+    pub max_joint_velocity: f64,
+    /// Margin inside the joint position limits [rad].
+    pub joint_limit_margin: f64,
+    /// Scene of the physics; `None`: the cabin, or the feet-held cabin when the stack uses CONT.
+    pub scene: Option<SceneChoice>,
+    /// An MJCF file for the physics instead of the built-in scene.
+    pub mjcf: Option<PathBuf>,
+    /// An MJCF file for the controller's own model (model-mismatch studies); default: the physics model.
+    pub controller_mjcf: Option<PathBuf>,
+    /// Render quality of the camera frames.
+    pub render_quality_high: bool,
+    /// Write the image files (frames, animation, external views).
+    pub images: bool,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            stack: "(VS / P) << (CMC + JOINTS)".into(),
+            duration: 60.0,
+            yaw_target: 0.8,
+            control_rate: 1000.0,
+            camera_rate: 10.0,
+            log_rate: None,
+            epsilon: 1e-3,
+            vs_gain: 0.2,
+            vs_weight: 1.0,
+            vs_depth: DepthChoice::Current,
+            posture_gain: 0.1,
+            posture_weight_base: 0.0,
+            posture_weight_torso_yaw: 100.0,
+            posture_weight_joints: 1.0,
+            max_joint_velocity: 1.0,
+            joint_limit_margin: 0.0,
+            scene: None,
+            mjcf: None,
+            controller_mjcf: None,
+            render_quality_high: false,
+            images: true,
+        }
+    }
+}
+
+/// A scenario value out of range, named by its key.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid value for '{key}': {message}")]
+pub struct ScenarioError {
+    /// The TOML key / flag.
+    pub key: &'static str,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Scenario {
+    /// Parses a TOML configuration; unknown keys are rejected by name.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    /// The TOML text of this scenario.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a Scenario always serializes")
+    }
+
+    /// Checks every number; the first bad one is named.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let positive = |key: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError { key, message: format!("{v} must be a finite number > 0") })
+            }
+        };
+        let non_negative = |key: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError { key, message: format!("{v} must be a finite number ≥ 0") })
+            }
+        };
+        positive("duration", self.duration)?;
+        if !self.yaw_target.is_finite() {
+            return Err(ScenarioError { key: "yaw_target", message: format!("{} must be a finite angle [rad]", self.yaw_target) });
+        }
+        positive("control_rate", self.control_rate)?;
+        positive("camera_rate", self.camera_rate)?;
+        if let Some(r) = self.log_rate {
+            positive("log_rate", r)?;
+        }
+        non_negative("epsilon", self.epsilon)?;
+        non_negative("vs_gain", self.vs_gain)?;
+        non_negative("vs_weight", self.vs_weight)?;
+        non_negative("posture_gain", self.posture_gain)?;
+        non_negative("posture_weight_base", self.posture_weight_base)?;
+        non_negative("posture_weight_torso_yaw", self.posture_weight_torso_yaw)?;
+        non_negative("posture_weight_joints", self.posture_weight_joints)?;
+        positive("max_joint_velocity", self.max_joint_velocity)?;
+        non_negative("joint_limit_margin", self.joint_limit_margin)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let s = Scenario::default();
+        assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_by_name() {
+        let err = Scenario::from_toml("duration = 5.0\nvs_gian = 0.3\n").unwrap_err();
+        assert!(err.contains("unknown field `vs_gian`"), "{err}");
+    }
+
+    #[test]
+    fn rejects_bad_numbers_naming_the_key() {
+        let s = Scenario { duration: -1.0, ..Scenario::default() };
+        assert_eq!(s.validate().unwrap_err().to_string(), "invalid value for 'duration': -1 must be a finite number > 0");
+        let s = Scenario { posture_gain: f64::NAN, ..Scenario::default() };
+        assert_eq!(s.validate().unwrap_err().key, "posture_gain");
+    }
+}

@@ -1,0 +1,5 @@
+//! What the camera sees: camera model, green-dot point features, the interaction matrix.
+
+pub mod camera;
+pub mod interaction;
+pub mod pixel;

@@ -1,0 +1,57 @@
+//! No self-contact in the initial posture; an arm folded into the torso produces contacts.
+
+mod common;
+
+use floatsim::mujoco::{ObjectId, ObjectKind};
+
+fn contact_bodies(d: &floatsim::mujoco::Data) -> Vec<(String, String)> {
+    let m = d.model();
+    d.contacts()
+        .iter()
+        .map(|c| {
+            let b1 = m.geom_body(m.checked(c.geom1).unwrap()).index();
+            let b2 = m.geom_body(m.checked(c.geom2).unwrap()).index();
+            (m.name_of(ObjectKind::Body, b1), m.name_of(ObjectKind::Body, b2))
+        })
+        .collect()
+}
+
+#[test]
+fn the_initial_posture_has_no_contact() {
+    let (model, robot) = common::cabin();
+    let d = common::initial_state(&model, &robot);
+    assert_eq!(contact_bodies(&d), vec![]);
+}
+
+#[test]
+fn an_arm_folded_into_the_torso_touches_it() {
+    let (model, robot) = common::cabin();
+    let mut d = common::initial_state(&model, &robot);
+    for (name, value) in [("RShSag", -0.6), ("RShLat", 0.3), ("RShYaw", 1.2), ("RElbj", -2.0)] {
+        d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
+    }
+    d.forward();
+    let pairs = contact_bodies(&d);
+    assert!(
+        pairs.iter().any(|(a, b)| a == "DWYTorso" || b == "DWYTorso"),
+        "the right arm touches the torso: {pairs:?}"
+    );
+    assert!(pairs.iter().all(|(a, b)| !a.starts_with('L') && !b.starts_with('L')), "only the right arm is involved: {pairs:?}");
+}
+
+#[test]
+fn no_cabin_or_pattern_geom_can_collide() {
+    let (model, robot) = common::cabin();
+    let mut robot_geoms = 0;
+    for g in 0..model.ngeom() {
+        let geom = model.checked(g).unwrap();
+        let body = model.geom_body(geom);
+        let on_robot = body.index() != 0 && model.body_root(body) == robot.base;
+        if on_robot {
+            robot_geoms += model.geom_collides(geom) as usize;
+        } else {
+            assert!(!model.geom_collides(geom), "cabin geom '{}' must not collide", model.name_of(ObjectKind::Geom, g));
+        }
+    }
+    assert!(robot_geoms > 20, "robot links collide with each other ({robot_geoms} geoms)");
+}
