@@ -8,7 +8,7 @@
        and MuJoCo's Euler step lets total momentum drift by ~1e-2 N s in the 0.3 rad / 0.5 Hz
        all-joint sine test (CoM 0.5 mm in 5 s), while RK4 keeps it below 1e-5 N s (CoM < 1 um).
        RK4 error grows ~ (omega dt)^4 with the servo frequency omega, hence the soft servos in
-       coman.xml (fastest coupled mode ~90 rad/s, omega dt ~ 0.09). Figures: coman.xml. -->
+       coman_servos.xml (fastest coupled mode ~90 rad/s, omega dt ~ 0.09). Figures there. -->
   <option gravity="0 0 0" integrator="RK4" timestep="0.001"/>
 
   <visual>
@@ -18,29 +18,8 @@
 
   <!-- robot first, so that Waist is body 1 and its free joint is qpos[0..7) -->
   <include file="coman.xml"/>
+  <include file="coman_servos.xml"/>
   <include file="cabin.xml"/>
 
-  <keyframe>
-    <!-- "neutral body posture" of the experiments, at rest, CoM at the cabin centre (within
-         1 um), facing +x. Hip lat and shoulder lat are outwards: negative on the right,
-         positive on the left. ctrl = posture (actuator i drives qpos[7+i]).
-         qpos: Waist free joint (pos, quat w x y z), then
-               RHipSag RHipLat RHipYaw RKneeSag RAnkLat RAnkSag,
-               LHipSag LHipLat LHipYaw LKneeSag LAnkLat LAnkSag,
-               WaistLat WaistSag WaistYaw,
-               RShSag RShLat RShYaw RElbj RForearmPlate RWrj1 RWrj2,
-               LShSag LShLat LShYaw LElbj LForearmPlate LWrj1 LWrj2 -->
-    <key name="initial"
-         qpos="-0.082489 0.000119 -0.087205  1 0 0 0
-               -0.9 -0.12 0 0.9 0 -0.2
-               -0.9  0.12 0 0.9 0 -0.2
-                0 0 0
-               -0.6 -0.35 0 -1.4 0 0 0
-               -0.6  0.35 0 -1.4 0 0 0"
-         ctrl="-0.9 -0.12 0 0.9 0 -0.2
-               -0.9  0.12 0 0.9 0 -0.2
-                0 0 0
-               -0.6 -0.35 0 -1.4 0 0 0
-               -0.6  0.35 0 -1.4 0 0 0"/>
-  </keyframe>
+  <include file="initial_posture.xml"/>
 </mujoco>

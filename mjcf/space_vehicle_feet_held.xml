@@ -8,17 +8,28 @@
      keyframe. If the keyframe changes, recompute these poses (data.xpos/xquat of LFoot and
      RFoot after mj_resetDataKeyframe + mj_forward).
 
-     Servo caveat: the gains in coman.xml are tuned for free flight. With the feet held, the legs
-     and waist carry the upper body and are too soft: driving only waist and arms with the
-     0.3 rad / 0.5 Hz sine test bends the ankles by up to 0.17 rad, with waist errors up to
-     0.14 rad. Stable here (RK4, 1 ms) and much tighter (legs 0.012, waist 0.024 rad):
-     kp 1000 / kv 10 on all 12 leg joints and kp 1000 / kv 20 on the 3 waist joints, arms
-     unchanged. Those gains are unstable in free flight, and MJCF cannot override the included
-     classes, so set them at load time (actuator_gainprm[0] = kp, actuator_biasprm[1] = -kp,
-     actuator_biasprm[2] = -kv). -->
+     Servo gains: coman_servos_feet_held.xml (stiffer legs and waist; see there). -->
 <mujoco model="space_vehicle_feet_held">
-  <include file="space_vehicle.xml"/>
+  <compiler angle="radian" inertiafromgeom="false"/>
 
+  <!-- RK4 at 1 ms: in free flight the only check on the physics is momentum conservation,
+       and MuJoCo's Euler step lets total momentum drift by ~1e-2 N s in the 0.3 rad / 0.5 Hz
+       all-joint sine test (CoM 0.5 mm in 5 s), while RK4 keeps it below 1e-5 N s (CoM < 1 um).
+       RK4 error grows ~ (omega dt)^4 with the servo frequency omega, hence the soft servos in
+       coman_servos.xml (fastest coupled mode ~90 rad/s, omega dt ~ 0.09). Figures there. -->
+  <option gravity="0 0 0" integrator="RK4" timestep="0.001"/>
+
+  <visual>
+    <!-- offscreen buffer for the 640x480 camera images (and 2x for external views) -->
+    <global offwidth="1280" offheight="960"/>
+  </visual>
+
+  <!-- robot first, so that Waist is body 1 and its free joint is qpos[0..7) -->
+  <include file="coman.xml"/>
+  <include file="coman_servos_feet_held.xml"/>
+  <include file="cabin.xml"/>
+
+  <include file="initial_posture.xml"/>
   <equality>
     <weld name="foot_restraint_left" body1="world" body2="LFoot"
           relpose="0.092410411 0.114707291 -0.426996628  0.993213695 0.041777326 -0.099653770 0.043015545"/>

@@ -12,7 +12,10 @@ use floatsim::robot::centroidal::CentroidalMomentum;
 use floatsim::robot::coman::{self, Coman};
 use floatsim::robot::configuration::Configuration;
 use floatsim::robot::summary::ModelSummary;
+use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::scene::SceneSource;
+use floatsim::sim::experiment::run_experiment;
+use floatsim::sim::scenario::Scenario;
 
 /// floatsim: the COMAN humanoid floating in a space cabin, a visual-servoing whole-body QP with
 /// centroidal momentum conservation, and MuJoCo's ground truth.
@@ -58,6 +61,34 @@ enum Command {
         #[arg(long, default_value = "fast", value_parser = parse_quality)]
         render_quality: RenderQuality,
     },
+    /// Run one stack in the cabin and write its results into a new directory.
+    Run {
+        #[command(flatten)]
+        params: RunParams,
+        /// Output directory (new or empty); default: runs/<stack>-NNN.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run the paper's four stacks (in parallel) and write one report comparing them.
+    Reproduce {
+        #[command(flatten)]
+        params: RunParams,
+        /// Output directory (new or empty); default: runs/reproduce-NNN.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (each run is single-threaded; results do not depend on this); default: the cores.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Find the four green dots in an image: pixels (u right, v down, top-left pixel centre at 0,0).
+    /// Exit status 0 with four points, 3 when the features are lost, 2 when the file is not a readable image.
+    Features {
+        /// The image (PNG).
+        image: PathBuf,
+        /// Print JSON `{"points": [{"u", "v", "area_px"}, ...]}`.
+        #[arg(long)]
+        json: bool,
+    },
     /// Centroidal momentum matrix A(q) (6 × nv) and h = A q̇ at a state given as JSON.
     Cmm {
         /// JSON file `{"qpos": [nq numbers], "qvel": [nv numbers]}`, MuJoCo's convention.
@@ -67,6 +98,92 @@ enum Command {
         #[arg(long)]
         mjcf: Option<PathBuf>,
     },
+}
+
+/// The parameters of a run; each flag overrides the `--config` file, which overrides the paper's defaults.
+#[derive(Debug, clap::Args)]
+struct RunParams {
+    /// A TOML file with any of the parameters below (unknown keys are rejected).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// The stack, e.g. "(VS / P) << (CMC + JOINTS)" (run only).
+    #[arg(long)]
+    stack: Option<String>,
+    /// Simulated time [s].
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Camera rotation about the world vertical that the task asks for [rad].
+    #[arg(long, allow_negative_numbers = true)]
+    yaw_target: Option<f64>,
+    /// Controller rate [Hz].
+    #[arg(long)]
+    control_rate: Option<f64>,
+    /// Camera rate [Hz].
+    #[arg(long)]
+    camera_rate: Option<f64>,
+    /// Rows per second in timeseries.csv (up to the control rate).
+    #[arg(long)]
+    log_rate: Option<f64>,
+    /// Regularization ε.
+    #[arg(long, allow_negative_numbers = true)]
+    epsilon: Option<f64>,
+    /// Visual-servo gain λ_VS [1/s].
+    #[arg(long, allow_negative_numbers = true)]
+    vs_gain: Option<f64>,
+    /// Depth in the interaction matrix: current, desired or mean.
+    #[arg(long)]
+    vs_depth: Option<floatsim::vision::interaction::DepthChoice>,
+    /// Postural gain λ_P [1/s].
+    #[arg(long, allow_negative_numbers = true)]
+    posture_gain: Option<f64>,
+    /// Joint velocity limit [rad/s].
+    #[arg(long, allow_negative_numbers = true)]
+    max_joint_velocity: Option<f64>,
+    /// Physics MJCF instead of the built-in cabin.
+    #[arg(long)]
+    mjcf: Option<PathBuf>,
+    /// Controller MJCF (model mismatch studies); default: the physics model.
+    #[arg(long)]
+    controller_mjcf: Option<PathBuf>,
+    /// Render quality of the camera: fast (default) or high.
+    #[arg(long, value_parser = parse_quality)]
+    render_quality: Option<RenderQuality>,
+    /// Skip the image files (frames, animation, external views).
+    #[arg(long)]
+    no_images: bool,
+}
+
+impl RunParams {
+    fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).with_context(|| format!("cannot read config file '{}'", p.display()))?;
+                Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("config file '{}': {e}", p.display()))?
+            }
+            None => Scenario::default(),
+        };
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = &self.$f { s.$f = v.clone(); } )* };
+        }
+        set!(stack, duration, yaw_target, control_rate, camera_rate, epsilon, vs_gain, vs_depth, posture_gain, max_joint_velocity);
+        if self.log_rate.is_some() {
+            s.log_rate = self.log_rate;
+        }
+        if self.mjcf.is_some() {
+            s.mjcf = self.mjcf.clone();
+        }
+        if self.controller_mjcf.is_some() {
+            s.controller_mjcf = self.controller_mjcf.clone();
+        }
+        if let Some(q) = self.render_quality {
+            s.render_quality_high = q == RenderQuality::High;
+        }
+        if self.no_images {
+            s.images = false;
+        }
+        s.validate()?;
+        Ok(s)
+    }
 }
 
 fn parse_quality(s: &str) -> Result<RenderQuality, String> {
@@ -85,6 +202,9 @@ pub fn run(cli: Cli) -> Result<()> {
             render(mjcf.as_deref(), &camera, width, height, &out, depth.as_deref(), render_quality)
         }
         Command::Cmm { state, mjcf } => cmm(&state, mjcf.as_deref()),
+        Command::Run { params, out } => run_one(&params, out.as_deref()),
+        Command::Reproduce { params, out, threads } => reproduce_all(&params, out.as_deref(), threads),
+        Command::Features { image, json } => features(&image, json),
     }
 }
 
@@ -197,3 +317,147 @@ fn cmm(state: &Path, mjcf: Option<&Path>) -> Result<()> {
 #[derive(Debug, thiserror::Error)]
 #[error("exit status {0}")]
 pub struct ExitCode(pub i32);
+
+/// Set by Ctrl-C: the run stops at the next tick and writes complete files.
+static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn install_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPT.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            // A second Ctrl-C: the user really wants out.
+            std::process::exit(130);
+        }
+        eprintln!("\nfloatsim: interrupted; finishing the files of what was simulated (Ctrl-C again to quit at once)");
+    });
+}
+
+fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:30}] {msg} sim s, {elapsed} wall")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar
+}
+
+fn run_one(params: &RunParams, out: Option<&Path>) -> Result<()> {
+    let scenario = params.scenario()?;
+    // Check the stack before creating a directory for it.
+    floatsim::control::stack::Stack::parse(&scenario.stack, &floatsim::control::controller::vocabulary())?;
+    let dir = match out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
+    };
+    install_interrupt();
+    let bar = progress_bar(scenario.duration, "run");
+    let outcome = run_experiment(scenario.clone(), &dir, &INTERRUPT, |t| {
+        bar.set_position((t * 10.0).round() as u64);
+        bar.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+    })?;
+    bar.finish_and_clear();
+    let s = &outcome.summary;
+    println!("{}", dir.path().display());
+    println!(
+        "{}: visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm, {:.1}× real time{}",
+        s.stack,
+        s.initial_visual_error_px,
+        s.final_visual_error_px,
+        s.converged_at_s.map_or(String::from(" (not converged)"), |t| format!(" (< 2 px from {t:.1} s)")),
+        s.final_base_yaw_commanded_deg,
+        s.final_base_yaw_measured_deg,
+        s.max_torso_yaw_ratio,
+        s.com_drift_mm,
+        outcome.timing.realtime_factor,
+        if s.interrupted { " — INTERRUPTED" } else { "" }
+    );
+    if let Some(why) = &s.stopped_early {
+        bail!("the run stopped early: {why} (files in {} are complete up to then)", dir.path().display());
+    }
+    Ok(())
+}
+
+fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
+    use floatsim::sim::reproduce::{combined_summary, reproduce, PAPER_STACKS};
+    if params.stack.is_some() {
+        bail!("reproduce runs the paper's four stacks; use `floatsim run --stack ...` for another one");
+    }
+    let scenario = params.scenario()?;
+    let dir = match out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), "reproduce")?,
+    };
+    install_interrupt();
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let multi = indicatif::MultiProgress::new();
+    let bars: Vec<(String, indicatif::ProgressBar)> =
+        PAPER_STACKS.iter().map(|(n, _)| (n.to_string(), multi.add(progress_bar(scenario.duration, n)))).collect();
+    let start = std::time::Instant::now();
+    let runs = reproduce(&scenario, &PAPER_STACKS, &dir, threads, &INTERRUPT, &|name, t| {
+        if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
+            b.set_position((t * 10.0).round() as u64);
+            b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+        }
+    })?;
+    let wall = start.elapsed().as_secs_f64();
+    for (_, b) in &bars {
+        b.finish_and_clear();
+    }
+    dir.write("summary.json", combined_summary(&runs).as_bytes())?;
+    floatsim::sim::reproduce::write_report(&dir, &runs, wall, threads)?;
+    println!("{}", dir.path().display());
+    for r in &runs {
+        match &r.outcome {
+            Ok(o) => {
+                let s = &o.summary;
+                println!(
+                    "{:<11} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
+                    r.name,
+                    s.initial_visual_error_px,
+                    s.final_visual_error_px,
+                    s.converged_at_s.map_or(String::from("never"), |t| format!("{t:.1} s")),
+                    s.final_base_yaw_commanded_deg,
+                    s.final_base_yaw_measured_deg,
+                    100.0 * s.max_torso_yaw_ratio,
+                    s.com_drift_mm
+                );
+            }
+            Err(e) => println!("{:<11} FAILED: {e}", r.name),
+        }
+    }
+    println!("wall time {wall:.1} s on {threads} threads; report: {}", dir.file("report.html").display());
+    if runs.iter().any(|r| r.outcome.is_err()) {
+        bail!("some runs failed (see above)");
+    }
+    Ok(())
+}
+
+fn features(path: &Path, json: bool) -> Result<()> {
+    use floatsim::vision::features::{extract_full_frame, FeatureSettings, VisionError};
+    let img = match image::open(path) {
+        Ok(i) => i.to_rgb8(),
+        Err(e) => {
+            eprintln!("floatsim: error: '{}' is not a readable image: {e}", path.display());
+            return Err(ExitCode(2).into());
+        }
+    };
+    match extract_full_frame(&img, &FeatureSettings::default()) {
+        Ok(blobs) => {
+            if json {
+                let points: Vec<_> = blobs.iter().map(|b| serde_json::json!({"u": b.centre.u, "v": b.centre.v, "area_px": b.area_px})).collect();
+                println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?);
+            } else {
+                for (i, b) in blobs.iter().enumerate() {
+                    println!("{i}: u = {:.3} px, v = {:.3} px, area {:.1} px²", b.centre.u, b.centre.v, b.area_px);
+                }
+            }
+            Ok(())
+        }
+        Err(VisionError::FeaturesLost { found }) => {
+            eprintln!("floatsim: features lost: found {found} green blobs in '{}', need exactly 4", path.display());
+            Err(ExitCode(3).into())
+        }
+        Err(e) => Err(e.into()),
+    }
+}

@@ -7,8 +7,10 @@
 //! MuJoCo says happened.
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod mujoco;
 pub mod robot;
 pub mod vision;
 pub mod report;
 pub mod scene;
+pub mod sim;

@@ -7,11 +7,14 @@ use clap::Parser;
 fn main() {
     let cli = cli::Cli::parse();
     if let Err(err) = cli::run(cli) {
+        if let Some(code) = err.downcast_ref::<cli::ExitCode>() {
+            // The message was printed where the code was chosen.
+            std::process::exit(code.0);
+        }
         eprintln!("floatsim: error: {err}");
         for cause in err.chain().skip(1) {
             eprintln!("  caused by: {cause}");
         }
-        let code = err.downcast_ref::<cli::ExitCode>().map_or(1, |c| c.0);
-        std::process::exit(code);
+        std::process::exit(1);
     }
 }

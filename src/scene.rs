@@ -10,6 +10,9 @@ const BUILTIN: &[(&str, &str)] = &[
     ("space_vehicle.xml", include_str!("../mjcf/space_vehicle.xml")),
     ("space_vehicle_feet_held.xml", include_str!("../mjcf/space_vehicle_feet_held.xml")),
     ("coman.xml", include_str!("../mjcf/coman.xml")),
+    ("coman_servos.xml", include_str!("../mjcf/coman_servos.xml")),
+    ("coman_servos_feet_held.xml", include_str!("../mjcf/coman_servos_feet_held.xml")),
+    ("initial_posture.xml", include_str!("../mjcf/initial_posture.xml")),
     ("cabin.xml", include_str!("../mjcf/cabin.xml")),
 ];
 

@@ -9,7 +9,7 @@ use crate::control::constraint::LinearConstraint;
 use crate::control::constraints::centroidal_momentum::CentroidalMomentumConstraint;
 use crate::control::constraints::contact::ContactConstraint;
 use crate::control::constraints::joint_limits::JointLimits;
-use crate::control::ihqp::{self, IhqpError, IhqpSolution, LevelReport};
+use crate::control::ihqp::{Ihqp, IhqpError, LevelReport};
 use crate::control::stack::{Stack, StackError, Vocabulary};
 use crate::control::task::{ParameterError, TaskTerm};
 use crate::control::tasks::posture::PostureTask;
@@ -105,6 +105,7 @@ pub struct Controller {
     joints: JointLimits,
     contact: ContactConstraint,
     cmm: CentroidalMomentum,
+    solver: Ihqp,
 }
 
 impl Controller {
@@ -129,6 +130,7 @@ impl Controller {
         Ok(Controller {
             cmc: CentroidalMomentumConstraint::new(robot.base, [0.0; 6]),
             cmm: CentroidalMomentum::new(robot.base),
+            solver: Ihqp::new(settings.epsilon),
             contact: ContactConstraint::new(settings.contact_frames.clone()),
             stack,
             cfg,
@@ -201,8 +203,16 @@ impl Controller {
                 levels.push(terms);
             }
         }
-        let solution: IhqpSolution = ihqp::solve(&levels, &constraints, self.settings.epsilon, self.cfg.model().nv())
-            .map_err(|e: IhqpError| ControlError::QpFailed { level: e.level(), message: e.to_string() })?;
+        if levels.is_empty() {
+            // Nothing to do this tick (e.g. VS alone and the features lost): hold still.
+            let qdot = DVector::zeros(self.cfg.model().nv());
+            let momentum = DVector::zeros(6);
+            return Ok(Command { qdot, levels: Vec::new(), used_vs, momentum });
+        }
+        let solution = self.solver.solve(self.cfg.model().nv(), &levels, &constraints).map_err(|e| match e {
+            IhqpError::Level { level, source } => ControlError::QpFailed { level, message: source.to_string() },
+            other => ControlError::QpFailed { level: 0, message: other.to_string() },
+        })?;
         let momentum = self.cmm.compute(&self.cfg).momentum(&solution.qdot);
         Ok(Command { qdot: solution.qdot, levels: solution.levels, used_vs, momentum })
     }

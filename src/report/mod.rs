@@ -4,3 +4,8 @@ pub mod atomic;
 pub mod image_io;
 pub mod record;
 pub mod summary;
+pub mod plots;
+pub mod table;
+pub mod run_dir;
+pub mod animation;
+pub mod page;

@@ -7,14 +7,14 @@ use image::RgbImage;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::control::controller::{ControlError, Observation};
-use crate::control::qp::SolvePath;
+use crate::control::qp::{QpStatus, SolvePath};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{take_warnings, Data, Frame, MujocoError, ObjectId, ObjectKind, OffscreenRenderer, RenderQuality, View};
 use crate::report::record::{append, header, Row};
 use crate::report::summary::{Summary, SummaryBuilder};
 use crate::robot::coman::{self, Coman};
 use crate::robot::frames::{isometry_from_pos_quat, yaw};
-use crate::sim::setup::{camera_optical_pose, Setup};
+use crate::sim::setup::Setup;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::pixel::PixelPoint;
 
@@ -192,7 +192,7 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
     let heading0 = m0.camera_heading;
 
     let mut features: Option<FeatureMeasurement> = None;
-    let mut detected_px: Option<[PixelPoint; 4]> = None;
+    let mut detected_px: Option<[PixelPoint; 4]>;
     let mut feature_errors = [f64::NAN; 4];
     let mut visual_error = f64::NAN;
     let mut last_status: Vec<String> = vec!["-".into(); levels];
@@ -267,8 +267,9 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
             }
         }
         if scenario.images && (tick == 0 || at_end || (external_every > 0 && tick % external_every == 0)) && external.len() < 4 {
+            // From the front-left inside the cabin (it is 4 m across), looking at the CoM.
             let c = m.com;
-            let view = View::Orbit { lookat: [c.x, c.y, c.z], distance: 2.2, azimuth: 200.0, elevation: -15.0 };
+            let view = View::Orbit { lookat: [c.x, c.y, c.z], distance: 1.5, azimuth: 150.0, elevation: -20.0 };
             let frame = renderer.render(&mut physics, view, false)?;
             external.push((t, RgbImage::from_raw(w as u32, h as u32, frame.rgb).expect("frame is w·h·3")));
         }
@@ -354,7 +355,7 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
             match controller.step(&Observation { features }) {
                 Ok(cmd) => {
                     last_status = (0..levels)
-                        .map(|l| cmd.levels.get(l).map_or("-".to_string(), |r| status_word(r.path, r.almost)))
+                        .map(|l| cmd.levels.get(l).map_or("-".to_string(), |r| status_word(r.path, r.status == QpStatus::AlmostSolved)))
                         .collect();
                     commanded_momentum = cmd.momentum.norm();
                     SummaryBuilder::max(&mut builder.summary.max_commanded_momentum, commanded_momentum);

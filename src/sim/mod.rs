@@ -2,5 +2,7 @@
 
 pub mod clock;
 pub mod cosim;
+pub mod experiment;
+pub mod reproduce;
 pub mod scenario;
 pub mod setup;

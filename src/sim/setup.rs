@@ -32,6 +32,9 @@ pub enum SetupError {
     /// The stack or controller parameters.
     #[error(transparent)]
     Control(#[from] crate::control::controller::ControlError),
+    /// A task parameter.
+    #[error(transparent)]
+    Parameter(#[from] crate::control::task::ParameterError),
     /// The stack expression.
     #[error(transparent)]
     Stack(#[from] crate::control::stack::StackError),

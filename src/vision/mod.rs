@@ -1,5 +1,7 @@
 //! What the camera sees: camera model, green-dot point features, the interaction matrix.
 
 pub mod camera;
+pub mod features;
 pub mod interaction;
+pub mod overlay;
 pub mod pixel;

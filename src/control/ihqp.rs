@@ -1,0 +1,809 @@
+//! The iHQP cascade (paper Sect. III-A; Kanoun, Lamiraux & Wieber 2011): level k minimises its own
+//! tasks while keeping every level < k optimal.
+//!
+//! Level k solves paper eq. (4),
+//!
+//! ```text
+//! q̇*_k = argmin Σ_i ‖J_i q̇ − v_i‖²_{W_i} + ε‖q̇‖²   (i over the level's task terms)
+//!        s.t.  lower ≤ C q̇ ≤ upper                  (shared constraints, every level)
+//!              J_j q̇ = J_j q̇*_{k−1}                  (every task row of every level j < k with weight > 0)
+//! ```
+//!
+//! and the answer is the last level's `q̇*`.
+//!
+//! Which rows are frozen: a level's cost is strictly convex in its weighted task values `z = √W J q̇`,
+//! so all of its optimal points share one `z*`, and `{q̇ : √W J q̇ = z*}` (within the constraints) is
+//! exactly its optimal set. Rows with weight 0 are not in `z`: freezing them would pin directions the
+//! level never chose (e.g. the base rows of a posture task) and rob lower levels of them. The frozen
+//! rows are unit-normalised and compressed by an SVD to an orthonormal basis of their row space, so
+//! redundant rows (e.g. a task repeated at two levels) never reach the solver. Their right-hand side
+//! comes from the latest solution `q̇*_{k−1}`, which keeps every earlier level optimal and makes the
+//! stacked rows consistent by construction. With `ε > 0` each level's optimum is unique but carries the
+//! regularisation's bias, `O(ε/σ²)` for task singular values `σ`; the frozen values are the achieved ones.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::qp::{QpError, QpOptions, QpProblem, QpStatus, SolvePath};
+
+/// One task's linear model `J q̇ ≈ v_r` with diagonal weights: cost `‖J q̇ − v_r‖²_W` (paper eq. 4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskTerm {
+    /// `J`, `m × nv` (e.g. `J_s`, paper eq. 5, or the identity for a posture task).
+    pub jacobian: DMatrix<f64>,
+    /// `v_r`, length `m`, in the task's units per second (e.g. `[rad/s]`, `[m/s]`).
+    pub reference: DVector<f64>,
+    /// Diagonal of `W`, length `m`, each ≥ 0; a 0 leaves that row out of the level.
+    pub weight: DVector<f64>,
+}
+
+impl TaskTerm {
+    /// Term with one weight `w ≥ 0` on every row: `W = w I`.
+    pub fn uniform(jacobian: DMatrix<f64>, reference: DVector<f64>, weight: f64) -> Self {
+        let rows = jacobian.nrows();
+        TaskTerm {
+            jacobian,
+            reference,
+            weight: DVector::from_element(rows, weight),
+        }
+    }
+
+    /// `‖J q̇ − v_r‖²_W` at `qdot`.
+    pub fn cost(&self, qdot: &DVector<f64>) -> f64 {
+        let residual = &self.jacobian * qdot - &self.reference;
+        residual
+            .iter()
+            .zip(self.weight.iter())
+            .map(|(r, w)| w * r * r)
+            .sum()
+    }
+}
+
+/// Bilateral linear constraint `lower ≤ C q̇ ≤ upper` (OpenSoT's form); `lower == upper` rows are equalities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearConstraint {
+    /// `C`, `c × nv`.
+    pub matrix: DMatrix<f64>,
+    /// Length `c`; `−∞` for none.
+    pub lower: DVector<f64>,
+    /// Length `c`; `+∞` for none.
+    pub upper: DVector<f64>,
+}
+
+impl LinearConstraint {
+    /// `C q̇ = b`, e.g. the centroidal momentum constraint `A q̇ = 0` (paper eq. 8, `A` is `6 × nv`).
+    pub fn equality(matrix: DMatrix<f64>, rhs: DVector<f64>) -> Self {
+        LinearConstraint {
+            matrix,
+            lower: rhs.clone(),
+            upper: rhs,
+        }
+    }
+}
+
+/// Cascade settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ihqp {
+    /// `ε ≥ 0` of paper eq. (4), added as `ε‖q̇‖²` to every level's cost (units of the task costs per
+    /// `‖q̇‖²`).
+    pub regularization: f64,
+    /// Frozen rows with singular value below `rank_tolerance · σ_max` (of the unit-normalised rows) are
+    /// redundant and dropped (default 1e-9).
+    pub rank_tolerance: f64,
+    /// Options for every level's QP.
+    pub qp: QpOptions,
+}
+
+/// What one level's QP did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelReport {
+    /// Accuracy reached.
+    pub status: QpStatus,
+    /// Interior-point iterations (0 on the fast path).
+    pub iterations: u32,
+    /// Fast path or Clarabel.
+    pub path: SolvePath,
+    /// The level's cost `Σ ‖J q̇* − v_r‖²_W + ε‖q̇*‖²` at its own optimum.
+    pub cost: f64,
+}
+
+/// The cascade's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IhqpSolution {
+    /// `q̇*` of the last level, length `nv` (`[m/s]`, `[rad/s]`).
+    pub qdot: DVector<f64>,
+    /// One report per level, highest priority first.
+    pub levels: Vec<LevelReport>,
+}
+
+/// Why the cascade could not be solved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IhqpError {
+    /// `ε` is negative or not finite.
+    #[error("regularization eps must be finite and >= 0, got {value}")]
+    InvalidRegularization {
+        /// The value given.
+        value: f64,
+    },
+    /// No levels to solve.
+    #[error("the cascade has no levels")]
+    NoLevels,
+    /// A task term has a wrong shape, a non-finite entry or a negative weight.
+    #[error("level {level}, task {task}: {reason}")]
+    InvalidTask {
+        /// Level index (0 = highest priority).
+        level: usize,
+        /// Task index within the level.
+        task: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A constraint has a wrong shape, a NaN or empty bounds.
+    #[error("constraint {index}: {reason}")]
+    InvalidConstraint {
+        /// Index in the constraint list.
+        index: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The QP of one level failed; `source` says how.
+    #[error("QP of level {level} failed")]
+    Level {
+        /// Level index (0 = highest priority).
+        level: usize,
+        /// The QP's error.
+        #[source]
+        source: QpError,
+    },
+}
+
+impl Ihqp {
+    /// Cascade with regularization `ε` and default rank tolerance and QP options.
+    pub fn new(regularization: f64) -> Self {
+        Ihqp {
+            regularization,
+            rank_tolerance: 1e-9,
+            qp: QpOptions::default(),
+        }
+    }
+
+    /// Solves the cascade for `nv` variables: `levels[0]` has the highest priority, and every level is
+    /// subject to all of `constraints`.
+    pub fn solve(
+        &self,
+        nv: usize,
+        levels: &[Vec<TaskTerm>],
+        constraints: &[LinearConstraint],
+    ) -> Result<IhqpSolution, IhqpError> {
+        let eps = self.regularization;
+        if !eps.is_finite() || eps < 0.0 {
+            return Err(IhqpError::InvalidRegularization { value: eps });
+        }
+        if levels.is_empty() {
+            return Err(IhqpError::NoLevels);
+        }
+        validate_tasks(nv, levels)?;
+        let shared = stack_constraints(nv, constraints)?;
+
+        // Unit-normalised task rows of the levels solved so far, as columns.
+        let mut frozen: Vec<DVector<f64>> = Vec::new();
+        let mut qdot = DVector::zeros(nv);
+        let mut reports = Vec::with_capacity(levels.len());
+        for (k, terms) in levels.iter().enumerate() {
+            let mut problem = level_cost(nv, terms, eps);
+            let basis = row_space(&frozen, nv, self.rank_tolerance);
+            let kept = basis.tr_mul(&qdot);
+            let (c, r) = (shared.constraints.nrows(), basis.ncols());
+            let mut matrix = DMatrix::zeros(c + r, nv);
+            matrix.rows_mut(0, c).copy_from(&shared.constraints);
+            matrix.rows_mut(c, r).copy_from(&basis.transpose());
+            problem.constraints = matrix;
+            problem.lower = concat(&shared.lower, &kept);
+            problem.upper = concat(&shared.upper, &kept);
+
+            let solution = problem
+                .solve(&self.qp)
+                .map_err(|source| IhqpError::Level { level: k, source })?;
+            qdot = solution.x;
+            let cost = terms.iter().map(|t| t.cost(&qdot)).sum::<f64>() + eps * qdot.norm_squared();
+            reports.push(LevelReport {
+                status: solution.status,
+                iterations: solution.iterations,
+                path: solution.path,
+                cost,
+            });
+            if k + 1 < levels.len() {
+                for term in terms {
+                    for (i, &w) in term.weight.iter().enumerate() {
+                        let row = term.jacobian.row(i);
+                        let norm = row.norm();
+                        if w > 0.0 && norm > 0.0 {
+                            frozen.push(row.transpose() / norm);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(IhqpSolution {
+            qdot,
+            levels: reports,
+        })
+    }
+}
+
+/// `H = Σ JᵀWJ + εI`, `g = −Σ JᵀW v_r`: the level's cost as `½ q̇ᵀHq̇ + gᵀq̇` (up to a factor 2 and a
+/// constant, which do not move the minimiser). Constraints are left empty.
+fn level_cost(nv: usize, terms: &[TaskTerm], eps: f64) -> QpProblem {
+    let mut hessian = DMatrix::identity(nv, nv) * eps;
+    let mut gradient = DVector::zeros(nv);
+    for term in terms {
+        // JᵀW with contiguous column scaling, then the blocked product, several times faster here
+        // than `gemm_tr`'s dot products.
+        let mut weighted = term.jacobian.transpose();
+        for (mut column, &w) in weighted.column_iter_mut().zip(term.weight.iter()) {
+            column *= w;
+        }
+        hessian += &weighted * &term.jacobian;
+        let weighted_reference = term.reference.component_mul(&term.weight);
+        gradient.gemv_tr(-1.0, &term.jacobian, &weighted_reference, 1.0);
+    }
+    // The blocked product need not be bitwise symmetric, and the QP checks symmetry.
+    let mirrored = hessian.transpose();
+    hessian += mirrored;
+    hessian *= 0.5;
+    QpProblem {
+        hessian,
+        gradient,
+        constraints: DMatrix::zeros(0, nv),
+        lower: DVector::zeros(0),
+        upper: DVector::zeros(0),
+    }
+}
+
+/// `nv × r` orthonormal basis of the span of `rows` (unit vectors) from the SVD, keeping singular
+/// values above `rank_tolerance · σ_max`.
+///
+/// The SVD is taken of the small triangular factor of a QR first (`M = QR`, `R = U_R Σ Vᵀ`, so
+/// `U = Q U_R`), which has the same singular values and costs a third of the SVD of the tall `M`.
+fn row_space(rows: &[DVector<f64>], nv: usize, rank_tolerance: f64) -> DMatrix<f64> {
+    if rows.is_empty() {
+        return DMatrix::zeros(nv, 0);
+    }
+    let qr = DMatrix::from_columns(rows).qr();
+    let svd = qr.r().svd(true, false);
+    let largest = svd.singular_values.max();
+    let Some(u) = svd.u else {
+        // `svd(true, _)` always computes U; an empty basis would only drop priorities, never panic.
+        return DMatrix::zeros(nv, 0);
+    };
+    let u = qr.q() * u;
+    let kept: Vec<_> = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .filter(|&(_, &s)| s > rank_tolerance * largest)
+        .map(|(i, _)| u.column(i))
+        .collect();
+    if kept.is_empty() {
+        DMatrix::zeros(nv, 0)
+    } else {
+        DMatrix::from_columns(&kept)
+    }
+}
+
+fn concat(a: &DVector<f64>, b: &DVector<f64>) -> DVector<f64> {
+    DVector::from_iterator(a.len() + b.len(), a.iter().chain(b.iter()).copied())
+}
+
+fn validate_tasks(nv: usize, levels: &[Vec<TaskTerm>]) -> Result<(), IhqpError> {
+    for (level, terms) in levels.iter().enumerate() {
+        for (task, term) in terms.iter().enumerate() {
+            let fail = |reason: String| IhqpError::InvalidTask {
+                level,
+                task,
+                reason,
+            };
+            let (m, cols) = term.jacobian.shape();
+            if cols != nv {
+                return Err(fail(format!("jacobian is {m}×{cols}, expected {m}×{nv}")));
+            }
+            if term.reference.len() != m {
+                return Err(fail(format!(
+                    "reference has length {}, expected {m} (jacobian rows)",
+                    term.reference.len()
+                )));
+            }
+            if term.weight.len() != m {
+                return Err(fail(format!(
+                    "weight has length {}, expected {m} (jacobian rows)",
+                    term.weight.len()
+                )));
+            }
+            if term.jacobian.iter().any(|v| !v.is_finite()) {
+                return Err(fail("jacobian has a non-finite entry".to_string()));
+            }
+            if term.reference.iter().any(|v| !v.is_finite()) {
+                return Err(fail("reference has a non-finite entry".to_string()));
+            }
+            if let Some(i) = term.weight.iter().position(|w| !w.is_finite() || *w < 0.0) {
+                return Err(fail(format!(
+                    "weight[{i}] = {} must be finite and >= 0",
+                    term.weight[i]
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// All constraints stacked into one `lower ≤ C q̇ ≤ upper` (a QP with no cost, used as a container).
+fn stack_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<QpProblem, IhqpError> {
+    let rows: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
+    let mut matrix = DMatrix::zeros(rows, nv);
+    let mut lower = DVector::zeros(rows);
+    let mut upper = DVector::zeros(rows);
+    let mut start = 0;
+    for (index, constraint) in constraints.iter().enumerate() {
+        let fail = |reason: String| IhqpError::InvalidConstraint { index, reason };
+        let (c, cols) = constraint.matrix.shape();
+        if cols != nv {
+            return Err(fail(format!("matrix is {c}×{cols}, expected {c}×{nv}")));
+        }
+        for (what, bound) in [("lower", &constraint.lower), ("upper", &constraint.upper)] {
+            if bound.len() != c {
+                return Err(fail(format!(
+                    "{what} has length {}, expected {c} (matrix rows)",
+                    bound.len()
+                )));
+            }
+        }
+        if constraint.matrix.iter().any(|v| !v.is_finite()) {
+            return Err(fail("matrix has a non-finite entry".to_string()));
+        }
+        for i in 0..c {
+            let (l, u) = (constraint.lower[i], constraint.upper[i]);
+            if l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY {
+                return Err(fail(format!("row {i} has empty or NaN bounds [{l}, {u}]")));
+            }
+        }
+        matrix.rows_mut(start, c).copy_from(&constraint.matrix);
+        lower.rows_mut(start, c).copy_from(&constraint.lower);
+        upper.rows_mut(start, c).copy_from(&constraint.upper);
+        start += c;
+    }
+    Ok(QpProblem {
+        hessian: DMatrix::zeros(0, 0),
+        gradient: DVector::zeros(0),
+        constraints: matrix,
+        lower,
+        upper,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::time::Instant;
+
+    fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(rows, cols, |_, _| rng.gen_range(-1.0..1.0))
+    }
+
+    fn random_vector(rng: &mut ChaCha8Rng, len: usize) -> DVector<f64> {
+        DVector::from_fn(len, |_, _| rng.gen_range(-1.0..1.0))
+    }
+
+    fn pinv(m: &DMatrix<f64>) -> DMatrix<f64> {
+        m.clone().pseudo_inverse(1e-10).expect("eps is positive")
+    }
+
+    fn assert_close(a: &DVector<f64>, b: &DVector<f64>, tolerance: f64) {
+        let error = (a - b).amax();
+        assert!(error <= tolerance, "‖a − b‖∞ = {error:e} > {tolerance:e}");
+    }
+
+    /// `x₁ = (√W₁J₁)⁺√W₁v₁`, then `x₂ = x₁ + (√W₂J₂N₁)⁺ √W₂(v₂ − J₂x₁)` with `N₁ = I − J₁⁺J₁`.
+    fn null_space_projection(t1: &TaskTerm, t2: &TaskTerm) -> DVector<f64> {
+        let n = t1.jacobian.ncols();
+        let sqrt_w = |t: &TaskTerm| DMatrix::from_diagonal(&t.weight.map(f64::sqrt));
+        let (s1, s2) = (sqrt_w(t1), sqrt_w(t2));
+        let x1 = pinv(&(&s1 * &t1.jacobian)) * (&s1 * &t1.reference);
+        let n1 = DMatrix::identity(n, n) - pinv(&t1.jacobian) * &t1.jacobian;
+        x1.clone()
+            + pinv(&(&s2 * &t2.jacobian * &n1)) * (&s2 * (&t2.reference - &t2.jacobian * &x1))
+    }
+
+    #[test]
+    fn priorities_match_the_null_space_projection() {
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        // (3×10, 4×10): both levels exactly solvable; (3×10, 12×10): level 2 is a weighted least
+        // squares in level 1's null space, so its weights matter.
+        for (m2, weighted) in [(4, false), (12, true), (4, true)] {
+            for _ in 0..10 {
+                let n = 10;
+                let weight = |rng: &mut ChaCha8Rng, m: usize| {
+                    if weighted {
+                        DVector::from_fn(m, |_, _| rng.gen_range(0.1..2.0))
+                    } else {
+                        DVector::from_element(m, 1.0)
+                    }
+                };
+                let t1 = TaskTerm {
+                    jacobian: random_matrix(&mut rng, 3, n),
+                    reference: random_vector(&mut rng, 3),
+                    weight: weight(&mut rng, 3),
+                };
+                let t2 = TaskTerm {
+                    jacobian: random_matrix(&mut rng, m2, n),
+                    reference: random_vector(&mut rng, m2),
+                    weight: weight(&mut rng, m2),
+                };
+                let expected = null_space_projection(&t1, &t2);
+                // With ε = 0 the fast path returns the minimum-norm minimiser of each level, which is
+                // what the pseudo-inverses compute.
+                let solution = Ihqp::new(0.0)
+                    .solve(n, &[vec![t1.clone()], vec![t2.clone()]], &[])
+                    .unwrap();
+                assert_close(&solution.qdot, &expected, 1e-9);
+                assert_close(
+                    &(&t1.jacobian * &solution.qdot),
+                    &(&t1.jacobian * &expected),
+                    1e-9,
+                );
+                assert_close(
+                    &(&t2.jacobian * &solution.qdot),
+                    &(&t2.jacobian * &expected),
+                    1e-9,
+                );
+                // A tiny ε only moves the answer by O(ε).
+                let solution = Ihqp::new(1e-12)
+                    .solve(n, &[vec![t1], vec![t2]], &[])
+                    .unwrap();
+                assert_close(&solution.qdot, &expected, 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn clarabel_cascade_matches_the_unique_closed_form() {
+        // 3 + 4 rows on 7 variables: the hierarchy determines q̇ completely, so any exact solver must
+        // land on the closed form, even with ε = 0 where level 1 alone has many minimisers.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..10 {
+            let t1 = TaskTerm::uniform(
+                random_matrix(&mut rng, 3, 7),
+                random_vector(&mut rng, 3),
+                1.0,
+            );
+            let t2 = TaskTerm::uniform(
+                random_matrix(&mut rng, 4, 7),
+                random_vector(&mut rng, 4),
+                1.0,
+            );
+            let expected = null_space_projection(&t1, &t2);
+            let mut ihqp = Ihqp::new(0.0);
+            ihqp.qp.fast_path = false;
+            let solution = ihqp.solve(7, &[vec![t1], vec![t2]], &[]).unwrap();
+            assert!(solution
+                .levels
+                .iter()
+                .all(|l| l.path == SolvePath::Clarabel));
+            assert_close(&solution.qdot, &expected, 1e-6);
+        }
+    }
+
+    /// Random 3-level problem on `n` variables with a 6-row momentum-like equality `A q̇ = 0` and box
+    /// bounds of half-width `bound` on the joints `q̇[6..]`.
+    fn random_cascade(
+        rng: &mut ChaCha8Rng,
+        n: usize,
+        bound: f64,
+    ) -> (Vec<Vec<TaskTerm>>, Vec<LinearConstraint>) {
+        let levels = vec![
+            vec![TaskTerm::uniform(
+                random_matrix(rng, 4, n),
+                random_vector(rng, 4),
+                1.0,
+            )],
+            vec![
+                TaskTerm::uniform(random_matrix(rng, 3, n), random_vector(rng, 3), 2.0),
+                TaskTerm::uniform(random_matrix(rng, 2, n), random_vector(rng, 2), 0.5),
+            ],
+            vec![TaskTerm {
+                jacobian: DMatrix::identity(n, n),
+                reference: random_vector(rng, n),
+                weight: DVector::from_fn(n, |i, _| if i < 6 { 0.0 } else { 1.0 }),
+            }],
+        ];
+        let mut bounds = DMatrix::zeros(n - 6, n);
+        for i in 0..n - 6 {
+            bounds[(i, i + 6)] = 1.0;
+        }
+        let constraints = vec![
+            LinearConstraint::equality(random_matrix(rng, 6, n), DVector::zeros(6)),
+            LinearConstraint {
+                matrix: bounds,
+                lower: DVector::from_element(n - 6, -bound),
+                upper: DVector::from_element(n - 6, bound),
+            },
+        ];
+        (levels, constraints)
+    }
+
+    fn level_residual(terms: &[TaskTerm], qdot: &DVector<f64>) -> f64 {
+        terms.iter().map(|t| t.cost(qdot)).sum()
+    }
+
+    #[test]
+    fn a_lower_level_never_worsens_a_higher_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let ihqp = Ihqp::new(1e-6);
+        for _ in 0..20 {
+            let (levels, constraints) = random_cascade(&mut rng, 20, 1e3);
+            let full = ihqp.solve(20, &levels, &constraints).unwrap();
+            for k in 0..levels.len() {
+                let alone = ihqp.solve(20, &levels[..=k], &constraints).unwrap();
+                let before = level_residual(&levels[k], &alone.qdot);
+                let after = level_residual(&levels[k], &full.qdot);
+                assert!(
+                    (after - before).abs() <= 1e-8 * (1.0 + before),
+                    "level {k}: {before} alone, {after} after the cascade"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn active_bounds_hold_and_keep_higher_levels_optimal() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let ihqp = Ihqp::new(1e-6);
+        let mut clarabel_levels = 0;
+        for _ in 0..20 {
+            let (levels, constraints) = random_cascade(&mut rng, 20, 0.15);
+            let full = ihqp.solve(20, &levels, &constraints).unwrap();
+            clarabel_levels += full
+                .levels
+                .iter()
+                .filter(|l| l.path == SolvePath::Clarabel)
+                .count();
+            let joints = full.qdot.rows(6, 14);
+            assert!(
+                joints.amax() <= 0.15 + 1e-7,
+                "bound violated: {}",
+                joints.amax()
+            );
+            for k in 0..levels.len() {
+                let alone = ihqp.solve(20, &levels[..=k], &constraints).unwrap();
+                let before = level_residual(&levels[k], &alone.qdot);
+                let after = level_residual(&levels[k], &full.qdot);
+                assert!(
+                    after <= before + 1e-6 * (1.0 + before),
+                    "level {k}: {before} alone, {after} after the cascade"
+                );
+            }
+        }
+        assert!(
+            clarabel_levels >= 20,
+            "bounds were rarely active ({clarabel_levels})"
+        );
+    }
+
+    #[test]
+    fn momentum_equality_holds_at_every_level() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        let ihqp = Ihqp::new(1e-6);
+        for bound in [1e3, 0.15] {
+            for _ in 0..10 {
+                let (levels, constraints) = random_cascade(&mut rng, 20, bound);
+                let a = &constraints[0].matrix;
+                for k in 0..levels.len() {
+                    let solution = ihqp.solve(20, &levels[..=k], &constraints).unwrap();
+                    let momentum = (a * &solution.qdot).amax();
+                    assert!(momentum <= 1e-8, "level {k}: ‖A q̇‖∞ = {momentum:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_weight_rows_are_left_to_lower_levels() {
+        // Level 0 tracks q̇ = 1 on rows 0, 1 only; level 1 then sets rows 2, 3 freely.
+        let posture = TaskTerm {
+            jacobian: DMatrix::identity(4, 4),
+            reference: DVector::from_element(4, 1.0),
+            weight: DVector::from_vec(vec![1.0, 1.0, 0.0, 0.0]),
+        };
+        let lower = TaskTerm::uniform(
+            DMatrix::identity(4, 4).rows(2, 2).into_owned(),
+            DVector::from_element(2, 5.0),
+            1.0,
+        );
+        let solution = Ihqp::new(0.0)
+            .solve(4, &[vec![posture], vec![lower]], &[])
+            .unwrap();
+        assert_close(
+            &solution.qdot,
+            &DVector::from_vec(vec![1.0, 1.0, 5.0, 5.0]),
+            1e-12,
+        );
+    }
+
+    #[test]
+    fn repeated_tasks_do_not_overconstrain() {
+        // The same task at two levels stacks identical rows; compression keeps the QP well posed.
+        let mut rng = ChaCha8Rng::seed_from_u64(15);
+        let task = TaskTerm::uniform(
+            random_matrix(&mut rng, 3, 6),
+            random_vector(&mut rng, 3),
+            1.0,
+        );
+        let last = TaskTerm::uniform(
+            random_matrix(&mut rng, 2, 6),
+            random_vector(&mut rng, 2),
+            1.0,
+        );
+        let once = Ihqp::new(1e-6)
+            .solve(6, &[vec![task.clone()], vec![last.clone()]], &[])
+            .unwrap();
+        let twice = Ihqp::new(1e-6)
+            .solve(6, &[vec![task.clone()], vec![task], vec![last]], &[])
+            .unwrap();
+        assert_close(&once.qdot, &twice.qdot, 1e-9);
+        assert!(twice.levels.iter().all(|l| l.path == SolvePath::FastPath));
+    }
+
+    #[test]
+    fn infeasible_constraints_name_the_first_level() {
+        let task = TaskTerm::uniform(DMatrix::identity(2, 2), DVector::zeros(2), 1.0);
+        let constraints = vec![LinearConstraint {
+            matrix: DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]),
+            lower: DVector::from_vec(vec![1.0, 1.0, f64::NEG_INFINITY]),
+            upper: DVector::from_vec(vec![f64::INFINITY, f64::INFINITY, 1.0]),
+        }];
+        let error = Ihqp::new(1e-6)
+            .solve(2, &[vec![task.clone()], vec![task]], &constraints)
+            .unwrap_err();
+        assert!(
+            matches!(
+                &error,
+                IhqpError::Level {
+                    level: 0,
+                    source: QpError::Failed { .. }
+                }
+            ),
+            "{error:?}"
+        );
+        assert_eq!(error.to_string(), "QP of level 0 failed");
+    }
+
+    #[test]
+    fn a_failing_lower_level_is_named() {
+        // Level 0 (q̇₀ = 0) is solved by the fast path; level 1 (q̇₁ = 5) pushes q̇₁ against its bound,
+        // needs Clarabel, and one iteration is not enough.
+        let level0 = TaskTerm::uniform(
+            DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            DVector::zeros(1),
+            1.0,
+        );
+        let level1 = TaskTerm::uniform(
+            DMatrix::from_row_slice(1, 2, &[0.0, 1.0]),
+            DVector::from_element(1, 5.0),
+            1.0,
+        );
+        let bound = LinearConstraint {
+            matrix: DMatrix::from_row_slice(1, 2, &[0.0, 1.0]),
+            lower: DVector::from_element(1, -1.0),
+            upper: DVector::from_element(1, 1.0),
+        };
+        let mut ihqp = Ihqp::new(1e-6);
+        ihqp.qp.max_iterations = 1;
+        let error = ihqp
+            .solve(2, &[vec![level0], vec![level1]], &[bound])
+            .unwrap_err();
+        match error {
+            IhqpError::Level {
+                level: 1,
+                source: QpError::Failed { status, .. },
+            } => assert_eq!(status, "MaxIterations"),
+            other => panic!("expected level 1 to fail, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn rejects_bad_tasks_constraints_and_eps() {
+        let task = TaskTerm::uniform(DMatrix::identity(2, 3), DVector::zeros(2), 1.0);
+        let ihqp = Ihqp::new(1e-6);
+        assert_eq!(
+            ihqp.solve(4, &[vec![task.clone()]], &[])
+                .unwrap_err()
+                .to_string(),
+            "level 0, task 0: jacobian is 2×3, expected 2×4"
+        );
+        let mut negative = task.clone();
+        negative.weight[1] = -1.0;
+        assert_eq!(
+            ihqp.solve(3, &[vec![task.clone()], vec![task.clone(), negative]], &[])
+                .unwrap_err()
+                .to_string(),
+            "level 1, task 1: weight[1] = -1 must be finite and >= 0"
+        );
+        let constraint = LinearConstraint::equality(DMatrix::identity(1, 3), DVector::zeros(2));
+        assert_eq!(
+            ihqp.solve(3, &[vec![task.clone()]], &[constraint])
+                .unwrap_err()
+                .to_string(),
+            "constraint 0: lower has length 2, expected 1 (matrix rows)"
+        );
+        assert_eq!(
+            Ihqp::new(-1.0).solve(3, &[vec![task]], &[]).unwrap_err(),
+            IhqpError::InvalidRegularization { value: -1.0 }
+        );
+        assert_eq!(ihqp.solve(3, &[], &[]).unwrap_err(), IhqpError::NoLevels);
+    }
+
+    /// The controller's tick: nv = 35, level 0 an 8-row VS-like task, level 1 a 35-row posture task
+    /// with zero weight on the 6 base rows; 6 dense momentum equalities and 29 joint bounds.
+    fn tick(rng: &mut ChaCha8Rng, bound: f64) -> (Vec<Vec<TaskTerm>>, Vec<LinearConstraint>) {
+        let n = 35;
+        let vs = TaskTerm::uniform(random_matrix(rng, 8, n), random_vector(rng, 8) * 0.1, 1.0);
+        let posture = TaskTerm {
+            jacobian: DMatrix::identity(n, n),
+            reference: random_vector(rng, n) * 0.1,
+            weight: DVector::from_fn(n, |i, _| if i < 6 { 0.0 } else { 1.0 }),
+        };
+        let mut joints = DMatrix::zeros(n - 6, n);
+        for i in 0..n - 6 {
+            joints[(i, i + 6)] = 1.0;
+        }
+        let constraints = vec![
+            LinearConstraint::equality(random_matrix(rng, 6, n), DVector::zeros(6)),
+            LinearConstraint {
+                matrix: joints,
+                lower: DVector::from_element(n - 6, -bound),
+                upper: DVector::from_element(n - 6, bound),
+            },
+        ];
+        (vec![vec![vs], vec![posture]], constraints)
+    }
+
+    #[test]
+    #[ignore = "timing report, run with --ignored --nocapture"]
+    fn time_one_tick() {
+        let mut rng = ChaCha8Rng::seed_from_u64(99);
+        let cases = [
+            ("fast path (bounds inactive)", 10.0, true),
+            ("fallback (some bounds active)", 0.02, true),
+            ("clarabel forced", 10.0, false),
+        ];
+        for (name, bound, fast_path) in cases {
+            let (levels, constraints) = tick(&mut rng, bound);
+            let mut ihqp = Ihqp::new(1e-6);
+            ihqp.qp.fast_path = fast_path;
+            let report = ihqp.solve(35, &levels, &constraints).unwrap();
+            // Batches, reporting the fastest and the median, since the machine is shared.
+            let runs = if fast_path && bound > 1.0 { 2000 } else { 100 };
+            let mut batches: Vec<f64> = (0..7)
+                .map(|_| {
+                    let start = Instant::now();
+                    for _ in 0..runs {
+                        std::hint::black_box(ihqp.solve(35, &levels, &constraints).unwrap());
+                    }
+                    start.elapsed().as_secs_f64() * 1e6 / runs as f64
+                })
+                .collect();
+            batches.sort_by(f64::total_cmp);
+            let paths: Vec<String> = report
+                .levels
+                .iter()
+                .map(|l| format!("{:?}/{} it", l.path, l.iterations))
+                .collect();
+            println!(
+                "{name}: {:.1} µs (median {:.1} µs) per two-level solve [{}]",
+                batches[0],
+                batches[3],
+                paths.join(", ")
+            );
+        }
+    }
+}

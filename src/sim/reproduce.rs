@@ -1,0 +1,123 @@
+//! Reproduce: the paper's four stacks on the defaults, in parallel, and one report comparing them.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Mutex;
+
+use crate::report::run_dir::RunDir;
+use crate::sim::experiment::{run_experiment, ExperimentError, Outcome};
+use crate::sim::scenario::Scenario;
+
+/// The paper's stacks (Sect. IV–V) by their names in the paper.
+pub const PAPER_STACKS: [(&str, &str); 4] = [
+    ("S_VS", "VS << JOINTS"),
+    ("S_VS-CMC", "VS << (CMC + JOINTS)"),
+    ("S_VS-P-CMC", "(VS / P) << (CMC + JOINTS)"),
+    ("S_VS-CONT", "VS << (CONT + JOINTS)"),
+];
+
+/// One finished stack of a reproduction.
+#[derive(Debug, Clone)]
+pub struct StackRun {
+    /// The paper's name, e.g. `S_VS-CMC`.
+    pub name: String,
+    /// Its outcome, or why it failed.
+    pub outcome: Result<Outcome, String>,
+}
+
+/// Runs each `(name, stack)` of `runs` with `base` parameters into `dir/<name>`, on `threads`
+/// worker threads (each run single-threaded, so the results do not depend on `threads`).
+pub fn reproduce(
+    base: &Scenario,
+    runs: &[(&str, &str)],
+    dir: &RunDir,
+    threads: usize,
+    interrupt: &AtomicBool,
+    progress: &(dyn Fn(&str, f64) + Sync),
+) -> Result<Vec<StackRun>, ExperimentError> {
+    let mut dirs = Vec::new();
+    for (name, _) in runs {
+        dirs.push(RunDir::create(&dir.file(name))?);
+    }
+    let next = Mutex::new(0usize);
+    let results: Mutex<BTreeMap<usize, StackRun>> = Mutex::new(BTreeMap::new());
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1).min(runs.len()) {
+            s.spawn(|| loop {
+                let i = {
+                    let mut n = next.lock().unwrap_or_else(|p| p.into_inner());
+                    let i = *n;
+                    *n += 1;
+                    i
+                };
+                if i >= runs.len() {
+                    break;
+                }
+                let (name, stack) = runs[i];
+                let scenario = Scenario { stack: stack.to_string(), ..base.clone() };
+                let outcome = run_experiment(scenario, &dirs[i], interrupt, |t| progress(name, t)).map_err(|e| e.to_string());
+                results.lock().unwrap_or_else(|p| p.into_inner()).insert(i, StackRun { name: name.to_string(), outcome });
+            });
+        }
+    });
+    Ok(results.into_inner().unwrap_or_else(|p| p.into_inner()).into_values().collect())
+}
+
+/// `{"runs": {"S_VS": {...}, ...}}` for the top of a reproduction directory.
+pub fn combined_summary(runs: &[StackRun]) -> String {
+    let mut map = serde_json::Map::new();
+    for r in runs {
+        let v = match &r.outcome {
+            Ok(o) => serde_json::to_value(&o.summary).expect("serializes"),
+            Err(e) => serde_json::json!({ "error": e }),
+        };
+        map.insert(r.name.clone(), v);
+    }
+    serde_json::to_string_pretty(&serde_json::json!({ "runs": map })).expect("serializes") + "\n"
+}
+
+/// Whether `path` looks like a reproduction directory.
+pub fn is_reproduction(path: &Path) -> bool {
+    PAPER_STACKS.iter().all(|(n, _)| path.join(n).join("summary.json").exists())
+}
+
+/// Writes the comparison: the torso yaw of all stacks (Fig. 6), `report.html` and `report.md`.
+pub fn write_report(dir: &RunDir, runs: &[StackRun], wall_s: f64, threads: usize) -> Result<(), crate::report::atomic::WriteError> {
+    use crate::report::plots::{draw, palette, Figure, Series};
+    use crate::report::table::Table;
+    let tables: Vec<(String, Table)> = runs
+        .iter()
+        .filter_map(|r| std::fs::read_to_string(dir.file(&r.name).join("timeseries.csv")).ok().map(|t| (r.name.clone(), Table::parse(&t))))
+        .collect();
+    let limit = 0.78;
+    let series: Vec<Series> = tables
+        .iter()
+        .enumerate()
+        .map(|(i, (n, t))| Series { label: n.clone(), x: t.column("time_s"), y: t.column("measured_WaistYaw_rad").to_vec(), color: palette(i), dashed: false })
+        .collect();
+    draw(
+        &dir.file("torso_yaw_all.png"),
+        &Figure {
+            title: "torso yaw (WaistYaw, measured) of all stacks".into(),
+            x_label: "time [s]",
+            y_label: "[rad]".into(),
+            series,
+            hlines: vec![(limit, "limit ±0.78 rad".into()), (-limit, String::new())],
+            log_y: false,
+        },
+    )?;
+    let entries: Vec<crate::report::page::Entry> = runs
+        .iter()
+        .map(|r| crate::report::page::Entry {
+            name: &r.name,
+            summary: r.outcome.as_ref().map(|o| &o.summary).map_err(|e| e.as_str()),
+            realtime_factor: r.outcome.as_ref().ok().map(|o| o.timing.realtime_factor),
+        })
+        .collect();
+    let notes = vec![format!(
+        "All {} runs took {wall_s:.1} s of wall time on {threads} threads. Each run's parameters are in its config.toml (repeat one with `floatsim run --config <dir>/config.toml`).",
+        runs.len()
+    )];
+    crate::report::page::write(dir.path(), &entries, &notes)
+}
