@@ -28,8 +28,14 @@
     <default class="coman">
       <joint type="hinge" limited="true" damping="0" armature="0" frictionloss="0"/>
       <!-- robot geoms collide with each other (contype/conaffinity 1); cabin geoms use 0/0.
-           Geom mass is irrelevant (inertiafromgeom="false"). -->
-      <geom contype="1" conaffinity="1" condim="3" material="coman_white"/>
+           Geom mass is irrelevant (inertiafromgeom="false").
+           Self-collisions are detected and reported (MuJoCo lists every interpenetrating pair)
+           but exert no force: margin 0 and gap 10 m make each contact "in the gap", never
+           active. This is the paper's setting: Gazebo does not collide a model's links with
+           each other unless self_collide is set, and the paper saw its collisions in the
+           images. floatsim's `self_collision = "physical"` sets the gap to 0 at load time so
+           that the links push each other. -->
+      <geom contype="1" conaffinity="1" condim="3" margin="0" gap="10" material="coman_white"/>
       <site size="0.005" rgba="1 0 0 0.5" group="3"/>
       <!-- decorative motor housings, hidden inside their neighbours: no collision -->
       <default class="coman_visual">

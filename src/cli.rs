@@ -145,6 +145,9 @@ struct RunParams {
     /// Controller MJCF (model mismatch studies); default: the physics model.
     #[arg(long)]
     controller_mjcf: Option<PathBuf>,
+    /// Self-collisions: detect (reported, no force; the built-in default, as in the paper) or physical.
+    #[arg(long)]
+    self_collision: Option<floatsim::scene::SelfCollision>,
     /// Render quality of the camera: fast (default) or high.
     #[arg(long, value_parser = parse_quality)]
     render_quality: Option<RenderQuality>,
@@ -174,6 +177,9 @@ impl RunParams {
         }
         if self.controller_mjcf.is_some() {
             s.controller_mjcf = self.controller_mjcf.clone();
+        }
+        if self.self_collision.is_some() {
+            s.self_collision = self.self_collision;
         }
         if let Some(q) = self.render_quality {
             s.render_quality_high = q == RenderQuality::High;

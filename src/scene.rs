@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::mujoco::{Model, MujocoError};
+use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
 /// The built-in files, by the names their `<include>`s use.
 const BUILTIN: &[(&str, &str)] = &[
@@ -20,6 +20,30 @@ const BUILTIN: &[(&str, &str)] = &[
 pub fn builtin_files() -> &'static [(&'static str, &'static str)] {
     BUILTIN
 }
+
+/// How robot links that touch each other behave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SelfCollision {
+    /// Detected and reported, no force (the built-in model's setting, as in the paper's Gazebo runs).
+    Detect,
+    /// Detected, reported, and the links push each other.
+    Physical,
+}
+
+impl std::str::FromStr for SelfCollision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "detect" => Ok(SelfCollision::Detect),
+            "physical" => Ok(SelfCollision::Physical),
+            other => Err(format!("unknown self-collision mode '{other}'; valid: detect, physical")),
+        }
+    }
+}
+
+/// A gap larger than any penetration: contacts are listed but never active.
+const DETECT_ONLY_GAP: f64 = 10.0;
 
 /// Which scene to load.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -41,11 +65,27 @@ impl SceneSource {
 
     /// Loads the model.
     pub fn load(&self) -> Result<Arc<Model>, MujocoError> {
-        let model = match self {
+        self.load_with(None)
+    }
+
+    /// Loads the model, setting how the robot's links collide with each other (None: as the MJCF says).
+    pub fn load_with(&self, self_collision: Option<SelfCollision>) -> Result<Arc<Model>, MujocoError> {
+        let mut model = match self {
             SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
             SceneSource::CabinFeetHeld => Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?,
             SceneSource::File(p) => Model::from_xml_file(p)?,
         };
+        if let Some(mode) = self_collision {
+            let gap = if mode == SelfCollision::Physical { 0.0 } else { DETECT_ONLY_GAP };
+            let base: BodyId = model.body(crate::robot::coman::BASE)?;
+            for g in 0..model.ngeom() {
+                let geom: GeomId = model.checked(g)?;
+                // Only the robot's own geoms: the cabin is never touched.
+                if model.geom_collides(geom) && model.body_root(model.geom_body(geom)) == base {
+                    model.set_geom_gap(geom, gap)?;
+                }
+            }
+        }
         Ok(Arc::new(model))
     }
 

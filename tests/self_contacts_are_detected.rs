@@ -55,3 +55,29 @@ fn no_cabin_or_pattern_geom_can_collide() {
     }
     assert!(robot_geoms > 20, "robot links collide with each other ({robot_geoms} geoms)");
 }
+
+#[test]
+fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() {
+    use floatsim::scene::{SceneSource, SelfCollision};
+    let fold = |model: &std::sync::Arc<floatsim::mujoco::Model>| {
+        let robot = floatsim::robot::coman::Coman::new(model.clone()).unwrap();
+        let mut d = common::initial_state(model, &robot);
+        for (name, value) in [("RShSag", -0.6), ("RShLat", 0.3), ("RShYaw", 1.2), ("RElbj", -2.0)] {
+            d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
+            d.ctrl_mut()[robot.hinge(name).unwrap().actuator] = value;
+        }
+        d.forward();
+        let contacts = d.contacts().len();
+        // The folded arm stays where the servos hold it unless the contact pushes it out.
+        let before = d.qpos()[robot.hinge("RElbj").unwrap().qpos];
+        for _ in 0..200 {
+            d.step();
+        }
+        (contacts, (d.qpos()[robot.hinge("RElbj").unwrap().qpos] - before).abs())
+    };
+    let (n_detect, moved_detect) = fold(&SceneSource::Cabin.load().unwrap());
+    let (n_physical, moved_physical) = fold(&SceneSource::Cabin.load_with(Some(SelfCollision::Physical)).unwrap());
+    assert!(n_detect > 0 && n_physical > 0, "both modes detect the contact");
+    assert!(moved_detect < 1e-3, "no force in detect mode: the elbow moved {moved_detect} rad");
+    assert!(moved_physical > 10.0 * moved_detect.max(1e-4), "physical contacts push the arm out: {moved_physical} rad");
+}

@@ -403,6 +403,22 @@ impl Model {
         let i = geom.index();
         self.array(self.raw().geom_contype, self.ngeom())[i] != 0 || self.array(self.raw().geom_conaffinity, self.ngeom())[i] != 0
     }
+    /// A geom's contact gap [m]: contacts closer than `margin − gap` push; the others are only reported.
+    pub fn geom_gap(&self, geom: GeomId) -> f64 {
+        self.array(self.raw().geom_gap, self.ngeom())[geom.index()]
+    }
+    /// Sets a geom's contact gap [m] (≥ 0); only while the model is not shared yet (`&mut`).
+    pub fn set_geom_gap(&mut self, geom: GeomId, gap: f64) -> Result<(), MujocoError> {
+        let geom = self.checked::<GeomId>(geom.index())?;
+        if !(gap.is_finite() && gap >= 0.0) {
+            return Err(MujocoError::Length { what: "geom gap must be finite and ≥ 0", got: 0, expected: 0 });
+        }
+        let n = self.ngeom();
+        // SAFETY: &mut self is the only handle to this model; geom_gap has ngeom entries and
+        // the index was checked above.
+        unsafe { std::slice::from_raw_parts_mut(self.raw.as_mut().geom_gap, n)[geom.index()] = gap };
+        Ok(())
+    }
     /// The body a site belongs to.
     pub fn site_body(&self, site: SiteId) -> BodyId {
         BodyId::from_index(self.array(self.raw().site_bodyid, self.nsite())[site.index()] as usize)

@@ -60,6 +60,9 @@ pub struct Scenario {
     pub mjcf: Option<PathBuf>,
     /// An MJCF file for the controller's own model (model-mismatch studies); default: the physics model.
     pub controller_mjcf: Option<PathBuf>,
+    /// How the robot's links collide with each other: "detect" (reported, no force; the
+    /// built-in model's setting, as in the paper) or "physical"; None: as the MJCF says.
+    pub self_collision: Option<crate::scene::SelfCollision>,
     /// Render quality of the camera frames.
     pub render_quality_high: bool,
     /// Write the image files (frames, animation, external views).
@@ -88,6 +91,7 @@ impl Default for Scenario {
             scene: None,
             mjcf: None,
             controller_mjcf: None,
+            self_collision: None,
             render_quality_high: false,
             images: true,
         }

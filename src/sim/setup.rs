@@ -119,7 +119,7 @@ impl Setup {
             (None, SceneChoice::Cabin) => SceneSource::Cabin,
             (None, SceneChoice::CabinFeetHeld) => SceneSource::CabinFeetHeld,
         };
-        let physics_model = source.load()?;
+        let physics_model = source.load_with(scenario.self_collision)?;
         let robot = Coman::new(physics_model.clone())?;
         let controller_model = match &scenario.controller_mjcf {
             Some(p) => SceneSource::File(p.clone()).load()?,
