@@ -12,7 +12,10 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let include_dirs = ["/usr/include", "/usr/local/include"];
     for (header, package) in HEADERS {
-        if !include_dirs.iter().any(|d| Path::new(d).join(header).exists()) {
+        if !include_dirs
+            .iter()
+            .any(|d| Path::new(d).join(header).exists())
+        {
             panic!(
                 "\n\nfloatsim: <{header}> was not found in {include_dirs:?}.\n\
                  Install it with: sudo apt-get install -y {package}\n\

@@ -8,11 +8,11 @@ use clap::{Parser, Subcommand};
 
 use floatsim::mujoco::{Data, Model, RenderQuality, View};
 use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
+use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::robot::centroidal::CentroidalMomentum;
 use floatsim::robot::coman::{self, Coman};
 use floatsim::robot::configuration::Configuration;
 use floatsim::robot::summary::ModelSummary;
-use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::scene::SceneSource;
 use floatsim::sim::experiment::run_experiment;
 use floatsim::sim::scenario::Scenario;
@@ -89,6 +89,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Time the pieces of a run (median, p90, p99) and the experiments' speed.
+    Bench {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Skip the timing of a whole `reproduce` (about a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Samples per workload (the render and features workloads take a tenth).
+        #[arg(long, default_value_t = 2000)]
+        samples: usize,
+    },
     /// Centroidal momentum matrix A(q) (6 × nv) and h = A q̇ at a state given as JSON.
     Cmm {
         /// JSON file `{"qpos": [nq numbers], "qvel": [nv numbers]}`, MuJoCo's convention.
@@ -160,15 +172,28 @@ impl RunParams {
     fn scenario(&self) -> Result<Scenario> {
         let mut s = match &self.config {
             Some(p) => {
-                let text = std::fs::read_to_string(p).with_context(|| format!("cannot read config file '{}'", p.display()))?;
-                Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("config file '{}': {e}", p.display()))?
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read config file '{}'", p.display()))?;
+                Scenario::from_toml(&text)
+                    .map_err(|e| anyhow::anyhow!("config file '{}': {e}", p.display()))?
             }
             None => Scenario::default(),
         };
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = &self.$f { s.$f = v.clone(); } )* };
         }
-        set!(stack, duration, yaw_target, control_rate, camera_rate, epsilon, vs_gain, vs_depth, posture_gain, max_joint_velocity);
+        set!(
+            stack,
+            duration,
+            yaw_target,
+            control_rate,
+            camera_rate,
+            epsilon,
+            vs_gain,
+            vs_depth,
+            posture_gain,
+            max_joint_velocity
+        );
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;
         }
@@ -196,7 +221,9 @@ fn parse_quality(s: &str) -> Result<RenderQuality, String> {
     match s {
         "fast" => Ok(RenderQuality::Fast),
         "high" => Ok(RenderQuality::High),
-        other => Err(format!("unknown render quality '{other}'; valid: fast, high")),
+        other => Err(format!(
+            "unknown render quality '{other}'; valid: fast, high"
+        )),
     }
 }
 
@@ -204,13 +231,36 @@ fn parse_quality(s: &str) -> Result<RenderQuality, String> {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Model { mjcf, json } => model(mjcf.as_deref(), json),
-        Command::Render { mjcf, camera, width, height, out, depth, render_quality } => {
-            render(mjcf.as_deref(), &camera, width, height, &out, depth.as_deref(), render_quality)
-        }
+        Command::Render {
+            mjcf,
+            camera,
+            width,
+            height,
+            out,
+            depth,
+            render_quality,
+        } => render(
+            mjcf.as_deref(),
+            &camera,
+            width,
+            height,
+            &out,
+            depth.as_deref(),
+            render_quality,
+        ),
         Command::Cmm { state, mjcf } => cmm(&state, mjcf.as_deref()),
         Command::Run { params, out } => run_one(&params, out.as_deref()),
-        Command::Reproduce { params, out, threads } => reproduce_all(&params, out.as_deref(), threads),
+        Command::Reproduce {
+            params,
+            out,
+            threads,
+        } => reproduce_all(&params, out.as_deref(), threads),
         Command::Features { image, json } => features(&image, json),
+        Command::Bench {
+            json,
+            quick,
+            samples,
+        } => bench(json, quick, samples),
     }
 }
 
@@ -235,7 +285,8 @@ fn model(mjcf: Option<&Path>, json: bool) -> Result<()> {
 fn initial_data(model: &Arc<Model>) -> Data {
     let mut data = Data::new(model.clone());
     if let Ok(key) = model.key(coman::INITIAL_KEY) {
-        data.reset_to_key(key).expect("the key id comes from this model");
+        data.reset_to_key(key)
+            .expect("the key id comes from this model");
     }
     data.forward();
     data
@@ -244,7 +295,11 @@ fn initial_data(model: &Arc<Model>) -> Data {
 fn check_output_dir(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            bail!("cannot write '{}': directory '{}' does not exist", path.display(), dir.display());
+            bail!(
+                "cannot write '{}': directory '{}' does not exist",
+                path.display(),
+                dir.display()
+            );
         }
     }
     Ok(())
@@ -266,13 +321,18 @@ fn render(
     let (model, _) = load(mjcf)?;
     let cam = model.camera(camera)?;
     let mut data = initial_data(&model);
-    let mut renderer = floatsim::mujoco::OffscreenRenderer::new(model.clone(), width, height, quality)?;
+    let mut renderer =
+        floatsim::mujoco::OffscreenRenderer::new(model.clone(), width, height, quality)?;
     let frame = renderer.render(&mut data, View::Camera(cam), depth.is_some())?;
     write_png(out, &frame_rgb(&frame))?;
     if let Some(d) = depth {
         write_depth_png(d, &frame)?;
     }
-    eprintln!("wrote {}{}", out.display(), depth.map_or(String::new(), |d| format!(" and {}", d.display())));
+    eprintln!(
+        "wrote {}{}",
+        out.display(),
+        depth.map_or(String::new(), |d| format!(" and {}", d.display()))
+    );
     Ok(())
 }
 
@@ -285,8 +345,14 @@ struct StateFile {
 
 fn cmm(state: &Path, mjcf: Option<&Path>) -> Result<()> {
     let (model, _) = load(mjcf)?;
-    let text = std::fs::read_to_string(state).with_context(|| format!("cannot read state file '{}'", state.display()))?;
-    let s: StateFile = serde_json::from_str(&text).with_context(|| format!("'{}' is not a state {{\"qpos\": [..], \"qvel\": [..]}}", state.display()))?;
+    let text = std::fs::read_to_string(state)
+        .with_context(|| format!("cannot read state file '{}'", state.display()))?;
+    let s: StateFile = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "'{}' is not a state {{\"qpos\": [..], \"qvel\": [..]}}",
+            state.display()
+        )
+    })?;
     if s.qpos.len() != model.nq() || s.qvel.len() != model.nv() {
         bail!(
             "'{}': qpos has {} numbers and qvel {}, the model needs nq = {} and nv = {}",
@@ -298,14 +364,19 @@ fn cmm(state: &Path, mjcf: Option<&Path>) -> Result<()> {
         );
     }
     if let Some(i) = s.qpos.iter().chain(&s.qvel).position(|v| !v.is_finite()) {
-        bail!("'{}': entry {i} of qpos/qvel is not a finite number", state.display());
+        bail!(
+            "'{}': entry {i} of qpos/qvel is not a finite number",
+            state.display()
+        );
     }
     let robot = Coman::new(model.clone())?;
     let cfg = Configuration::new(model.clone(), &s.qpos)?;
     let map = CentroidalMomentum::new(robot.base).compute(&cfg);
     let qdot = nalgebra::DVector::from_vec(s.qvel);
     let h = map.momentum(&qdot);
-    let rows: Vec<Vec<f64>> = (0..6).map(|r| map.matrix.row(r).iter().copied().collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..6)
+        .map(|r| map.matrix.row(r).iter().copied().collect())
+        .collect();
     let out = serde_json::json!({
         "total_mass": map.mass,
         "com": [map.com.x, map.com.y, map.com.z],
@@ -340,9 +411,11 @@ fn install_interrupt() {
 fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:30}] {msg} sim s, {elapsed} wall")
-            .expect("valid template")
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{prefix:>12} [{bar:30}] {msg} sim s, {elapsed} wall",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     bar.set_prefix(label.to_string());
     bar
@@ -351,7 +424,10 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
 fn run_one(params: &RunParams, out: Option<&Path>) -> Result<()> {
     let scenario = params.scenario()?;
     // Check the stack before creating a directory for it.
-    floatsim::control::stack::Stack::parse(&scenario.stack, &floatsim::control::controller::vocabulary())?;
+    floatsim::control::stack::Stack::parse(
+        &scenario.stack,
+        &floatsim::control::controller::vocabulary(),
+    )?;
     let dir = match out {
         Some(p) => RunDir::create(p)?,
         None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
@@ -379,7 +455,10 @@ fn run_one(params: &RunParams, out: Option<&Path>) -> Result<()> {
         if s.interrupted { " — INTERRUPTED" } else { "" }
     );
     if let Some(why) = &s.stopped_early {
-        bail!("the run stopped early: {why} (files in {} are complete up to then)", dir.path().display());
+        bail!(
+            "the run stopped early: {why} (files in {} are complete up to then)",
+            dir.path().display()
+        );
     }
     Ok(())
 }
@@ -395,17 +474,27 @@ fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>)
         None => RunDir::next_free(Path::new("runs"), "reproduce")?,
     };
     install_interrupt();
-    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     let multi = indicatif::MultiProgress::new();
-    let bars: Vec<(String, indicatif::ProgressBar)> =
-        PAPER_STACKS.iter().map(|(n, _)| (n.to_string(), multi.add(progress_bar(scenario.duration, n)))).collect();
+    let bars: Vec<(String, indicatif::ProgressBar)> = PAPER_STACKS
+        .iter()
+        .map(|(n, _)| (n.to_string(), multi.add(progress_bar(scenario.duration, n))))
+        .collect();
     let start = std::time::Instant::now();
-    let runs = reproduce(&scenario, &PAPER_STACKS, &dir, threads, &INTERRUPT, &|name, t| {
-        if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
-            b.set_position((t * 10.0).round() as u64);
-            b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
-        }
-    })?;
+    let runs = reproduce(
+        &scenario,
+        &PAPER_STACKS,
+        &dir,
+        threads,
+        &INTERRUPT,
+        &|name, t| {
+            if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
+                b.set_position((t * 10.0).round() as u64);
+                b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+            }
+        },
+    )?;
     let wall = start.elapsed().as_secs_f64();
     for (_, b) in &bars {
         b.finish_and_clear();
@@ -432,7 +521,10 @@ fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>)
             Err(e) => println!("{:<11} FAILED: {e}", r.name),
         }
     }
-    println!("wall time {wall:.1} s on {threads} threads; report: {}", dir.file("report.html").display());
+    println!(
+        "wall time {wall:.1} s on {threads} threads; report: {}",
+        dir.file("report.html").display()
+    );
     if runs.iter().any(|r| r.outcome.is_err()) {
         bail!("some runs failed (see above)");
     }
@@ -444,7 +536,10 @@ fn features(path: &Path, json: bool) -> Result<()> {
     let img = match image::open(path) {
         Ok(i) => i.to_rgb8(),
         Err(e) => {
-            eprintln!("floatsim: error: '{}' is not a readable image: {e}", path.display());
+            eprintln!(
+                "floatsim: error: '{}' is not a readable image: {e}",
+                path.display()
+            );
             return Err(ExitCode(2).into());
         }
     };
@@ -452,18 +547,116 @@ fn features(path: &Path, json: bool) -> Result<()> {
         Ok(blobs) => {
             if json {
                 let points: Vec<_> = blobs.iter().map(|b| serde_json::json!({"u": b.centre.u, "v": b.centre.v, "area_px": b.area_px})).collect();
-                println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?
+                );
             } else {
                 for (i, b) in blobs.iter().enumerate() {
-                    println!("{i}: u = {:.3} px, v = {:.3} px, area {:.1} px²", b.centre.u, b.centre.v, b.area_px);
+                    println!(
+                        "{i}: u = {:.3} px, v = {:.3} px, area {:.1} px²",
+                        b.centre.u, b.centre.v, b.area_px
+                    );
                 }
             }
             Ok(())
         }
         Err(VisionError::FeaturesLost { found }) => {
-            eprintln!("floatsim: features lost: found {found} green blobs in '{}', need exactly 4", path.display());
+            eprintln!(
+                "floatsim: features lost: found {found} green blobs in '{}', need exactly 4",
+                path.display()
+            );
             Err(ExitCode(3).into())
         }
         Err(e) => Err(e.into()),
     }
+}
+
+fn bench(json: bool, quick: bool, samples: usize) -> Result<()> {
+    use floatsim::bench::{time, Workloads};
+    if samples < 10 {
+        bail!("--samples {samples}: at least 10 are needed for percentiles");
+    }
+    let mut w = Workloads::new()?;
+    let mut rows: Vec<(&str, floatsim::bench::Stats)> = vec![
+        ("cmm", time(samples, || w.cmm())),
+        ("jacobians", time(samples, || w.jacobians())),
+        ("qp_level", time(samples, || w.qp_level())),
+        (
+            "qp_level_clarabel",
+            time(samples / 4, || w.qp_level_clarabel()),
+        ),
+        ("control_tick", time(samples, || w.control_tick())),
+        ("features", time(samples / 10, || w.features())),
+        ("render", time(samples / 10, || w.render())),
+        ("physics_step", time(samples, || w.physics_step())),
+    ];
+    // A default S_VS-P-CMC run of 20 simulated seconds, images off (they are written after the loop).
+    let tmp = std::env::temp_dir().join(format!("floatsim-bench-{}", std::process::id()));
+    let dir = RunDir::create(&tmp.join("run"))?;
+    let scenario = Scenario {
+        duration: 20.0,
+        images: false,
+        ..Scenario::default()
+    };
+    let outcome = run_experiment(scenario, &dir, &INTERRUPT, |_| {})?;
+    let realtime = outcome.timing.realtime_factor;
+    let reproduce_wall = if quick {
+        None
+    } else {
+        let exe = std::env::current_exe()?;
+        let start = std::time::Instant::now();
+        let status = std::process::Command::new(exe)
+            .args(["reproduce", "--out"])
+            .arg(tmp.join("reproduce"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()?;
+        if !status.success() {
+            bail!("`floatsim reproduce` failed during the benchmark");
+        }
+        Some(start.elapsed().as_secs_f64())
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    rows.push((
+        "experiment",
+        floatsim::bench::Stats {
+            median_us: outcome.timing.wall_time_s * 1e6 / 20.0,
+            p90_us: f64::NAN,
+            p99_us: f64::NAN,
+            samples: 1,
+        },
+    ));
+    if json {
+        let mut map = serde_json::Map::new();
+        for (name, s) in &rows {
+            let mut v = serde_json::to_value(s)?;
+            if *name == "experiment" {
+                v["realtime_factor"] = serde_json::json!(realtime);
+                v["reproduce_wall_s"] = serde_json::json!(reproduce_wall);
+            }
+            map.insert(name.to_string(), v);
+        }
+        println!("{}", serde_json::to_string_pretty(&map)?);
+    } else {
+        println!(
+            "{:<18} {:>12} {:>12} {:>12}",
+            "workload", "median [µs]", "p90 [µs]", "p99 [µs]"
+        );
+        for (name, s) in &rows {
+            if *name == "experiment" {
+                continue;
+            }
+            println!(
+                "{:<18} {:>12.1} {:>12.1} {:>12.1}",
+                name, s.median_us, s.p90_us, s.p99_us
+            );
+        }
+        println!("experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)", 1000.0 / realtime);
+        match reproduce_wall {
+            Some(t) => println!("reproduce: {t:.1} s wall for the four 60 s stacks"),
+            None => println!("reproduce: not timed (--quick)"),
+        }
+    }
+    Ok(())
 }

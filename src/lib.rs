@@ -7,10 +7,11 @@
 //! MuJoCo says happened.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod control;
 pub mod mujoco;
-pub mod robot;
-pub mod vision;
 pub mod report;
+pub mod robot;
 pub mod scene;
 pub mod sim;
+pub mod vision;

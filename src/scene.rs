@@ -7,12 +7,24 @@ use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
 /// The built-in files, by the names their `<include>`s use.
 const BUILTIN: &[(&str, &str)] = &[
-    ("space_vehicle.xml", include_str!("../mjcf/space_vehicle.xml")),
-    ("space_vehicle_feet_held.xml", include_str!("../mjcf/space_vehicle_feet_held.xml")),
+    (
+        "space_vehicle.xml",
+        include_str!("../mjcf/space_vehicle.xml"),
+    ),
+    (
+        "space_vehicle_feet_held.xml",
+        include_str!("../mjcf/space_vehicle_feet_held.xml"),
+    ),
     ("coman.xml", include_str!("../mjcf/coman.xml")),
     ("coman_servos.xml", include_str!("../mjcf/coman_servos.xml")),
-    ("coman_servos_feet_held.xml", include_str!("../mjcf/coman_servos_feet_held.xml")),
-    ("initial_posture.xml", include_str!("../mjcf/initial_posture.xml")),
+    (
+        "coman_servos_feet_held.xml",
+        include_str!("../mjcf/coman_servos_feet_held.xml"),
+    ),
+    (
+        "initial_posture.xml",
+        include_str!("../mjcf/initial_posture.xml"),
+    ),
     ("cabin.xml", include_str!("../mjcf/cabin.xml")),
 ];
 
@@ -37,7 +49,9 @@ impl std::str::FromStr for SelfCollision {
         match s {
             "detect" => Ok(SelfCollision::Detect),
             "physical" => Ok(SelfCollision::Physical),
-            other => Err(format!("unknown self-collision mode '{other}'; valid: detect, physical")),
+            other => Err(format!(
+                "unknown self-collision mode '{other}'; valid: detect, physical"
+            )),
         }
     }
 }
@@ -69,14 +83,23 @@ impl SceneSource {
     }
 
     /// Loads the model, setting how the robot's links collide with each other (None: as the MJCF says).
-    pub fn load_with(&self, self_collision: Option<SelfCollision>) -> Result<Arc<Model>, MujocoError> {
+    pub fn load_with(
+        &self,
+        self_collision: Option<SelfCollision>,
+    ) -> Result<Arc<Model>, MujocoError> {
         let mut model = match self {
             SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
-            SceneSource::CabinFeetHeld => Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?,
+            SceneSource::CabinFeetHeld => {
+                Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?
+            }
             SceneSource::File(p) => Model::from_xml_file(p)?,
         };
         if let Some(mode) = self_collision {
-            let gap = if mode == SelfCollision::Physical { 0.0 } else { DETECT_ONLY_GAP };
+            let gap = if mode == SelfCollision::Physical {
+                0.0
+            } else {
+                DETECT_ONLY_GAP
+            };
             let base: BodyId = model.body(crate::robot::coman::BASE)?;
             for g in 0..model.ngeom() {
                 let geom: GeomId = model.checked(g)?;

@@ -9,7 +9,12 @@ use floatsim::robot::configuration::Configuration;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 
-fn random_state(rng: &mut impl Rng, robot: &floatsim::robot::coman::Coman, nq: usize, nv: usize) -> (Vec<f64>, DVector<f64>) {
+fn random_state(
+    rng: &mut impl Rng,
+    robot: &floatsim::robot::coman::Coman,
+    nq: usize,
+    nv: usize,
+) -> (Vec<f64>, DVector<f64>) {
     let mut q = vec![0.0; nq];
     for v in q.iter_mut().take(3) {
         *v = rng.gen_range(-1.0..1.0);
@@ -52,7 +57,12 @@ fn a_qdot_equals_mujocos_momentum_at_random_states() {
         for i in 0..6 {
             let rel = (h[i] - truth[i]).abs() / scale;
             worst = worst.max(rel);
-            assert!(rel < 1e-9, "row {i}: A q̇ = {} vs MuJoCo {} (relative {rel:e})", h[i], truth[i]);
+            assert!(
+                rel < 1e-9,
+                "row {i}: A q̇ = {} vs MuJoCo {} (relative {rel:e})",
+                h[i],
+                truth[i]
+            );
         }
         assert!((map.mass - 32.053860196).abs() < 1e-9);
     }
@@ -66,7 +76,11 @@ fn cmm_command_prints_a_and_h_for_a_state_file() {
     let (q, qdot) = random_state(&mut rng, &robot, model.nq(), model.nv());
     let dir = common::tempdir();
     let state = dir.path().join("state.json");
-    std::fs::write(&state, serde_json::json!({"qpos": q, "qvel": qdot.as_slice()}).to_string()).unwrap();
+    std::fs::write(
+        &state,
+        serde_json::json!({"qpos": q, "qvel": qdot.as_slice()}).to_string(),
+    )
+    .unwrap();
     let out = common::floatsim(&["cmm", "--state", state.to_str().unwrap()]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -93,5 +107,10 @@ fn cmm_command_rejects_a_state_of_the_wrong_size() {
     std::fs::write(&state, r#"{"qpos": [0, 0, 0, 1, 0, 0, 0], "qvel": [0]}"#).unwrap();
     let out = common::floatsim(&["cmm", "--state", state.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(common::stderr(&out).contains("qpos has 7 numbers and qvel 1, the model needs nq = 36 and nv = 35"), "{}", common::stderr(&out));
+    assert!(
+        common::stderr(&out)
+            .contains("qpos has 7 numbers and qvel 1, the model needs nq = 36 and nv = 35"),
+        "{}",
+        common::stderr(&out)
+    );
 }

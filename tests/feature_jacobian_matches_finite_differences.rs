@@ -30,15 +30,37 @@ fn feature_jacobian_times_qdot_matches_finite_differences() {
     let cam = robot.camera;
     let body_from_camera = isometry_from_pos_quat(&model.camera_pos(cam), &model.camera_quat(cam));
     let optical_from_body = (body_from_camera * mujoco_camera_from_optical()).inverse();
+    // The controller's Data has kinematics only (no mj_camlight), so use the camera's site,
+    // which sits at the camera's pose.
+    let site = floatsim::robot::configuration::FrameRef::Site(model.site("xtion_optical").unwrap());
     let features = |cfg: &Configuration| -> FeatureMeasurement {
-        let pose = camera_optical_pose(cfg.data(), cam.index());
-        let p: Vec<_> = dots.iter().map(|x| camera.project(&pose, x).unwrap()).collect();
-        FeatureMeasurement { points: std::array::from_fn(|i| p[i].0), depths: std::array::from_fn(|i| p[i].1) }
+        let pose = cfg.pose(site) * mujoco_camera_from_optical();
+        let p: Vec<_> = dots
+            .iter()
+            .map(|x| camera.project(&pose, x).unwrap())
+            .collect();
+        FeatureMeasurement {
+            points: std::array::from_fn(|i| p[i].0),
+            depths: std::array::from_fn(|i| p[i].1),
+        }
     };
     let q0 = robot.initial_qpos();
     let mut cfg = Configuration::new(model.clone(), &q0).unwrap();
     let s0 = features(&cfg);
-    let vs = VisualServoTask::new(model.camera_body(cam), optical_from_body, s0, 0.2, 1.0, DepthChoice::Current).unwrap();
+    // The site really is the camera: same optical pose as MuJoCo's camera in the physics state.
+    let physics_pose = camera_optical_pose(&d, cam.index());
+    let site_pose = cfg.pose(site) * mujoco_camera_from_optical();
+    assert!((physics_pose.translation.vector - site_pose.translation.vector).norm() < 1e-9);
+    assert!((physics_pose.rotation.angle_to(&site_pose.rotation)) < 1e-9);
+    let vs = VisualServoTask::new(
+        model.camera_body(cam),
+        optical_from_body,
+        s0,
+        0.2,
+        1.0,
+        DepthChoice::Current,
+    )
+    .unwrap();
     let js = vs.feature_jacobian(&mut cfg, &s0).unwrap();
 
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -54,6 +76,9 @@ fn feature_jacobian_times_qdot_matches_finite_differences() {
         let fd = (sp - sm) / (2.0 * h);
         let predicted = &js * &qdot;
         let rel = (&predicted - &fd).norm() / fd.norm();
-        assert!(rel < 1e-6, "trial {trial}: J_s q̇ vs finite differences, relative error {rel:e}");
+        assert!(
+            rel < 1e-6,
+            "trial {trial}: J_s q̇ vs finite differences, relative error {rel:e}"
+        );
     }
 }

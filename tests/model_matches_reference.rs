@@ -6,7 +6,12 @@ use floatsim::mujoco::{JointType, ObjectKind};
 
 /// (joint, axis, lower, upper) from the reference table, WaistYaw limited to ±0.78 rad as in the paper.
 const JOINTS: &[(&str, [f64; 3], f64, f64)] = &[
-    ("WaistLat", [0.93969262078, 0.0, 0.34202014332], -0.5236, 0.5235),
+    (
+        "WaistLat",
+        [0.93969262078, 0.0, 0.34202014332],
+        -0.5236,
+        0.5235,
+    ),
     ("WaistSag", [0.0, 1.0, 0.0], -0.3491, 0.8727),
     ("WaistYaw", [0.0, 0.0, 1.0], -0.78, 0.78),
     ("RHipSag", [0.0, 1.0, 0.0], -1.9199, 0.7854),
@@ -76,7 +81,10 @@ const MASSES: &[(&str, f64)] = &[
 fn the_model_has_one_free_joint_and_29_hinges() {
     let (model, robot) = common::cabin();
     assert_eq!((model.nq(), model.nv(), model.nu()), (36, 35, 29));
-    assert_eq!(model.joint_type(model.joint("Waist").unwrap()), JointType::Free);
+    assert_eq!(
+        model.joint_type(model.joint("Waist").unwrap()),
+        JointType::Free
+    );
     assert_eq!(robot.hinges.len(), 29);
     assert_eq!(robot.base_qpos, 0);
 }
@@ -88,11 +96,22 @@ fn joint_names_axes_and_ranges_match_the_reference_table() {
         let hinge = robot.hinge(name).unwrap_or_else(|e| panic!("{e}"));
         let a = model.joint_axis(hinge.joint);
         for k in 0..3 {
-            assert!((a[k] - axis[k]).abs() < 1e-9, "{name} axis {a:?} vs {axis:?}");
+            assert!(
+                (a[k] - axis[k]).abs() < 1e-9,
+                "{name} axis {a:?} vs {axis:?}"
+            );
         }
-        assert!((hinge.range.0 - lo).abs() < 1e-9 && (hinge.range.1 - hi).abs() < 1e-9, "{name} range {:?}", hinge.range);
+        assert!(
+            (hinge.range.0 - lo).abs() < 1e-9 && (hinge.range.1 - hi).abs() < 1e-9,
+            "{name} range {:?}",
+            hinge.range
+        );
         let act = hinge.actuator;
-        assert_eq!(model.actuator_ctrlrange(act), Some((lo, hi)), "{name}: control range equals the joint range");
+        assert_eq!(
+            model.actuator_ctrlrange(act),
+            Some((lo, hi)),
+            "{name}: control range equals the joint range"
+        );
     }
 }
 
@@ -100,16 +119,29 @@ fn joint_names_axes_and_ranges_match_the_reference_table() {
 fn total_and_per_link_masses_match_the_reference() {
     let (model, _) = common::cabin();
     let total: f64 = model.body_mass().iter().sum();
-    assert!((total - 32.053860196).abs() < 0.001 * 32.054, "total mass {total}");
-    assert!((total - 32.053860196).abs() < 1e-6, "total mass {total} (merges preserve mass exactly)");
+    assert!(
+        (total - 32.053860196).abs() < 0.001 * 32.054,
+        "total mass {total}"
+    );
+    assert!(
+        (total - 32.053860196).abs() < 1e-6,
+        "total mass {total} (merges preserve mass exactly)"
+    );
     for &(name, mass) in MASSES {
         let b = model.body(name).unwrap();
         let m = model.body_mass()[floatsim::mujoco::ObjectId::index(b)];
         assert!((m - mass).abs() < 1e-6, "{name}: {m} kg vs {mass} kg");
     }
     // Every other body (cabin, pattern) is static: its mass does not count in the robot's momentum.
-    let robot_bodies = (1..model.nbody()).filter(|&b| model.body_mass()[b] > 0.0).count();
-    assert_eq!(robot_bodies, MASSES.len(), "bodies with mass: {:?}", model.names(ObjectKind::Body));
+    let robot_bodies = (1..model.nbody())
+        .filter(|&b| model.body_mass()[b] > 0.0)
+        .count();
+    assert_eq!(
+        robot_bodies,
+        MASSES.len(),
+        "bodies with mass: {:?}",
+        model.names(ObjectKind::Body)
+    );
 }
 
 #[test]

@@ -44,15 +44,30 @@ fn sine_test(model: Arc<Model>, seconds: f64) -> Drift {
     measure(&mut d);
     let com0 = Vector3::from_column_slice(&d.subtree_com()[3 * base..3 * base + 3]);
     let rot0 = isometry_from_pos_quat(&q0[0..3], &q0[3..7]).rotation;
-    let limbs: Vec<usize> = ["RShp", "LShp", "RHipMot", "LHipMot"].iter().map(|n| model.body(n).unwrap().index()).collect();
-    let mut out = Drift { linear: 0.0, angular: 0.0, com_m: 0.0, limb_linear: 0.0, limb_angular: 0.0, base_rotation_deg: 0.0 };
+    let limbs: Vec<usize> = ["RShp", "LShp", "RHipMot", "LHipMot"]
+        .iter()
+        .map(|n| model.body(n).unwrap().index())
+        .collect();
+    let mut out = Drift {
+        linear: 0.0,
+        angular: 0.0,
+        com_m: 0.0,
+        limb_linear: 0.0,
+        limb_angular: 0.0,
+        base_rotation_deg: 0.0,
+    };
     let steps = (seconds / model.timestep()).round() as usize;
     for k in 0..steps {
         let t = k as f64 * model.timestep();
         // Smooth start from rest: the reference's velocity is zero at t = 0.
-        let ramp = if t < 1.0 { 0.5 * (1.0 - (std::f64::consts::PI * t).cos()) } else { 1.0 };
+        let ramp = if t < 1.0 {
+            0.5 * (1.0 - (std::f64::consts::PI * t).cos())
+        } else {
+            1.0
+        };
         for h in &robot.hinges {
-            let r = q0[h.qpos] + ramp * 0.3 * (2.0 * std::f64::consts::PI * 0.5 * t + phase(&h.name)).sin();
+            let r = q0[h.qpos]
+                + ramp * 0.3 * (2.0 * std::f64::consts::PI * 0.5 * t + phase(&h.name)).sin();
             d.ctrl_mut()[h.actuator] = r.clamp(h.range.0, h.range.1);
         }
         d.step();
@@ -67,13 +82,16 @@ fn sine_test(model: Arc<Model>, seconds: f64) -> Drift {
             let m = model.body_subtreemass()[b];
             let pl = Vector3::from_column_slice(&d.subtree_linvel()[3 * b..3 * b + 3]) * m;
             let cl = Vector3::from_column_slice(&d.subtree_com()[3 * b..3 * b + 3]);
-            let ll = Vector3::from_column_slice(&d.subtree_angmom()[3 * b..3 * b + 3]) + (cl - com).cross(&pl);
+            let ll = Vector3::from_column_slice(&d.subtree_angmom()[3 * b..3 * b + 3])
+                + (cl - com).cross(&pl);
             out.limb_linear = out.limb_linear.max(pl.norm());
             out.limb_angular = out.limb_angular.max(ll.norm());
         }
         let q = d.qpos();
         let rot = isometry_from_pos_quat(&q[0..3], &q[3..7]).rotation;
-        out.base_rotation_deg = out.base_rotation_deg.max((rot * rot0.inverse()).angle().to_degrees());
+        out.base_rotation_deg = out
+            .base_rotation_deg
+            .max((rot * rot0.inverse()).angle().to_degrees());
     }
     out
 }
@@ -88,23 +106,52 @@ fn rk4_at_one_millisecond_conserves_momentum_while_the_robot_rotates() {
         "RK4 1 ms: |p| ≤ {:.2e} N·s, |L| ≤ {:.2e} N·m·s, CoM drift {:.2e} m; limb scale {:.3} N·s, {:.3} N·m·s; base turned {:.1}°",
         d.linear, d.angular, d.com_m, d.limb_linear, d.limb_angular, d.base_rotation_deg
     );
-    assert!(d.limb_linear > 0.1 && d.limb_angular > 0.05, "the limbs really move");
-    assert!(d.linear < 1e-5 * d.limb_linear, "linear momentum {:.3e} vs scale {:.3e}", d.linear, d.limb_linear);
-    assert!(d.angular < 1e-5 * d.limb_angular, "angular momentum {:.3e} vs scale {:.3e}", d.angular, d.limb_angular);
+    assert!(
+        d.limb_linear > 0.1 && d.limb_angular > 0.05,
+        "the limbs really move"
+    );
+    assert!(
+        d.linear < 1e-5 * d.limb_linear,
+        "linear momentum {:.3e} vs scale {:.3e}",
+        d.linear,
+        d.limb_linear
+    );
+    assert!(
+        d.angular < 1e-5 * d.limb_angular,
+        "angular momentum {:.3e} vs scale {:.3e}",
+        d.angular,
+        d.limb_angular
+    );
     assert!(d.com_m < 10e-6, "CoM drift {} m", d.com_m);
-    assert!(d.base_rotation_deg > 5.0, "the base rotates by conservation of momentum: {}°", d.base_rotation_deg);
+    assert!(
+        d.base_rotation_deg > 5.0,
+        "the base rotates by conservation of momentum: {}°",
+        d.base_rotation_deg
+    );
 }
 
 #[test]
 fn eulers_default_step_drifts_orders_of_magnitude_more() {
     let files: Vec<(&str, String)> = scene::builtin_files()
         .iter()
-        .map(|(n, s)| (*n, s.replace(r#"integrator="RK4""#, r#"integrator="Euler""#)))
+        .map(|(n, s)| {
+            (
+                *n,
+                s.replace(r#"integrator="RK4""#, r#"integrator="Euler""#),
+            )
+        })
         .collect();
     let refs: Vec<(&str, &str)> = files.iter().map(|(n, s)| (*n, s.as_str())).collect();
     let model = Arc::new(Model::from_memory("space_vehicle.xml", &refs).unwrap());
     assert_eq!(model.integrator(), "Euler");
     let d = sine_test(model, 5.0);
-    println!("Euler 1 ms: |p| ≤ {:.2e} N·s, |L| ≤ {:.2e} N·m·s, CoM drift {:.2e} m", d.linear, d.angular, d.com_m);
-    assert!(d.linear > 1e-4, "Euler's drift {:.3e} N·s is what RK4 avoids", d.linear);
+    println!(
+        "Euler 1 ms: |p| ≤ {:.2e} N·s, |L| ≤ {:.2e} N·m·s, CoM drift {:.2e} m",
+        d.linear, d.angular, d.com_m
+    );
+    assert!(
+        d.linear > 1e-4,
+        "Euler's drift {:.3e} N·s is what RK4 avoids",
+        d.linear
+    );
 }

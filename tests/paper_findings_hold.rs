@@ -11,16 +11,30 @@ fn reproduce() -> (tempfile::TempDir, Value) {
     let dir = common::tempdir();
     let out = dir.path().join("rep");
     let o = common::floatsim(&["reproduce", "--out", out.to_str().unwrap(), "--no-images"]);
-    assert!(o.status.success(), "reproduce failed: {}", common::stderr(&o));
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    for f in ["report.html", "report.md", "torso_yaw_all.png", "S_VS/timeseries.csv", "S_VS-CONT/summary.json", "S_VS-P-CMC/config.toml"] {
+    assert!(
+        o.status.success(),
+        "reproduce failed: {}",
+        common::stderr(&o)
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for f in [
+        "report.html",
+        "report.md",
+        "torso_yaw_all.png",
+        "S_VS/timeseries.csv",
+        "S_VS-CONT/summary.json",
+        "S_VS-P-CMC/config.toml",
+    ] {
         assert!(out.join(f).exists(), "{f} is written");
     }
     (dir, summary)
 }
 
 fn f(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("{key} is a number: {v}"))
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is a number: {v}"))
 }
 
 #[test]
@@ -31,36 +45,103 @@ fn the_paper_findings_hold_on_the_defaults() {
         let r = &runs[name];
         assert_eq!(f(r, "sim_time_s"), 60.0, "{name} ran the whole 60 s");
         assert_eq!(r["interrupted"], false);
-        assert_eq!(r["stopped_early"], Value::Null, "{name}: {}", r["stopped_early"]);
-        assert!(f(r, "initial_visual_error_px") > 400.0, "{name}: the task starts far from the goal");
+        assert_eq!(
+            r["stopped_early"],
+            Value::Null,
+            "{name}: {}",
+            r["stopped_early"]
+        );
+        assert!(
+            f(r, "initial_visual_error_px") > 400.0,
+            "{name}: the task starts far from the goal"
+        );
     }
 
     // S_VS: the commanded base motion is not what the physics does, the error is not zeroed,
     // and the torso yaw reaches its limit.
     let r = &runs["S_VS"];
-    assert!(f(r, "final_visual_error_px") > 0.25 * f(r, "initial_visual_error_px"), "S_VS final error {}", r["final_visual_error_px"]);
-    assert!(f(r, "max_base_yaw_error_deg") > 5.0, "S_VS commanded vs ground-truth base yaw part: {}", r["max_base_yaw_error_deg"]);
-    assert!(f(r, "max_torso_yaw_ratio") >= 0.95, "S_VS torso yaw reaches its limit: {}", r["max_torso_yaw_ratio"]);
+    assert!(
+        f(r, "final_visual_error_px") > 0.25 * f(r, "initial_visual_error_px"),
+        "S_VS final error {}",
+        r["final_visual_error_px"]
+    );
+    assert!(
+        f(r, "max_base_yaw_error_deg") > 5.0,
+        "S_VS commanded vs ground-truth base yaw part: {}",
+        r["max_base_yaw_error_deg"]
+    );
+    assert!(
+        f(r, "max_torso_yaw_ratio") >= 0.95,
+        "S_VS torso yaw reaches its limit: {}",
+        r["max_torso_yaw_ratio"]
+    );
 
     // S_VS-CMC: error zeroed, base as commanded, CoM still, momentum zero, torso yaw to its limit.
     let r = &runs["S_VS-CMC"];
-    assert!(f(r, "final_visual_error_px") < 2.0, "S_VS-CMC final error {}", r["final_visual_error_px"]);
-    assert!(f(r, "max_base_orientation_error_deg") < 1.0, "S_VS-CMC base orientation error {}", r["max_base_orientation_error_deg"]);
-    assert!(f(r, "com_drift_mm") < 1.0, "S_VS-CMC CoM drift {}", r["com_drift_mm"]);
-    assert!(f(r, "max_commanded_momentum") < 1e-8, "S_VS-CMC ‖A q̇*‖ {}", r["max_commanded_momentum"]);
-    assert!(f(r, "max_linear_momentum") < 1e-3 && f(r, "max_angular_momentum") < 1e-3, "S_VS-CMC measured momentum stays at zero");
-    assert!(f(r, "max_torso_yaw_ratio") >= 0.90, "S_VS-CMC torso yaw tends to its limit: {}", r["max_torso_yaw_ratio"]);
+    assert!(
+        f(r, "final_visual_error_px") < 2.0,
+        "S_VS-CMC final error {}",
+        r["final_visual_error_px"]
+    );
+    assert!(
+        f(r, "max_base_orientation_error_deg") < 1.0,
+        "S_VS-CMC base orientation error {}",
+        r["max_base_orientation_error_deg"]
+    );
+    assert!(
+        f(r, "com_drift_mm") < 1.0,
+        "S_VS-CMC CoM drift {}",
+        r["com_drift_mm"]
+    );
+    assert!(
+        f(r, "max_commanded_momentum") < 1e-8,
+        "S_VS-CMC ‖A q̇*‖ {}",
+        r["max_commanded_momentum"]
+    );
+    assert!(
+        f(r, "max_linear_momentum") < 1e-3 && f(r, "max_angular_momentum") < 1e-3,
+        "S_VS-CMC measured momentum stays at zero"
+    );
+    assert!(
+        f(r, "max_torso_yaw_ratio") >= 0.90,
+        "S_VS-CMC torso yaw tends to its limit: {}",
+        r["max_torso_yaw_ratio"]
+    );
 
     // S_VS-P-CMC: error zeroed, base as commanded, torso yaw far from its limit.
     let r = &runs["S_VS-P-CMC"];
-    assert!(f(r, "final_visual_error_px") < 2.0, "S_VS-P-CMC final error {}", r["final_visual_error_px"]);
-    assert!(f(r, "max_base_orientation_error_deg") < 1.0, "S_VS-P-CMC base orientation error {}", r["max_base_orientation_error_deg"]);
-    assert!(f(r, "com_drift_mm") < 1.0, "S_VS-P-CMC CoM drift {}", r["com_drift_mm"]);
-    assert!(f(r, "max_torso_yaw_ratio") <= 0.25, "S_VS-P-CMC torso yaw stays far from its limit: {}", r["max_torso_yaw_ratio"]);
+    assert!(
+        f(r, "final_visual_error_px") < 2.0,
+        "S_VS-P-CMC final error {}",
+        r["final_visual_error_px"]
+    );
+    assert!(
+        f(r, "max_base_orientation_error_deg") < 1.0,
+        "S_VS-P-CMC base orientation error {}",
+        r["max_base_orientation_error_deg"]
+    );
+    assert!(
+        f(r, "com_drift_mm") < 1.0,
+        "S_VS-P-CMC CoM drift {}",
+        r["com_drift_mm"]
+    );
+    assert!(
+        f(r, "max_torso_yaw_ratio") <= 0.25,
+        "S_VS-P-CMC torso yaw stays far from its limit: {}",
+        r["max_torso_yaw_ratio"]
+    );
 
     // S_VS-CONT: the feet stay held and the (reachable) target is reached.
     let r = &runs["S_VS-CONT"];
-    assert!(f(r, "feet_drift_mm") < 1.0, "S_VS-CONT feet drift {}", r["feet_drift_mm"]);
-    assert!(f(r, "final_visual_error_px") < 2.0, "S_VS-CONT final error {}", r["final_visual_error_px"]);
+    assert!(
+        f(r, "feet_drift_mm") < 1.0,
+        "S_VS-CONT feet drift {}",
+        r["feet_drift_mm"]
+    );
+    assert!(
+        f(r, "final_visual_error_px") < 2.0,
+        "S_VS-CONT final error {}",
+        r["final_visual_error_px"]
+    );
     assert_eq!(f(r, "qp_failures"), 0.0);
 }

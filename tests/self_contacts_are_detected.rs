@@ -11,7 +11,10 @@ fn contact_bodies(d: &floatsim::mujoco::Data) -> Vec<(String, String)> {
         .map(|c| {
             let b1 = m.geom_body(m.checked(c.geom1).unwrap()).index();
             let b2 = m.geom_body(m.checked(c.geom2).unwrap()).index();
-            (m.name_of(ObjectKind::Body, b1), m.name_of(ObjectKind::Body, b2))
+            (
+                m.name_of(ObjectKind::Body, b1),
+                m.name_of(ObjectKind::Body, b2),
+            )
         })
         .collect()
 }
@@ -27,16 +30,28 @@ fn the_initial_posture_has_no_contact() {
 fn an_arm_folded_into_the_torso_touches_it() {
     let (model, robot) = common::cabin();
     let mut d = common::initial_state(&model, &robot);
-    for (name, value) in [("RShSag", -0.6), ("RShLat", 0.3), ("RShYaw", 1.2), ("RElbj", -2.0)] {
+    for (name, value) in [
+        ("RShSag", -0.6),
+        ("RShLat", 0.3),
+        ("RShYaw", 1.2),
+        ("RElbj", -2.0),
+    ] {
         d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
     }
     d.forward();
     let pairs = contact_bodies(&d);
     assert!(
-        pairs.iter().any(|(a, b)| a == "DWYTorso" || b == "DWYTorso"),
+        pairs
+            .iter()
+            .any(|(a, b)| a == "DWYTorso" || b == "DWYTorso"),
         "the right arm touches the torso: {pairs:?}"
     );
-    assert!(pairs.iter().all(|(a, b)| !a.starts_with('L') && !b.starts_with('L')), "only the right arm is involved: {pairs:?}");
+    assert!(
+        pairs
+            .iter()
+            .all(|(a, b)| !a.starts_with('L') && !b.starts_with('L')),
+        "only the right arm is involved: {pairs:?}"
+    );
 }
 
 #[test]
@@ -50,10 +65,17 @@ fn no_cabin_or_pattern_geom_can_collide() {
         if on_robot {
             robot_geoms += model.geom_collides(geom) as usize;
         } else {
-            assert!(!model.geom_collides(geom), "cabin geom '{}' must not collide", model.name_of(ObjectKind::Geom, g));
+            assert!(
+                !model.geom_collides(geom),
+                "cabin geom '{}' must not collide",
+                model.name_of(ObjectKind::Geom, g)
+            );
         }
     }
-    assert!(robot_geoms > 20, "robot links collide with each other ({robot_geoms} geoms)");
+    assert!(
+        robot_geoms > 20,
+        "robot links collide with each other ({robot_geoms} geoms)"
+    );
 }
 
 #[test]
@@ -62,7 +84,12 @@ fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() 
     let fold = |model: &std::sync::Arc<floatsim::mujoco::Model>| {
         let robot = floatsim::robot::coman::Coman::new(model.clone()).unwrap();
         let mut d = common::initial_state(model, &robot);
-        for (name, value) in [("RShSag", -0.6), ("RShLat", 0.3), ("RShYaw", 1.2), ("RElbj", -2.0)] {
+        for (name, value) in [
+            ("RShSag", -0.6),
+            ("RShLat", 0.3),
+            ("RShYaw", 1.2),
+            ("RElbj", -2.0),
+        ] {
             d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
             d.ctrl_mut()[robot.hinge(name).unwrap().actuator] = value;
         }
@@ -73,11 +100,27 @@ fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() 
         for _ in 0..200 {
             d.step();
         }
-        (contacts, (d.qpos()[robot.hinge("RElbj").unwrap().qpos] - before).abs())
+        (
+            contacts,
+            (d.qpos()[robot.hinge("RElbj").unwrap().qpos] - before).abs(),
+        )
     };
     let (n_detect, moved_detect) = fold(&SceneSource::Cabin.load().unwrap());
-    let (n_physical, moved_physical) = fold(&SceneSource::Cabin.load_with(Some(SelfCollision::Physical)).unwrap());
-    assert!(n_detect > 0 && n_physical > 0, "both modes detect the contact");
-    assert!(moved_detect < 1e-3, "no force in detect mode: the elbow moved {moved_detect} rad");
-    assert!(moved_physical > 10.0 * moved_detect.max(1e-4), "physical contacts push the arm out: {moved_physical} rad");
+    let (n_physical, moved_physical) = fold(
+        &SceneSource::Cabin
+            .load_with(Some(SelfCollision::Physical))
+            .unwrap(),
+    );
+    assert!(
+        n_detect > 0 && n_physical > 0,
+        "both modes detect the contact"
+    );
+    assert!(
+        moved_detect < 1e-3,
+        "no force in detect mode: the elbow moved {moved_detect} rad"
+    );
+    assert!(
+        moved_physical > 10.0 * moved_detect.max(1e-4),
+        "physical contacts push the arm out: {moved_physical} rad"
+    );
 }

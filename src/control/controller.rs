@@ -110,13 +110,26 @@ pub struct Controller {
 
 impl Controller {
     /// A controller for `stack` on its own copy of `model`, starting at `qpos`.
-    pub fn new(stack: Stack, model: Arc<Model>, qpos: &[f64], settings: ControllerSettings) -> Result<Self, ControlError> {
+    pub fn new(
+        stack: Stack,
+        model: Arc<Model>,
+        qpos: &[f64],
+        settings: ControllerSettings,
+    ) -> Result<Self, ControlError> {
         let robot = Coman::new(model.clone())?;
         if stack.tasks().any(|t| t.name == "VS") && settings.visual_servo.is_none() {
-            return Err(ParameterError::Invalid { task: "VS", message: "the stack uses VS but no visual-servo task was configured".into() }.into());
+            return Err(ParameterError::Invalid {
+                task: "VS",
+                message: "the stack uses VS but no visual-servo task was configured".into(),
+            }
+            .into());
         }
         if !(settings.epsilon.is_finite() && settings.epsilon >= 0.0) {
-            return Err(ParameterError::Invalid { task: "stack", message: format!("regularization ε = {} must be ≥ 0", settings.epsilon) }.into());
+            return Err(ParameterError::Invalid {
+                task: "stack",
+                message: format!("regularization ε = {} must be ≥ 0", settings.epsilon),
+            }
+            .into());
         }
         let posture = PostureTask::new(
             settings.posture_target.clone(),
@@ -125,7 +138,13 @@ impl Controller {
             model.nq(),
             model.nv(),
         )?;
-        let joints = JointLimits::new(&robot.hinges, model.nv(), settings.dt, settings.joint_limit_margin, settings.max_joint_velocity)?;
+        let joints = JointLimits::new(
+            &robot.hinges,
+            model.nv(),
+            settings.dt,
+            settings.joint_limit_margin,
+            settings.max_joint_velocity,
+        )?;
         let cfg = Configuration::new(model, qpos)?;
         Ok(Controller {
             cmc: CentroidalMomentumConstraint::new(robot.base, [0.0; 6]),
@@ -166,8 +185,33 @@ impl Controller {
         self.cmm.compute(&self.cfg).momentum(qdot)
     }
 
-    /// Solves the stack at the current configuration (does not move it).
-    pub fn solve(&mut self, obs: &Observation) -> Result<Command, ControlError> {
+    /// The QPs the cascade solves at the current configuration, level by level (for benchmarks
+    /// and inspection; `solve` does the same work without keeping them).
+    pub fn level_problems(
+        &mut self,
+        obs: &Observation,
+    ) -> Result<Vec<crate::control::qp::QpProblem>, ControlError> {
+        let (levels, constraints, _) = self.assemble(obs)?;
+        let mut problems = Vec::new();
+        self.solver
+            .solve_recording(
+                self.cfg.model().nv(),
+                &levels,
+                &constraints,
+                Some(&mut problems),
+            )
+            .map_err(|e| ControlError::QpFailed {
+                level: 0,
+                message: e.to_string(),
+            })?;
+        Ok(problems)
+    }
+
+    /// The levels' task terms and the constraints at the current configuration.
+    fn assemble(
+        &mut self,
+        obs: &Observation,
+    ) -> Result<(Vec<Vec<TaskTerm>>, Vec<LinearConstraint>, bool), ControlError> {
         let mut constraints: Vec<LinearConstraint> = Vec::new();
         for name in &self.stack.constraints {
             constraints.push(match name.as_str() {
@@ -203,25 +247,51 @@ impl Controller {
                 levels.push(terms);
             }
         }
+        Ok((levels, constraints, used_vs))
+    }
+
+    /// Solves the stack at the current configuration (does not move it).
+    pub fn solve(&mut self, obs: &Observation) -> Result<Command, ControlError> {
+        let (levels, constraints, used_vs) = self.assemble(obs)?;
         if levels.is_empty() {
             // Nothing to do this tick (e.g. VS alone and the features lost): hold still.
             let qdot = DVector::zeros(self.cfg.model().nv());
             let momentum = DVector::zeros(6);
-            return Ok(Command { qdot, levels: Vec::new(), used_vs, momentum });
+            return Ok(Command {
+                qdot,
+                levels: Vec::new(),
+                used_vs,
+                momentum,
+            });
         }
-        let solution = self.solver.solve(self.cfg.model().nv(), &levels, &constraints).map_err(|e| match e {
-            IhqpError::Level { level, source } => ControlError::QpFailed { level, message: source.to_string() },
-            other => ControlError::QpFailed { level: 0, message: other.to_string() },
-        })?;
+        let solution = self
+            .solver
+            .solve(self.cfg.model().nv(), &levels, &constraints)
+            .map_err(|e| match e {
+                IhqpError::Level { level, source } => ControlError::QpFailed {
+                    level,
+                    message: source.to_string(),
+                },
+                other => ControlError::QpFailed {
+                    level: 0,
+                    message: other.to_string(),
+                },
+            })?;
         let momentum = self.cmm.compute(&self.cfg).momentum(&solution.qdot);
-        Ok(Command { qdot: solution.qdot, levels: solution.levels, used_vs, momentum })
+        Ok(Command {
+            qdot: solution.qdot,
+            levels: solution.levels,
+            used_vs,
+            momentum,
+        })
     }
 
     /// One control tick: solve, then integrate `q̇*` over dt into the commanded configuration.
     /// On a QP failure the configuration does not move (hold) and the error is returned.
     pub fn step(&mut self, obs: &Observation) -> Result<Command, ControlError> {
         let command = self.solve(obs)?;
-        self.cfg.integrate(command.qdot.as_slice(), self.settings.dt)?;
+        self.cfg
+            .integrate(command.qdot.as_slice(), self.settings.dt)?;
         Ok(command)
     }
 }

@@ -174,6 +174,18 @@ impl Ihqp {
         levels: &[Vec<TaskTerm>],
         constraints: &[LinearConstraint],
     ) -> Result<IhqpSolution, IhqpError> {
+        self.solve_recording(nv, levels, constraints, None)
+    }
+
+    /// As [`solve`](Self::solve), and pushes each level's QP onto `record` (for benchmarks and
+    /// for inspecting what a level really solved).
+    pub fn solve_recording(
+        &self,
+        nv: usize,
+        levels: &[Vec<TaskTerm>],
+        constraints: &[LinearConstraint],
+        mut record: Option<&mut Vec<QpProblem>>,
+    ) -> Result<IhqpSolution, IhqpError> {
         let eps = self.regularization;
         if !eps.is_finite() || eps < 0.0 {
             return Err(IhqpError::InvalidRegularization { value: eps });
@@ -200,6 +212,9 @@ impl Ihqp {
             problem.lower = concat(&shared.lower, &kept);
             problem.upper = concat(&shared.upper, &kept);
 
+            if let Some(r) = record.as_deref_mut() {
+                r.push(problem.clone());
+            }
             let solution = problem
                 .solve(&self.qp)
                 .map_err(|source| IhqpError::Level { level: k, source })?;

@@ -57,10 +57,19 @@ pub fn check_gain(task: &'static str, value: f64) -> Result<f64, ParameterError>
 /// Checks weights ≥ 0 of the expected length.
 pub fn check_weights(task: &'static str, w: &[f64], expected: usize) -> Result<(), ParameterError> {
     if w.len() != expected {
-        return Err(ParameterError::Size { task, what: "weights", got: w.len(), expected });
+        return Err(ParameterError::Size {
+            task,
+            what: "weights",
+            got: w.len(),
+            expected,
+        });
     }
     match w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-        Some(index) => Err(ParameterError::Weight { task, index, value: w[index] }),
+        Some(index) => Err(ParameterError::Weight {
+            task,
+            index,
+            value: w[index],
+        }),
         None => Ok(()),
     }
 }

@@ -110,7 +110,10 @@ impl Data {
 
     /// Copies another state of the same model into this one.
     pub fn copy_from(&mut self, other: &Data) {
-        assert!(Arc::ptr_eq(&self.model, &other.model), "copy_from needs two Data of one Model");
+        assert!(
+            Arc::ptr_eq(&self.model, &other.model),
+            "copy_from needs two Data of one Model"
+        );
         // SAFETY: both mjData were made for the same model, so every array has equal size.
         unsafe { sys::mj_copyData(self.raw.as_ptr(), self.m(), other.raw.as_ptr()) };
     }
@@ -221,7 +224,11 @@ impl Data {
         // SAFETY: d.contact holds ncon valid entries after mj_collision / mj_forward.
         let raw = unsafe { std::slice::from_raw_parts(d.contact, n) };
         raw.iter()
-            .map(|c| Contact { geom1: c.geom1 as usize, geom2: c.geom2 as usize, dist: c.dist })
+            .map(|c| Contact {
+                geom1: c.geom1 as usize,
+                geom2: c.geom2 as usize,
+                dist: c.dist,
+            })
             .collect()
     }
 
@@ -284,37 +291,76 @@ impl Data {
     }
 
     /// Jacobians of a world point attached to `body`: (jacp, jacr), each 3 × nv row-major (`mj_jac`).
-    pub fn jac_point(&self, point: [f64; 3], body: BodyId, jacp: &mut [f64], jacr: &mut [f64]) -> Result<(), MujocoError> {
+    pub fn jac_point(
+        &self,
+        point: [f64; 3],
+        body: BodyId,
+        jacp: &mut [f64],
+        jacr: &mut [f64],
+    ) -> Result<(), MujocoError> {
         let body = self.model.checked::<BodyId>(body.index())?;
         let nv = self.model.nv();
         self.model.check_len("jacp", jacp.len(), 3 * nv)?;
         self.model.check_len("jacr", jacr.len(), 3 * nv)?;
         // SAFETY: id and lengths checked; mj_jac only reads d and writes the two buffers.
         unsafe {
-            sys::mj_jac(self.m(), self.raw.as_ptr(), jacp.as_mut_ptr(), jacr.as_mut_ptr(), point.as_ptr(), body.index() as i32)
+            sys::mj_jac(
+                self.m(),
+                self.raw.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                point.as_ptr(),
+                body.index() as i32,
+            )
         };
         Ok(())
     }
 
     /// Jacobians of a site's origin: (jacp, jacr), each 3 × nv row-major (`mj_jacSite`).
-    pub fn jac_site(&self, site: SiteId, jacp: &mut [f64], jacr: &mut [f64]) -> Result<(), MujocoError> {
+    pub fn jac_site(
+        &self,
+        site: SiteId,
+        jacp: &mut [f64],
+        jacr: &mut [f64],
+    ) -> Result<(), MujocoError> {
         let site = self.model.checked::<SiteId>(site.index())?;
         let nv = self.model.nv();
         self.model.check_len("jacp", jacp.len(), 3 * nv)?;
         self.model.check_len("jacr", jacr.len(), 3 * nv)?;
         // SAFETY: id and lengths checked.
-        unsafe { sys::mj_jacSite(self.m(), self.raw.as_ptr(), jacp.as_mut_ptr(), jacr.as_mut_ptr(), site.index() as i32) };
+        unsafe {
+            sys::mj_jacSite(
+                self.m(),
+                self.raw.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                site.index() as i32,
+            )
+        };
         Ok(())
     }
 
     /// Jacobians of a body frame's origin: (jacp, jacr), each 3 × nv row-major (`mj_jacBody`).
-    pub fn jac_body(&self, body: BodyId, jacp: &mut [f64], jacr: &mut [f64]) -> Result<(), MujocoError> {
+    pub fn jac_body(
+        &self,
+        body: BodyId,
+        jacp: &mut [f64],
+        jacr: &mut [f64],
+    ) -> Result<(), MujocoError> {
         let body = self.model.checked::<BodyId>(body.index())?;
         let nv = self.model.nv();
         self.model.check_len("jacp", jacp.len(), 3 * nv)?;
         self.model.check_len("jacr", jacr.len(), 3 * nv)?;
         // SAFETY: id and lengths checked.
-        unsafe { sys::mj_jacBody(self.m(), self.raw.as_ptr(), jacp.as_mut_ptr(), jacr.as_mut_ptr(), body.index() as i32) };
+        unsafe {
+            sys::mj_jacBody(
+                self.m(),
+                self.raw.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                body.index() as i32,
+            )
+        };
         Ok(())
     }
 

@@ -85,7 +85,9 @@ fn message(msg: *const c_char) -> String {
         return String::from("(no message)");
     }
     // SAFETY: MuJoCo passes a NUL-terminated string that lives for the duration of the call.
-    unsafe { CStr::from_ptr(msg) }.to_string_lossy().into_owned()
+    unsafe { CStr::from_ptr(msg) }
+        .to_string_lossy()
+        .into_owned()
 }
 
 extern "C" fn on_warning(msg: *const c_char) {

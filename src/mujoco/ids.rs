@@ -80,11 +80,23 @@ macro_rules! object_id {
     };
 }
 
-object_id!(BodyId, ObjectKind::Body, "A body of the model (0 is the world).");
+object_id!(
+    BodyId,
+    ObjectKind::Body,
+    "A body of the model (0 is the world)."
+);
 object_id!(JointId, ObjectKind::Joint, "A joint of the model.");
 object_id!(GeomId, ObjectKind::Geom, "A geom of the model.");
 object_id!(SiteId, ObjectKind::Site, "A site of the model.");
 object_id!(CameraId, ObjectKind::Camera, "A camera of the model.");
-object_id!(ActuatorId, ObjectKind::Actuator, "An actuator of the model.");
+object_id!(
+    ActuatorId,
+    ObjectKind::Actuator,
+    "An actuator of the model."
+);
 object_id!(KeyId, ObjectKind::Key, "A keyframe of the model.");
-object_id!(EqualityId, ObjectKind::Equality, "An equality constraint of the model.");
+object_id!(
+    EqualityId,
+    ObjectKind::Equality,
+    "An equality constraint of the model."
+);

@@ -13,6 +13,8 @@ mod sys;
 
 pub use data::{Contact, Data};
 pub use error::{take_warnings, MujocoError};
-pub use ids::{ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId};
+pub use ids::{
+    ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
+};
 pub use model::{JointType, Model};
 pub use render::{Frame, OffscreenRenderer, RenderQuality, View};

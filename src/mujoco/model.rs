@@ -107,10 +107,11 @@ impl Model {
             path: path.to_path_buf(),
             source,
         })?;
-        let cpath = CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
-            file: path.display().to_string(),
-            message: "path contains a NUL byte".into(),
-        })?;
+        let cpath =
+            CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
+                file: path.display().to_string(),
+                message: "path contains a NUL byte".into(),
+            })?;
         Self::load(&cpath, None, &path.display().to_string())
     }
 
@@ -141,15 +142,28 @@ impl Model {
             let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
             // SAFETY: filename is NUL-terminated, vfs is null or a live VFS, error has the
             // length we pass.
-            unsafe { sys::mj_loadXML(filename.as_ptr(), vfs_ptr, error.as_mut_ptr(), error.len() as c_int) }
+            unsafe {
+                sys::mj_loadXML(
+                    filename.as_ptr(),
+                    vfs_ptr,
+                    error.as_mut_ptr(),
+                    error.len() as c_int,
+                )
+            }
         };
         match NonNull::new(raw) {
             Some(raw) => Ok(Model { raw }),
             None => {
                 // SAFETY: MuJoCo writes a NUL-terminated message into the buffer on failure
                 // (it was zeroed, so it is terminated even if MuJoCo wrote nothing).
-                let message = unsafe { CStr::from_ptr(error.as_ptr()) }.to_string_lossy().trim().to_string();
-                Err(MujocoError::Load { file: shown.to_string(), message })
+                let message = unsafe { CStr::from_ptr(error.as_ptr()) }
+                    .to_string_lossy()
+                    .trim()
+                    .to_string();
+                Err(MujocoError::Load {
+                    file: shown.to_string(),
+                    message,
+                })
             }
         }
     }
@@ -258,7 +272,9 @@ impl Model {
 
     /// All names of one kind, in id order.
     pub fn names(&self, kind: ObjectKind) -> Vec<String> {
-        (0..self.count(kind)).map(|i| self.name_of(kind, i)).collect()
+        (0..self.count(kind))
+            .map(|i| self.name_of(kind, i))
+            .collect()
     }
 
     /// Looks up a typed id by name; a miss lists the valid names.
@@ -266,7 +282,11 @@ impl Model {
         let unknown = || MujocoError::UnknownName {
             kind: I::KIND.word(),
             name: name.to_string(),
-            valid: self.names(I::KIND).into_iter().filter(|n| !n.is_empty()).collect(),
+            valid: self
+                .names(I::KIND)
+                .into_iter()
+                .filter(|n| !n.is_empty())
+                .collect(),
         };
         let cname = CString::new(name).map_err(|_| unknown())?;
         // SAFETY: cname is NUL-terminated; mj_name2id only reads the model.
@@ -284,7 +304,11 @@ impl Model {
         if index < count {
             Ok(I::from_index(index))
         } else {
-            Err(MujocoError::BadId { kind: I::KIND.word(), id: index, count })
+            Err(MujocoError::BadId {
+                kind: I::KIND.word(),
+                id: index,
+                count,
+            })
         }
     }
 
@@ -319,7 +343,9 @@ impl Model {
     }
     /// Parent body of each body (the world is its own parent).
     pub fn body_parent(&self, body: BodyId) -> BodyId {
-        BodyId::from_index(self.array(self.raw().body_parentid, self.nbody())[body.index()] as usize)
+        BodyId::from_index(
+            self.array(self.raw().body_parentid, self.nbody())[body.index()] as usize,
+        )
     }
     /// Parent of each body, as raw indices (length nbody).
     pub fn body_parents(&self) -> &[c_int] {
@@ -401,7 +427,8 @@ impl Model {
     /// Whether a geom takes part in collisions (`contype` or `conaffinity` nonzero).
     pub fn geom_collides(&self, geom: GeomId) -> bool {
         let i = geom.index();
-        self.array(self.raw().geom_contype, self.ngeom())[i] != 0 || self.array(self.raw().geom_conaffinity, self.ngeom())[i] != 0
+        self.array(self.raw().geom_contype, self.ngeom())[i] != 0
+            || self.array(self.raw().geom_conaffinity, self.ngeom())[i] != 0
     }
     /// A geom's contact gap [m]: contacts closer than `margin − gap` push; the others are only reported.
     pub fn geom_gap(&self, geom: GeomId) -> f64 {
@@ -411,12 +438,18 @@ impl Model {
     pub fn set_geom_gap(&mut self, geom: GeomId, gap: f64) -> Result<(), MujocoError> {
         let geom = self.checked::<GeomId>(geom.index())?;
         if !(gap.is_finite() && gap >= 0.0) {
-            return Err(MujocoError::Length { what: "geom gap must be finite and ≥ 0", got: 0, expected: 0 });
+            return Err(MujocoError::Length {
+                what: "geom gap must be finite and ≥ 0",
+                got: 0,
+                expected: 0,
+            });
         }
         let n = self.ngeom();
         // SAFETY: &mut self is the only handle to this model; geom_gap has ngeom entries and
         // the index was checked above.
-        unsafe { std::slice::from_raw_parts_mut(self.raw.as_mut().geom_gap, n)[geom.index()] = gap };
+        unsafe {
+            std::slice::from_raw_parts_mut(self.raw.as_mut().geom_gap, n)[geom.index()] = gap
+        };
         Ok(())
     }
     /// The body a site belongs to.
@@ -451,7 +484,10 @@ impl Model {
     /// Near and far clipping planes [m] (`znear`, `zfar` times the model extent).
     pub fn clip_planes(&self) -> (f64, f64) {
         let m = self.raw();
-        (m.vis.map.znear as f64 * m.stat.extent, m.vis.map.zfar as f64 * m.stat.extent)
+        (
+            m.vis.map.znear as f64 * m.stat.extent,
+            m.vis.map.zfar as f64 * m.stat.extent,
+        )
     }
     /// A keyframe's qpos (length nq).
     pub fn key_qpos(&self, key: KeyId) -> &[f64] {
@@ -469,7 +505,12 @@ impl Model {
     }
 
     /// `qpos ← qpos ⊕ qvel·dt` on the configuration manifold (`mj_integratePos`): quaternions stay unit.
-    pub fn integrate_pos(&self, qpos: &mut [f64], qvel: &[f64], dt: f64) -> Result<(), MujocoError> {
+    pub fn integrate_pos(
+        &self,
+        qpos: &mut [f64],
+        qvel: &[f64],
+        dt: f64,
+    ) -> Result<(), MujocoError> {
         self.check_len("qpos", qpos.len(), self.nq())?;
         self.check_len("qvel", qvel.len(), self.nv())?;
         // SAFETY: lengths checked against the model above.
@@ -478,27 +519,54 @@ impl Model {
     }
 
     /// `qvel = (qpos2 ⊖ qpos1) / dt` (`mj_differentiatePos`), the velocity that takes qpos1 to qpos2 in dt.
-    pub fn differentiate_pos(&self, qvel: &mut [f64], dt: f64, qpos1: &[f64], qpos2: &[f64]) -> Result<(), MujocoError> {
+    pub fn differentiate_pos(
+        &self,
+        qvel: &mut [f64],
+        dt: f64,
+        qpos1: &[f64],
+        qpos2: &[f64],
+    ) -> Result<(), MujocoError> {
         self.check_len("qvel", qvel.len(), self.nv())?;
         self.check_len("qpos1", qpos1.len(), self.nq())?;
         self.check_len("qpos2", qpos2.len(), self.nq())?;
         // SAFETY: lengths checked against the model above.
-        unsafe { sys::mj_differentiatePos(self.as_ptr(), qvel.as_mut_ptr(), dt, qpos1.as_ptr(), qpos2.as_ptr()) };
+        unsafe {
+            sys::mj_differentiatePos(
+                self.as_ptr(),
+                qvel.as_mut_ptr(),
+                dt,
+                qpos1.as_ptr(),
+                qpos2.as_ptr(),
+            )
+        };
         Ok(())
     }
 
-    pub(crate) fn check_len(&self, what: &'static str, got: usize, expected: usize) -> Result<(), MujocoError> {
+    pub(crate) fn check_len(
+        &self,
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    ) -> Result<(), MujocoError> {
         if got == expected {
             Ok(())
         } else {
-            Err(MujocoError::Length { what, got, expected })
+            Err(MujocoError::Length {
+                what,
+                got,
+                expected,
+            })
         }
     }
 }
 
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Model").field("nq", &self.nq()).field("nv", &self.nv()).field("nu", &self.nu()).finish()
+        f.debug_struct("Model")
+            .field("nq", &self.nq())
+            .field("nv", &self.nv())
+            .field("nu", &self.nu())
+            .finish()
     }
 }
 
@@ -518,10 +586,19 @@ mod tests {
 
     #[test]
     fn load_error_carries_mujocos_message_and_the_file() {
-        let err = Model::from_xml_string("<mujoco><worldbody><body><geom type='sphere'/></body></worldbdy></mujoco>").unwrap_err();
+        let err = Model::from_xml_string(
+            "<mujoco><worldbody><body><geom type='sphere'/></body></worldbdy></mujoco>",
+        )
+        .unwrap_err();
         let text = err.to_string();
-        assert!(text.starts_with("MuJoCo could not load 'model.xml': "), "{text}");
-        assert!(text.to_lowercase().contains("line"), "MuJoCo's text names the line: {text}");
+        assert!(
+            text.starts_with("MuJoCo could not load 'model.xml': "),
+            "{text}"
+        );
+        assert!(
+            text.to_lowercase().contains("line"),
+            "MuJoCo's text names the line: {text}"
+        );
     }
 
     #[test]

@@ -128,9 +128,16 @@ pub struct OffscreenRenderer {
 impl OffscreenRenderer {
     /// A renderer for images of `width × height` pixels; the model's offscreen buffer
     /// (`<visual><global offwidth offheight>`) must be at least that large (twice that for `High`).
-    pub fn new(model: Arc<Model>, width: usize, height: usize, quality: RenderQuality) -> Result<Self, MujocoError> {
+    pub fn new(
+        model: Arc<Model>,
+        width: usize,
+        height: usize,
+        quality: RenderQuality,
+    ) -> Result<Self, MujocoError> {
         if width == 0 || height == 0 {
-            return Err(MujocoError::Render(format!("image size {width}×{height} must be positive")));
+            return Err(MujocoError::Render(format!(
+                "image size {width}×{height} must be positive"
+            )));
         }
         let scale = if quality == RenderQuality::High { 2 } else { 1 };
         let (offw, offh) = model.offscreen_size();
@@ -142,11 +149,20 @@ impl OffscreenRenderer {
             )));
         }
         // SAFETY: OSMesaCreateContextExt has no preconditions; null means failure.
-        let ctx = unsafe { sys::OSMesaCreateContextExt(sys::OSMESA_RGBA, 24, 8, 8, std::ptr::null_mut()) };
+        let ctx = unsafe {
+            sys::OSMesaCreateContextExt(sys::OSMESA_RGBA, 24, 8, 8, std::ptr::null_mut())
+        };
         if ctx.is_null() {
-            return Err(MujocoError::Render("OSMesaCreateContextExt failed (is libosmesa6 installed?)".into()));
+            return Err(MujocoError::Render(
+                "OSMesaCreateContextExt failed (is libosmesa6 installed?)".into(),
+            ));
         }
-        let mut gl = GlContext { ctx, buffer: vec![0; offw * offh * 4], width: offw as i32, height: offh as i32 };
+        let mut gl = GlContext {
+            ctx,
+            buffer: vec![0; offw * offh * 4],
+            width: offw as i32,
+            height: offh as i32,
+        };
         gl.make_current()?;
 
         // SAFETY: the structs are plain data; the mjv/mjr default functions initialise them,
@@ -166,7 +182,9 @@ impl OffscreenRenderer {
             (RenderContext(context), Scene(scene), option, perturb)
         };
         if context.0.currentBuffer != sys::mjtFramebuffer::mjFB_OFFSCREEN as i32 {
-            return Err(MujocoError::Render("MuJoCo could not select its offscreen framebuffer".into()));
+            return Err(MujocoError::Render(
+                "MuJoCo could not select its offscreen framebuffer".into(),
+            ));
         }
         let mut renderer = OffscreenRenderer {
             context,
@@ -198,18 +216,38 @@ impl OffscreenRenderer {
 
     /// Renders `view` of the state `data` (whose kinematics must be current, e.g. after
     /// `mj_forward`); depth is read back only if `with_depth`.
-    pub fn render(&mut self, data: &mut Data, view: View, with_depth: bool) -> Result<Frame, MujocoError> {
+    pub fn render(
+        &mut self,
+        data: &mut Data,
+        view: View,
+        with_depth: bool,
+    ) -> Result<Frame, MujocoError> {
         if !Arc::ptr_eq(data.model_arc(), &self.model) {
-            return Err(MujocoError::Render("the Data belongs to another Model than the renderer".into()));
+            return Err(MujocoError::Render(
+                "the Data belongs to another Model than the renderer".into(),
+            ));
         }
-        let mut camera = sys::mjvCamera { type_: 0, fixedcamid: -1, trackbodyid: -1, lookat: [0.0; 3], distance: 2.0, azimuth: 90.0, elevation: -20.0 };
+        let mut camera = sys::mjvCamera {
+            type_: 0,
+            fixedcamid: -1,
+            trackbodyid: -1,
+            lookat: [0.0; 3],
+            distance: 2.0,
+            azimuth: 90.0,
+            elevation: -20.0,
+        };
         match view {
             View::Camera(id) => {
                 let id = self.model.checked::<CameraId>(id.index())?;
                 camera.type_ = sys::mjtCamera::mjCAMERA_FIXED as i32;
                 camera.fixedcamid = id.index() as i32;
             }
-            View::Orbit { lookat, distance, azimuth, elevation } => {
+            View::Orbit {
+                lookat,
+                distance,
+                azimuth,
+                elevation,
+            } => {
                 camera.type_ = sys::mjtCamera::mjCAMERA_FREE as i32;
                 camera.lookat = lookat;
                 camera.distance = distance;
@@ -218,11 +256,24 @@ impl OffscreenRenderer {
             }
         }
         self.gl.make_current()?;
-        let scale = if self.quality == RenderQuality::High { 2 } else { 1 };
+        let scale = if self.quality == RenderQuality::High {
+            2
+        } else {
+            1
+        };
         let (w, h) = (self.width * scale, self.height * scale);
-        let viewport = sys::mjrRect { left: 0, bottom: 0, width: w as i32, height: h as i32 };
+        let viewport = sys::mjrRect {
+            left: 0,
+            bottom: 0,
+            width: w as i32,
+            height: h as i32,
+        };
         let mut rgb = vec![0u8; w * h * 3];
-        let mut depth = if with_depth { vec![0f32; w * h] } else { Vec::new() };
+        let mut depth = if with_depth {
+            vec![0f32; w * h]
+        } else {
+            Vec::new()
+        };
         // SAFETY: model, data, option, perturb, camera and scene are live and belong together;
         // our GL context is current; the buffers hold w·h pixels of the requested viewport.
         unsafe {
@@ -238,7 +289,11 @@ impl OffscreenRenderer {
             sys::mjr_render(viewport, self.scene.0.as_mut(), self.context.0.as_ref());
             sys::mjr_readPixels(
                 rgb.as_mut_ptr(),
-                if with_depth { depth.as_mut_ptr() } else { std::ptr::null_mut() },
+                if with_depth {
+                    depth.as_mut_ptr()
+                } else {
+                    std::ptr::null_mut()
+                },
                 viewport,
                 self.context.0.as_ref(),
             );
@@ -251,13 +306,22 @@ impl OffscreenRenderer {
             .map(|d| (near / (1.0 - d as f64 * (1.0 - near / far))) as f32)
             .collect();
         if scale == 1 {
-            return Ok(Frame { width: w, height: h, rgb, depth });
+            return Ok(Frame {
+                width: w,
+                height: h,
+                rgb,
+                depth,
+            });
         }
         Ok(Frame {
             width: self.width,
             height: self.height,
             rgb: downsample(&rgb, w, h, 3, scale),
-            depth: if with_depth { downsample_min(&depth, w, h, scale) } else { Vec::new() },
+            depth: if with_depth {
+                downsample_min(&depth, w, h, scale)
+            } else {
+                Vec::new()
+            },
         })
     }
 }
@@ -289,10 +353,12 @@ fn downsample(pixels: &[u8], w: usize, h: usize, channels: usize, scale: usize) 
                 let mut sum = 0u32;
                 for dy in 0..scale {
                     for dx in 0..scale {
-                        sum += pixels[((y * scale + dy) * w + x * scale + dx) * channels + c] as u32;
+                        sum +=
+                            pixels[((y * scale + dy) * w + x * scale + dx) * channels + c] as u32;
                     }
                 }
-                out[(y * ow + x) * channels + c] = ((sum + (scale * scale / 2) as u32) / (scale * scale) as u32) as u8;
+                out[(y * ow + x) * channels + c] =
+                    ((sum + (scale * scale / 2) as u32) / (scale * scale) as u32) as u8;
             }
         }
     }

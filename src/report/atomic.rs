@@ -18,13 +18,25 @@ pub struct WriteError {
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let err = |source| WriteError { path: path.to_path_buf(), source };
+    let err = |source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().ok_or_else(|| err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name")))?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let name = path.file_name().ok_or_else(|| {
+        err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a file name",
+        ))
+    })?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -38,9 +50,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
 }
 
 /// Encodes with `encode` into memory, then writes atomically.
-pub fn write_atomic_with(path: &Path, encode: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Result<(), WriteError> {
+pub fn write_atomic_with(
+    path: &Path,
+    encode: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
     let mut buf = Vec::new();
-    encode(&mut buf).map_err(|source| WriteError { path: path.to_path_buf(), source })?;
+    encode(&mut buf).map_err(|source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    })?;
     write_atomic(path, &buf)
 }
 
@@ -61,6 +79,10 @@ mod tests {
     #[test]
     fn an_unwritable_directory_names_the_file() {
         let err = write_atomic(Path::new("/nonexistent-dir/x.png"), b"x").unwrap_err();
-        assert!(err.to_string().starts_with("cannot write '/nonexistent-dir/x.png': "), "{err}");
+        assert!(
+            err.to_string()
+                .starts_with("cannot write '/nonexistent-dir/x.png': "),
+            "{err}"
+        );
     }
 }

@@ -43,7 +43,11 @@ static FONT: Once = Once::new();
 fn register_font() {
     FONT.call_once(|| {
         // The font is embedded (dejavu crate): plots need no system fonts.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -65,7 +69,11 @@ pub fn palette(i: usize) -> RGBColor {
 }
 
 fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     lo.is_finite().then_some((lo, hi))
 }
 
@@ -80,26 +88,46 @@ pub fn draw(path: &Path, fig: &Figure) -> Result<(), crate::report::atomic::Writ
     })?;
     let img = image::RgbImage::from_raw(w, h, pixels).expect("buffer is w·h·3");
     write_atomic_with(path, |buf| {
-        image::DynamicImage::ImageRgb8(img).write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png).map_err(std::io::Error::other)
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
     })
 }
 
 fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String> {
     let root = BitMapBackend::with_buffer(pixels, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let xr = finite_range(fig.series.iter().flat_map(|s| s.x.iter().copied())).unwrap_or((0.0, 1.0));
-    let mut yr = finite_range(fig.series.iter().flat_map(|s| s.y.iter().copied()).chain(fig.hlines.iter().map(|l| l.0)))
-        .unwrap_or((0.0, 1.0));
+    let xr =
+        finite_range(fig.series.iter().flat_map(|s| s.x.iter().copied())).unwrap_or((0.0, 1.0));
+    let mut yr = finite_range(
+        fig.series
+            .iter()
+            .flat_map(|s| s.y.iter().copied())
+            .chain(fig.hlines.iter().map(|l| l.0)),
+    )
+    .unwrap_or((0.0, 1.0));
     if fig.log_y {
-        let lo = fig.series.iter().flat_map(|s| s.y.iter().copied()).filter(|v| *v > 0.0 && v.is_finite()).fold(f64::INFINITY, f64::min);
-        yr = (if lo.is_finite() { lo / 2.0 } else { 1e-12 }, (yr.1 * 2.0).max(1e-11));
+        let lo = fig
+            .series
+            .iter()
+            .flat_map(|s| s.y.iter().copied())
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        yr = (
+            if lo.is_finite() { lo / 2.0 } else { 1e-12 },
+            (yr.1 * 2.0).max(1e-11),
+        );
     } else {
         let pad = ((yr.1 - yr.0) * 0.08).max(1e-9);
         yr = (yr.0 - pad, yr.1 + pad);
     }
     let xr = if xr.1 > xr.0 { xr } else { (xr.0, xr.0 + 1.0) };
     let mut builder = ChartBuilder::on(&root);
-    builder.caption(&fig.title, ("sans-serif", 20)).margin(12).x_label_area_size(40).y_label_area_size(70);
+    builder
+        .caption(&fig.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70);
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart;
@@ -112,15 +140,23 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
                 .map_err(|e| e.to_string())?;
             for (value, label) in &fig.hlines {
                 chart
-                    .draw_series(LineSeries::new(vec![(xr.0, *value), (xr.1, *value)], BLACK.mix(0.5).stroke_width(1)))
+                    .draw_series(LineSeries::new(
+                        vec![(xr.0, *value), (xr.1, *value)],
+                        BLACK.mix(0.5).stroke_width(1),
+                    ))
                     .map_err(|e| e.to_string())?
                     .label(label.as_str())
                     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
             }
             for s in &fig.series {
                 let color = s.color;
-                let points: Vec<(f64, f64)> =
-                    s.x.iter().zip(&s.y).filter(|(x, y)| x.is_finite() && y.is_finite() && (!fig.log_y || **y > 0.0)).map(|(x, y)| (*x, *y)).collect();
+                let points: Vec<(f64, f64)> = s
+                    .x
+                    .iter()
+                    .zip(&s.y)
+                    .filter(|(x, y)| x.is_finite() && y.is_finite() && (!fig.log_y || **y > 0.0))
+                    .map(|(x, y)| (*x, *y))
+                    .collect();
                 let style = color.stroke_width(if s.dashed { 1 } else { 2 });
                 if s.dashed {
                     chart
@@ -133,7 +169,9 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
                         .draw_series(LineSeries::new(points, style))
                         .map_err(|e| e.to_string())?
                         .label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                        });
                 }
             }
             chart
@@ -147,16 +185,26 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
         }};
     }
     if fig.log_y {
-        finish!(builder.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(|e| e.to_string())?);
+        finish!(builder
+            .build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())
+            .map_err(|e| e.to_string())?);
     } else {
-        finish!(builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(|e| e.to_string())?);
+        finish!(builder
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .map_err(|e| e.to_string())?);
     }
     root.present().map_err(|e| e.to_string())?;
     Ok(())
 }
 
 /// The figures of one run, from its timeseries; returns the file names written in `dir`.
-pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, torso_limit: f64) -> Result<Vec<String>, crate::report::atomic::WriteError> {
+pub fn run_figures(
+    dir: &Path,
+    table: &Table,
+    hinges: &[String],
+    title: &str,
+    torso_limit: f64,
+) -> Result<Vec<String>, crate::report::atomic::WriteError> {
     let t = table.column("time_s");
     let col = |n: &str| table.column(n).to_vec();
     let mut written = Vec::new();
@@ -173,11 +221,27 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
         if let Some((lo, hi)) = finite_range(y.iter().copied()) {
             if hi - lo > 0.05 {
                 let color = palette(moving.len());
-                moving.push(Series { label: name.clone(), x: t, y, color, dashed: false });
+                moving.push(Series {
+                    label: name.clone(),
+                    x: t,
+                    y,
+                    color,
+                    dashed: false,
+                });
             }
         }
     }
-    put("joints.png", Figure { title: format!("{title}: joints that move (measured)"), x_label: "time [s]", y_label: "[rad]".into(), series: moving, hlines: vec![], log_y: false })?;
+    put(
+        "joints.png",
+        Figure {
+            title: format!("{title}: joints that move (measured)"),
+            x_label: "time [s]",
+            y_label: "[rad]".into(),
+            series: moving,
+            hlines: vec![],
+            log_y: false,
+        },
+    )?;
 
     // Fig. 4a/5a top: commanded vs ground-truth base orientation and position.
     put(
@@ -187,8 +251,20 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
             x_label: "time [s]",
             y_label: "yaw [deg]".into(),
             series: vec![
-                Series { label: "commanded".into(), x: t, y: col("commanded_base_yaw_deg"), color: palette(1), dashed: true },
-                Series { label: "measured (MuJoCo)".into(), x: t, y: col("measured_base_yaw_deg"), color: palette(0), dashed: false },
+                Series {
+                    label: "commanded".into(),
+                    x: t,
+                    y: col("commanded_base_yaw_deg"),
+                    color: palette(1),
+                    dashed: true,
+                },
+                Series {
+                    label: "measured (MuJoCo)".into(),
+                    x: t,
+                    y: col("measured_base_yaw_deg"),
+                    color: palette(0),
+                    dashed: false,
+                },
             ],
             hlines: vec![],
             log_y: false,
@@ -196,10 +272,32 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
     )?;
     let mut pos = Vec::new();
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-        pos.push(Series { label: format!("{axis} commanded"), x: t, y: col(&format!("commanded_base_{axis}_m")), color: palette(i), dashed: true });
-        pos.push(Series { label: format!("{axis} measured"), x: t, y: col(&format!("measured_base_{axis}_m")), color: palette(i), dashed: false });
+        pos.push(Series {
+            label: format!("{axis} commanded"),
+            x: t,
+            y: col(&format!("commanded_base_{axis}_m")),
+            color: palette(i),
+            dashed: true,
+        });
+        pos.push(Series {
+            label: format!("{axis} measured"),
+            x: t,
+            y: col(&format!("measured_base_{axis}_m")),
+            color: palette(i),
+            dashed: false,
+        });
     }
-    put("base_position.png", Figure { title: format!("{title}: base position, commanded vs ground truth"), x_label: "time [s]", y_label: "[m]".into(), series: pos, hlines: vec![], log_y: false })?;
+    put(
+        "base_position.png",
+        Figure {
+            title: format!("{title}: base position, commanded vs ground truth"),
+            x_label: "time [s]",
+            y_label: "[m]".into(),
+            series: pos,
+            hlines: vec![],
+            log_y: false,
+        },
+    )?;
 
     // Fig. 4b/5b: the visual error.
     put(
@@ -208,7 +306,13 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
             title: format!("{title}: visual error (mean per point)"),
             x_label: "time [s]",
             y_label: "[px]".into(),
-            series: vec![Series { label: "|s − s_d|".into(), x: t, y: col("visual_error_px"), color: palette(0), dashed: false }],
+            series: vec![Series {
+                label: "|s − s_d|".into(),
+                x: t,
+                y: col("visual_error_px"),
+                color: palette(0),
+                dashed: false,
+            }],
             hlines: vec![(2.0, "2 px".into())],
             log_y: false,
         },
@@ -222,27 +326,68 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
             x_label: "time [s]",
             y_label: "norm (log)".into(),
             series: vec![
-                Series { label: "‖p‖ measured [kg·m/s]".into(), x: t, y: col("measured_linear_momentum_kgm_s"), color: palette(0), dashed: false },
-                Series { label: "‖L‖ measured [kg·m²/s]".into(), x: t, y: col("measured_angular_momentum_kgm2_s"), color: palette(1), dashed: false },
-                Series { label: "‖A q̇*‖ commanded".into(), x: t, y: col("commanded_momentum_norm"), color: palette(2), dashed: true },
+                Series {
+                    label: "‖p‖ measured [kg·m/s]".into(),
+                    x: t,
+                    y: col("measured_linear_momentum_kgm_s"),
+                    color: palette(0),
+                    dashed: false,
+                },
+                Series {
+                    label: "‖L‖ measured [kg·m²/s]".into(),
+                    x: t,
+                    y: col("measured_angular_momentum_kgm2_s"),
+                    color: palette(1),
+                    dashed: false,
+                },
+                Series {
+                    label: "‖A q̇*‖ commanded".into(),
+                    x: t,
+                    y: col("commanded_momentum_norm"),
+                    color: palette(2),
+                    dashed: true,
+                },
             ],
             hlines: vec![],
             log_y: true,
         },
     )?;
-    let com0: Vec<f64> = ["x", "y", "z"].iter().map(|a| table.column(&format!("measured_com_{a}_m")).first().copied().unwrap_or(0.0)).collect();
+    let com0: Vec<f64> = ["x", "y", "z"]
+        .iter()
+        .map(|a| {
+            table
+                .column(&format!("measured_com_{a}_m"))
+                .first()
+                .copied()
+                .unwrap_or(0.0)
+        })
+        .collect();
     let com: Vec<Series> = ["x", "y", "z"]
         .iter()
         .enumerate()
         .map(|(i, a)| Series {
             label: format!("CoM {a} − initial"),
             x: t,
-            y: table.column(&format!("measured_com_{a}_m")).iter().map(|v| (v - com0[i]) * 1000.0).collect(),
+            y: table
+                .column(&format!("measured_com_{a}_m"))
+                .iter()
+                .map(|v| (v - com0[i]) * 1000.0)
+                .collect(),
             color: palette(i),
             dashed: false,
         })
         .collect();
-    put("com.png", Figure { title: format!("{title}: CoM drift (measured)"), x_label: "time [s]", y_label: "[mm]".into(), series: com, hlines: vec![], log_y: false })?;
+    put(
+        "com.png",
+        Figure {
+            title: format!("{title}: CoM drift (measured)"),
+            x_label: "time [s]",
+            y_label: "[mm]".into(),
+            series: com,
+            hlines: vec![],
+            log_y: false,
+        },
+    )?;
 
     put(
         "torso_yaw.png",
@@ -251,10 +396,25 @@ pub fn run_figures(dir: &Path, table: &Table, hinges: &[String], title: &str, to
             x_label: "time [s]",
             y_label: "[rad]".into(),
             series: vec![
-                Series { label: "measured".into(), x: t, y: col("measured_WaistYaw_rad"), color: palette(0), dashed: false },
-                Series { label: "commanded".into(), x: t, y: col("commanded_WaistYaw_rad"), color: palette(1), dashed: true },
+                Series {
+                    label: "measured".into(),
+                    x: t,
+                    y: col("measured_WaistYaw_rad"),
+                    color: palette(0),
+                    dashed: false,
+                },
+                Series {
+                    label: "commanded".into(),
+                    x: t,
+                    y: col("commanded_WaistYaw_rad"),
+                    color: palette(1),
+                    dashed: true,
+                },
             ],
-            hlines: vec![(torso_limit, "limit".into()), (-torso_limit, "−limit".into())],
+            hlines: vec![
+                (torso_limit, "limit".into()),
+                (-torso_limit, "−limit".into()),
+            ],
             log_y: false,
         },
     )?;

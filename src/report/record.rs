@@ -53,7 +53,9 @@ pub fn header(hinges: &[String], levels: usize) -> String {
     }
     h.push_str(",commanded_base_yaw_deg,measured_base_yaw_deg,base_orientation_error_deg");
     h.push_str(",measured_com_x_m,measured_com_y_m,measured_com_z_m");
-    h.push_str(",measured_linear_momentum_kgm_s,measured_angular_momentum_kgm2_s,commanded_momentum_norm");
+    h.push_str(
+        ",measured_linear_momentum_kgm_s,measured_angular_momentum_kgm2_s,commanded_momentum_norm",
+    );
     h.push_str(",visual_error_px,feature0_error_px,feature1_error_px,feature2_error_px,feature3_error_px,features_lost");
     for l in 0..levels {
         let _ = write!(h, ",qp_status_level{l}");
@@ -76,11 +78,19 @@ pub fn append(out: &mut String, row: &Row, levels: usize) {
     for v in row.commanded_base.iter().chain(&row.measured_base) {
         let _ = write!(out, ",{v}");
     }
-    let _ = write!(out, ",{},{},{}", row.commanded_base_yaw_deg, row.measured_base_yaw_deg, row.base_orientation_error_deg);
+    let _ = write!(
+        out,
+        ",{},{},{}",
+        row.commanded_base_yaw_deg, row.measured_base_yaw_deg, row.base_orientation_error_deg
+    );
     for v in &row.measured_com {
         let _ = write!(out, ",{v}");
     }
-    let _ = write!(out, ",{},{},{}", row.measured_linear_momentum, row.measured_angular_momentum, row.commanded_momentum);
+    let _ = write!(
+        out,
+        ",{},{},{}",
+        row.measured_linear_momentum, row.measured_angular_momentum, row.commanded_momentum
+    );
     let _ = write!(out, ",{}", row.visual_error_px);
     for v in &row.feature_errors_px {
         let _ = write!(out, ",{v}");
@@ -89,7 +99,11 @@ pub fn append(out: &mut String, row: &Row, levels: usize) {
     for l in 0..levels {
         let _ = write!(out, ",{}", row.qp_status.get(l).map_or("-", |s| s.as_str()));
     }
-    let _ = write!(out, ",{},{},{}", row.contacts.0, row.contacts.1, row.feet_drift_mm);
+    let _ = write!(
+        out,
+        ",{},{},{}",
+        row.contacts.0, row.contacts.1, row.feet_drift_mm
+    );
     for v in row.measured_joints.iter().chain(&row.commanded_joints) {
         let _ = write!(out, ",{v}");
     }

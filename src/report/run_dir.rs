@@ -33,17 +33,28 @@ impl RunDir {
     /// Uses `path` if it does not exist or is empty (creating it), else refuses.
     pub fn create(path: &Path) -> Result<Self, RunDirError> {
         if path.exists() {
-            let mut entries = std::fs::read_dir(path).map_err(|source| RunDirError::Create { path: path.to_path_buf(), source })?;
+            let mut entries = std::fs::read_dir(path).map_err(|source| RunDirError::Create {
+                path: path.to_path_buf(),
+                source,
+            })?;
             if entries.next().is_some() {
                 return Err(RunDirError::NotEmpty(path.to_path_buf()));
             }
         }
-        std::fs::create_dir_all(path).map_err(|source| RunDirError::Create { path: path.to_path_buf(), source })?;
+        std::fs::create_dir_all(path).map_err(|source| RunDirError::Create {
+            path: path.to_path_buf(),
+            source,
+        })?;
         // Probe writability now rather than after minutes of simulation.
         let probe = path.join(".floatsim-probe");
-        write_atomic(&probe, b"").map_err(|e| RunDirError::Create { path: path.to_path_buf(), source: e.source })?;
+        write_atomic(&probe, b"").map_err(|e| RunDirError::Create {
+            path: path.to_path_buf(),
+            source: e.source,
+        })?;
         let _ = std::fs::remove_file(probe);
-        Ok(RunDir { path: path.to_path_buf() })
+        Ok(RunDir {
+            path: path.to_path_buf(),
+        })
     }
 
     /// The next free `base/prefix-NNN` directory (001, 002, ...), created.
@@ -75,8 +86,15 @@ impl RunDir {
 
 /// A short directory-friendly name for a stack (`(VS / P) << (CMC + JOINTS)` → `VS-P-CMC-JOINTS`).
 pub fn slug(stack: &str) -> String {
-    let words: Vec<&str> = stack.split(|c: char| !c.is_ascii_alphanumeric() && c != '_').filter(|w| !w.is_empty()).collect();
-    if words.is_empty() { "run".into() } else { words.join("-") }
+    let words: Vec<&str> = stack
+        .split(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+        .filter(|w| !w.is_empty())
+        .collect();
+    if words.is_empty() {
+        "run".into()
+    } else {
+        words.join("-")
+    }
 }
 
 #[cfg(test)]

@@ -13,14 +13,22 @@ impl Table {
     /// Parses CSV text with a header line.
     pub fn parse(csv: &str) -> Self {
         let mut lines = csv.lines();
-        let names: Vec<String> = lines.next().unwrap_or("").split(',').map(str::to_string).collect();
+        let names: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(str::to_string)
+            .collect();
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
         for line in lines.filter(|l| !l.is_empty()) {
             for (i, cell) in line.split(',').enumerate().take(names.len()) {
                 cols[i].push(cell.parse().unwrap_or(f64::NAN));
             }
         }
-        Table { columns: names.iter().cloned().zip(cols).collect(), names }
+        Table {
+            columns: names.iter().cloned().zip(cols).collect(),
+            names,
+        }
     }
 
     /// A column, empty if missing.

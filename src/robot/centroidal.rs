@@ -53,7 +53,10 @@ pub struct CentroidalMomentum {
 impl CentroidalMomentum {
     /// For the robot whose floating base is `root` (its subtree is the robot).
     pub fn new(root: BodyId) -> Self {
-        CentroidalMomentum { root, composite: Vec::new() }
+        CentroidalMomentum {
+            root,
+            composite: Vec::new(),
+        }
     }
 
     /// Computes `A(q)` into `out` (6 × nv) in O(nbody + nv).
@@ -65,7 +68,11 @@ impl CentroidalMomentum {
     /// `cdof[k]`. The composite inertias are accumulated leaf-to-root from `cinert` (what
     /// `mj_crb` does, without also forming the mass matrix, which A does not need).
     #[allow(non_snake_case)]
-    pub fn compute_into(&mut self, cfg: &Configuration, out: &mut DMatrix<f64>) -> CentroidalSummary {
+    pub fn compute_into(
+        &mut self,
+        cfg: &Configuration,
+        out: &mut DMatrix<f64>,
+    ) -> CentroidalSummary {
         let model = cfg.model();
         let data = cfg.data();
         let (nbody, nv) = (model.nbody(), model.nv());
@@ -90,7 +97,10 @@ impl CentroidalMomentum {
             let b = dof_body[k] as usize;
             // Only dofs inside the robot's subtree contribute to its momentum.
             let col = if model.body_root(BodyId::from_index(b)).index() == root {
-                mul_inertia(&self.composite[10 * b..10 * b + 10], &cdof[6 * k..6 * k + 6])
+                mul_inertia(
+                    &self.composite[10 * b..10 * b + 10],
+                    &cdof[6 * k..6 * k + 6],
+                )
             } else {
                 [0.0; 6]
             };
@@ -101,14 +111,21 @@ impl CentroidalMomentum {
             out[(4, k)] = col[1];
             out[(5, k)] = col[2];
         }
-        CentroidalSummary { mass: cfg.mass(self.root), com: cfg.com(self.root) }
+        CentroidalSummary {
+            mass: cfg.mass(self.root),
+            com: cfg.com(self.root),
+        }
     }
 
     /// Computes `A(q)` with its mass and CoM.
     pub fn compute(&mut self, cfg: &Configuration) -> CentroidalMap {
         let mut matrix = DMatrix::zeros(6, cfg.model().nv());
         let s = self.compute_into(cfg, &mut matrix);
-        CentroidalMap { matrix, mass: s.mass, com: s.com }
+        CentroidalMap {
+            matrix,
+            mass: s.mass,
+            com: s.com,
+        }
     }
 }
 
@@ -160,12 +177,25 @@ mod tests {
             data.subtree_vel();
             let b = base.index();
             let m = model.body_subtreemass()[b];
-            let lin: Vec<f64> = data.subtree_linvel()[3 * b..3 * b + 3].iter().map(|v| v * m).collect();
+            let lin: Vec<f64> = data.subtree_linvel()[3 * b..3 * b + 3]
+                .iter()
+                .map(|v| v * m)
+                .collect();
             let ang = &data.subtree_angmom()[3 * b..3 * b + 3];
             let scale = h.norm().max(1e-12);
             for i in 0..3 {
-                assert!((h[i] - lin[i]).abs() <= 1e-9 * scale, "linear {i}: {} vs {}", h[i], lin[i]);
-                assert!((h[3 + i] - ang[i]).abs() <= 1e-9 * scale, "angular {i}: {} vs {}", h[3 + i], ang[i]);
+                assert!(
+                    (h[i] - lin[i]).abs() <= 1e-9 * scale,
+                    "linear {i}: {} vs {}",
+                    h[i],
+                    lin[i]
+                );
+                assert!(
+                    (h[3 + i] - ang[i]).abs() <= 1e-9 * scale,
+                    "angular {i}: {} vs {}",
+                    h[3 + i],
+                    ang[i]
+                );
             }
             assert!((map.mass - 8.5).abs() < 1e-12);
         }
@@ -194,7 +224,12 @@ mod tests {
             let cm = Configuration::new(model.clone(), &qm).unwrap().com(base);
             let fd = (cp - cm) / (2.0 * h);
             for r in 0..3 {
-                assert!((jc[(r, k)] - fd[r]).abs() < 1e-7, "dof {k} row {r}: {} vs {}", jc[(r, k)], fd[r]);
+                assert!(
+                    (jc[(r, k)] - fd[r]).abs() < 1e-7,
+                    "dof {k} row {r}: {} vs {}",
+                    jc[(r, k)],
+                    fd[r]
+                );
             }
         }
     }

@@ -2,7 +2,9 @@
 
 use std::sync::Arc;
 
-use crate::mujoco::{BodyId, CameraId, JointId, JointType, KeyId, Model, MujocoError, ObjectKind, SiteId};
+use crate::mujoco::{
+    BodyId, CameraId, JointId, JointType, KeyId, Model, MujocoError, ObjectKind, SiteId,
+};
 
 /// The floating base body (pelvis) and its free joint.
 pub const BASE: &str = "Waist";
@@ -80,14 +82,16 @@ impl Coman {
                 continue;
             }
             let name = model.name_of(ObjectKind::Joint, j);
-            let actuator = (0..model.nu()).find(|&a| model.actuator_joint(a) == Some(joint)).ok_or_else(|| {
-                MujocoError::UnknownName {
+            let actuator = (0..model.nu())
+                .find(|&a| model.actuator_joint(a) == Some(joint))
+                .ok_or_else(|| MujocoError::UnknownName {
                     kind: "actuator for joint",
                     name: name.clone(),
                     valid: model.names(ObjectKind::Actuator),
-                }
-            })?;
-            let range = model.joint_range(joint).unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
+                })?;
+            let range = model
+                .joint_range(joint)
+                .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
             hinges.push(Hinge {
                 qpos: model.joint_qposadr(joint),
                 dof: model.joint_dofadr(joint),
@@ -116,11 +120,14 @@ impl Coman {
 
     /// The hinge named `name`, or an error listing the hinges.
     pub fn hinge(&self, name: &str) -> Result<&Hinge, MujocoError> {
-        self.hinges.iter().find(|h| h.name == name).ok_or_else(|| MujocoError::UnknownName {
-            kind: "joint",
-            name: name.into(),
-            valid: self.hinges.iter().map(|h| h.name.clone()).collect(),
-        })
+        self.hinges
+            .iter()
+            .find(|h| h.name == name)
+            .ok_or_else(|| MujocoError::UnknownName {
+                kind: "joint",
+                name: name.into(),
+                valid: self.hinges.iter().map(|h| h.name.clone()).collect(),
+            })
     }
 
     /// The initial posture's qpos (length nq).
@@ -130,8 +137,12 @@ impl Coman {
 
     /// Names of the qvel columns: the six base dofs, then the hinges in model order.
     pub fn dof_names(&self) -> Vec<String> {
-        let mut names: Vec<String> =
-            ["base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz"].iter().map(|s| s.to_string()).collect();
+        let mut names: Vec<String> = [
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         let mut by_dof: Vec<&Hinge> = self.hinges.iter().collect();
         by_dof.sort_by_key(|h| h.dof);
         names.extend(by_dof.into_iter().map(|h| h.name.clone()));

@@ -39,7 +39,11 @@ impl Configuration {
     /// A configuration of `model` at `qpos` (length nq), kinematics computed.
     pub fn new(model: Arc<Model>, qpos: &[f64]) -> Result<Self, MujocoError> {
         let nv = model.nv();
-        let mut cfg = Configuration { data: Data::new(model), jacp: vec![0.0; 3 * nv], jacr: vec![0.0; 3 * nv] };
+        let mut cfg = Configuration {
+            data: Data::new(model),
+            jacp: vec![0.0; 3 * nv],
+            jacr: vec![0.0; 3 * nv],
+        };
         cfg.set_qpos(qpos)?;
         Ok(cfg)
     }
@@ -92,7 +96,10 @@ impl Configuration {
             }
             FrameRef::Site(s) => {
                 let i = s.index();
-                isometry_from_mujoco(&self.data.site_xpos()[3 * i..], &self.data.site_xmat()[9 * i..])
+                isometry_from_mujoco(
+                    &self.data.site_xpos()[3 * i..],
+                    &self.data.site_xmat()[9 * i..],
+                )
             }
         }
     }
@@ -113,7 +120,12 @@ impl Configuration {
             }
         }
         if axes == Axes::Local {
-            let rt = self.pose(frame).rotation.to_rotation_matrix().into_inner().transpose();
+            let rt = self
+                .pose(frame)
+                .rotation
+                .to_rotation_matrix()
+                .into_inner()
+                .transpose();
             let lin = rt * j.rows(0, 3);
             let ang = rt * j.rows(3, 3);
             j.rows_mut(0, 3).copy_from(&lin);
@@ -184,13 +196,22 @@ mod tests {
             let pm = Configuration::new(model.clone(), &qm).unwrap().pose(site);
             let fd = world_twist(&pm, &pp) / (2.0 * h);
             for r in 0..6 {
-                assert!((jw[(r, k)] - fd[r]).abs() < 1e-7, "world dof {k} row {r}: {} vs {}", jw[(r, k)], fd[r]);
+                assert!(
+                    (jw[(r, k)] - fd[r]).abs() < 1e-7,
+                    "world dof {k} row {r}: {} vs {}",
+                    jw[(r, k)],
+                    fd[r]
+                );
             }
             // Local axes: the same twist rotated into the frame.
-            let rot_only = Isometry3::from_parts(nalgebra::Translation3::identity(), pose.rotation.inverse());
+            let rot_only =
+                Isometry3::from_parts(nalgebra::Translation3::identity(), pose.rotation.inverse());
             let local = twist_transform(&rot_only) * fd;
             for r in 0..6 {
-                assert!((jl[(r, k)] - local[r]).abs() < 1e-7, "local dof {k} row {r}");
+                assert!(
+                    (jl[(r, k)] - local[r]).abs() < 1e-7,
+                    "local dof {k} row {r}"
+                );
             }
         }
     }

@@ -29,7 +29,9 @@ pub fn isometry_from_mujoco(pos: &[f64], mat: &[f64]) -> Isometry3<f64> {
 
 /// An isometry from MuJoCo's position and quaternion (w, x, y, z).
 pub fn isometry_from_pos_quat(pos: &[f64], quat: &[f64]) -> Isometry3<f64> {
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(quat[0], quat[1], quat[2], quat[3]));
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        quat[0], quat[1], quat[2], quat[3],
+    ));
     Isometry3::from_parts(Translation3::new(pos[0], pos[1], pos[2]), q)
 }
 

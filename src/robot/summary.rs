@@ -2,7 +2,9 @@
 
 use serde::Serialize;
 
-use crate::mujoco::{BodyId, CameraId, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind};
+use crate::mujoco::{
+    BodyId, CameraId, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind,
+};
 
 /// Default render size of every camera [px] (MuJoCo 2.2 cameras carry no resolution).
 pub const DEFAULT_IMAGE_SIZE: (usize, usize) = (640, 480);
@@ -82,25 +84,37 @@ impl ModelSummary {
             let kind = model.joint_type(id);
             let actuator = (0..model.nu())
                 .find(|&a| model.actuator_joint(a) == Some(id))
-                .map(|a| (model.name_of(ObjectKind::Actuator, a), model.actuator_gain(a)));
+                .map(|a| {
+                    (
+                        model.name_of(ObjectKind::Actuator, a),
+                        model.actuator_gain(a),
+                    )
+                });
             joints.push(JointSummary {
                 name: model.name_of(ObjectKind::Joint, j),
                 kind: format!("{kind:?}").to_lowercase(),
-                axis: matches!(kind, JointType::Hinge | JointType::Slide).then(|| model.joint_axis(id)),
+                axis: matches!(kind, JointType::Hinge | JointType::Slide)
+                    .then(|| model.joint_axis(id)),
                 range: model.joint_range(id),
                 actuator,
             });
         }
         let bodies = (1..model.nbody())
             .filter(|&b| model.body_mass()[b] > 0.0)
-            .map(|b| BodySummary { name: model.name_of(ObjectKind::Body, b), mass: model.body_mass()[b] })
+            .map(|b| BodySummary {
+                name: model.name_of(ObjectKind::Body, b),
+                mass: model.body_mass()[b],
+            })
             .collect();
         let mut cameras = Vec::new();
         for c in 0..model.ncam() {
             let id: CameraId = model.checked(c)?;
             let (w, h) = DEFAULT_IMAGE_SIZE;
             let fovy = model.camera_fovy_deg(id);
-            let fovx = 2.0 * ((w as f64 / h as f64) * (fovy.to_radians() / 2.0).tan()).atan().to_degrees();
+            let fovx = 2.0
+                * ((w as f64 / h as f64) * (fovy.to_radians() / 2.0).tan())
+                    .atan()
+                    .to_degrees();
             let body: BodyId = model.camera_body(id);
             cameras.push(CameraSummary {
                 name: model.name_of(ObjectKind::Camera, c),
@@ -130,15 +144,34 @@ impl std::fmt::Display for ModelSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "model: {}", self.source)?;
         writeln!(f, "nq = {}, nv = {}, nu = {}", self.nq, self.nv, self.nu)?;
-        writeln!(f, "integrator {} at {} s, gravity {:?} m/s²", self.integrator, self.timestep, self.gravity)?;
+        writeln!(
+            f,
+            "integrator {} at {} s, gravity {:?} m/s²",
+            self.integrator, self.timestep, self.gravity
+        )?;
         writeln!(f, "total mass {:.6} kg", self.total_mass)?;
         writeln!(f, "\njoints ({}):", self.joints.len())?;
-        writeln!(f, "  {:<14} {:<6} {:>22} {:>20}  actuator (kp)", "name", "type", "axis", "range [rad]")?;
+        writeln!(
+            f,
+            "  {:<14} {:<6} {:>22} {:>20}  actuator (kp)",
+            "name", "type", "axis", "range [rad]"
+        )?;
         for j in &self.joints {
-            let axis = j.axis.map_or(String::from("-"), |a| format!("({:.3} {:.3} {:.3})", a[0], a[1], a[2]));
-            let range = j.range.map_or(String::from("unlimited"), |(lo, hi)| format!("[{lo:.4}, {hi:.4}]"));
-            let act = j.actuator.as_ref().map_or(String::from("-"), |(n, kp)| format!("{n} ({kp})"));
-            writeln!(f, "  {:<14} {:<6} {:>22} {:>20}  {}", j.name, j.kind, axis, range, act)?;
+            let axis = j.axis.map_or(String::from("-"), |a| {
+                format!("({:.3} {:.3} {:.3})", a[0], a[1], a[2])
+            });
+            let range = j.range.map_or(String::from("unlimited"), |(lo, hi)| {
+                format!("[{lo:.4}, {hi:.4}]")
+            });
+            let act = j
+                .actuator
+                .as_ref()
+                .map_or(String::from("-"), |(n, kp)| format!("{n} ({kp})"));
+            writeln!(
+                f,
+                "  {:<14} {:<6} {:>22} {:>20}  {}",
+                j.name, j.kind, axis, range, act
+            )?;
         }
         writeln!(f, "\nbodies with mass ({}):", self.bodies.len())?;
         for b in &self.bodies {

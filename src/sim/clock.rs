@@ -41,14 +41,24 @@ pub enum ClockError {
     Timestep(f64),
 }
 
-fn divisor(what: &'static str, rate: f64, base: &'static str, base_hz: u64) -> Result<u64, ClockError> {
+fn divisor(
+    what: &'static str,
+    rate: f64,
+    base: &'static str,
+    base_hz: u64,
+) -> Result<u64, ClockError> {
     if !(rate.is_finite() && rate > 0.0) {
         return Err(ClockError::NotPositive { what, value: rate });
     }
     let n = base_hz as f64 / rate;
     let k = n.round();
     if k < 1.0 || (n - k).abs() > 1e-9 * n.max(1.0) {
-        return Err(ClockError::DoesNotDivide { what, value: rate, base, base_hz: base_hz as f64 });
+        return Err(ClockError::DoesNotDivide {
+            what,
+            value: rate,
+            base,
+            base_hz: base_hz as f64,
+        });
     }
     Ok(k as u64)
 }
@@ -56,7 +66,12 @@ fn divisor(what: &'static str, rate: f64, base: &'static str, base_hz: u64) -> R
 impl Clock {
     /// From the physics timestep [s] and the control, camera and log rates [Hz]; the camera and
     /// log rates must also be whole multiples of control ticks.
-    pub fn new(timestep: f64, control_hz: f64, camera_hz: f64, log_hz: f64) -> Result<Self, ClockError> {
+    pub fn new(
+        timestep: f64,
+        control_hz: f64,
+        camera_hz: f64,
+        log_hz: f64,
+    ) -> Result<Self, ClockError> {
         if !(timestep.is_finite() && timestep > 0.0) {
             return Err(ClockError::Timestep(timestep));
         }
@@ -69,7 +84,12 @@ impl Clock {
         let control_rate = physics_hz / control_every;
         let camera_every = divisor("camera", camera_hz, "control", control_rate)? * control_every;
         let log_every = divisor("log", log_hz, "control", control_rate)? * control_every;
-        Ok(Clock { physics_hz, control_every, camera_every, log_every })
+        Ok(Clock {
+            physics_hz,
+            control_every,
+            camera_every,
+            log_every,
+        })
     }
 
     /// Time of a tick [s].
@@ -84,7 +104,8 @@ impl Clock {
 
     /// The number of physics ticks in `duration` [s] (rounded to whole control ticks).
     pub fn ticks(&self, duration: f64) -> u64 {
-        ((duration * self.physics_hz as f64 / self.control_every as f64).round() as u64) * self.control_every
+        ((duration * self.physics_hz as f64 / self.control_every as f64).round() as u64)
+            * self.control_every
     }
 }
 
@@ -95,7 +116,10 @@ mod tests {
     #[test]
     fn default_rates_divide_a_one_millisecond_step() {
         let c = Clock::new(0.001, 1000.0, 10.0, 10.0).unwrap();
-        assert_eq!((c.physics_hz, c.control_every, c.camera_every, c.log_every), (1000, 1, 100, 100));
+        assert_eq!(
+            (c.physics_hz, c.control_every, c.camera_every, c.log_every),
+            (1000, 1, 100, 100)
+        );
         assert_eq!(c.ticks(60.0), 60_000);
         assert_eq!(c.time(12_345), 12.345);
     }
@@ -106,7 +130,12 @@ mod tests {
             Clock::new(0.001, 300.0, 10.0, 10.0).unwrap_err().to_string(),
             "control rate 300 Hz does not divide the physics rate 1000 Hz into a whole number of steps"
         );
-        assert_eq!(Clock::new(0.001, 1000.0, 0.0, 10.0).unwrap_err().to_string(), "camera rate 0 Hz must be a positive number");
+        assert_eq!(
+            Clock::new(0.001, 1000.0, 0.0, 10.0)
+                .unwrap_err()
+                .to_string(),
+            "camera rate 0 Hz must be a positive number"
+        );
         assert!(Clock::new(0.001, 1000.0, f64::NAN, 10.0).is_err());
         assert!(Clock::new(0.001, 1000.0, 10.0, 3000.0).is_err());
         assert!(Clock::new(0.0003, 1000.0, 10.0, 10.0).is_err());

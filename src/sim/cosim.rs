@@ -9,7 +9,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::control::controller::{ControlError, Observation};
 use crate::control::qp::{QpStatus, SolvePath};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
-use crate::mujoco::{take_warnings, Data, Frame, MujocoError, ObjectId, ObjectKind, OffscreenRenderer, RenderQuality, View};
+use crate::mujoco::{
+    take_warnings, Data, Frame, MujocoError, ObjectId, ObjectKind, OffscreenRenderer,
+    RenderQuality, View,
+};
 use crate::report::record::{append, header, Row};
 use crate::report::summary::{Summary, SummaryBuilder};
 use crate::robot::coman::{self, Coman};
@@ -118,7 +121,8 @@ impl Unwrap {
         Unwrap { last: a, total: a }
     }
     fn update(&mut self, a: f64) -> f64 {
-        let d = (a - self.last + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        let d = (a - self.last + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
         self.last = a;
         self.total += d;
         self.total
@@ -143,9 +147,23 @@ fn contact_pairs(physics: &Data) -> Vec<String> {
         .contacts()
         .iter()
         .map(|c| {
-            let a = model.name_of(ObjectKind::Body, model.geom_body(model.checked(c.geom1).expect("MuJoCo's geom id")).index());
-            let b = model.name_of(ObjectKind::Body, model.geom_body(model.checked(c.geom2).expect("MuJoCo's geom id")).index());
-            if a <= b { format!("{a}|{b}") } else { format!("{b}|{a}") }
+            let a = model.name_of(
+                ObjectKind::Body,
+                model
+                    .geom_body(model.checked(c.geom1).expect("MuJoCo's geom id"))
+                    .index(),
+            );
+            let b = model.name_of(
+                ObjectKind::Body,
+                model
+                    .geom_body(model.checked(c.geom2).expect("MuJoCo's geom id"))
+                    .index(),
+            );
+            if a <= b {
+                format!("{a}|{b}")
+            } else {
+                format!("{b}|{a}")
+            }
         })
         .collect();
     pairs.sort();
@@ -161,9 +179,28 @@ fn depth_at(frame: &Frame, p: PixelPoint) -> f64 {
 }
 
 /// Runs the experiment to its end, to an interruption, or to physics trouble.
-pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) -> Result<RunResult, RunError> {
-    let Setup { scenario, stack, physics_model, mut physics, robot, clock, camera, goal, mut controller, feet_held } = setup;
-    let quality = if scenario.render_quality_high { RenderQuality::High } else { RenderQuality::Fast };
+pub fn run(
+    setup: Setup,
+    interrupt: &AtomicBool,
+    observer: &mut dyn Observer,
+) -> Result<RunResult, RunError> {
+    let Setup {
+        scenario,
+        stack,
+        physics_model,
+        mut physics,
+        robot,
+        clock,
+        camera,
+        goal,
+        mut controller,
+        feet_held,
+    } = setup;
+    let quality = if scenario.render_quality_high {
+        RenderQuality::High
+    } else {
+        RenderQuality::Fast
+    };
     let (w, h) = (camera.width, camera.height);
     let mut renderer = OffscreenRenderer::new(physics_model.clone(), w, h, quality)?;
     let mut extractor = FeatureExtractor::new(FeatureSettings::default())?;
@@ -173,14 +210,24 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
     let levels = stack.levels.len();
     let mut csv = header(&hinges, levels);
     let mut builder = SummaryBuilder::new(stack.to_string());
-    let torso_yaw = robot.hinge(coman::TORSO_YAW).map_err(RunError::Mujoco)?.clone();
+    let torso_yaw = robot
+        .hinge(coman::TORSO_YAW)
+        .map_err(RunError::Mujoco)?
+        .clone();
     let torso_limit = torso_yaw.range.0.abs().max(torso_yaw.range.1.abs());
     let feet: Vec<usize> = if feet_held {
-        coman::FEET.iter().filter_map(|f| physics_model.body(f).ok()).map(|b| b.index()).collect()
+        coman::FEET
+            .iter()
+            .filter_map(|f| physics_model.body(f).ok())
+            .map(|b| b.index())
+            .collect()
     } else {
         Vec::new()
     };
-    let feet0: Vec<Vector3<f64>> = feet.iter().map(|&b| Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3])).collect();
+    let feet0: Vec<Vector3<f64>> = feet
+        .iter()
+        .map(|&b| Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]))
+        .collect();
 
     let total_ticks = clock.ticks(scenario.duration);
     let m0 = measure(&mut physics, &robot);
@@ -208,11 +255,25 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
     let mut tick: u64 = 0;
     loop {
         let t = clock.time(tick);
-        let m = if tick == 0 { measure_again(&m0) } else { measure(&mut physics, &robot) };
+        let m = if tick == 0 {
+            measure_again(&m0)
+        } else {
+            measure(&mut physics, &robot)
+        };
         // Physics trouble ends the run with what was recorded so far.
         let warnings = take_warnings();
-        let diverged = physics.qpos().iter().chain(physics.qvel()).any(|v| !v.is_finite());
-        let runaway = physics.qvel().iter().skip(6).map(|v| v.abs()).fold(0.0, f64::max) > 100.0;
+        let diverged = physics
+            .qpos()
+            .iter()
+            .chain(physics.qvel())
+            .any(|v| !v.is_finite());
+        let runaway = physics
+            .qvel()
+            .iter()
+            .skip(6)
+            .map(|v| v.abs())
+            .fold(0.0, f64::max)
+            > 100.0;
         if diverged || runaway || !warnings.is_empty() {
             builder.summary.stopped_early = Some(if !warnings.is_empty() {
                 format!("MuJoCo warning at t = {t} s: {}", warnings.join("; "))
@@ -229,7 +290,8 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
         // Camera: what the robot sees in the physics state.
         if tick % clock.camera_every == 0 {
             let frame = renderer.render(&mut physics, View::Camera(robot.camera), true)?;
-            let image = RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
+            let image =
+                RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
             match extractor.extract(&image) {
                 Ok(blobs) => {
                     let px: [PixelPoint; 4] = blobs.map(|b: Blob| b.centre);
@@ -247,7 +309,10 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
                 }
                 Err(VisionError::FeaturesLost { found }) => {
                     if !lost {
-                        builder.event(t, format!("features lost: {found} blobs in view; VS dropped"));
+                        builder.event(
+                            t,
+                            format!("features lost: {found} blobs in view; VS dropped"),
+                        );
                     }
                     lost = true;
                     features = None;
@@ -257,21 +322,40 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
                 }
                 Err(e) => return Err(e.into()),
             }
-            let snap = || Snapshot { time: t, image: image.clone(), detected: detected_px };
+            let snap = || Snapshot {
+                time: t,
+                image: image.clone(),
+                detected: detected_px,
+            };
             if first_frame.is_none() {
                 first_frame = Some(snap());
             }
             last_frame = Some(snap());
             if scenario.images && (tick / clock.camera_every) % 2 == 0 {
-                animation.push(image::imageops::thumbnail(&image, w as u32 / 2, h as u32 / 2));
+                animation.push(image::imageops::thumbnail(
+                    &image,
+                    w as u32 / 2,
+                    h as u32 / 2,
+                ));
             }
         }
-        if scenario.images && (tick == 0 || at_end || (external_every > 0 && tick % external_every == 0)) && external.len() < 4 {
+        if scenario.images
+            && (tick == 0 || at_end || (external_every > 0 && tick % external_every == 0))
+            && external.len() < 4
+        {
             // From the front-left inside the cabin (it is 4 m across), looking at the CoM.
             let c = m.com;
-            let view = View::Orbit { lookat: [c.x, c.y, c.z], distance: 1.5, azimuth: 150.0, elevation: -20.0 };
+            let view = View::Orbit {
+                lookat: [c.x, c.y, c.z],
+                distance: 1.5,
+                azimuth: 150.0,
+                elevation: -20.0,
+            };
             let frame = renderer.render(&mut physics, view, false)?;
-            external.push((t, RgbImage::from_raw(w as u32, h as u32, frame.rgb).expect("frame is w·h·3")));
+            external.push((
+                t,
+                RgbImage::from_raw(w as u32, h as u32, frame.rgb).expect("frame is w·h·3"),
+            ));
         }
 
         // Ground truth vs command, every control tick.
@@ -287,7 +371,9 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
         let feet_drift = feet
             .iter()
             .zip(&feet0)
-            .map(|(&b, p0)| (Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]) - p0).norm() * 1000.0)
+            .map(|(&b, p0)| {
+                (Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]) - p0).norm() * 1000.0
+            })
             .fold(if feet.is_empty() { f64::NAN } else { 0.0 }, f64::max);
         {
             let s = &mut builder.summary;
@@ -298,7 +384,10 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
             s.final_base_yaw_measured_deg = my;
             s.final_camera_yaw_measured_deg = camera_yaw;
             SummaryBuilder::max(&mut s.com_drift_mm, (m.com - com0).norm() * 1000.0);
-            SummaryBuilder::max(&mut s.commanded_com_drift_mm, (controller.configuration().com(robot.base) - cmd_com0).norm() * 1000.0);
+            SummaryBuilder::max(
+                &mut s.commanded_com_drift_mm,
+                (controller.configuration().com(robot.base) - cmd_com0).norm() * 1000.0,
+            );
             SummaryBuilder::max(&mut s.max_linear_momentum, m.linear);
             SummaryBuilder::max(&mut s.max_angular_momentum, m.angular);
             SummaryBuilder::max(&mut s.max_torso_yaw_rad, torso.abs());
@@ -355,10 +444,17 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
             match controller.step(&Observation { features }) {
                 Ok(cmd) => {
                     last_status = (0..levels)
-                        .map(|l| cmd.levels.get(l).map_or("-".to_string(), |r| status_word(r.path, r.status == QpStatus::AlmostSolved)))
+                        .map(|l| {
+                            cmd.levels.get(l).map_or("-".to_string(), |r| {
+                                status_word(r.path, r.status == QpStatus::AlmostSolved)
+                            })
+                        })
                         .collect();
                     commanded_momentum = cmd.momentum.norm();
-                    SummaryBuilder::max(&mut builder.summary.max_commanded_momentum, commanded_momentum);
+                    SummaryBuilder::max(
+                        &mut builder.summary.max_commanded_momentum,
+                        commanded_momentum,
+                    );
                 }
                 Err(ControlError::QpFailed { level, message }) => {
                     // Hold: zero velocity this tick (the commanded posture stays), log, go on.
@@ -368,7 +464,8 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
                     commanded_momentum = 0.0;
                 }
                 Err(other) => {
-                    builder.summary.stopped_early = Some(format!("controller error at t = {t} s: {other}"));
+                    builder.summary.stopped_early =
+                        Some(format!("controller error at t = {t} s: {other}"));
                     break;
                 }
             }
@@ -381,9 +478,23 @@ pub fn run(setup: Setup, interrupt: &AtomicBool, observer: &mut dyn Observer) ->
         physics.step();
         tick += 1;
     }
-    Ok(RunResult { summary: builder.finish(), csv, first_frame, last_frame, animation, external, hinges })
+    Ok(RunResult {
+        summary: builder.finish(),
+        csv,
+        first_frame,
+        last_frame,
+        animation,
+        external,
+        hinges,
+    })
 }
 
 fn measure_again(m: &Measured) -> Measured {
-    Measured { base: m.base, com: m.com, linear: m.linear, angular: m.angular, camera_heading: m.camera_heading }
+    Measured {
+        base: m.base,
+        com: m.com,
+        linear: m.linear,
+        angular: m.angular,
+        camera_heading: m.camera_heading,
+    }
 }

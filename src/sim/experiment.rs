@@ -65,7 +65,9 @@ impl<P: FnMut(f64)> Observer for Checkpoints<'_, P> {
     fn checkpoint(&mut self, csv: &str, summary: &Summary) {
         // Each file replaces the previous checkpoint atomically: a kill leaves complete files.
         let _ = self.dir.write("timeseries.csv", csv.as_bytes());
-        let _ = self.dir.write("summary.json", summary_json(summary).as_bytes());
+        let _ = self
+            .dir
+            .write("summary.json", summary_json(summary).as_bytes());
     }
 }
 
@@ -75,33 +77,71 @@ pub fn summary_json(s: &Summary) -> String {
 }
 
 /// Runs `scenario` into the new directory `dir`; `progress` gets the simulated time every second.
-pub fn run_experiment(scenario: Scenario, dir: &RunDir, interrupt: &AtomicBool, progress: impl FnMut(f64)) -> Result<Outcome, ExperimentError> {
+pub fn run_experiment(
+    scenario: Scenario,
+    dir: &RunDir,
+    interrupt: &AtomicBool,
+    progress: impl FnMut(f64),
+) -> Result<Outcome, ExperimentError> {
     dir.write("config.toml", scenario.to_toml().as_bytes())?;
     let setup = Setup::new(scenario.clone())?;
     let desired_px = setup.goal.desired_px;
-    let torso_limit = setup.robot.hinge(coman::TORSO_YAW).map(|h| h.range.1).unwrap_or(0.78);
+    let torso_limit = setup
+        .robot
+        .hinge(coman::TORSO_YAW)
+        .map(|h| h.range.1)
+        .unwrap_or(0.78);
     let stack = setup.stack.to_string();
     let duration = scenario.duration;
     let start = Instant::now();
     let result = run(setup, interrupt, &mut Checkpoints { dir, progress })?;
     let wall = start.elapsed().as_secs_f64();
-    let timing = Timing { wall_time_s: wall, realtime_factor: result.summary.sim_time_s / wall.max(1e-9) };
-    write_results(dir, &result, &desired_px, &stack, torso_limit, scenario.images)?;
-    dir.write("timing.json", (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes())?;
+    let timing = Timing {
+        wall_time_s: wall,
+        realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
+    };
+    write_results(
+        dir,
+        &result,
+        &desired_px,
+        &stack,
+        torso_limit,
+        scenario.images,
+    )?;
+    dir.write(
+        "timing.json",
+        (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes(),
+    )?;
     let _ = duration;
-    Ok(Outcome { summary: result.summary, timing })
+    Ok(Outcome {
+        summary: result.summary,
+        timing,
+    })
 }
 
-fn write_results(dir: &RunDir, r: &RunResult, desired: &[PixelPoint; 4], stack: &str, torso_limit: f64, images: bool) -> Result<(), ExperimentError> {
+fn write_results(
+    dir: &RunDir,
+    r: &RunResult,
+    desired: &[PixelPoint; 4],
+    stack: &str,
+    torso_limit: f64,
+    images: bool,
+) -> Result<(), ExperimentError> {
     dir.write("timeseries.csv", r.csv.as_bytes())?;
     dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
     dir.write("summary.json", summary_json(&r.summary).as_bytes())?;
     let table = Table::parse(&r.csv);
     run_figures(dir.path(), &table, &r.hinges, stack, torso_limit)?;
     if images {
-        for (name, snap) in [("camera_start.png", &r.first_frame), ("camera_end.png", &r.last_frame)] {
+        for (name, snap) in [
+            ("camera_start.png", &r.first_frame),
+            ("camera_end.png", &r.last_frame),
+        ] {
             if let Some(s) = snap {
-                write_png(&dir.file(name), &draw_features(&s.image, desired, s.detected.as_ref()))?;
+                write_png(
+                    &dir.file(name),
+                    &draw_features(&s.image, desired, s.detected.as_ref()),
+                )?;
             }
         }
         for (i, (_, img)) in r.external.iter().enumerate() {

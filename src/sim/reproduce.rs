@@ -55,13 +55,27 @@ pub fn reproduce(
                     break;
                 }
                 let (name, stack) = runs[i];
-                let scenario = Scenario { stack: stack.to_string(), ..base.clone() };
-                let outcome = run_experiment(scenario, &dirs[i], interrupt, |t| progress(name, t)).map_err(|e| e.to_string());
-                results.lock().unwrap_or_else(|p| p.into_inner()).insert(i, StackRun { name: name.to_string(), outcome });
+                let scenario = Scenario {
+                    stack: stack.to_string(),
+                    ..base.clone()
+                };
+                let outcome = run_experiment(scenario, &dirs[i], interrupt, |t| progress(name, t))
+                    .map_err(|e| e.to_string());
+                results.lock().unwrap_or_else(|p| p.into_inner()).insert(
+                    i,
+                    StackRun {
+                        name: name.to_string(),
+                        outcome,
+                    },
+                );
             });
         }
     });
-    Ok(results.into_inner().unwrap_or_else(|p| p.into_inner()).into_values().collect())
+    Ok(results
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .into_values()
+        .collect())
 }
 
 /// `{"runs": {"S_VS": {...}, ...}}` for the top of a reproduction directory.
@@ -79,22 +93,39 @@ pub fn combined_summary(runs: &[StackRun]) -> String {
 
 /// Whether `path` looks like a reproduction directory.
 pub fn is_reproduction(path: &Path) -> bool {
-    PAPER_STACKS.iter().all(|(n, _)| path.join(n).join("summary.json").exists())
+    PAPER_STACKS
+        .iter()
+        .all(|(n, _)| path.join(n).join("summary.json").exists())
 }
 
 /// Writes the comparison: the torso yaw of all stacks (Fig. 6), `report.html` and `report.md`.
-pub fn write_report(dir: &RunDir, runs: &[StackRun], wall_s: f64, threads: usize) -> Result<(), crate::report::atomic::WriteError> {
+pub fn write_report(
+    dir: &RunDir,
+    runs: &[StackRun],
+    wall_s: f64,
+    threads: usize,
+) -> Result<(), crate::report::atomic::WriteError> {
     use crate::report::plots::{draw, palette, Figure, Series};
     use crate::report::table::Table;
     let tables: Vec<(String, Table)> = runs
         .iter()
-        .filter_map(|r| std::fs::read_to_string(dir.file(&r.name).join("timeseries.csv")).ok().map(|t| (r.name.clone(), Table::parse(&t))))
+        .filter_map(|r| {
+            std::fs::read_to_string(dir.file(&r.name).join("timeseries.csv"))
+                .ok()
+                .map(|t| (r.name.clone(), Table::parse(&t)))
+        })
         .collect();
     let limit = 0.78;
     let series: Vec<Series> = tables
         .iter()
         .enumerate()
-        .map(|(i, (n, t))| Series { label: n.clone(), x: t.column("time_s"), y: t.column("measured_WaistYaw_rad").to_vec(), color: palette(i), dashed: false })
+        .map(|(i, (n, t))| Series {
+            label: n.clone(),
+            x: t.column("time_s"),
+            y: t.column("measured_WaistYaw_rad").to_vec(),
+            color: palette(i),
+            dashed: false,
+        })
         .collect();
     draw(
         &dir.file("torso_yaw_all.png"),
@@ -111,7 +142,11 @@ pub fn write_report(dir: &RunDir, runs: &[StackRun], wall_s: f64, threads: usize
         .iter()
         .map(|r| crate::report::page::Entry {
             name: &r.name,
-            summary: r.outcome.as_ref().map(|o| &o.summary).map_err(|e| e.as_str()),
+            summary: r
+                .outcome
+                .as_ref()
+                .map(|o| &o.summary)
+                .map_err(|e| e.as_str()),
             realtime_factor: r.outcome.as_ref().ok().map(|o| o.timing.realtime_factor),
         })
         .collect();

@@ -125,19 +125,28 @@ impl Scenario {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(ScenarioError { key, message: format!("{v} must be a finite number > 0") })
+                Err(ScenarioError {
+                    key,
+                    message: format!("{v} must be a finite number > 0"),
+                })
             }
         };
         let non_negative = |key: &'static str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(ScenarioError { key, message: format!("{v} must be a finite number ≥ 0") })
+                Err(ScenarioError {
+                    key,
+                    message: format!("{v} must be a finite number ≥ 0"),
+                })
             }
         };
         positive("duration", self.duration)?;
         if !self.yaw_target.is_finite() {
-            return Err(ScenarioError { key: "yaw_target", message: format!("{} must be a finite angle [rad]", self.yaw_target) });
+            return Err(ScenarioError {
+                key: "yaw_target",
+                message: format!("{} must be a finite angle [rad]", self.yaw_target),
+            });
         }
         positive("control_rate", self.control_rate)?;
         positive("camera_rate", self.camera_rate)?;
@@ -175,9 +184,18 @@ mod tests {
 
     #[test]
     fn rejects_bad_numbers_naming_the_key() {
-        let s = Scenario { duration: -1.0, ..Scenario::default() };
-        assert_eq!(s.validate().unwrap_err().to_string(), "invalid value for 'duration': -1 must be a finite number > 0");
-        let s = Scenario { posture_gain: f64::NAN, ..Scenario::default() };
+        let s = Scenario {
+            duration: -1.0,
+            ..Scenario::default()
+        };
+        assert_eq!(
+            s.validate().unwrap_err().to_string(),
+            "invalid value for 'duration': -1 must be a finite number > 0"
+        );
+        let s = Scenario {
+            posture_gain: f64::NAN,
+            ..Scenario::default()
+        };
         assert_eq!(s.validate().unwrap_err().key, "posture_gain");
     }
 }

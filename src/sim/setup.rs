@@ -91,12 +91,17 @@ pub struct Setup {
 
 /// Optical-frame pose of a MuJoCo camera in the world (from `cam_xpos`, `cam_xmat`).
 pub fn camera_optical_pose(data: &Data, camera: usize) -> Isometry3<f64> {
-    isometry_from_mujoco(&data.cam_xpos()[3 * camera..], &data.cam_xmat()[9 * camera..]) * mujoco_camera_from_optical()
+    isometry_from_mujoco(
+        &data.cam_xpos()[3 * camera..],
+        &data.cam_xmat()[9 * camera..],
+    ) * mujoco_camera_from_optical()
 }
 
 /// Orders four pixel points clockwise on screen starting from the left, as the feature extractor does.
 pub fn angle_order(points: &[PixelPoint; 4]) -> [usize; 4] {
-    let (cu, cv) = points.iter().fold((0.0, 0.0), |(u, v), p| (u + p.u / 4.0, v + p.v / 4.0));
+    let (cu, cv) = points
+        .iter()
+        .fold((0.0, 0.0), |(u, v), p| (u + p.u / 4.0, v + p.v / 4.0));
     let mut idx = [0, 1, 2, 3];
     // Angle measured from −u, clockwise on screen (v down), in [0, 2π).
     let key = |p: &PixelPoint| {
@@ -113,7 +118,11 @@ impl Setup {
         scenario.validate()?;
         let stack = Stack::parse(&scenario.stack, &vocabulary())?;
         let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
-        let scene_choice = scenario.scene.clone().unwrap_or(if uses_contact { SceneChoice::CabinFeetHeld } else { SceneChoice::Cabin });
+        let scene_choice = scenario.scene.clone().unwrap_or(if uses_contact {
+            SceneChoice::CabinFeetHeld
+        } else {
+            SceneChoice::Cabin
+        });
         let source = match (&scenario.mjcf, &scene_choice) {
             (Some(p), _) => SceneSource::File(p.clone()),
             (None, SceneChoice::Cabin) => SceneSource::Cabin,
@@ -126,19 +135,30 @@ impl Setup {
             None => physics_model.clone(),
         };
         check_same_robot(&robot, &Coman::new(controller_model.clone())?)?;
-        let clock = Clock::new(physics_model.timestep(), scenario.control_rate, scenario.camera_rate, scenario.log_rate.unwrap_or(scenario.camera_rate))?;
+        let clock = Clock::new(
+            physics_model.timestep(),
+            scenario.control_rate,
+            scenario.camera_rate,
+            scenario.log_rate.unwrap_or(scenario.camera_rate),
+        )?;
 
         let mut physics = Data::new(physics_model.clone());
         physics.reset_to_key(robot.initial_key)?;
         physics.forward();
-        let feet_held = physics_model.neq() > 0 && physics_model.id::<crate::mujoco::EqualityId>("foot_restraint_left").is_ok();
+        let feet_held = physics_model.neq() > 0
+            && physics_model
+                .id::<crate::mujoco::EqualityId>("foot_restraint_left")
+                .is_ok();
 
         let cam = robot.camera;
         let (w, h) = IMAGE_SIZE;
         let camera = CameraModel::from_fovy(physics_model.camera_fovy_deg(cam), w, h);
         let goal = goal(&physics, &robot, &camera, scenario.yaw_target)?;
 
-        let body_from_camera = isometry_from_pos_quat(&physics_model.camera_pos(cam), &physics_model.camera_quat(cam));
+        let body_from_camera = isometry_from_pos_quat(
+            &physics_model.camera_pos(cam),
+            &physics_model.camera_quat(cam),
+        );
         let optical_from_body = (body_from_camera * mujoco_camera_from_optical()).inverse();
         let uses_vs = stack.tasks().any(|t| t.name == "VS");
         let visual_servo = if uses_vs {
@@ -159,7 +179,10 @@ impl Setup {
         }
         posture_weights[robot.hinge(coman::TORSO_YAW)?.dof] = scenario.posture_weight_torso_yaw;
         let contact_frames = if uses_contact {
-            coman::FEET.iter().map(|f| controller_model.body(f).map(FrameRef::Body)).collect::<Result<Vec<_>, _>>()?
+            coman::FEET
+                .iter()
+                .map(|f| controller_model.body(f).map(FrameRef::Body))
+                .collect::<Result<Vec<_>, _>>()?
         } else {
             Vec::new()
         };
@@ -176,7 +199,18 @@ impl Setup {
             contact_frames,
         };
         let controller = Controller::new(stack.clone(), controller_model, &initial, settings)?;
-        Ok(Setup { scenario, stack, physics_model, physics, robot, clock, camera, goal, controller, feet_held })
+        Ok(Setup {
+            scenario,
+            stack,
+            physics_model,
+            physics,
+            robot,
+            clock,
+            camera,
+            goal,
+            controller,
+            feet_held,
+        })
     }
 }
 
@@ -194,19 +228,28 @@ fn check_same_robot(physics: &Coman, controller: &Coman) -> Result<(), SetupErro
             if missing.is_empty() && extra.is_empty() { "; the order differs" } else { "" }
         )));
     }
-    if physics.model().nq() != controller.model().nq() || physics.model().nv() != controller.model().nv() {
+    if physics.model().nq() != controller.model().nq()
+        || physics.model().nv() != controller.model().nv()
+    {
         return Err(SetupError::Mismatch("nq/nv differ".into()));
     }
     Ok(())
 }
 
 /// The goal camera pose and the desired features, from the physics state at t = 0.
-pub fn goal(physics: &Data, robot: &Coman, camera: &CameraModel, yaw_target: f64) -> Result<Goal, SetupError> {
+pub fn goal(
+    physics: &Data,
+    robot: &Coman,
+    camera: &CameraModel,
+    yaw_target: f64,
+) -> Result<Goal, SetupError> {
     let model = physics.model();
     let initial = camera_optical_pose(physics, crate::mujoco::ObjectId::index(robot.camera));
     let c = &physics.subtree_com()[3 * crate::mujoco::ObjectId::index(robot.base)..];
     let com = Vector3::new(c[0], c[1], c[2]);
-    let turn = Translation3::from(com) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_target) * Translation3::from(-com);
+    let turn = Translation3::from(com)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_target)
+        * Translation3::from(-com);
     let goal_pose = Isometry3::from(turn) * initial;
     let sites = robot.pattern_dots()?;
     let dots: [Point3<f64>; 4] = std::array::from_fn(|i| {
@@ -215,9 +258,12 @@ pub fn goal(physics: &Data, robot: &Coman, camera: &CameraModel, yaw_target: f64
     });
     let mut projected = Vec::new();
     for (i, d) in dots.iter().enumerate() {
-        let (p, z) = camera
-            .project(&goal_pose, d)
-            .ok_or_else(|| SetupError::Scene(format!("pattern dot {} is behind the goal camera pose (yaw target {yaw_target} rad)", coman::PATTERN_DOTS[i])))?;
+        let (p, z) = camera.project(&goal_pose, d).ok_or_else(|| {
+            SetupError::Scene(format!(
+                "pattern dot {} is behind the goal camera pose (yaw target {yaw_target} rad)",
+                coman::PATTERN_DOTS[i]
+            ))
+        })?;
         if !camera.contains(camera.to_pixel(p)) {
             return Err(SetupError::Scene(format!(
                 "pattern dot {} is outside the image at the goal camera pose (yaw target {yaw_target} rad): the task is not feasible",

@@ -54,34 +54,58 @@ impl CameraModel {
 
     /// Pixel → normalized.
     pub fn normalize(&self, p: PixelPoint) -> ImagePoint {
-        ImagePoint { x: (p.u - self.cx) / self.fx, y: (p.v - self.cy) / self.fy }
+        ImagePoint {
+            x: (p.u - self.cx) / self.fx,
+            y: (p.v - self.cy) / self.fy,
+        }
     }
 
     /// Normalized → pixel.
     pub fn to_pixel(&self, p: ImagePoint) -> PixelPoint {
-        PixelPoint { u: self.cx + self.fx * p.x, v: self.cy + self.fy * p.y }
+        PixelPoint {
+            u: self.cx + self.fx * p.x,
+            v: self.cy + self.fy * p.y,
+        }
     }
 
     /// Projects a point given in the optical frame; `None` behind the camera.
     pub fn project_optical(&self, p: &Point3<f64>) -> Option<(ImagePoint, f64)> {
-        (p.z > 1e-9).then(|| (ImagePoint { x: p.x / p.z, y: p.y / p.z }, p.z))
+        (p.z > 1e-9).then(|| {
+            (
+                ImagePoint {
+                    x: p.x / p.z,
+                    y: p.y / p.z,
+                },
+                p.z,
+            )
+        })
     }
 
     /// Projects a world point through the optical frame pose `world_from_optical`: the
     /// normalized point and its depth Z [m]; `None` behind the camera.
-    pub fn project(&self, world_from_optical: &Isometry3<f64>, p_world: &Point3<f64>) -> Option<(ImagePoint, f64)> {
+    pub fn project(
+        &self,
+        world_from_optical: &Isometry3<f64>,
+        p_world: &Point3<f64>,
+    ) -> Option<(ImagePoint, f64)> {
         self.project_optical(&world_from_optical.inverse_transform_point(p_world))
     }
 
     /// Whether a pixel lies inside the image.
     pub fn contains(&self, p: PixelPoint) -> bool {
-        p.u >= -0.5 && p.v >= -0.5 && p.u <= self.width as f64 - 0.5 && p.v <= self.height as f64 - 0.5
+        p.u >= -0.5
+            && p.v >= -0.5
+            && p.u <= self.width as f64 - 0.5
+            && p.v <= self.height as f64 - 0.5
     }
 }
 
 /// `mujoco_camera_from_optical`: the rotation by π about x between the two camera conventions.
 pub fn mujoco_camera_from_optical() -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
+    Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    )
 }
 
 #[cfg(test)]
@@ -103,12 +127,18 @@ mod tests {
         let cam = CameraModel::from_fovy(45.0, 640, 480);
         // MuJoCo camera at the origin looking along world −z: its optical frame.
         let world_from_optical = mujoco_camera_from_optical();
-        let (p, z) = cam.project(&world_from_optical, &Point3::new(0.0, 0.0, -2.0)).unwrap();
+        let (p, z) = cam
+            .project(&world_from_optical, &Point3::new(0.0, 0.0, -2.0))
+            .unwrap();
         assert!((cam.to_pixel(p).u - 319.5).abs() < 1e-12 && (z - 2.0).abs() < 1e-12);
         // A point above (+y of the MuJoCo camera) appears in the upper half (smaller v).
-        let (p, _) = cam.project(&world_from_optical, &Point3::new(0.1, 0.2, -2.0)).unwrap();
+        let (p, _) = cam
+            .project(&world_from_optical, &Point3::new(0.1, 0.2, -2.0))
+            .unwrap();
         let px = cam.to_pixel(p);
         assert!(px.v < 239.5 && px.u > 319.5);
-        assert!(cam.project(&world_from_optical, &Point3::new(0.0, 0.0, 1.0)).is_none());
+        assert!(cam
+            .project(&world_from_optical, &Point3::new(0.0, 0.0, 1.0))
+            .is_none());
     }
 }

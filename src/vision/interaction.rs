@@ -24,7 +24,9 @@ impl std::str::FromStr for DepthChoice {
             "current" => Ok(DepthChoice::Current),
             "desired" => Ok(DepthChoice::Desired),
             "mean" => Ok(DepthChoice::Mean),
-            other => Err(format!("unknown depth choice '{other}'; valid: current, desired, mean")),
+            other => Err(format!(
+                "unknown depth choice '{other}'; valid: current, desired, mean"
+            )),
         }
     }
 }
@@ -54,7 +56,8 @@ pub fn point_interaction(p: ImagePoint, z: f64) -> SMatrix<f64, 2, 6> {
 pub fn interaction_matrix(points: &[ImagePoint; 4], depths: &[f64; 4]) -> SMatrix<f64, 8, 6> {
     let mut l = SMatrix::<f64, 8, 6>::zeros();
     for i in 0..4 {
-        l.fixed_view_mut::<2, 6>(2 * i, 0).copy_from(&point_interaction(points[i], depths[i]));
+        l.fixed_view_mut::<2, 6>(2 * i, 0)
+            .copy_from(&point_interaction(points[i], depths[i]));
     }
     l
 }
@@ -72,7 +75,12 @@ mod tests {
     #[test]
     fn interaction_matrix_matches_finite_differences_of_projections_in_all_six_directions() {
         // Points in front of the camera (optical frame); move the camera by a small twist.
-        let pts = [Point3::new(0.2, -0.1, 2.0), Point3::new(-0.3, 0.15, 1.5), Point3::new(0.05, 0.3, 2.5), Point3::new(-0.1, -0.25, 1.8)];
+        let pts = [
+            Point3::new(0.2, -0.1, 2.0),
+            Point3::new(-0.3, 0.15, 1.5),
+            Point3::new(0.05, 0.3, 2.5),
+            Point3::new(-0.1, -0.25, 1.8),
+        ];
         let proj = |cam_motion: &Isometry3<f64>| -> Vec<f64> {
             // The camera moved by cam_motion (new camera pose in old camera frame).
             pts.iter()
@@ -82,7 +90,10 @@ mod tests {
                 })
                 .collect()
         };
-        let image: [ImagePoint; 4] = std::array::from_fn(|i| ImagePoint { x: pts[i].x / pts[i].z, y: pts[i].y / pts[i].z });
+        let image: [ImagePoint; 4] = std::array::from_fn(|i| ImagePoint {
+            x: pts[i].x / pts[i].z,
+            y: pts[i].y / pts[i].z,
+        });
         let depths: [f64; 4] = std::array::from_fn(|i| pts[i].z);
         let l = interaction_matrix(&image, &depths);
         let h = 1e-6;

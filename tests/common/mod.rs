@@ -26,7 +26,10 @@ pub fn initial_state(model: &Arc<Model>, robot: &Coman) -> Data {
 
 /// Runs the floatsim binary.
 pub fn floatsim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_floatsim")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_floatsim"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 /// stderr as text.

@@ -18,12 +18,20 @@ pub struct CentroidalMomentumConstraint {
 impl CentroidalMomentumConstraint {
     /// For the robot rooted at `root`, keeping `h = h₀`.
     pub fn new(root: BodyId, h0: [f64; 6]) -> Self {
-        CentroidalMomentumConstraint { cmm: CentroidalMomentum::new(root), momentum: DVector::from_row_slice(&h0), matrix: DMatrix::zeros(0, 0) }
+        CentroidalMomentumConstraint {
+            cmm: CentroidalMomentum::new(root),
+            momentum: DVector::from_row_slice(&h0),
+            matrix: DMatrix::zeros(0, 0),
+        }
     }
 
     /// `A q̇ = h₀` at the configuration.
     pub fn constraint(&mut self, cfg: &Configuration) -> LinearConstraint {
         self.cmm.compute_into(cfg, &mut self.matrix);
-        LinearConstraint { matrix: self.matrix.clone(), lower: self.momentum.clone(), upper: self.momentum.clone() }
+        LinearConstraint {
+            matrix: self.matrix.clone(),
+            lower: self.momentum.clone(),
+            upper: self.momentum.clone(),
+        }
     }
 }

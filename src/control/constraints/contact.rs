@@ -23,9 +23,15 @@ impl ContactConstraint {
         let nv = cfg.model().nv();
         let mut matrix = DMatrix::zeros(6 * self.frames.len(), nv);
         for (i, f) in self.frames.iter().enumerate() {
-            matrix.rows_mut(6 * i, 6).copy_from(&cfg.jacobian(*f, Axes::World)?);
+            matrix
+                .rows_mut(6 * i, 6)
+                .copy_from(&cfg.jacobian(*f, Axes::World)?);
         }
         let zeros = DVector::zeros(matrix.nrows());
-        Ok(LinearConstraint { matrix, lower: zeros.clone(), upper: zeros })
+        Ok(LinearConstraint {
+            matrix,
+            lower: zeros.clone(),
+            upper: zeros,
+        })
     }
 }

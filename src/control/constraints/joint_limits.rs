@@ -19,27 +19,50 @@ pub struct JointLimits {
 impl JointLimits {
     /// `hinges` with their ranges, the control period `dt` [s] > 0, a position `margin` [rad] ≥ 0
     /// and the velocity limit `max_velocity` [rad/s] > 0.
-    pub fn new(hinges: &[Hinge], nv: usize, dt: f64, margin: f64, max_velocity: f64) -> Result<Self, ParameterError> {
+    pub fn new(
+        hinges: &[Hinge],
+        nv: usize,
+        dt: f64,
+        margin: f64,
+        max_velocity: f64,
+    ) -> Result<Self, ParameterError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(ParameterError::Invalid { task: "JOINTS", message: format!("control period {dt} s must be > 0") });
+            return Err(ParameterError::Invalid {
+                task: "JOINTS",
+                message: format!("control period {dt} s must be > 0"),
+            });
         }
         if !(max_velocity.is_finite() && max_velocity > 0.0) {
-            return Err(ParameterError::Invalid { task: "JOINTS", message: format!("velocity limit {max_velocity} rad/s must be > 0") });
+            return Err(ParameterError::Invalid {
+                task: "JOINTS",
+                message: format!("velocity limit {max_velocity} rad/s must be > 0"),
+            });
         }
         if !(margin.is_finite() && margin >= 0.0) {
-            return Err(ParameterError::Invalid { task: "JOINTS", message: format!("margin {margin} rad must be ≥ 0") });
+            return Err(ParameterError::Invalid {
+                task: "JOINTS",
+                message: format!("margin {margin} rad must be ≥ 0"),
+            });
         }
         let mut matrix = DMatrix::zeros(hinges.len(), nv);
         let mut rows = Vec::new();
         for (r, h) in hinges.iter().enumerate() {
             let (lo, hi) = (h.range.0 + margin, h.range.1 - margin);
             if lo > hi {
-                return Err(ParameterError::Invalid { task: "JOINTS", message: format!("margin {margin} rad is wider than the range of {}", h.name) });
+                return Err(ParameterError::Invalid {
+                    task: "JOINTS",
+                    message: format!("margin {margin} rad is wider than the range of {}", h.name),
+                });
             }
             matrix[(r, h.dof)] = 1.0;
             rows.push((h.qpos, h.dof, lo, hi));
         }
-        Ok(JointLimits { rows, matrix, dt, max_velocity })
+        Ok(JointLimits {
+            rows,
+            matrix,
+            dt,
+            max_velocity,
+        })
     }
 
     /// The bounds at the configuration (rows: one per hinge, selecting its dof).
@@ -55,6 +78,10 @@ impl JointLimits {
             lower[r] = l.min(u.max(0.0));
             upper[r] = u.max(l.min(0.0));
         }
-        LinearConstraint { matrix: self.matrix.clone(), lower, upper }
+        LinearConstraint {
+            matrix: self.matrix.clone(),
+            lower,
+            upper,
+        }
     }
 }

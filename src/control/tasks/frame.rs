@@ -17,9 +17,19 @@ pub struct FrameTask {
 
 impl FrameTask {
     /// `weights` has 6 entries (x y z, rx ry rz), gain λ [1/s].
-    pub fn new(frame: FrameRef, target: Isometry3<f64>, gain: f64, weights: [f64; 6]) -> Result<Self, ParameterError> {
+    pub fn new(
+        frame: FrameRef,
+        target: Isometry3<f64>,
+        gain: f64,
+        weights: [f64; 6],
+    ) -> Result<Self, ParameterError> {
         check_weights("FRAME", &weights, 6)?;
-        Ok(FrameTask { frame, target, gain: check_gain("FRAME", gain)?, weights: DVector::from_row_slice(&weights) })
+        Ok(FrameTask {
+            frame,
+            target,
+            gain: check_gain("FRAME", gain)?,
+            weights: DVector::from_row_slice(&weights),
+        })
     }
 
     /// `J` = the frame's world Jacobian (6 × nv), `v_r = λ (p_d − p, log(R_d Rᵀ))`.
@@ -28,6 +38,10 @@ impl FrameTask {
         let dp = self.target.translation.vector - pose.translation.vector;
         let dr = (self.target.rotation * pose.rotation.inverse()).scaled_axis();
         let reference = DVector::from_row_slice(&[dp.x, dp.y, dp.z, dr.x, dr.y, dr.z]) * self.gain;
-        Ok(TaskTerm { jacobian: cfg.jacobian(self.frame, Axes::World)?, reference, weight: self.weights.clone() })
+        Ok(TaskTerm {
+            jacobian: cfg.jacobian(self.frame, Axes::World)?,
+            reference,
+            weight: self.weights.clone(),
+        })
     }
 }

@@ -16,15 +16,34 @@ pub struct PostureTask {
 
 impl PostureTask {
     /// `target` (nq), gain λ [1/s] ≥ 0, `weights` (nv) ≥ 0.
-    pub fn new(target: Vec<f64>, gain: f64, weights: Vec<f64>, nq: usize, nv: usize) -> Result<Self, ParameterError> {
+    pub fn new(
+        target: Vec<f64>,
+        gain: f64,
+        weights: Vec<f64>,
+        nq: usize,
+        nv: usize,
+    ) -> Result<Self, ParameterError> {
         if target.len() != nq {
-            return Err(ParameterError::Size { task: "P", what: "target posture", got: target.len(), expected: nq });
+            return Err(ParameterError::Size {
+                task: "P",
+                what: "target posture",
+                got: target.len(),
+                expected: nq,
+            });
         }
         if let Some(i) = target.iter().position(|v| !v.is_finite()) {
-            return Err(ParameterError::Invalid { task: "P", message: format!("target posture entry {i} is not finite") });
+            return Err(ParameterError::Invalid {
+                task: "P",
+                message: format!("target posture entry {i} is not finite"),
+            });
         }
         check_weights("P", &weights, nv)?;
-        Ok(PostureTask { target, gain: check_gain("P", gain)?, weights: DVector::from_vec(weights), identity: DMatrix::identity(nv, nv) })
+        Ok(PostureTask {
+            target,
+            gain: check_gain("P", gain)?,
+            weights: DVector::from_vec(weights),
+            identity: DMatrix::identity(nv, nv),
+        })
     }
 
     /// The desired posture `q_d` (nq).
@@ -34,7 +53,13 @@ impl PostureTask {
 
     /// `J = I` (nv × nv), `v_r = λ (q_d ⊖ q)` (the desired posture is constant, `q̇_d = 0`).
     pub fn terms(&self, cfg: &Configuration) -> TaskTerm {
-        let error = cfg.difference(&self.target, cfg.qpos()).expect("target and q have the model's sizes (checked in new)");
-        TaskTerm { jacobian: self.identity.clone(), reference: error * self.gain, weight: self.weights.clone() }
+        let error = cfg
+            .difference(&self.target, cfg.qpos())
+            .expect("target and q have the model's sizes (checked in new)");
+        TaskTerm {
+            jacobian: self.identity.clone(),
+            reference: error * self.gain,
+            weight: self.weights.clone(),
+        }
     }
 }

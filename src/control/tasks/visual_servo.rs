@@ -48,10 +48,21 @@ impl VisualServoTask {
         depth: DepthChoice,
     ) -> Result<Self, ParameterError> {
         if !(weight.is_finite() && weight >= 0.0) {
-            return Err(ParameterError::Weight { task: "VS", index: 0, value: weight });
+            return Err(ParameterError::Weight {
+                task: "VS",
+                index: 0,
+                value: weight,
+            });
         }
-        if let Some(i) = desired.depths.iter().position(|z| !(z.is_finite() && *z > 0.0)) {
-            return Err(ParameterError::Invalid { task: "VS", message: format!("desired depth of point {i} must be > 0 m") });
+        if let Some(i) = desired
+            .depths
+            .iter()
+            .position(|z| !(z.is_finite() && *z > 0.0))
+        {
+            return Err(ParameterError::Invalid {
+                task: "VS",
+                message: format!("desired depth of point {i} must be > 0 m"),
+            });
         }
         Ok(VisualServoTask {
             body,
@@ -80,7 +91,11 @@ impl VisualServoTask {
     }
 
     /// The feature Jacobian `J_s = L · ᶜV_h · ʰJ_h` (8 × nv) on the controller's configuration.
-    pub fn feature_jacobian(&self, cfg: &mut Configuration, s: &FeatureMeasurement) -> Result<DMatrix<f64>, MujocoError> {
+    pub fn feature_jacobian(
+        &self,
+        cfg: &mut Configuration,
+        s: &FeatureMeasurement,
+    ) -> Result<DMatrix<f64>, MujocoError> {
         let body_jacobian = cfg.jacobian(FrameRef::Body(self.body), Axes::Local)?;
         let l_cv = self.interaction(s) * self.cam_from_body_twist;
         let l_cv = DMatrix::from_column_slice(8, 6, l_cv.as_slice());
@@ -88,7 +103,11 @@ impl VisualServoTask {
     }
 
     /// `J = J_s`, `v_r = λ (s_d − s)` (the pattern is fixed, `ṡ_d = 0`), weight on all 8 rows.
-    pub fn terms(&self, cfg: &mut Configuration, s: &FeatureMeasurement) -> Result<TaskTerm, MujocoError> {
+    pub fn terms(
+        &self,
+        cfg: &mut Configuration,
+        s: &FeatureMeasurement,
+    ) -> Result<TaskTerm, MujocoError> {
         let reference = (self.desired.vector() - s.vector()) * self.gain;
         Ok(TaskTerm {
             jacobian: self.feature_jacobian(cfg, s)?,

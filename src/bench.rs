@@ -1,0 +1,190 @@
+//! Benchmarks of the pieces of a run (`floatsim bench`, `cargo bench`): one workload per name.
+
+use std::time::Instant;
+
+use image::RgbImage;
+use serde::Serialize;
+
+use crate::control::controller::Observation;
+use crate::control::qp::{QpOptions, QpProblem};
+use crate::control::tasks::visual_servo::FeatureMeasurement;
+use crate::mujoco::{Data, ObjectId, OffscreenRenderer, RenderQuality, View};
+use crate::robot::centroidal::CentroidalMomentum;
+use crate::robot::configuration::{Axes, Configuration, FrameRef};
+use crate::sim::scenario::Scenario;
+use crate::sim::setup::{Setup, SetupError, IMAGE_SIZE};
+use crate::vision::features::{FeatureExtractor, FeatureSettings};
+
+/// Everything the benchmarks time, set up once on the default `S_VS-P-CMC` experiment at t = 0.
+pub struct Workloads {
+    setup: Setup,
+    observation: Observation,
+    cfg: Configuration,
+    cmm: CentroidalMomentum,
+    a: nalgebra::DMatrix<f64>,
+    level0: QpProblem,
+    renderer: OffscreenRenderer,
+    frame: RgbImage,
+    extractor: FeatureExtractor,
+    physics: Data,
+}
+
+impl Workloads {
+    /// Builds the default experiment, renders a frame, records the first tick's level-0 QP.
+    pub fn new() -> Result<Self, SetupError> {
+        let mut setup = Setup::new(Scenario::default())?;
+        let g = &setup.goal;
+        let points = g.dots_world.map(|d| {
+            setup
+                .camera
+                .project(&g.world_from_optical_initial, &d)
+                .expect("the pattern is in view at t = 0")
+        });
+        let observation = Observation {
+            features: Some(FeatureMeasurement {
+                points: points.map(|p| p.0),
+                depths: points.map(|p| p.1),
+            }),
+        };
+        let level0 = setup
+            .controller
+            .level_problems(&observation)
+            .map_err(SetupError::Control)?
+            .remove(0);
+        let model = setup.physics_model.clone();
+        let (w, h) = IMAGE_SIZE;
+        let mut renderer = OffscreenRenderer::new(model.clone(), w, h, RenderQuality::Fast)?;
+        let mut physics = setup.physics.clone();
+        let f = renderer.render(&mut physics, View::Camera(setup.robot.camera), true)?;
+        let frame = RgbImage::from_raw(w as u32, h as u32, f.rgb).expect("w·h·3");
+        let mut extractor =
+            FeatureExtractor::new(FeatureSettings::default()).expect("default settings are valid");
+        extractor.reset_to(setup.goal.desired_px);
+        // A random-looking but fixed state for the kinematic workloads.
+        let mut q = setup.robot.initial_qpos();
+        for (i, hinge) in setup.robot.hinges.iter().enumerate() {
+            let t = ((i * 7919) % 101) as f64 / 100.0;
+            q[hinge.qpos] = hinge.range.0 + t * (hinge.range.1 - hinge.range.0);
+        }
+        let cfg = Configuration::new(model.clone(), &q)?;
+        let cmm = CentroidalMomentum::new(setup.robot.base);
+        Ok(Workloads {
+            a: nalgebra::DMatrix::zeros(6, model.nv()),
+            observation,
+            cfg,
+            cmm,
+            level0,
+            renderer,
+            frame,
+            extractor,
+            physics,
+            setup,
+        })
+    }
+
+    /// `cmm`: A(q) at a fixed state (kinematics done).
+    pub fn cmm(&mut self) {
+        self.cmm.compute_into(&self.cfg, &mut self.a);
+    }
+
+    /// `jacobians`: the camera body's local Jacobian and the CoM Jacobian.
+    pub fn jacobians(&mut self) -> f64 {
+        let j = self
+            .cfg
+            .jacobian(FrameRef::Body(self.setup.robot.torso), Axes::Local)
+            .expect("valid body");
+        self.cmm.compute_into(&self.cfg, &mut self.a);
+        let mass = self.cfg.mass(self.setup.robot.base);
+        j[(0, 0)] + self.a[(0, 0)] / mass
+    }
+
+    /// `qp_level`: level 0 of S_VS-P-CMC (VS under CMC + JOINTS) at the first tick.
+    pub fn qp_level(&self) -> f64 {
+        self.level0
+            .solve(&QpOptions::default())
+            .map(|s| s.x[0])
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `qp_level` forced through clarabel (to compare with the fast path).
+    pub fn qp_level_clarabel(&self) -> f64 {
+        self.level0
+            .solve(&QpOptions {
+                fast_path: false,
+                ..QpOptions::default()
+            })
+            .map(|s| s.x[0])
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `control_tick`: one controller tick (tasks, A, J_s, both levels, integration).
+    pub fn control_tick(&mut self) -> f64 {
+        self.setup
+            .controller
+            .step(&self.observation)
+            .map(|c| c.qdot[0])
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `features`: the four dots on a rendered 640×480 frame (tracked).
+    pub fn features(&mut self) -> f64 {
+        self.extractor
+            .extract(&self.frame)
+            .map(|b| b[0].centre.u)
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `render`: one 640×480 RGB + depth frame of the on-board camera.
+    pub fn render(&mut self) -> usize {
+        let cam = self.setup.robot.camera;
+        self.renderer
+            .render(&mut self.physics, View::Camera(cam), true)
+            .map(|f| f.rgb.len())
+            .unwrap_or(0)
+    }
+
+    /// `physics_step`: one MuJoCo step of the cabin scene.
+    pub fn physics_step(&mut self) {
+        self.physics.step();
+    }
+
+    /// The camera's id, to keep the optimizer honest in callers.
+    pub fn camera_index(&self) -> usize {
+        self.setup.robot.camera.index()
+    }
+}
+
+/// Timing statistics of one workload [µs].
+#[derive(Debug, Clone, Serialize)]
+pub struct Stats {
+    /// Median.
+    pub median_us: f64,
+    /// 90th percentile.
+    pub p90_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+    /// Samples taken.
+    pub samples: usize,
+}
+
+/// Times `f` `n` times (after a short warm-up) and returns the percentiles.
+pub fn time<T>(n: usize, mut f: impl FnMut() -> T) -> Stats {
+    for _ in 0..(n / 10).max(3) {
+        std::hint::black_box(f());
+    }
+    let mut t: Vec<f64> = (0..n)
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(f());
+            start.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    let q = |p: f64| t[((t.len() as f64 - 1.0) * p).round() as usize];
+    Stats {
+        median_us: q(0.5),
+        p90_us: q(0.9),
+        p99_us: q(0.99),
+        samples: n,
+    }
+}
