@@ -22,6 +22,8 @@
   <visual>
     <!-- offscreen buffer for the 640x480 camera images (and 2x for external views) -->
     <global offwidth="1280" offheight="960"/>
+    <!-- no multisampling: ~2x cheaper frames; --render-quality high supersamples instead -->
+    <quality offsamples="0"/>
   </visual>
 
   <!-- robot first, so that Waist is body 1 and its free joint is qpos[0..7) -->

@@ -23,7 +23,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::qp::{QpError, QpOptions, QpProblem, QpStatus, SolvePath};
+use std::cell::RefCell;
+
+use super::qp::{ActiveSet, QpError, QpOptions, QpProblem, QpStatus, SolvePath};
 
 /// One task's linear model `J q̇ ≈ v_r` with diagonal weights: cost `‖J q̇ − v_r‖²_W` (paper eq. 4).
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +93,9 @@ pub struct Ihqp {
     pub rank_tolerance: f64,
     /// Options for every level's QP.
     pub qp: QpOptions,
+    /// Each level's active bounds at the last solve: the warm start of the next (control ticks
+    /// change the problem little, so the active set rarely changes).
+    pub warm: RefCell<Vec<ActiveSet>>,
 }
 
 /// What one level's QP did.
@@ -163,6 +168,7 @@ impl Ihqp {
             regularization,
             rank_tolerance: 1e-9,
             qp: QpOptions::default(),
+            warm: RefCell::new(Vec::new()),
         }
     }
 
@@ -215,8 +221,12 @@ impl Ihqp {
             if let Some(r) = record.as_deref_mut() {
                 r.push(problem.clone());
             }
+            let mut warm = self.warm.borrow_mut();
+            if warm.len() <= k {
+                warm.resize(k + 1, ActiveSet::default());
+            }
             let solution = problem
-                .solve(&self.qp)
+                .solve_warm(&self.qp, &mut warm[k])
                 .map_err(|source| IhqpError::Level { level: k, source })?;
             qdot = solution.x;
             let cost = terms.iter().map(|t| t.cost(&qdot)).sum::<f64>() + eps * qdot.norm_squared();
@@ -713,6 +723,8 @@ mod tests {
         };
         let mut ihqp = Ihqp::new(1e-6);
         ihqp.qp.max_iterations = 1;
+        // Without the active-set step, level 1 (the only level with an active bound) needs Clarabel.
+        ihqp.qp.active_set = false;
         let error = ihqp
             .solve(2, &[vec![level0], vec![level1]], &[bound])
             .unwrap_err();

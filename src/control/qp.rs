@@ -49,6 +49,8 @@ pub enum QpStatus {
 pub enum SolvePath {
     /// The equality-only optimum, which satisfied every inequality row.
     FastPath,
+    /// Active-set iterations (warm-started from the previous solve) ending at a KKT point.
+    ActiveSet,
     /// Clarabel's interior-point method.
     Clarabel,
 }
@@ -69,6 +71,8 @@ pub struct QpSolution {
 /// Solver options; `QpOptions::default()` is what the controller uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpOptions {
+    /// Try warm-started active-set iterations (exact, KKT-checked) before Clarabel.
+    pub active_set: bool,
     /// Try the equality-only fast path first (default true); false forces Clarabel.
     pub fast_path: bool,
     /// Clarabel's gap and feasibility tolerances `tol_gap_abs`, `tol_gap_rel`, `tol_feas` (default 1e-9).
@@ -86,6 +90,7 @@ pub struct QpOptions {
 impl Default for QpOptions {
     fn default() -> Self {
         QpOptions {
+            active_set: true,
             fast_path: true,
             tolerance: 1e-9,
             feasibility_tolerance: 1e-9,
@@ -93,6 +98,31 @@ impl Default for QpOptions {
             max_iterations: 200,
         }
     }
+}
+
+/// Which bound of an inequality row is held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// `C_i x = lower_i`.
+    Lower,
+    /// `C_i x = upper_i`.
+    Upper,
+}
+
+impl Side {
+    fn bound(self, problem: &QpProblem, row: usize) -> f64 {
+        match self {
+            Side::Lower => problem.lower[row],
+            Side::Upper => problem.upper[row],
+        }
+    }
+}
+
+/// The inequality bounds held at an optimum: the warm start of the next, similar QP.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActiveSet {
+    /// (row, side) pairs.
+    pub bounds: Vec<(usize, Side)>,
 }
 
 /// Why a QP could not be solved.
@@ -247,26 +277,164 @@ impl QpProblem {
 
     /// Solves the QP: validate, then the fast path (if enabled and it satisfies every row), else Clarabel.
     pub fn solve(&self, options: &QpOptions) -> Result<QpSolution, QpError> {
+        self.solve_warm(options, &mut ActiveSet::default())
+    }
+
+    /// As [`solve`](Self::solve), with an active-set step between the fast path and Clarabel:
+    /// starting from `active` (the bounds held at the previous solve, e.g. the last control
+    /// tick), bounds are added while violated and dropped while their multiplier has the wrong
+    /// sign; a point that passes the KKT conditions (primal and dual feasibility, stationarity)
+    /// is the exact optimum of the convex QP. `active` is updated for the next call.
+    pub fn solve_warm(
+        &self,
+        options: &QpOptions,
+        active: &mut ActiveSet,
+    ) -> Result<QpSolution, QpError> {
         self.validate()?;
         let rows = Rows::classify(self);
-        let basis = EqualityBasis::compute(self, &rows.equalities, options.rank_tolerance);
+        let equalities: Vec<(usize, f64)> = rows
+            .equalities
+            .iter()
+            .map(|&i| (i, self.lower[i]))
+            .collect();
+        let basis = EqualityBasis::compute(self, &equalities, options.rank_tolerance);
         if options.fast_path {
-            if let Some(x) = self.equality_optimum(&basis) {
-                if self.is_feasible(&x, options.feasibility_tolerance) {
-                    return Ok(QpSolution {
-                        x,
-                        status: QpStatus::Solved,
-                        iterations: 0,
-                        path: SolvePath::FastPath,
-                    });
+            active.bounds.retain(|&(i, side)| {
+                i < self.constraints.nrows()
+                    && self.lower[i] != self.upper[i]
+                    && side.bound(self, i).is_finite()
+            });
+            if active.bounds.is_empty() {
+                if let Some(x) = self.equality_optimum(&basis) {
+                    if self.is_feasible(&x, options.feasibility_tolerance) {
+                        return Ok(QpSolution {
+                            x,
+                            status: QpStatus::Solved,
+                            iterations: 0,
+                            path: SolvePath::FastPath,
+                        });
+                    }
                 }
+            }
+            if !options.active_set {
+                active.bounds.clear();
+            } else if let Some((x, iterations)) = self.active_set(options, &equalities, active) {
+                let path = if active.bounds.is_empty() {
+                    SolvePath::FastPath
+                } else {
+                    SolvePath::ActiveSet
+                };
+                return Ok(QpSolution {
+                    x,
+                    status: QpStatus::Solved,
+                    iterations,
+                    path,
+                });
             }
         }
         // The orthonormal basis conditions Clarabel's equality rows far better than the raw rows, but
         // it only describes the same set when the rows are consistent; otherwise Clarabel gets the
         // raw rows and can certify infeasibility.
         let consistent = self.is_consistent(&rows.equalities, &basis, options);
-        self.solve_with_clarabel(&rows, consistent.then_some(&basis), options)
+        let solution = self.solve_with_clarabel(&rows, consistent.then_some(&basis), options)?;
+        // Warm start for the next call: the bounds Clarabel's optimum sits on.
+        active.bounds = self.bounds_held(&solution.x, 1e-7);
+        Ok(solution)
+    }
+
+    /// The inequality sides that `x` holds within `tolerance · (1 + |bound|)`.
+    fn bounds_held(&self, x: &DVector<f64>, tolerance: f64) -> Vec<(usize, Side)> {
+        let cx = &self.constraints * x;
+        let mut held = Vec::new();
+        for i in 0..cx.len() {
+            if self.lower[i] == self.upper[i] {
+                continue;
+            }
+            for side in [Side::Lower, Side::Upper] {
+                let b = side.bound(self, i);
+                if b.is_finite() && (cx[i] - b).abs() <= tolerance * (1.0 + b.abs()) {
+                    held.push((i, side));
+                }
+            }
+        }
+        held
+    }
+
+    /// Primal active-set iterations from `active`; `Some((x, iterations))` only at a KKT point.
+    fn active_set(
+        &self,
+        options: &QpOptions,
+        equalities: &[(usize, f64)],
+        active: &mut ActiveSet,
+    ) -> Option<(DVector<f64>, u32)> {
+        let tol = options.feasibility_tolerance;
+        let max_iterations = 12 + active.bounds.len();
+        for iteration in 0..max_iterations {
+            let mut rows: Vec<(usize, f64)> = equalities.to_vec();
+            rows.extend(
+                active
+                    .bounds
+                    .iter()
+                    .map(|&(i, side)| (i, side.bound(self, i))),
+            );
+            let basis = EqualityBasis::compute(self, &rows, options.rank_tolerance);
+            let x = self.equality_optimum(&basis)?;
+            // Primal: add the most violated inequality side.
+            let cx = &self.constraints * &x;
+            let mut worst: Option<(usize, Side, f64)> = None;
+            for i in 0..cx.len() {
+                if self.lower[i] == self.upper[i] || active.bounds.iter().any(|&(j, _)| j == i) {
+                    continue;
+                }
+                let (l, u) = (self.lower[i], self.upper[i]);
+                let below = (l - cx[i]) / (1.0 + l.abs());
+                let above = (cx[i] - u) / (1.0 + u.abs());
+                for (side, v) in [(Side::Lower, below), (Side::Upper, above)] {
+                    if v > tol && worst.is_none_or(|w| v > w.2) {
+                        worst = Some((i, side, v));
+                    }
+                }
+            }
+            if let Some((i, side, _)) = worst {
+                active.bounds.push((i, side));
+                continue;
+            }
+            // Inconsistent equalities (or held bounds that contradict them) are Clarabel's to report.
+            if !self.is_feasible(&x, tol) {
+                return None;
+            }
+            // Dual: stationarity H x + g + Σ ν_i a_i = 0 over the equality and held rows.
+            let k = rows.len();
+            if k == 0 {
+                return Some((x, iteration as u32));
+            }
+            let mut at = DMatrix::zeros(self.nv(), k);
+            for (c, &(i, _)) in rows.iter().enumerate() {
+                at.set_column(c, &self.constraints.row(i).transpose());
+            }
+            let r = -(&self.hessian * &x + &self.gradient);
+            let nu = at.clone().svd(true, true).solve(&r, 1e-12).ok()?;
+            let scale = 1.0 + r.amax() + self.gradient.amax();
+            if (&at * &nu - &r).amax() > 1e-9 * scale {
+                return None;
+            }
+            // An upper bound needs ν ≥ 0, a lower bound ν ≤ 0; drop the worst offender.
+            let offset = equalities.len();
+            let mut wrong: Option<(usize, f64)> = None;
+            for (w, &(_, side)) in active.bounds.iter().enumerate() {
+                let v = nu[offset + w] * if side == Side::Upper { 1.0 } else { -1.0 };
+                if v < -1e-9 * scale && wrong.is_none_or(|(_, best)| v < best) {
+                    wrong = Some((w, v));
+                }
+            }
+            match wrong {
+                Some((w, _)) => {
+                    active.bounds.remove(w);
+                }
+                None => return Some((x, iteration as u32)),
+            }
+        }
+        None
     }
 
     /// `min ½ xᵀHx + gᵀx  s.t.  Yᵀx = d` by the null-space method; `None` if that problem is
@@ -466,19 +634,19 @@ impl EqualityBasis {
     /// Modified Gram–Schmidt with pivoting on the unit-normalised rows, largest residual first, with
     /// one re-orthogonalisation pass: a row whose residual falls below `rank_tolerance` lies in the
     /// span of the rows already taken and is dropped, so redundant rows never reach a factorisation.
-    fn compute(problem: &QpProblem, equalities: &[usize], rank_tolerance: f64) -> Self {
+    fn compute(problem: &QpProblem, equalities: &[(usize, f64)], rank_tolerance: f64) -> Self {
         let n = problem.nv();
         // Residual rows are kept as columns, contiguous in nalgebra's column-major storage.
         let mut residual = DMatrix::zeros(n, equalities.len());
         let mut rhs = DVector::zeros(equalities.len());
         let mut live = Vec::with_capacity(equalities.len());
-        for (k, &i) in equalities.iter().enumerate() {
+        for (k, &(i, value)) in equalities.iter().enumerate() {
             let row = problem.constraints.row(i);
             let norm = row.norm();
             // A zero row constrains nothing (if its bound is 0); the consistency check catches 0 = 1.
             if norm > 0.0 {
                 residual.set_column(k, &(row.transpose() / norm));
-                rhs[k] = problem.lower[i] / norm;
+                rhs[k] = value / norm;
                 live.push(k);
             }
         }
@@ -713,10 +881,18 @@ mod tests {
         };
         let expected = DVector::from_vec(vec![1.0, 0.5]);
         let solution = problem.solve(&fast()).unwrap();
-        assert_eq!(solution.path, SolvePath::Clarabel);
+        assert_eq!(solution.path, SolvePath::ActiveSet);
         assert_eq!(solution.status, QpStatus::Solved);
         assert!(solution.iterations > 0);
-        assert_close(&solution.x, &expected, 1e-7);
+        assert_close(&solution.x, &expected, 1e-12);
+        let clarabel = problem
+            .solve(&QpOptions {
+                fast_path: false,
+                ..fast()
+            })
+            .unwrap();
+        assert_eq!(clarabel.path, SolvePath::Clarabel);
+        assert_close(&clarabel.x, &expected, 1e-7);
         // Widening the box makes the bound inactive, and the fast path then finds (2, 0.5) exactly.
         let wide = QpProblem {
             upper: DVector::from_element(2, 3.0),
@@ -779,8 +955,13 @@ mod tests {
         for _ in 0..20 {
             let n = rng.gen_range(4..12);
             let problem = random_problem(&mut rng, n, 0.3);
-            let solution = problem.solve(&fast()).unwrap();
-            if solution.path != SolvePath::Clarabel {
+            let solution = problem
+                .solve(&QpOptions {
+                    fast_path: false,
+                    ..fast()
+                })
+                .unwrap();
+            if problem.solve(&fast()).unwrap().path == SolvePath::FastPath {
                 continue;
             }
             tested += 1;
@@ -794,7 +975,7 @@ mod tests {
                 }
             }
             let exact = pinned.solve(&fast()).unwrap();
-            assert_eq!(exact.path, SolvePath::FastPath);
+            assert_ne!(exact.path, SolvePath::Clarabel);
             assert_close(&solution.x, &exact.x, 1e-7);
         }
         assert!(tested >= 10, "only {tested} problems had active bounds");
@@ -991,5 +1172,85 @@ mod tests {
             problem.solve(&fast()),
             Err(QpError::NotSymmetric { row: 0, col: 1, .. })
         ));
+    }
+}
+
+#[cfg(test)]
+mod active_set_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Random convex QPs like one control level: 12 variables, 3 dense equalities, box bounds
+    /// tight enough that several are active.
+    fn random_problem(rng: &mut impl Rng) -> QpProblem {
+        let n = 12;
+        let j = DMatrix::from_fn(8, n, |_, _| rng.gen_range(-1.0..1.0));
+        let hessian = j.transpose() * &j + DMatrix::identity(n, n) * 1e-3;
+        let gradient = DVector::from_fn(n, |_, _| rng.gen_range(-3.0..3.0));
+        let mut constraints = DMatrix::zeros(3 + n, n);
+        let mut lower = DVector::zeros(3 + n);
+        let mut upper = DVector::zeros(3 + n);
+        for r in 0..3 {
+            for c in 0..n {
+                constraints[(r, c)] = rng.gen_range(-1.0..1.0);
+            }
+        }
+        for i in 0..n {
+            constraints[(3 + i, i)] = 1.0;
+            lower[3 + i] = -rng.gen_range(0.05..0.5);
+            upper[3 + i] = rng.gen_range(0.05..0.5);
+        }
+        QpProblem {
+            hessian,
+            gradient,
+            constraints,
+            lower,
+            upper,
+        }
+    }
+
+    #[test]
+    fn warm_active_set_gives_clarabels_optimum_and_follows_a_drifting_problem() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let clarabel = QpOptions {
+            fast_path: false,
+            ..QpOptions::default()
+        };
+        let mut exact_paths = 0;
+        for _ in 0..30 {
+            let mut problem = random_problem(&mut rng);
+            let mut warm = ActiveSet::default();
+            for step in 0..5 {
+                // Drift the problem a little, as between control ticks.
+                problem.gradient += DVector::from_fn(12, |_, _| rng.gen_range(-0.05..0.05));
+                let ours = problem
+                    .solve_warm(&QpOptions::default(), &mut warm)
+                    .unwrap();
+                let reference = problem.solve(&clarabel).unwrap();
+                let diff = (&ours.x - &reference.x).amax();
+                assert!(
+                    diff < 1e-5,
+                    "step {step}: {:?} differs from Clarabel by {diff}",
+                    ours.path
+                );
+                // Clarabel is accurate to its tolerance; the KKT point is at least as good.
+                let cost = |x: &DVector<f64>| {
+                    0.5 * x.dot(&(&problem.hessian * x)) + problem.gradient.dot(x)
+                };
+                assert!(
+                    cost(&ours.x) <= cost(&reference.x) + 1e-10 * cost(&reference.x).abs().max(1.0),
+                    "step {step}"
+                );
+                exact_paths += (ours.path != SolvePath::Clarabel) as usize;
+                let cx = &problem.constraints * &ours.x;
+                for i in 0..cx.len() {
+                    assert!(cx[i] >= problem.lower[i] - 1e-9 && cx[i] <= problem.upper[i] + 1e-9);
+                }
+            }
+        }
+        assert!(
+            exact_paths > 100,
+            "the active-set step solves most drifting problems ({exact_paths}/150)"
+        );
     }
 }

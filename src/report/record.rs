@@ -124,7 +124,7 @@ pub const COLUMNS_DOC: &str = "# timeseries.csv columns\n\n\
 - `visual_error_px`: mean distance per point between the detected features s and the desired s_d [px] (NaN while lost).\n\
 - `featureK_error_px`: distance of feature K to its desired position [px].\n\
 - `features_lost`: 1 if the last camera frame did not show exactly four dots (VS dropped).\n\
-- `qp_status_levelL`: how level L of the cascade was solved: `fast` (equality-only optimum, exact), `clarabel`, `clarabel-almost`, `hold` (failure: zero velocity), `-` (level empty, e.g. VS dropped).\n\
+- `qp_status_levelL`: how level L of the cascade was solved: `fast` (equality-only optimum, exact), `active-set` (warm-started active set, KKT-checked, exact), `clarabel`, `clarabel-almost`, `hold` (failure: zero velocity), `-` (level empty, e.g. VS dropped).\n\
 - `contacts`, `contact_pairs`: number of robot self-contacts and the body pairs `A|B` separated by `;`.\n\
 - `feet_drift_mm`: largest displacement of a held foot from its initial position [mm] (NaN without foot restraint).\n\
 - `measured_<joint>_rad`, `commanded_<joint>_rad`: joint positions, MuJoCo's and the controller's [rad].\n";

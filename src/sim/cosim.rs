@@ -136,6 +136,7 @@ fn quat(p: &[f64; 7]) -> UnitQuaternion<f64> {
 fn status_word(path: SolvePath, almost: bool) -> String {
     match (path, almost) {
         (SolvePath::FastPath, _) => "fast".into(),
+        (SolvePath::ActiveSet, _) => "active-set".into(),
         (SolvePath::Clarabel, false) => "clarabel".into(),
         (SolvePath::Clarabel, true) => "clarabel-almost".into(),
     }
