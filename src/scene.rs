@@ -87,6 +87,11 @@ impl SceneSource {
         &self,
         self_collision: Option<SelfCollision>,
     ) -> Result<Arc<Model>, MujocoError> {
+        Ok(Arc::new(self.load_owned(self_collision)?))
+    }
+
+    /// As [`load_with`](Self::load_with), not yet shared (so it can still be adjusted).
+    pub fn load_owned(&self, self_collision: Option<SelfCollision>) -> Result<Model, MujocoError> {
         let mut model = match self {
             SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
             SceneSource::CabinFeetHeld => {
@@ -109,7 +114,7 @@ impl SceneSource {
                 }
             }
         }
-        Ok(Arc::new(model))
+        Ok(model)
     }
 
     /// How a user would name it.
@@ -120,4 +125,14 @@ impl SceneSource {
             SceneSource::File(p) => p.display().to_string(),
         }
     }
+}
+
+/// Whether any of the model's contacts can exert force: false when every colliding geom's gap is
+/// at least [`DETECT_ONLY_GAP`] (contacts are only reported), or collision detection is off.
+pub fn contacts_can_push(model: &Model) -> bool {
+    model.contacts_enabled()
+        && (0..model.ngeom()).any(|g| {
+            let geom: GeomId = model.checked(g).expect("index below ngeom");
+            model.geom_collides(geom) && model.geom_gap(geom) < DETECT_ONLY_GAP
+        })
 }

@@ -48,7 +48,7 @@ fn detected_centres_match_the_projection_of_the_dots_within_one_pixel() {
         );
         // The rendered depth at the dot is the projected depth (metric depth from the z-buffer).
         let (u, v) = (px.u.round() as usize, px.v.round() as usize);
-        let depth = frame.depth[v * w + u] as f64;
+        let depth = frame.depth_at(u, v);
         assert!((depth - z).abs() < 0.01, "depth {depth} m vs {z} m");
     }
     assert!(

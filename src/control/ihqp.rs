@@ -261,6 +261,14 @@ fn level_cost(nv: usize, terms: &[TaskTerm], eps: f64) -> QpProblem {
     let mut hessian = DMatrix::identity(nv, nv) * eps;
     let mut gradient = DVector::zeros(nv);
     for term in terms {
+        if is_identity(&term.jacobian) {
+            // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
+            for (i, w) in term.weight.iter().enumerate() {
+                hessian[(i, i)] += w;
+                gradient[i] -= w * term.reference[i];
+            }
+            continue;
+        }
         // JᵀW with contiguous column scaling, then the blocked product, several times faster here
         // than `gemm_tr`'s dot products.
         let mut weighted = term.jacobian.transpose();
@@ -282,6 +290,14 @@ fn level_cost(nv: usize, terms: &[TaskTerm], eps: f64) -> QpProblem {
         lower: DVector::zeros(0),
         upper: DVector::zeros(0),
     }
+}
+
+/// Whether `j` is exactly the (square) identity.
+fn is_identity(j: &DMatrix<f64>) -> bool {
+    j.is_square()
+        && j.iter()
+            .enumerate()
+            .all(|(k, &v)| v == if k % (j.nrows() + 1) == 0 { 1.0 } else { 0.0 })
 }
 
 /// `nv × r` orthonormal basis of the span of `rows` (unit vectors) from the SVD, keeping singular

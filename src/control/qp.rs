@@ -413,7 +413,12 @@ impl QpProblem {
                 at.set_column(c, &self.constraints.row(i).transpose());
             }
             let r = -(&self.hessian * &x + &self.gradient);
-            let nu = at.clone().svd(true, true).solve(&r, 1e-12).ok()?;
+            // Normal equations (k × k Cholesky) when the rows are independent, else the SVD's
+            // least-squares solution; the residual check below decides either way.
+            let nu = match (at.tr_mul(&at)).cholesky() {
+                Some(chol) => chol.solve(&at.tr_mul(&r)),
+                None => at.clone().svd(true, true).solve(&r, 1e-12).ok()?,
+            };
             let scale = 1.0 + r.amax() + self.gradient.amax();
             if (&at * &nu - &r).amax() > 1e-9 * scale {
                 return None;

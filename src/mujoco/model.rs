@@ -10,6 +10,9 @@ use super::error::{init, MujocoError};
 use super::ids::{BodyId, CameraId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId};
 use super::sys;
 
+/// `mjDSBL_CONTACT` of MuJoCo 2.2's `mjtDisableBit`.
+const CONTACT_DISABLE_BIT: i32 = 1 << 4;
+
 /// MuJoCo's parser and compiler keep global state; one load at a time.
 static LOAD_LOCK: Mutex<()> = Mutex::new(());
 
@@ -451,6 +454,20 @@ impl Model {
             std::slice::from_raw_parts_mut(self.raw.as_mut().geom_gap, n)[geom.index()] = gap
         };
         Ok(())
+    }
+    /// Whether collision detection runs (`mjDSBL_CONTACT` clear).
+    pub fn contacts_enabled(&self) -> bool {
+        self.raw().opt.disableflags & CONTACT_DISABLE_BIT == 0
+    }
+    /// Turns collision detection on or off; only while the model is not shared yet (`&mut`).
+    pub fn set_contacts_enabled(&mut self, on: bool) {
+        // SAFETY: &mut self is the only handle to this model; opt is plain data.
+        let opt = unsafe { &mut self.raw.as_mut().opt };
+        if on {
+            opt.disableflags &= !CONTACT_DISABLE_BIT;
+        } else {
+            opt.disableflags |= CONTACT_DISABLE_BIT;
+        }
     }
     /// The body a site belongs to.
     pub fn site_body(&self, site: SiteId) -> BodyId {

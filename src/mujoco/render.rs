@@ -48,8 +48,33 @@ pub struct Frame {
     pub height: usize,
     /// RGB, 3 bytes per pixel, row-major from the top-left pixel.
     pub rgb: Vec<u8>,
-    /// Metric depth along the optical axis [m] per pixel, same layout (empty if not asked for).
-    pub depth: Vec<f32>,
+    /// The z-buffer in [0, 1] per pixel, same layout (empty if not asked for); metric depth
+    /// comes from [`Frame::depth_at`] or [`Frame::depth_metric`], converted only where needed.
+    pub depth_buffer: Vec<f32>,
+    /// Near and far clipping planes [m] of the z-buffer.
+    pub clip: (f64, f64),
+}
+
+impl Frame {
+    /// Metric depth along the optical axis [m] of pixel (u, v) (column, row), clamped to the image.
+    pub fn depth_at(&self, u: usize, v: usize) -> f64 {
+        let (u, v) = (u.min(self.width - 1), v.min(self.height - 1));
+        self.metric(self.depth_buffer[v * self.width + u])
+    }
+
+    /// Metric depth [m] of every pixel, rows top-down.
+    pub fn depth_metric(&self) -> Vec<f32> {
+        self.depth_buffer
+            .iter()
+            .map(|&d| self.metric(d) as f32)
+            .collect()
+    }
+
+    /// Undoes the perspective z-buffer mapping (MuJoCo's near/far): z = n / (1 − d·(1 − n/f)).
+    fn metric(&self, d: f32) -> f64 {
+        let (near, far) = self.clip;
+        near / (1.0 - d as f64 * (1.0 - near / far))
+    }
 }
 
 /// The OSMesa context and the pixel buffer it draws into.
@@ -298,30 +323,29 @@ impl OffscreenRenderer {
                 self.context.0.as_ref(),
             );
         }
-        let (near, far) = self.model.clip_planes();
+        let clip = self.model.clip_planes();
         let rgb = flip_rows(&rgb, w, 3);
-        let depth: Vec<f32> = flip_rows(&depth, w, 1)
-            .into_iter()
-            // Undo the perspective z-buffer mapping (MuJoCo's near/far): z = n / (1 − d·(1 − n/f)).
-            .map(|d| (near / (1.0 - d as f64 * (1.0 - near / far))) as f32)
-            .collect();
+        let depth = flip_rows(&depth, w, 1);
         if scale == 1 {
             return Ok(Frame {
                 width: w,
                 height: h,
                 rgb,
-                depth,
+                depth_buffer: depth,
+                clip,
             });
         }
         Ok(Frame {
             width: self.width,
             height: self.height,
             rgb: downsample(&rgb, w, h, 3, scale),
-            depth: if with_depth {
+            // The z-buffer is monotonic in depth: its minimum is the nearest sample.
+            depth_buffer: if with_depth {
                 downsample_min(&depth, w, h, scale)
             } else {
                 Vec::new()
             },
+            clip,
         })
     }
 }

@@ -31,7 +31,7 @@ pub fn write_png(path: &Path, img: &RgbImage) -> Result<(), WriteError> {
 /// 0–65.535 m; farther is clipped to 65535), atomically.
 pub fn write_depth_png(path: &Path, frame: &Frame) -> Result<(), WriteError> {
     let mm: Vec<u16> = frame
-        .depth
+        .depth_metric()
         .iter()
         .map(|&d| (d as f64 * 1000.0).round().clamp(0.0, 65535.0) as u16)
         .collect();

@@ -10,8 +10,7 @@ use crate::control::controller::{ControlError, Observation};
 use crate::control::qp::{QpStatus, SolvePath};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{
-    take_warnings, Data, Frame, MujocoError, ObjectId, ObjectKind, OffscreenRenderer,
-    RenderQuality, View,
+    take_warnings, Data, Frame, MujocoError, ObjectId, OffscreenRenderer, RenderQuality, View,
 };
 use crate::report::record::{append, header, Row};
 use crate::report::summary::{Summary, SummaryBuilder};
@@ -142,41 +141,9 @@ fn status_word(path: SolvePath, almost: bool) -> String {
     }
 }
 
-fn contact_pairs(physics: &Data) -> Vec<String> {
-    let model = physics.model();
-    let mut pairs: Vec<String> = physics
-        .contacts()
-        .iter()
-        .map(|c| {
-            let a = model.name_of(
-                ObjectKind::Body,
-                model
-                    .geom_body(model.checked(c.geom1).expect("MuJoCo's geom id"))
-                    .index(),
-            );
-            let b = model.name_of(
-                ObjectKind::Body,
-                model
-                    .geom_body(model.checked(c.geom2).expect("MuJoCo's geom id"))
-                    .index(),
-            );
-            if a <= b {
-                format!("{a}|{b}")
-            } else {
-                format!("{b}|{a}")
-            }
-        })
-        .collect();
-    pairs.sort();
-    pairs.dedup();
-    pairs
-}
-
 /// Depth at a pixel of a frame [m] (nearest pixel, clamped to the image).
 fn depth_at(frame: &Frame, p: PixelPoint) -> f64 {
-    let u = (p.u.round().max(0.0) as usize).min(frame.width - 1);
-    let v = (p.v.round().max(0.0) as usize).min(frame.height - 1);
-    frame.depth[v * frame.width + u] as f64
+    frame.depth_at(p.u.round().max(0.0) as usize, p.v.round().max(0.0) as usize)
 }
 
 /// Runs the experiment to its end, to an interruption, or to physics trouble.
@@ -196,6 +163,7 @@ pub fn run(
         goal,
         mut controller,
         feet_held,
+        mut contacts,
     } = setup;
     let quality = if scenario.render_quality_high {
         RenderQuality::High
@@ -347,10 +315,10 @@ pub fn run(
             // From the front-left inside the cabin (it is 4 m across), looking at the CoM.
             let c = m.com;
             let view = View::Orbit {
-                lookat: [c.x, c.y, c.z],
-                distance: 1.5,
+                lookat: [c.x, c.y, c.z + 0.1],
+                distance: 1.9,
                 azimuth: 150.0,
-                elevation: -20.0,
+                elevation: -15.0,
             };
             let frame = renderer.render(&mut physics, view, false)?;
             external.push((
@@ -368,7 +336,7 @@ pub fn run(
         let orientation_error = (qc * qm.inverse()).angle().to_degrees();
         let camera_yaw = (cam_heading.update(m.camera_heading) - heading0).to_degrees();
         let torso = physics.qpos()[torso_yaw.qpos];
-        let pairs = contact_pairs(&physics);
+        let pairs = contacts.pairs(&physics);
         let feet_drift = feet
             .iter()
             .zip(&feet0)

@@ -13,6 +13,7 @@ use crate::robot::configuration::FrameRef;
 use crate::robot::frames::{isometry_from_mujoco, isometry_from_pos_quat};
 use crate::scene::SceneSource;
 use crate::sim::clock::Clock;
+use crate::sim::contact_probe::ContactProbe;
 use crate::sim::scenario::{Scenario, SceneChoice};
 use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, ImagePoint};
 use crate::vision::pixel::PixelPoint;
@@ -87,6 +88,8 @@ pub struct Setup {
     pub controller: Controller,
     /// Whether the feet are held (foot restraint in the scene).
     pub feet_held: bool,
+    /// Detects the robot's self-contacts.
+    pub contacts: ContactProbe,
 }
 
 /// Optical-frame pose of a MuJoCo camera in the world (from `cam_xpos`, `cam_xmat`).
@@ -128,7 +131,18 @@ impl Setup {
             (None, SceneChoice::Cabin) => SceneSource::Cabin,
             (None, SceneChoice::CabinFeetHeld) => SceneSource::CabinFeetHeld,
         };
-        let physics_model = source.load_with(scenario.self_collision)?;
+        let mut physics_owned = source.load_owned(scenario.self_collision)?;
+        // Contacts that can only be reported need not slow every RK4 stage: the physics runs
+        // without collision detection and a probe model detects them once per control tick.
+        let contacts = if crate::scene::contacts_can_push(&physics_owned) {
+            ContactProbe::in_physics(&physics_owned)
+        } else {
+            let probe =
+                ContactProbe::separate(Arc::new(source.load_owned(scenario.self_collision)?));
+            physics_owned.set_contacts_enabled(false);
+            probe
+        };
+        let physics_model = Arc::new(physics_owned);
         let robot = Coman::new(physics_model.clone())?;
         let controller_model = match &scenario.controller_mjcf {
             Some(p) => SceneSource::File(p.clone()).load()?,
@@ -210,6 +224,7 @@ impl Setup {
             goal,
             controller,
             feet_held,
+            contacts,
         })
     }
 }
