@@ -60,6 +60,12 @@ enum Command {
         /// Render quality: fast (default) or high (shadows, reflections, supersampling).
         #[arg(long, default_value = "fast", value_parser = parse_quality)]
         render_quality: RenderQuality,
+        /// Draw the desired features (red circles) and the detected ones (green), as in the paper's Fig. 3.
+        #[arg(long)]
+        overlay: bool,
+        /// With --overlay: the task's camera rotation about the world vertical [rad].
+        #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
+        yaw_target: f64,
     },
     /// Run one stack in the cabin and write its results into a new directory.
     Run {
@@ -239,6 +245,8 @@ pub fn run(cli: Cli) -> Result<()> {
             out,
             depth,
             render_quality,
+            overlay,
+            yaw_target,
         } => render(
             mjcf.as_deref(),
             &camera,
@@ -247,6 +255,7 @@ pub fn run(cli: Cli) -> Result<()> {
             &out,
             depth.as_deref(),
             render_quality,
+            overlay.then_some(yaw_target),
         ),
         Command::Cmm { state, mjcf } => cmm(&state, mjcf.as_deref()),
         Command::Run { params, out } => run_one(&params, out.as_deref()),
@@ -313,6 +322,7 @@ fn render(
     out: &Path,
     depth: Option<&Path>,
     quality: RenderQuality,
+    overlay_yaw_target: Option<f64>,
 ) -> Result<()> {
     check_output_dir(out)?;
     if let Some(d) = depth {
@@ -324,7 +334,33 @@ fn render(
     let mut renderer =
         floatsim::mujoco::OffscreenRenderer::new(model.clone(), width, height, quality)?;
     let frame = renderer.render(&mut data, View::Camera(cam), depth.is_some())?;
-    write_png(out, &frame_rgb(&frame))?;
+    let mut image = frame_rgb(&frame);
+    if let Some(yaw_target) = overlay_yaw_target {
+        use floatsim::vision::features::{extract_full_frame, match_to, FeatureSettings};
+        let robot = Coman::new(model.clone())?;
+        if cam != robot.camera {
+            bail!(
+                "--overlay draws the on-board camera's features: use --camera {}",
+                coman::CAMERA
+            );
+        }
+        if !yaw_target.is_finite() {
+            bail!("--yaw-target {yaw_target} must be a finite angle [rad]");
+        }
+        let camera = floatsim::vision::camera::CameraModel::from_fovy(
+            model.camera_fovy_deg(cam),
+            width,
+            height,
+        );
+        let goal = floatsim::sim::setup::goal(&data, &robot, &camera, yaw_target)?;
+        // Paired with the desired features as the servo pairs them (squared-distance assignment).
+        let detected = extract_full_frame(&image, &FeatureSettings::default())
+            .ok()
+            .map(|b| match_to(b, &goal.desired_px).map(|b| b.centre));
+        image =
+            floatsim::vision::overlay::draw_features(&image, &goal.desired_px, detected.as_ref());
+    }
+    write_png(out, &image)?;
     if let Some(d) = depth {
         write_depth_png(d, &frame)?;
     }

@@ -297,7 +297,8 @@ impl QpProblem {
             .iter()
             .map(|&i| (i, self.lower[i]))
             .collect();
-        let basis = EqualityBasis::compute(self, &equalities, options.rank_tolerance);
+        // Computed only where needed: a warm start that holds bounds goes straight to the active set.
+        let mut basis: Option<EqualityBasis> = None;
         if options.fast_path {
             active.bounds.retain(|&(i, side)| {
                 i < self.constraints.nrows()
@@ -305,7 +306,10 @@ impl QpProblem {
                     && side.bound(self, i).is_finite()
             });
             if active.bounds.is_empty() {
-                if let Some(x) = self.equality_optimum(&basis) {
+                let basis = basis.get_or_insert_with(|| {
+                    EqualityBasis::compute(self, &equalities, options.rank_tolerance)
+                });
+                if let Some(x) = self.equality_optimum(basis) {
                     if self.is_feasible(&x, options.feasibility_tolerance) {
                         return Ok(QpSolution {
                             x,
@@ -335,6 +339,8 @@ impl QpProblem {
         // The orthonormal basis conditions Clarabel's equality rows far better than the raw rows, but
         // it only describes the same set when the rows are consistent; otherwise Clarabel gets the
         // raw rows and can certify infeasibility.
+        let basis = basis
+            .unwrap_or_else(|| EqualityBasis::compute(self, &equalities, options.rank_tolerance));
         let consistent = self.is_consistent(&rows.equalities, &basis, options);
         let solution = self.solve_with_clarabel(&rows, consistent.then_some(&basis), options)?;
         // Warm start for the next call: the bounds Clarabel's optimum sits on.
