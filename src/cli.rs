@@ -163,6 +163,9 @@ struct RunParams {
     /// Controller MJCF (model mismatch studies); default: the physics model.
     #[arg(long)]
     controller_mjcf: Option<PathBuf>,
+    /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
+    #[arg(long)]
+    solver: Option<floatsim::sim::scenario::Solver>,
     /// Self-collisions: detect (reported, no force; the built-in default, as in the paper) or physical.
     #[arg(long)]
     self_collision: Option<floatsim::scene::SelfCollision>,
@@ -208,6 +211,9 @@ impl RunParams {
         }
         if self.controller_mjcf.is_some() {
             s.controller_mjcf = self.controller_mjcf.clone();
+        }
+        if let Some(solver) = self.solver {
+            s.solver = solver;
         }
         if self.self_collision.is_some() {
             s.self_collision = self.self_collision;

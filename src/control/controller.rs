@@ -72,6 +72,8 @@ pub struct ControllerSettings {
     pub joint_limit_margin: f64,
     /// Frames held by `CONT`.
     pub contact_frames: Vec<FrameRef>,
+    /// How each level's QP is solved (fast paths on by default).
+    pub qp: crate::control::qp::QpOptions,
 }
 
 /// What the controller sees at a tick: the latest camera features (None when lost: VS is dropped).
@@ -149,7 +151,10 @@ impl Controller {
         Ok(Controller {
             cmc: CentroidalMomentumConstraint::new(robot.base, [0.0; 6]),
             cmm: CentroidalMomentum::new(robot.base),
-            solver: Ihqp::new(settings.epsilon),
+            solver: Ihqp {
+                qp: settings.qp.clone(),
+                ..Ihqp::new(settings.epsilon)
+            },
             contact: ContactConstraint::new(settings.contact_frames.clone()),
             stack,
             cfg,

@@ -63,6 +63,9 @@ pub struct Scenario {
     /// How the robot's links collide with each other: "detect" (reported, no force; the
     /// built-in model's setting, as in the paper) or "physical"; None: as the MJCF says.
     pub self_collision: Option<crate::scene::SelfCollision>,
+    /// QP solver: "auto" (exact fast paths — the equality-only optimum, then warm-started active
+    /// sets — with clarabel when they do not apply) or "clarabel" (every level by clarabel).
+    pub solver: Solver,
     /// Render quality of the camera frames.
     pub render_quality_high: bool,
     /// Write the image files (frames, animation, external views).
@@ -92,8 +95,31 @@ impl Default for Scenario {
             mjcf: None,
             controller_mjcf: None,
             self_collision: None,
+            solver: Solver::Auto,
             render_quality_high: false,
             images: true,
+        }
+    }
+}
+
+/// How the QP levels are solved; both give the optimum (to clarabel's tolerance).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// Exact fast paths first, clarabel when they do not apply.
+    #[default]
+    Auto,
+    /// Clarabel for every level (the reference to compare with).
+    Clarabel,
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Solver::Auto),
+            "clarabel" => Ok(Solver::Clarabel),
+            other => Err(format!("unknown solver '{other}'; valid: auto, clarabel")),
         }
     }
 }

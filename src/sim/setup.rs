@@ -211,6 +211,11 @@ impl Setup {
             max_joint_velocity: scenario.max_joint_velocity,
             joint_limit_margin: scenario.joint_limit_margin,
             contact_frames,
+            qp: crate::control::qp::QpOptions {
+                fast_path: scenario.solver == crate::sim::scenario::Solver::Auto,
+                active_set: scenario.solver == crate::sim::scenario::Solver::Auto,
+                ..Default::default()
+            },
         };
         let controller = Controller::new(stack.clone(), controller_model, &initial, settings)?;
         Ok(Setup {
