@@ -14,8 +14,9 @@ use floatsim::robot::coman::{self, Coman};
 use floatsim::robot::configuration::Configuration;
 use floatsim::robot::summary::ModelSummary;
 use floatsim::scene::SceneSource;
-use floatsim::sim::experiment::run_experiment;
+use floatsim::sim::experiment::{run_experiment, run_setup};
 use floatsim::sim::scenario::Scenario;
+use floatsim::sim::setup::Setup;
 
 /// floatsim: the COMAN humanoid floating in a space cabin, a visual-servoing whole-body QP with
 /// centroidal momentum conservation, and MuJoCo's ground truth.
@@ -128,19 +129,19 @@ struct RunParams {
     #[arg(long)]
     stack: Option<String>,
     /// Simulated time [s].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Camera rotation about the world vertical that the task asks for [rad].
     #[arg(long, allow_negative_numbers = true)]
     yaw_target: Option<f64>,
     /// Controller rate [Hz].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     control_rate: Option<f64>,
     /// Camera rate [Hz].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     camera_rate: Option<f64>,
     /// Rows per second in timeseries.csv (up to the control rate).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     log_rate: Option<f64>,
     /// Regularization ε.
     #[arg(long, allow_negative_numbers = true)]
@@ -183,8 +184,14 @@ impl RunParams {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .with_context(|| format!("cannot read config file '{}'", p.display()))?;
-                Scenario::from_toml(&text)
-                    .map_err(|e| anyhow::anyhow!("config file '{}': {e}", p.display()))?
+                let mut s = Scenario::from_toml(&text)
+                    .map_err(|e| anyhow::anyhow!("config file '{}': {e}", p.display()))?;
+                // A config file's paths are relative to the file, as in Cargo.toml.
+                let base = p.parent().unwrap_or(Path::new(""));
+                for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
+                    *path = absolute(&base.join(&*path))?;
+                }
+                s
             }
             None => Scenario::default(),
         };
@@ -206,11 +213,12 @@ impl RunParams {
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;
         }
-        if self.mjcf.is_some() {
-            s.mjcf = self.mjcf.clone();
+        // Absolute, so that the run directory's config.toml repeats the run from anywhere.
+        if let Some(p) = &self.mjcf {
+            s.mjcf = Some(absolute(p)?);
         }
-        if self.controller_mjcf.is_some() {
-            s.controller_mjcf = self.controller_mjcf.clone();
+        if let Some(p) = &self.controller_mjcf {
+            s.controller_mjcf = Some(absolute(p)?);
         }
         if let Some(solver) = self.solver {
             s.solver = solver;
@@ -227,6 +235,10 @@ impl RunParams {
         s.validate()?;
         Ok(s)
     }
+}
+
+fn absolute(path: &Path) -> Result<PathBuf> {
+    std::path::absolute(path).with_context(|| format!("cannot resolve the path '{}'", path.display()))
 }
 
 fn parse_quality(s: &str) -> Result<RenderQuality, String> {
@@ -311,9 +323,14 @@ fn check_output_dir(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
             bail!(
-                "cannot write '{}': directory '{}' does not exist",
+                "cannot write '{}': '{}' {}",
                 path.display(),
-                dir.display()
+                dir.display(),
+                if dir.exists() {
+                    "is not a directory"
+                } else {
+                    "does not exist"
+                }
             );
         }
     }
@@ -465,18 +482,16 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
 
 fn run_one(params: &RunParams, out: Option<&Path>) -> Result<()> {
     let scenario = params.scenario()?;
-    // Check the stack before creating a directory for it.
-    floatsim::control::stack::Stack::parse(
-        &scenario.stack,
-        &floatsim::control::controller::vocabulary(),
-    )?;
+    // Check everything (stack, models, rates, goal) before creating a directory: bad input
+    // must not leave a half-made run behind, which would also block that --out next time.
+    let setup = Setup::new(scenario.clone())?;
     let dir = match out {
         Some(p) => RunDir::create(p)?,
         None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
     };
     install_interrupt();
     let bar = progress_bar(scenario.duration, "run");
-    let outcome = run_experiment(scenario.clone(), &dir, &INTERRUPT, |t| {
+    let outcome = run_setup(setup, &dir, &INTERRUPT, |t| {
         bar.set_position((t * 10.0).round() as u64);
         bar.set_message(format!("{t:.0}/{:.0}", scenario.duration));
     })?;
@@ -496,13 +511,31 @@ fn run_one(params: &RunParams, out: Option<&Path>) -> Result<()> {
         outcome.timing.realtime_factor,
         if s.interrupted { " — INTERRUPTED" } else { "" }
     );
+    if s.qp_failures > 0 || s.features_lost_ticks > 0 {
+        println!(
+            "faults: {} control ticks held after a QP failure, {} control ticks without the four features (see \"events\" in summary.json)",
+            s.qp_failures, s.features_lost_ticks
+        );
+    }
     if let Some(why) = &s.stopped_early {
         bail!(
             "the run stopped early: {why} (files in {} are complete up to then)",
             dir.path().display()
         );
     }
+    if s.interrupted {
+        return interrupted(s.sim_time_s, dir.path());
+    }
     Ok(())
+}
+
+/// Exit status of an interrupted run (128 + SIGINT, as shells report it), after saying so.
+fn interrupted(t: f64, dir: &Path) -> Result<()> {
+    eprintln!(
+        "floatsim: interrupted at t = {t} s; the files in {} are complete up to then (\"interrupted\": true in summary.json)",
+        dir.display()
+    );
+    Err(ExitCode(130).into())
 }
 
 fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>) -> Result<()> {
@@ -511,6 +544,14 @@ fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>)
         bail!("reproduce runs the paper's four stacks; use `floatsim run --stack ...` for another one");
     }
     let scenario = params.scenario()?;
+    // As in `run`: every stack's setup is checked before a directory is made.
+    for (name, stack) in PAPER_STACKS {
+        Setup::new(Scenario {
+            stack: stack.to_string(),
+            ..scenario.clone()
+        })
+        .with_context(|| format!("cannot set up {name} = {stack}"))?;
+    }
     let dir = match out {
         Some(p) => RunDir::create(p)?,
         None => RunDir::next_free(Path::new("runs"), "reproduce")?,
@@ -569,6 +610,15 @@ fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>)
     );
     if runs.iter().any(|r| r.outcome.is_err()) {
         bail!("some runs failed (see above)");
+    }
+    if let Some(t) = runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .filter(|o| o.summary.interrupted)
+        .map(|o| o.summary.sim_time_s)
+        .reduce(f64::min)
+    {
+        return interrupted(t, dir.path());
     }
     Ok(())
 }
