@@ -167,7 +167,7 @@ pub fn write(
         let table: Vec<Vec<(&str, String)>> = ok.iter().map(|(_, s)| rows(s)).collect();
         for r in 0..table[0].len() {
             let _ = write!(html, "<tr><th>{}</th>", escape(table[0][r].0));
-            let _ = write!(md, "| {} |", table[0][r].0);
+            let _ = write!(md, "| {} |", table[0][r].0.replace('|', "\\|"));
             for col in &table {
                 let _ = write!(html, "<td>{}</td>", escape(&col[r].1));
                 let _ = write!(md, " {} |", col[r].1.replace('|', "\\|"));

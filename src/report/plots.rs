@@ -139,14 +139,17 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
                 .draw()
                 .map_err(|e| e.to_string())?;
             for (value, label) in &fig.hlines {
-                chart
+                let line = chart
                     .draw_series(LineSeries::new(
                         vec![(xr.0, *value), (xr.1, *value)],
                         BLACK.mix(0.5).stroke_width(1),
                     ))
-                    .map_err(|e| e.to_string())?
-                    .label(label.as_str())
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
+                    .map_err(|e| e.to_string())?;
+                // An unlabelled line (e.g. the second of a ±limit pair) stays out of the legend.
+                if !label.is_empty() {
+                    line.label(label.as_str())
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
+                }
             }
             for s in &fig.series {
                 let color = s.color;
