@@ -6,6 +6,7 @@ mod common;
 use floatsim::control::tasks::visual_servo::{FeatureMeasurement, VisualServoTask};
 use floatsim::mujoco::ObjectId;
 use floatsim::robot::configuration::Configuration;
+use floatsim::robot::finite_difference::directional_derivative;
 use floatsim::robot::frames::isometry_from_pos_quat;
 use floatsim::sim::setup::camera_optical_pose;
 use floatsim::vision::camera::{mujoco_camera_from_optical, CameraModel};
@@ -67,13 +68,10 @@ fn feature_jacobian_times_qdot_matches_finite_differences() {
     let h = 1e-6;
     for trial in 0..20 {
         let qdot = DVector::from_fn(model.nv(), |_, _| rng.gen_range(-1.0..1.0));
-        let mut qp = q0.clone();
-        model.integrate_pos(&mut qp, qdot.as_slice(), h).unwrap();
-        let mut qm = q0.clone();
-        model.integrate_pos(&mut qm, qdot.as_slice(), -h).unwrap();
-        let sp = features(&Configuration::new(model.clone(), &qp).unwrap()).vector();
-        let sm = features(&Configuration::new(model.clone(), &qm).unwrap()).vector();
-        let fd = (sp - sm) / (2.0 * h);
+        let fd = directional_derivative(&model, &q0, qdot.as_slice(), h, |q| {
+            features(&Configuration::new(model.clone(), q).unwrap()).vector()
+        })
+        .unwrap();
         let predicted = &js * &qdot;
         let rel = (&predicted - &fd).norm() / fd.norm();
         assert!(

@@ -299,9 +299,7 @@ impl Data {
         jacr: &mut [f64],
     ) -> Result<(), MujocoError> {
         let body = self.model.checked::<BodyId>(body.index())?;
-        let nv = self.model.nv();
-        self.model.check_len("jacp", jacp.len(), 3 * nv)?;
-        self.model.check_len("jacr", jacr.len(), 3 * nv)?;
+        self.check_jacobian_buffers(jacp, jacr)?;
         // SAFETY: id and lengths checked; mj_jac only reads d and writes the two buffers.
         unsafe {
             sys::mj_jac(
@@ -324,9 +322,7 @@ impl Data {
         jacr: &mut [f64],
     ) -> Result<(), MujocoError> {
         let site = self.model.checked::<SiteId>(site.index())?;
-        let nv = self.model.nv();
-        self.model.check_len("jacp", jacp.len(), 3 * nv)?;
-        self.model.check_len("jacr", jacr.len(), 3 * nv)?;
+        self.check_jacobian_buffers(jacp, jacr)?;
         // SAFETY: id and lengths checked.
         unsafe {
             sys::mj_jacSite(
@@ -348,9 +344,7 @@ impl Data {
         jacr: &mut [f64],
     ) -> Result<(), MujocoError> {
         let body = self.model.checked::<BodyId>(body.index())?;
-        let nv = self.model.nv();
-        self.model.check_len("jacp", jacp.len(), 3 * nv)?;
-        self.model.check_len("jacr", jacr.len(), 3 * nv)?;
+        self.check_jacobian_buffers(jacp, jacr)?;
         // SAFETY: id and lengths checked.
         unsafe {
             sys::mj_jacBody(
@@ -362,6 +356,13 @@ impl Data {
             )
         };
         Ok(())
+    }
+
+    /// Both Jacobian buffers must hold 3 × nv numbers before MuJoCo writes into them.
+    fn check_jacobian_buffers(&self, jacp: &[f64], jacr: &[f64]) -> Result<(), MujocoError> {
+        let nv = self.model.nv();
+        self.model.check_len("jacp", jacp.len(), 3 * nv)?;
+        self.model.check_len("jacr", jacr.len(), 3 * nv)
     }
 
     pub(crate) fn as_mut_ptr(&mut self) -> *mut sys::mjData {

@@ -142,6 +142,7 @@ pub struct CentroidalSummary {
 mod tests {
     use super::*;
     use crate::mujoco::{Data, Model};
+    use crate::robot::finite_difference::{directional_derivative, unit_velocity};
     use rand::{Rng, SeedableRng};
     use std::sync::Arc;
 
@@ -214,15 +215,11 @@ mod tests {
         let jc = map.com_jacobian();
         let h = 1e-6;
         for k in 0..model.nv() {
-            let mut dq = vec![0.0; model.nv()];
-            dq[k] = 1.0;
-            let mut qp = q.clone();
-            model.integrate_pos(&mut qp, &dq, h).unwrap();
-            let mut qm = q.clone();
-            model.integrate_pos(&mut qm, &dq, -h).unwrap();
-            let cp = Configuration::new(model.clone(), &qp).unwrap().com(base);
-            let cm = Configuration::new(model.clone(), &qm).unwrap().com(base);
-            let fd = (cp - cm) / (2.0 * h);
+            let fd = directional_derivative(&model, &q, &unit_velocity(model.nv(), k), h, |q| {
+                let c = Configuration::new(model.clone(), q).unwrap().com(base);
+                DVector::from_column_slice(c.as_slice())
+            })
+            .unwrap();
             for r in 0..3 {
                 assert!(
                     (jc[(r, k)] - fd[r]).abs() < 1e-7,

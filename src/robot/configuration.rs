@@ -156,6 +156,7 @@ impl Configuration {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robot::finite_difference::{directional_derivative, unit_velocity};
     use crate::robot::frames::twist_transform;
 
     const ARM: &str = r#"<mujoco><compiler angle="radian"/><worldbody>
@@ -186,15 +187,12 @@ mod tests {
         let pose = cfg.pose(site);
         let h = 1e-6;
         for k in 0..model.nv() {
-            let mut dq = vec![0.0; model.nv()];
-            dq[k] = 1.0;
-            let mut qp = q.clone();
-            model.integrate_pos(&mut qp, &dq, h).unwrap();
-            let mut qm = q.clone();
-            model.integrate_pos(&mut qm, &dq, -h).unwrap();
-            let pp = Configuration::new(model.clone(), &qp).unwrap().pose(site);
-            let pm = Configuration::new(model.clone(), &qm).unwrap().pose(site);
-            let fd = world_twist(&pm, &pp) / (2.0 * h);
+            // The pose's derivative as a twist: difference against the pose at q.
+            let fd = directional_derivative(&model, &q, &unit_velocity(model.nv(), k), h, |qq| {
+                let p = Configuration::new(model.clone(), qq).unwrap().pose(site);
+                DVector::from_column_slice(world_twist(&pose, &p).as_slice())
+            })
+            .unwrap();
             for r in 0..6 {
                 assert!(
                     (jw[(r, k)] - fd[r]).abs() < 1e-7,

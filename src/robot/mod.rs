@@ -3,5 +3,6 @@
 pub mod centroidal;
 pub mod coman;
 pub mod configuration;
+pub mod finite_difference;
 pub mod frames;
 pub mod summary;
