@@ -122,41 +122,43 @@ enum Command {
 /// The parameters of a run; each flag overrides the `--config` file, which overrides the paper's defaults.
 #[derive(Debug, clap::Args)]
 struct RunParams {
+    // Numbers take `allow_hyphen_values`: `-5`, `-inf` and `-1*VS` must reach our checks, which
+    // say what is wrong, rather than clap's "unexpected argument '-i' found".
     /// A TOML file with any of the parameters below (unknown keys are rejected).
     #[arg(long)]
     config: Option<PathBuf>,
     /// The stack, e.g. "(VS / P) << (CMC + JOINTS)" (run only).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     stack: Option<String>,
     /// Simulated time [s].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Camera rotation about the world vertical that the task asks for [rad].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     yaw_target: Option<f64>,
     /// Controller rate [Hz].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     control_rate: Option<f64>,
     /// Camera rate [Hz].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     camera_rate: Option<f64>,
     /// Rows per second in timeseries.csv (up to the control rate).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     log_rate: Option<f64>,
     /// Regularization ε.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     epsilon: Option<f64>,
     /// Visual-servo gain λ_VS [1/s].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     vs_gain: Option<f64>,
     /// Depth in the interaction matrix: current, desired or mean.
     #[arg(long)]
     vs_depth: Option<floatsim::vision::interaction::DepthChoice>,
     /// Postural gain λ_P [1/s].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     posture_gain: Option<f64>,
     /// Joint velocity limit [rad/s].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     max_joint_velocity: Option<f64>,
     /// Physics MJCF instead of the built-in cabin.
     #[arg(long)]
@@ -238,7 +240,8 @@ impl RunParams {
 }
 
 fn absolute(path: &Path) -> Result<PathBuf> {
-    std::path::absolute(path).with_context(|| format!("cannot resolve the path '{}'", path.display()))
+    std::path::absolute(path)
+        .with_context(|| format!("cannot resolve the path '{}'", path.display()))
 }
 
 fn parse_quality(s: &str) -> Result<RenderQuality, String> {
@@ -542,6 +545,11 @@ fn reproduce_all(params: &RunParams, out: Option<&Path>, threads: Option<usize>)
     use floatsim::sim::reproduce::{combined_summary, reproduce, PAPER_STACKS};
     if params.stack.is_some() {
         bail!("reproduce runs the paper's four stacks; use `floatsim run --stack ...` for another one");
+    }
+    if params.mjcf.is_some() {
+        bail!(
+            "reproduce runs the built-in scenes (free-floating, and feet-held for S_VS-CONT); use --controller-mjcf for a model-mismatch study, or `floatsim run --mjcf ... --stack ...` for one stack in another scene"
+        );
     }
     let scenario = params.scenario()?;
     // As in `run`: every stack's setup is checked before a directory is made.

@@ -17,8 +17,15 @@ fn main() {
             std::process::exit(code.0);
         }
         eprintln!("floatsim: error: {err}");
+        // Many of our messages already end with their cause's text ("...: No such file or
+        // directory (os error 2)"); printing it again as "caused by" only adds noise.
+        let mut shown = err.to_string();
         for cause in err.chain().skip(1) {
-            eprintln!("  caused by: {cause}");
+            let text = cause.to_string();
+            if !shown.contains(&text) {
+                eprintln!("  caused by: {text}");
+            }
+            shown = text;
         }
         std::process::exit(1);
     }

@@ -88,8 +88,9 @@ pub struct Observation {
 pub struct Command {
     /// `q̇*` (nv).
     pub qdot: DVector<f64>,
-    /// Per-level solver reports.
-    pub levels: Vec<LevelReport>,
+    /// Per-level solver reports, one per level of the stack (None: the level was empty this
+    /// tick, e.g. VS alone while the features are lost).
+    pub levels: Vec<Option<LevelReport>>,
     /// Whether VS was part of this tick.
     pub used_vs: bool,
     /// `h = A q̇*` (6) on the controller's model at the solved configuration: linear, angular.
@@ -196,7 +197,7 @@ impl Controller {
         &mut self,
         obs: &Observation,
     ) -> Result<Vec<crate::control::qp::QpProblem>, ControlError> {
-        let (levels, constraints, _) = self.assemble(obs)?;
+        let (levels, constraints, _, _) = self.assemble(obs)?;
         let mut problems = Vec::new();
         self.solver
             .solve_recording(
@@ -212,11 +213,13 @@ impl Controller {
         Ok(problems)
     }
 
-    /// The levels' task terms and the constraints at the current configuration.
+    /// The non-empty levels' task terms, the stack index of each, and the constraints at the
+    /// current configuration.
+    #[allow(clippy::type_complexity)]
     fn assemble(
         &mut self,
         obs: &Observation,
-    ) -> Result<(Vec<Vec<TaskTerm>>, Vec<LinearConstraint>, bool), ControlError> {
+    ) -> Result<(Vec<Vec<TaskTerm>>, Vec<LinearConstraint>, bool, Vec<usize>), ControlError> {
         let mut constraints: Vec<LinearConstraint> = Vec::new();
         for name in &self.stack.constraints {
             constraints.push(match name.as_str() {
@@ -227,8 +230,9 @@ impl Controller {
             });
         }
         let mut levels: Vec<Vec<TaskTerm>> = Vec::new();
+        let mut kept = Vec::new();
         let mut used_vs = false;
-        for level in &self.stack.levels {
+        for (index, level) in self.stack.levels.iter().enumerate() {
             let mut terms = Vec::new();
             for task in &level.tasks {
                 let mut term = match task.name.as_str() {
@@ -250,21 +254,23 @@ impl Controller {
             }
             if !terms.is_empty() {
                 levels.push(terms);
+                kept.push(index);
             }
         }
-        Ok((levels, constraints, used_vs))
+        Ok((levels, constraints, used_vs, kept))
     }
 
     /// Solves the stack at the current configuration (does not move it).
     pub fn solve(&mut self, obs: &Observation) -> Result<Command, ControlError> {
-        let (levels, constraints, used_vs) = self.assemble(obs)?;
+        let (levels, constraints, used_vs, kept) = self.assemble(obs)?;
+        let mut reports = vec![None; self.stack.levels.len()];
         if levels.is_empty() {
             // Nothing to do this tick (e.g. VS alone and the features lost): hold still.
             let qdot = DVector::zeros(self.cfg.model().nv());
             let momentum = DVector::zeros(6);
             return Ok(Command {
                 qdot,
-                levels: Vec::new(),
+                levels: reports,
                 used_vs,
                 momentum,
             });
@@ -273,8 +279,9 @@ impl Controller {
             .solver
             .solve(self.cfg.model().nv(), &levels, &constraints)
             .map_err(|e| match e {
+                // Name the level as the stack numbers it, even when an earlier one was empty.
                 IhqpError::Level { level, source } => ControlError::QpFailed {
-                    level,
+                    level: kept[level],
                     message: source.to_string(),
                 },
                 other => ControlError::QpFailed {
@@ -283,9 +290,12 @@ impl Controller {
                 },
             })?;
         let momentum = self.cmm.compute(&self.cfg).momentum(&solution.qdot);
+        for (report, index) in solution.levels.into_iter().zip(kept) {
+            reports[index] = Some(report);
+        }
         Ok(Command {
             qdot: solution.qdot,
-            levels: solution.levels,
+            levels: reports,
             used_vs,
             momentum,
         })

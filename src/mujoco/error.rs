@@ -36,7 +36,7 @@ pub enum MujocoError {
         message: String,
     },
     /// A name that is not in the model; lists the names that are.
-    #[error("{kind} '{name}' not found in the model; {kind}s: [{}]", valid.join(", "))]
+    #[error("{kind} '{name}' not found in the model; {}: [{}]", plural(kind), valid.join(", "))]
     UnknownName {
         /// "body", "joint", "site", "camera", ...
         kind: &'static str,
@@ -68,6 +68,14 @@ pub enum MujocoError {
     /// The offscreen renderer could not be created or used.
     #[error("offscreen rendering: {0}")]
     Render(String),
+}
+
+/// The plural users read: "bodies", "joints", "cameras".
+fn plural(kind: &str) -> String {
+    match kind.strip_suffix('y') {
+        Some(stem) if !stem.ends_with(['a', 'e', 'o', 'u']) => format!("{stem}ies"),
+        _ => format!("{kind}s"),
+    }
 }
 
 thread_local! {
@@ -131,4 +139,26 @@ pub(crate) fn init() -> Result<(), MujocoError> {
         }
     });
     checked.map_err(|(library, header)| MujocoError::VersionMismatch { library, header })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_names_list_the_valid_ones_under_a_plural() {
+        let err = |kind| MujocoError::UnknownName {
+            kind,
+            name: "x".into(),
+            valid: vec!["a".into(), "b".into()],
+        };
+        assert_eq!(
+            err("body").to_string(),
+            "body 'x' not found in the model; bodies: [a, b]"
+        );
+        assert_eq!(
+            err("keyframe").to_string(),
+            "keyframe 'x' not found in the model; keyframes: [a, b]"
+        );
+    }
 }

@@ -102,10 +102,17 @@ impl Model {
     /// Loads an MJCF file from disk; `<include>`s resolve relative to its directory.
     pub fn from_xml_file(path: &Path) -> Result<Model, MujocoError> {
         // Read it ourselves first so a missing or unreadable file gets the OS's reason.
-        std::fs::metadata(path).map_err(|source| MujocoError::Io {
+        let metadata = std::fs::metadata(path).map_err(|source| MujocoError::Io {
             path: path.to_path_buf(),
             source,
         })?;
+        if metadata.is_dir() {
+            // Opening a directory succeeds on Linux; MuJoCo would then say "FILE_READ_ERROR".
+            return Err(MujocoError::Io {
+                path: path.to_path_buf(),
+                source: std::io::ErrorKind::IsADirectory.into(),
+            });
+        }
         std::fs::File::open(path).map_err(|source| MujocoError::Io {
             path: path.to_path_buf(),
             source,

@@ -147,8 +147,9 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
                     .map_err(|e| e.to_string())?;
                 // An unlabelled line (e.g. the second of a ±limit pair) stays out of the legend.
                 if !label.is_empty() {
-                    line.label(label.as_str())
-                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
+                    line.label(label.as_str()).legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5))
+                    });
                 }
             }
             for s in &fig.series {

@@ -220,6 +220,7 @@ pub fn run(
     let mut external = Vec::new();
     let checkpoint_every = clock.ticks(10.0).max(1);
     let mut lost = false;
+    let mut failing = false;
 
     let mut tick: u64 = 0;
     loop {
@@ -414,11 +415,18 @@ pub fn run(
                 Ok(cmd) => {
                     last_status = (0..levels)
                         .map(|l| {
-                            cmd.levels.get(l).map_or("-".to_string(), |r| {
-                                status_word(r.path, r.status == QpStatus::AlmostSolved)
-                            })
+                            cmd.levels
+                                .get(l)
+                                .and_then(|r| r.as_ref())
+                                .map_or("-".to_string(), |r| {
+                                    status_word(r.path, r.status == QpStatus::AlmostSolved)
+                                })
                         })
                         .collect();
+                    if failing {
+                        builder.event(t, "QP solved again: control resumes".into());
+                        failing = false;
+                    }
                     commanded_momentum = cmd.momentum.norm();
                     SummaryBuilder::max(
                         &mut builder.summary.max_commanded_momentum,
@@ -428,7 +436,11 @@ pub fn run(
                 Err(ControlError::QpFailed { level, message }) => {
                     // Hold: zero velocity this tick (the commanded posture stays), log, go on.
                     builder.summary.qp_failures += 1;
-                    builder.event(t, format!("QP failed at level {level}: {message}; holding"));
+                    // One event per streak of failures (all of them are counted).
+                    if !failing {
+                        builder.event(t, format!("QP failed at level {level}: {message}; holding"));
+                    }
+                    failing = true;
                     last_status = vec!["hold".into(); levels];
                     commanded_momentum = 0.0;
                 }

@@ -83,8 +83,19 @@ pub fn run_experiment(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
+    run_setup(Setup::new(scenario)?, dir, interrupt, progress)
+}
+
+/// Runs a checked `setup` into the new directory `dir` (build the setup before creating the
+/// directory, so that bad input leaves nothing behind); `progress` as for [`run_experiment`].
+pub fn run_setup(
+    setup: Setup,
+    dir: &RunDir,
+    interrupt: &AtomicBool,
+    progress: impl FnMut(f64),
+) -> Result<Outcome, ExperimentError> {
+    let scenario = setup.scenario.clone();
     dir.write("config.toml", scenario.to_toml().as_bytes())?;
-    let setup = Setup::new(scenario.clone())?;
     let desired_px = setup.goal.desired_px;
     let torso_limit = setup
         .robot

@@ -46,3 +46,108 @@ pub fn tempdir() -> tempfile::TempDir {
 pub fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
+
+/// stdout as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The exit status, or a panic naming the signal that ended the process.
+pub fn exit_code(o: &Output) -> i32 {
+    o.status
+        .code()
+        .unwrap_or_else(|| panic!("ended by a signal: {:?}\n{}", o.status, stderr(o)))
+}
+
+/// A copy of the built-in MJCF files (mjcf/*.xml) in `dir`, to edit; returns the copy of
+/// `space_vehicle.xml`.
+pub fn scene_copy(dir: &std::path::Path) -> PathBuf {
+    std::fs::create_dir_all(dir).expect("a directory for the copy");
+    for entry in std::fs::read_dir(repo("mjcf")).expect("mjcf/ is readable") {
+        let path = entry.expect("a directory entry").path();
+        if path.extension().is_some_and(|e| e == "xml") {
+            std::fs::copy(&path, dir.join(path.file_name().expect("a file name")))
+                .expect("the MJCF file copies");
+        }
+    }
+    dir.join("space_vehicle.xml")
+}
+
+/// Replaces the only occurrence of `from` in the file by `to` (panics if it is not exactly once).
+pub fn edit(path: &std::path::Path, from: &str, to: &str) {
+    let text = std::fs::read_to_string(path).expect("the file to edit is readable");
+    assert_eq!(
+        text.matches(from).count(),
+        1,
+        "'{from}' should occur once in {}",
+        path.display()
+    );
+    std::fs::write(path, text.replacen(from, to, 1)).expect("the edited file is writable");
+}
+
+/// `summary.json` of a run directory, parsed.
+pub fn summary(dir: &std::path::Path) -> serde_json::Value {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
+/// `timeseries.csv` of a run directory: the header's names and the rows, each checked to
+/// have as many fields as the header and a numeric time in its first field.
+pub fn timeseries(dir: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let path = dir.join("timeseries.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        text.ends_with('\n'),
+        "{} does not end with a newline",
+        path.display()
+    );
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("a header line")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(
+            row.len(),
+            header.len(),
+            "row {i} of {} has {} fields, the header {}",
+            path.display(),
+            row.len(),
+            header.len()
+        );
+        row[0]
+            .parse::<f64>()
+            .unwrap_or_else(|e| panic!("row {i}: time '{}' is not a number: {e}", row[0]));
+    }
+    (header, rows)
+}
+
+/// The names of the files in a directory, sorted.
+pub fn file_names(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| {
+            e.expect("a directory entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+/// Runs the floatsim binary in the working directory `cwd`.
+pub fn floatsim_in(cwd: &std::path::Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_floatsim"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}

@@ -1,0 +1,240 @@
+//! `--config FILE.toml` sets every parameter of a run, rejects unknown keys by name, yields to
+//! flags, and the run directory's `config.toml` repeats the run byte for byte.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use floatsim::scene::SelfCollision;
+use floatsim::sim::scenario::{Scenario, SceneChoice, Solver};
+use floatsim::vision::interaction::DepthChoice;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn config_of(run: &Path) -> Scenario {
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    Scenario::from_toml(&text).unwrap_or_else(|e| panic!("the run's config.toml: {e}"))
+}
+
+#[test]
+fn an_unknown_key_is_rejected_by_name_with_its_line() {
+    let tmp = common::tempdir();
+    let cfg = write(tmp.path(), "cfg.toml", "duration = 0.2\nvs_gian = 0.3\n");
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = common::stderr(&o);
+    let head = format!(
+        "floatsim: error: config file '{}': TOML parse error at line 2, column 1\n  |\n2 | vs_gian = 0.3\n  | ^^^^^^^\nunknown field `vs_gian`, expected one of `stack`, `duration`, ",
+        cfg.display()
+    );
+    assert!(err.starts_with(&head), "{err}");
+    assert_eq!(common::exit_code(&o), 1);
+    assert!(!out.exists(), "a refused config left a run directory");
+}
+
+#[test]
+fn a_value_of_the_wrong_type_or_range_is_rejected_by_key() {
+    let tmp = common::tempdir();
+    let cases = [
+        (
+            "duration = \"long\"\n",
+            "TOML parse error at line 1, column 12\n  |\n1 | duration = \"long\"\n  |            ^^^^^^\ninvalid type: string \"long\", expected f64\n",
+        ),
+        (
+            "duration = 0.2\ncamera_rate = -10.0\n",
+            "invalid value for 'camera_rate': -10 must be a finite number > 0",
+        ),
+        (
+            "duration = 0.2\nvs_depth = \"deep\"\n",
+            "TOML parse error at line 2, column 12\n  |\n2 | vs_depth = \"deep\"\n  |            ^^^^^^\nunknown variant `deep`, expected one of `current`, `desired`, `mean`\n",
+        ),
+    ];
+    for (i, (text, message)) in cases.iter().enumerate() {
+        let cfg = write(tmp.path(), &format!("cfg{i}.toml"), text);
+        let out = tmp.path().join(format!("run{i}"));
+        let o = common::floatsim(&[
+            "run",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let shown = if message.starts_with("invalid value") {
+            format!("floatsim: error: {message}\n")
+        } else {
+            format!(
+                "floatsim: error: config file '{}': {message}\n",
+                cfg.display()
+            )
+        };
+        assert_eq!(common::stderr(&o), shown);
+        assert_eq!(common::exit_code(&o), 1);
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_missing_config_file_is_named() {
+    let tmp = common::tempdir();
+    let cfg = tmp.path().join("missing.toml");
+    let o = common::floatsim(&["run", "--config", cfg.to_str().unwrap()]);
+    assert_eq!(
+        common::stderr(&o),
+        format!(
+            "floatsim: error: cannot read config file '{}'\n  caused by: No such file or directory (os error 2)\n",
+            cfg.display()
+        )
+    );
+    assert_eq!(common::exit_code(&o), 1);
+}
+
+/// A scenario in which every parameter differs from the default.
+fn every_parameter_changed() -> Scenario {
+    let scene = common::repo("mjcf/space_vehicle.xml");
+    // Listed without `..Scenario::default()` on purpose: a new parameter must be added here.
+    Scenario {
+        stack: "(VS / 0.5*P) << (CMC + JOINTS)".into(),
+        duration: 0.2,
+        yaw_target: 0.7,
+        control_rate: 500.0,
+        camera_rate: 20.0,
+        log_rate: Some(50.0),
+        epsilon: 2e-3,
+        vs_gain: 0.3,
+        vs_weight: 2.0,
+        vs_depth: DepthChoice::Mean,
+        posture_gain: 0.2,
+        posture_weight_base: 0.5,
+        posture_weight_torso_yaw: 50.0,
+        posture_weight_joints: 2.0,
+        max_joint_velocity: 0.8,
+        joint_limit_margin: 0.01,
+        scene: Some(SceneChoice::Cabin),
+        mjcf: Some(scene.clone()),
+        controller_mjcf: Some(scene),
+        self_collision: Some(SelfCollision::Physical),
+        solver: Solver::Clarabel,
+        render_quality_high: true,
+        images: false,
+    }
+}
+
+#[test]
+fn every_parameter_comes_from_the_file_into_the_runs_config() {
+    let wanted = every_parameter_changed();
+    // Every key really differs from the default (else the test would prove nothing for it).
+    let (a, b) = (
+        serde_json::to_value(&wanted).unwrap(),
+        serde_json::to_value(Scenario::default()).unwrap(),
+    );
+    for (key, value) in a.as_object().unwrap() {
+        assert_ne!(Some(value), b.get(key), "'{key}' is set to its default");
+    }
+    let tmp = common::tempdir();
+    let cfg = write(tmp.path(), "every.toml", &wanted.to_toml());
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert_eq!(config_of(&out), wanted);
+    let s = common::summary(&out);
+    assert_eq!(s["stack"], "(VS / 0.5*P) << (CMC + JOINTS)");
+    assert_eq!(s["sim_time_s"], 0.2);
+    // log_rate 50 Hz over 0.2 s: rows at 0, 0.02, ..., 0.2.
+    assert_eq!(common::timeseries(&out).1.len(), 11);
+}
+
+#[test]
+fn flags_override_the_file() {
+    let tmp = common::tempdir();
+    let cfg = write(
+        tmp.path(),
+        "cfg.toml",
+        "stack = \"VS << JOINTS\"\nduration = 30.0\nvs_gain = 0.3\nimages = false\n",
+    );
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "--vs-gain",
+        "0.25",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let got = config_of(&out);
+    assert_eq!(
+        got,
+        Scenario {
+            stack: "VS << JOINTS".into(),
+            duration: 0.2,
+            vs_gain: 0.25,
+            images: false,
+            ..Scenario::default()
+        }
+    );
+    assert_eq!(common::summary(&out)["sim_time_s"], 0.2);
+}
+
+#[test]
+fn the_runs_config_repeats_the_run_byte_for_byte_from_any_directory() {
+    let tmp = common::tempdir();
+    let first = tmp.path().join("first");
+    // A relative --mjcf: config.toml must still find it when run from elsewhere.
+    let o = common::floatsim(&[
+        "run",
+        "--stack",
+        "VS << (CMC + JOINTS)",
+        "--duration",
+        "0.5",
+        "--log-rate",
+        "100",
+        "--no-images",
+        "--mjcf",
+        "mjcf/space_vehicle.xml",
+        "--out",
+        first.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let again = tmp.path().join("again");
+    let o = common::floatsim_in(
+        tmp.path(),
+        &[
+            "run",
+            "--config",
+            first.join("config.toml").to_str().unwrap(),
+            "--out",
+            "again",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    for f in ["config.toml", "timeseries.csv", "summary.json"] {
+        let (a, b) = (
+            std::fs::read(first.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} differs when the run is repeated from its config.toml"
+        );
+    }
+    assert_eq!(common::timeseries(&again).1.len(), 51);
+}

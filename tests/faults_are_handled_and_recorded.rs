@@ -1,0 +1,264 @@
+//! Faults during a run are handled and recorded: lost features drop VS and come back, a failed
+//! QP level holds still for that tick, and physics trouble stops the run with complete files.
+
+mod common;
+
+use std::path::Path;
+
+use floatsim::control::controller::{ControlError, Observation};
+use floatsim::sim::scenario::Scenario;
+use floatsim::sim::setup::Setup;
+
+fn column(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// The run directory holds complete files and no temporary ones.
+fn assert_complete_files(dir: &Path) {
+    let names = common::file_names(dir);
+    for f in [
+        "config.toml",
+        "summary.json",
+        "timeseries.csv",
+        "timeseries.md",
+        "timing.json",
+    ] {
+        assert!(names.iter().any(|n| n == f), "{f} missing: {names:?}");
+    }
+    assert!(
+        !names.iter().any(|n| n.starts_with('.')),
+        "temporary files left: {names:?}"
+    );
+    common::timeseries(dir);
+    common::summary(dir);
+}
+
+#[test]
+fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
+    // λ_VS = 20/s with a 10 Hz camera overshoots: the pattern leaves the view at 0.6 s and is
+    // back at 1.7 s (the robot swings through its goal).
+    let tmp = common::tempdir();
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--vs-gain",
+        "20",
+        "--duration",
+        "2",
+        "--no-images",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
+    let s = common::summary(&out);
+    let lost = s["features_lost_ticks"].as_u64().unwrap();
+    assert!(
+        common::stdout(&o).contains(&format!(
+            "faults: 0 control ticks held after a QP failure, {lost} control ticks without the four features (see \"events\" in summary.json)\n"
+        )),
+        "{}",
+        common::stdout(&o)
+    );
+    let events = s["events"].as_array().unwrap();
+    let what = |i: usize| events[i]["what"].as_str().unwrap().to_string();
+    let time = |i: usize| events[i]["time_s"].as_f64().unwrap();
+    assert!(events.len() >= 2, "{events:?}");
+    assert!(
+        what(0).starts_with("features lost: ") && what(0).ends_with(" blobs in view; VS dropped"),
+        "{}",
+        what(0)
+    );
+    assert_ne!(what(0), "features lost: 4 blobs in view; VS dropped");
+    assert_eq!(what(1), "features back: visual servoing resumes");
+    assert!(0.0 < time(0) && time(0) < time(1) && time(1) < 2.0);
+    // The count is the control ticks (1 kHz) between each loss and its return.
+    let mut ticks = 0.0;
+    for pair in events.chunks(2) {
+        let end = pair.get(1).map_or(2.0, |e| e["time_s"].as_f64().unwrap());
+        ticks += (end - pair[0]["time_s"].as_f64().unwrap()) * 1000.0;
+    }
+    assert_eq!(lost, ticks.round() as u64);
+    assert_eq!(s["qp_failures"], 0);
+    assert_eq!(s["stopped_early"], serde_json::Value::Null);
+    assert_eq!(s["sim_time_s"], 2.0);
+
+    // While lost: no visual error, and the rest of the stack (P) still moves the robot.
+    let (header, rows) = common::timeseries(&out);
+    let (t, flag, err) = (
+        column(&header, "time_s"),
+        column(&header, "features_lost"),
+        column(&header, "visual_error_px"),
+    );
+    let joint = column(&header, "commanded_WaistYaw_rad");
+    let lost_rows: Vec<&Vec<String>> = rows.iter().filter(|r| r[flag] == "1").collect();
+    assert!(lost_rows.len() >= 2);
+    for r in &lost_rows {
+        let t: f64 = r[t].parse().unwrap();
+        assert!(time(0) <= t && t < time(1), "lost at {t}");
+        assert_eq!(r[err], "NaN");
+    }
+    assert!(
+        lost_rows.windows(2).any(|w| w[0][joint] != w[1][joint]),
+        "the posture task did not run while VS was dropped"
+    );
+    // Back: the last row sees the features again.
+    assert_eq!(rows.last().unwrap()[flag], "0");
+    assert_ne!(rows.last().unwrap()[err], "NaN");
+}
+
+#[test]
+fn a_failed_qp_level_holds_still_for_the_tick_and_is_counted_with_its_level() {
+    // λ_P = 1e300/s overflows level 1 (P) as soon as the posture differs from its target (after
+    // the first tick): every later tick fails there, and the run goes on to its end.
+    let tmp = common::tempdir();
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--posture-gain",
+        "1e300",
+        "--duration",
+        "0.5",
+        "--no-images",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
+    assert!(
+        common::stdout(&o).contains("faults: 499 control ticks held after a QP failure, 0 control ticks without the four features (see \"events\" in summary.json)\n"),
+        "{}",
+        common::stdout(&o)
+    );
+    assert_complete_files(&out);
+    let s = common::summary(&out);
+    assert_eq!(s["qp_failures"], 499);
+    assert_eq!(s["sim_time_s"], 0.5);
+    // One event for the streak of failures (every failing tick is counted above).
+    let events = s["events"].as_array().unwrap();
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(events[0]["time_s"], 0.001);
+    let what = events[0]["what"].as_str().unwrap();
+    assert!(
+        what.starts_with("QP failed at level 1: ") && what.ends_with("; holding"),
+        "{what}"
+    );
+    // Holding: the commanded posture stays where the one good tick left it.
+    let (header, rows) = common::timeseries(&out);
+    let status = column(&header, "qp_status_level1");
+    let first_joint = column(&header, "commanded_RHipSag_rad");
+    for r in &rows[1..] {
+        assert_eq!(r[status], "hold");
+        assert_eq!(r[first_joint..], rows[1][first_joint..]);
+    }
+}
+
+#[test]
+fn the_controller_reports_the_level_that_failed_and_does_not_move() {
+    let mut setup = Setup::new(Scenario {
+        posture_gain: 1e300,
+        ..Scenario::default()
+    })
+    .unwrap();
+    // Features off their goal, so that VS moves the robot on the first tick.
+    let mut seen = setup.goal.desired;
+    for p in &mut seen.points {
+        p.x -= 0.05;
+    }
+    let obs = Observation {
+        features: Some(seen),
+    };
+    let c = &mut setup.controller;
+    c.step(&obs)
+        .expect("the first tick starts at the posture target");
+    let before = c.configuration().qpos().to_vec();
+    match c.step(&obs) {
+        Err(e @ ControlError::QpFailed { level: 1, .. }) => {
+            assert!(
+                e.to_string()
+                    .starts_with("QP failed at level 1 of the stack: "),
+                "{e}"
+            )
+        }
+        other => panic!("expected a QP failure at level 1, got {other:?}"),
+    }
+    assert_eq!(c.configuration().qpos(), &before[..], "a failed tick moved");
+}
+
+/// Servo gains multiplied into absurdity in a copy of the built-in scene.
+fn scene_with_heavy_servo_gain(dir: &Path, gain: &str) -> std::path::PathBuf {
+    let mjcf = common::scene_copy(dir);
+    common::edit(
+        &dir.join("coman.xml"),
+        r#"gainprm="75" biasprm="0 -75 -1.5""#,
+        &format!(r#"gainprm="{gain}" biasprm="0 -{gain} -1.5""#),
+    );
+    mjcf
+}
+
+#[test]
+fn a_runaway_joint_stops_the_run_with_the_time_and_complete_files() {
+    let tmp = common::tempdir();
+    let mjcf = scene_with_heavy_servo_gain(&tmp.path().join("scene"), "1e5");
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--mjcf",
+        mjcf.to_str().unwrap(),
+        "--duration",
+        "2",
+        "--log-rate",
+        "1000",
+        "--no-images",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        common::stderr(&o),
+        format!(
+            "floatsim: error: the run stopped early: a joint ran away (|q̇| > 100 rad/s) at t = 0.009 s (files in {} are complete up to then)\n",
+            out.display()
+        )
+    );
+    assert_eq!(common::exit_code(&o), 1);
+    assert_complete_files(&out);
+    let s = common::summary(&out);
+    assert_eq!(
+        s["stopped_early"],
+        "a joint ran away (|q̇| > 100 rad/s) at t = 0.009 s"
+    );
+    assert_eq!(s["interrupted"], false);
+    assert_eq!(s["sim_time_s"], 0.008);
+    let (_, rows) = common::timeseries(&out);
+    assert_eq!(rows.len(), 9, "one row per millisecond up to 0.008 s");
+    assert_eq!(rows.last().unwrap()[0], "0.008");
+}
+
+#[test]
+fn a_mujoco_warning_stops_the_run_with_mujocos_text_and_complete_files() {
+    let tmp = common::tempdir();
+    let mjcf = scene_with_heavy_servo_gain(&tmp.path().join("scene"), "1e20");
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--mjcf",
+        mjcf.to_str().unwrap(),
+        "--duration",
+        "2",
+        "--no-images",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let why = "MuJoCo warning at t = 0.001 s: Nan, Inf or huge value in QACC at DOF 0. The simulation is unstable. Time = 0.0000.";
+    assert_eq!(
+        common::stderr(&o),
+        format!(
+            "floatsim: error: the run stopped early: {why} (files in {} are complete up to then)\n",
+            out.display()
+        )
+    );
+    assert_eq!(common::exit_code(&o), 1);
+    assert_complete_files(&out);
+    assert_eq!(common::summary(&out)["stopped_early"], why);
+}
