@@ -3,8 +3,8 @@
 
 mod common;
 
-use floatsim::mujoco::{Data, ObjectId};
-use floatsim::robot::centroidal::CentroidalMomentum;
+use floatsim::mujoco::Data;
+use floatsim::robot::centroidal::{subtree_momentum, CentroidalMomentum};
 use floatsim::robot::configuration::Configuration;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
@@ -36,8 +36,6 @@ fn a_qdot_equals_mujocos_momentum_at_random_states() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2021);
     let mut cmm = CentroidalMomentum::new(robot.base);
     let mut data = Data::new(model.clone());
-    let b = robot.base.index();
-    let mass = model.body_subtreemass()[b];
     let mut worst: f64 = 0.0;
     for _ in 0..300 {
         let (q, qdot) = random_state(&mut rng, &robot, model.nq(), model.nv());
@@ -48,11 +46,7 @@ fn a_qdot_equals_mujocos_momentum_at_random_states() {
         data.qvel_mut().copy_from_slice(qdot.as_slice());
         data.forward();
         data.subtree_vel();
-        let truth: Vec<f64> = data.subtree_linvel()[3 * b..3 * b + 3]
-            .iter()
-            .map(|v| v * mass)
-            .chain(data.subtree_angmom()[3 * b..3 * b + 3].iter().copied())
-            .collect();
+        let truth = subtree_momentum(&data, robot.base);
         let scale = truth.iter().map(|v| v * v).sum::<f64>().sqrt();
         for i in 0..6 {
             let rel = (h[i] - truth[i]).abs() / scale;

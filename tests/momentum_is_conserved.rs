@@ -6,6 +6,7 @@ mod common;
 use std::sync::Arc;
 
 use floatsim::mujoco::{Data, Model, ObjectId};
+use floatsim::robot::centroidal::subtree_momentum;
 use floatsim::robot::coman::Coman;
 use floatsim::robot::frames::isometry_from_pos_quat;
 use floatsim::scene;
@@ -34,7 +35,6 @@ fn sine_test(model: Arc<Model>, seconds: f64) -> Drift {
     d.forward();
     let q0 = d.qpos().to_vec();
     let base = robot.base.index();
-    let mass = model.body_subtreemass()[base];
     let measure = |d: &mut Data| {
         d.kinematics();
         d.com_pos();
@@ -72,8 +72,11 @@ fn sine_test(model: Arc<Model>, seconds: f64) -> Drift {
         }
         d.step();
         measure(&mut d);
-        let p = Vector3::from_column_slice(&d.subtree_linvel()[3 * base..3 * base + 3]) * mass;
-        let l = Vector3::from_column_slice(&d.subtree_angmom()[3 * base..3 * base + 3]);
+        let h = subtree_momentum(&d, robot.base);
+        let (p, l) = (
+            h.fixed_rows::<3>(0).into_owned(),
+            h.fixed_rows::<3>(3).into_owned(),
+        );
         let com = Vector3::from_column_slice(&d.subtree_com()[3 * base..3 * base + 3]);
         out.linear = out.linear.max(p.norm());
         out.angular = out.angular.max(l.norm());

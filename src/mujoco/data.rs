@@ -284,6 +284,12 @@ impl Data {
         unsafe { sys::mj_subtreeVel(self.m(), self.raw.as_ptr()) }
     }
 
+    /// Camera and light poses (`mj_camlight`; needs kinematics and com_pos).
+    pub fn camlight(&mut self) {
+        // SAFETY: model and data match.
+        unsafe { sys::mj_camlight(self.m(), self.raw.as_ptr()) }
+    }
+
     /// Collision detection only (`mj_collision`; needs kinematics).
     pub fn collision(&mut self) {
         // SAFETY: model and data match.

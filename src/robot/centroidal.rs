@@ -1,8 +1,8 @@
 //! The centroidal momentum matrix `A(q)` (paper eq. 6): `h = A q̇`, linear rows then angular rows.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
-use crate::mujoco::{BodyId, ObjectId};
+use crate::mujoco::{BodyId, Data, ObjectId};
 use crate::robot::configuration::Configuration;
 
 /// `A(q)` (6 × nv) of the subtree rooted at `root`, with its mass and CoM.
@@ -27,6 +27,24 @@ impl CentroidalMap {
     pub fn com_jacobian(&self) -> DMatrix<f64> {
         self.matrix.rows(0, 3) / self.mass
     }
+}
+
+/// MuJoCo's own ground truth of the centroidal momentum of the subtree at `root` (6: linear
+/// [kg·m/s], then angular about its CoM [kg·m²/s], world axes): mass · `subtree_linvel` and
+/// `subtree_angmom`, valid after `mj_subtreeVel`.
+pub fn subtree_momentum(data: &Data, root: BodyId) -> Vector6<f64> {
+    let b = root.index();
+    let mass = data.model().body_subtreemass()[b];
+    let lin = &data.subtree_linvel()[3 * b..3 * b + 3];
+    let ang = &data.subtree_angmom()[3 * b..3 * b + 3];
+    Vector6::new(
+        mass * lin[0],
+        mass * lin[1],
+        mass * lin[2],
+        ang[0],
+        ang[1],
+        ang[2],
+    )
 }
 
 /// `res = I v` for a MuJoCo spatial inertia `I` (10 numbers: xx yy zz xy xz yz, m·c, m) and a
@@ -176,26 +194,14 @@ mod tests {
             data.qvel_mut().copy_from_slice(qdot.as_slice());
             data.forward();
             data.subtree_vel();
-            let b = base.index();
-            let m = model.body_subtreemass()[b];
-            let lin: Vec<f64> = data.subtree_linvel()[3 * b..3 * b + 3]
-                .iter()
-                .map(|v| v * m)
-                .collect();
-            let ang = &data.subtree_angmom()[3 * b..3 * b + 3];
+            let truth = subtree_momentum(&data, base);
             let scale = h.norm().max(1e-12);
-            for i in 0..3 {
+            for i in 0..6 {
                 assert!(
-                    (h[i] - lin[i]).abs() <= 1e-9 * scale,
-                    "linear {i}: {} vs {}",
+                    (h[i] - truth[i]).abs() <= 1e-9 * scale,
+                    "row {i}: A q̇ = {} vs MuJoCo {}",
                     h[i],
-                    lin[i]
-                );
-                assert!(
-                    (h[3 + i] - ang[i]).abs() <= 1e-9 * scale,
-                    "angular {i}: {} vs {}",
-                    h[3 + i],
-                    ang[i]
+                    truth[i]
                 );
             }
             assert!((map.mass - 8.5).abs() < 1e-12);

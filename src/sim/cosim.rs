@@ -14,6 +14,7 @@ use crate::mujoco::{
 };
 use crate::report::record::{append, header, Row};
 use crate::report::summary::{Summary, SummaryBuilder};
+use crate::robot::centroidal::subtree_momentum;
 use crate::robot::coman::{self, Coman};
 use crate::robot::frames::{isometry_from_pos_quat, yaw};
 use crate::sim::setup::Setup;
@@ -88,13 +89,13 @@ fn measure(physics: &mut Data, robot: &Coman) -> Measured {
     physics.com_pos();
     physics.com_vel();
     physics.subtree_vel();
+    // The camera pose too: the frame rendered at this tick must be seen from this state.
+    physics.camlight();
     let b = robot.base.index();
     let q = physics.qpos();
     let base: [f64; 7] = std::array::from_fn(|i| q[robot.base_qpos + i]);
     let c = &physics.subtree_com()[3 * b..3 * b + 3];
-    let mass = physics.model().body_subtreemass()[b];
-    let lin = &physics.subtree_linvel()[3 * b..3 * b + 3];
-    let ang = &physics.subtree_angmom()[3 * b..3 * b + 3];
+    let h = subtree_momentum(physics, robot.base);
     let cam = robot.camera.index();
     let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
     // Line of sight is the camera's −z axis (third column of the row-major matrix).
@@ -102,8 +103,8 @@ fn measure(physics: &mut Data, robot: &Coman) -> Measured {
     Measured {
         base,
         com: Vector3::new(c[0], c[1], c[2]),
-        linear: mass * (lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2]).sqrt(),
-        angular: (ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2]).sqrt(),
+        linear: h.fixed_rows::<3>(0).norm(),
+        angular: h.fixed_rows::<3>(3).norm(),
         camera_heading: heading,
     }
 }
