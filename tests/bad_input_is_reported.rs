@@ -522,3 +522,22 @@ fn an_output_directory_that_holds_an_earlier_run_is_refused_and_left_untouched()
         after.iter().map(|(n, _)| n).collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn runs_too_long_to_keep_are_refused_before_they_start() {
+    let tmp = common::tempdir();
+    let out = tmp.path().join("run");
+    let long = |args: &[&str]| {
+        let mut all = vec!["run", "--no-images", "--out", out.to_str().unwrap()];
+        all.extend_from_slice(args);
+        common::floatsim(&all)
+    };
+    let o = long(&["--duration", "1e300"]);
+    assert_refused(&o, &out, "floatsim: error: invalid value for 'duration': 1e300 s is longer than the 86400 s a run may last\n");
+    let o = long(&["--duration", "5000", "--log-rate", "1000"]);
+    assert_refused(
+        &o,
+        &out,
+        "floatsim: error: invalid value for 'log_rate': 5000000 rows of timeseries.csv are more than the 2000000 a run keeps; lower the log rate or the duration\n",
+    );
+}

@@ -217,7 +217,7 @@ fn a_runaway_joint_stops_the_run_with_the_time_and_complete_files() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: the run stopped early: a joint ran away (|q̇| > 100 rad/s) at t = 0.009 s (files in {} are complete up to then)\n",
+            "floatsim: error: the run stopped early: joint RHipLat ran away (|q̇| = 136 rad/s > 100 rad/s) at t = 0.009 s (files in {} are complete up to then)\n",
             out.display()
         )
     );
@@ -226,7 +226,7 @@ fn a_runaway_joint_stops_the_run_with_the_time_and_complete_files() {
     let s = common::summary(&out);
     assert_eq!(
         s["stopped_early"],
-        "a joint ran away (|q̇| > 100 rad/s) at t = 0.009 s"
+        "joint RHipLat ran away (|q̇| = 136 rad/s > 100 rad/s) at t = 0.009 s"
     );
     assert_eq!(s["interrupted"], false);
     assert_eq!(s["sim_time_s"], 0.008);

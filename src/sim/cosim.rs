@@ -21,6 +21,12 @@ use crate::sim::setup::Setup;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::pixel::PixelPoint;
 
+/// A joint faster than this [rad/s] means the physics has run away.
+const RUNAWAY_SPEED: f64 = 100.0;
+
+/// At most this many frames in the animation (a 60 s run at 10 Hz keeps every other one).
+const ANIMATION_FRAMES: usize = 600;
+
 /// A camera frame kept for the report, with what was detected in it.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
@@ -221,6 +227,7 @@ pub fn run(
     let mut external = Vec::new();
     let checkpoint_every = clock.ticks(10.0).max(1);
     let mut lost = false;
+    let mut animation_stride: u64 = 2;
     let mut failing = false;
 
     let mut tick: u64 = 0;
@@ -238,20 +245,22 @@ pub fn run(
             .iter()
             .chain(physics.qvel())
             .any(|v| !v.is_finite());
-        let runaway = physics
-            .qvel()
+        let runaway = robot
+            .hinges
             .iter()
-            .skip(6)
-            .map(|v| v.abs())
-            .fold(0.0, f64::max)
-            > 100.0;
-        if diverged || runaway || !warnings.is_empty() {
+            .find(|h| physics.qvel()[h.dof].abs() > RUNAWAY_SPEED);
+        if diverged || runaway.is_some() || !warnings.is_empty() {
             builder.summary.stopped_early = Some(if !warnings.is_empty() {
                 format!("MuJoCo warning at t = {t} s: {}", warnings.join("; "))
             } else if diverged {
                 format!("the physics state became NaN/infinite at t = {t} s")
             } else {
-                format!("a joint ran away (|q̇| > 100 rad/s) at t = {t} s")
+                let h = runaway.expect("checked above");
+                format!(
+                    "joint {} ran away (|q̇| = {:.0} rad/s > {RUNAWAY_SPEED} rad/s) at t = {t} s",
+                    h.name,
+                    physics.qvel()[h.dof].abs()
+                )
             });
             break;
         }
@@ -302,12 +311,23 @@ pub fn run(
                 first_frame = Some(snap());
             }
             last_frame = Some(snap());
-            if scenario.images && (tick / clock.camera_every) % 2 == 0 {
+            let frame_index = tick / clock.camera_every;
+            if scenario.images && frame_index % animation_stride == 0 {
                 animation.push(image::imageops::thumbnail(
                     &image,
                     w as u32 / 2,
                     h as u32 / 2,
                 ));
+                // Bounded memory on long runs: past the cap keep every other frame and
+                // halve the frame rate from then on.
+                if animation.len() >= ANIMATION_FRAMES {
+                    let mut k = 0;
+                    animation.retain(|_| {
+                        k += 1;
+                        k % 2 == 1
+                    });
+                    animation_stride *= 2;
+                }
             }
         }
         if scenario.images

@@ -124,6 +124,12 @@ impl std::str::FromStr for Solver {
     }
 }
 
+/// The longest run [s] (one day of simulated time).
+pub const MAX_DURATION_S: f64 = 86_400.0;
+
+/// The most rows a timeseries may have (it is kept in memory until written).
+pub const MAX_LOG_ROWS: f64 = 2e6;
+
 /// A scenario value out of range, named by its key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid value for '{key}': {message}")]
@@ -168,6 +174,22 @@ impl Scenario {
             }
         };
         positive("duration", self.duration)?;
+        if self.duration > MAX_DURATION_S {
+            return Err(ScenarioError {
+                key: "duration",
+                message: format!(
+                    "{:?} s is longer than the {MAX_DURATION_S} s a run may last",
+                    self.duration
+                ),
+            });
+        }
+        let rows = self.duration * self.log_rate.unwrap_or(self.camera_rate);
+        if rows.is_finite() && rows > MAX_LOG_ROWS {
+            return Err(ScenarioError {
+                key: "log_rate",
+                message: format!("{rows:.0} rows of timeseries.csv are more than the {MAX_LOG_ROWS:.0} a run keeps; lower the log rate or the duration"),
+            });
+        }
         if !self.yaw_target.is_finite() {
             return Err(ScenarioError {
                 key: "yaw_target",
