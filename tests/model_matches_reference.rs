@@ -1,4 +1,5 @@
 //! The COMAN model matches the public reference figures (names, axes, ranges, masses).
+#![allow(clippy::approx_constant)] // the reference table states the ranges to four decimals
 
 mod common;
 

@@ -268,7 +268,7 @@ pub fn run(
         let interrupted = interrupt.load(Ordering::Relaxed);
 
         // Camera: what the robot sees in the physics state.
-        if tick % clock.camera_every == 0 {
+        if tick.is_multiple_of(clock.camera_every) {
             let frame = renderer.render(&mut physics, View::Camera(robot.camera), true)?;
             let image =
                 RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
@@ -312,7 +312,7 @@ pub fn run(
             }
             last_frame = Some(snap());
             let frame_index = tick / clock.camera_every;
-            if scenario.images && frame_index % animation_stride == 0 {
+            if scenario.images && frame_index.is_multiple_of(animation_stride) {
                 animation.push(image::imageops::thumbnail(
                     &image,
                     w as u32 / 2,
@@ -331,7 +331,7 @@ pub fn run(
             }
         }
         if scenario.images
-            && (tick == 0 || at_end || (external_every > 0 && tick % external_every == 0))
+            && (tick == 0 || at_end || (external_every > 0 && tick.is_multiple_of(external_every)))
             && external.len() < 4
         {
             // From the front-left inside the cabin (it is 4 m across), looking at the CoM.
@@ -390,7 +390,7 @@ pub fn run(
         }
         builder.contacts(&pairs);
 
-        let log_now = tick % clock.log_every == 0 || at_end || interrupted;
+        let log_now = tick.is_multiple_of(clock.log_every) || at_end || interrupted;
         if log_now {
             let q = physics.qpos();
             let cq = controller.configuration().qpos();
@@ -420,15 +420,15 @@ pub fn run(
             builder.summary.interrupted = interrupted && !at_end;
             break;
         }
-        if tick > 0 && tick % checkpoint_every == 0 {
+        if tick > 0 && tick.is_multiple_of(checkpoint_every) {
             observer.checkpoint(&csv, &builder.summary);
         }
-        if tick % clock.physics_hz == 0 {
+        if tick.is_multiple_of(clock.physics_hz) {
             observer.progress(t);
         }
 
         // Control: solve on the controller's own configuration, integrate, send joint references.
-        if tick % clock.control_every == 0 {
+        if tick.is_multiple_of(clock.control_every) {
             if lost {
                 builder.summary.features_lost_ticks += 1;
             }
