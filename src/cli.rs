@@ -136,6 +136,9 @@ struct RunParams {
     /// Camera rotation about the world vertical that the task asks for [rad].
     #[arg(long, allow_hyphen_values = true)]
     yaw_target: Option<f64>,
+    /// Goal camera pose instead of --yaw-target: x y z [m] qw qx qy qz, MuJoCo's camera convention.
+    #[arg(long, num_args = 7, value_names = ["X", "Y", "Z", "QW", "QX", "QY", "QZ"], allow_negative_numbers = true)]
+    goal_camera_pose: Option<Vec<f64>>,
     /// Controller rate [Hz].
     #[arg(long, allow_hyphen_values = true)]
     control_rate: Option<f64>,
@@ -212,6 +215,13 @@ impl RunParams {
             posture_gain,
             max_joint_velocity
         );
+        if let Some(p) = &self.goal_camera_pose {
+            s.goal_camera_pose = Some(
+                p.as_slice()
+                    .try_into()
+                    .map_err(|_| anyhow::anyhow!("--goal-camera-pose takes 7 numbers"))?,
+            );
+        }
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;
         }
@@ -378,7 +388,12 @@ fn render(
             width,
             height,
         );
-        let goal = floatsim::sim::setup::goal(&data, &robot, &camera, yaw_target)?;
+        let goal = floatsim::sim::setup::goal(
+            &data,
+            &robot,
+            &camera,
+            floatsim::sim::setup::GoalSpec::Yaw(yaw_target),
+        )?;
         // Paired with the desired features as the servo pairs them (squared-distance assignment).
         let detected = extract_full_frame(&image, &FeatureSettings::default())
             .ok()

@@ -106,6 +106,16 @@ fn every_parameter_changed() -> Scenario {
         stack: "(VS / 0.5*P) << (CMC + JOINTS)".into(),
         duration: 0.2,
         yaw_target: 0.7,
+        // The initial camera pose turned by 0.7 rad about the vertical through the CoM.
+        goal_camera_pose: Some([
+            0.006648595,
+            0.005755622,
+            0.670416,
+            0.640998583,
+            0.641509227,
+            -0.298100775,
+            -0.297863487,
+        ]),
         control_rate: 500.0,
         camera_rate: 20.0,
         log_rate: Some(50.0),

@@ -28,6 +28,9 @@ pub struct Scenario {
     pub duration: f64,
     /// Task: rotation of the camera about the world vertical through the initial CoM [rad].
     pub yaw_target: f64,
+    /// A goal camera pose instead of the yaw target: x y z [m] and the quaternion w x y z of
+    /// the camera in the world, MuJoCo's camera convention (looks along −z, y up).
+    pub goal_camera_pose: Option<[f64; 7]>,
     /// Controller rate [Hz] (divides the physics rate).
     pub control_rate: f64,
     /// Camera rate [Hz] (divides the control rate).
@@ -78,6 +81,7 @@ impl Default for Scenario {
             stack: "(VS / P) << (CMC + JOINTS)".into(),
             duration: 60.0,
             yaw_target: 0.8,
+            goal_camera_pose: None,
             control_rate: 1000.0,
             camera_rate: 10.0,
             log_rate: None,
@@ -195,6 +199,15 @@ impl Scenario {
                 key: "yaw_target",
                 message: format!("{} must be a finite angle [rad]", self.yaw_target),
             });
+        }
+        if let Some(p) = self.goal_camera_pose {
+            let norm = (p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]).sqrt();
+            if p.iter().any(|v| !v.is_finite()) || (norm - 1.0).abs() > 1e-6 {
+                return Err(ScenarioError {
+                    key: "goal_camera_pose",
+                    message: format!("{p:?} must be 7 finite numbers: x y z [m] and a unit quaternion w x y z (its norm is {norm})"),
+                });
+            }
         }
         positive("control_rate", self.control_rate)?;
         positive("camera_rate", self.camera_rate)?;

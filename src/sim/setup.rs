@@ -66,6 +66,28 @@ pub struct Goal {
     pub desired_px: [PixelPoint; 4],
 }
 
+/// Where the task wants the camera.
+#[derive(Debug, Clone, Copy)]
+pub enum GoalSpec {
+    /// The initial camera pose turned by this angle [rad] about the world vertical through the initial CoM.
+    Yaw(f64),
+    /// A camera pose in the world, MuJoCo's camera convention (looks along −z, y up).
+    CameraPose(Isometry3<f64>),
+}
+
+impl std::fmt::Display for GoalSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GoalSpec::Yaw(yaw) => write!(f, "yaw target {yaw} rad"),
+            GoalSpec::CameraPose(p) => write!(
+                f,
+                "goal camera pose at {:?} m",
+                p.translation.vector.as_slice()
+            ),
+        }
+    }
+}
+
 /// A run ready to start.
 pub struct Setup {
     /// The parameters.
@@ -167,7 +189,14 @@ impl Setup {
         let cam = robot.camera;
         let (w, h) = IMAGE_SIZE;
         let camera = CameraModel::from_fovy(physics_model.camera_fovy_deg(cam), w, h);
-        let goal = goal(&physics, &robot, &camera, scenario.yaw_target)?;
+        let spec = match scenario.goal_camera_pose {
+            Some(p) => GoalSpec::CameraPose(crate::robot::frames::isometry_from_pos_quat(
+                &p[..3],
+                &p[3..],
+            )),
+            None => GoalSpec::Yaw(scenario.yaw_target),
+        };
+        let goal = goal(&physics, &robot, &camera, spec)?;
 
         let body_from_camera = isometry_from_pos_quat(
             &physics_model.camera_pos(cam),
@@ -261,16 +290,21 @@ pub fn goal(
     physics: &Data,
     robot: &Coman,
     camera: &CameraModel,
-    yaw_target: f64,
+    spec: GoalSpec,
 ) -> Result<Goal, SetupError> {
     let model = physics.model();
     let initial = camera_optical_pose(physics, crate::mujoco::ObjectId::index(robot.camera));
-    let c = &physics.subtree_com()[3 * crate::mujoco::ObjectId::index(robot.base)..];
-    let com = Vector3::new(c[0], c[1], c[2]);
-    let turn = Translation3::from(com)
-        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_target)
-        * Translation3::from(-com);
-    let goal_pose = Isometry3::from(turn) * initial;
+    let goal_pose = match spec {
+        GoalSpec::Yaw(yaw_target) => {
+            let c = &physics.subtree_com()[3 * crate::mujoco::ObjectId::index(robot.base)..];
+            let com = Vector3::new(c[0], c[1], c[2]);
+            let turn = Translation3::from(com)
+                * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_target)
+                * Translation3::from(-com);
+            Isometry3::from(turn) * initial
+        }
+        GoalSpec::CameraPose(world_from_camera) => world_from_camera * mujoco_camera_from_optical(),
+    };
     let sites = robot.pattern_dots()?;
     let dots: [Point3<f64>; 4] = std::array::from_fn(|i| {
         let p = &physics.site_xpos()[3 * crate::mujoco::ObjectId::index(sites[i])..];
@@ -280,13 +314,13 @@ pub fn goal(
     for (i, d) in dots.iter().enumerate() {
         let (p, z) = camera.project(&goal_pose, d).ok_or_else(|| {
             SetupError::Scene(format!(
-                "pattern dot {} is behind the goal camera pose (yaw target {yaw_target} rad)",
+                "pattern dot {} is behind the goal camera pose ({spec})",
                 coman::PATTERN_DOTS[i]
             ))
         })?;
         if !camera.contains(camera.to_pixel(p)) {
             return Err(SetupError::Scene(format!(
-                "pattern dot {} is outside the image at the goal camera pose (yaw target {yaw_target} rad): the task is not feasible",
+                "pattern dot {} is outside the image at the goal camera pose ({spec}): the task is not feasible",
                 coman::PATTERN_DOTS[i]
             )));
         }
