@@ -172,19 +172,18 @@ pub fn time<T>(n: usize, mut f: impl FnMut() -> T) -> Stats {
     for _ in 0..(n / 10).max(3) {
         std::hint::black_box(f());
     }
-    let mut t: Vec<f64> = (0..n)
+    let t: Vec<f64> = (0..n)
         .map(|_| {
             let start = Instant::now();
             std::hint::black_box(f());
             start.elapsed().as_secs_f64() * 1e6
         })
         .collect();
-    t.sort_by(f64::total_cmp);
-    let q = |p: f64| t[((t.len() as f64 - 1.0) * p).round() as usize];
+    let p = crate::sim::experiment::TickStats::new(t);
     Stats {
-        median_us: q(0.5),
-        p90_us: q(0.9),
-        p99_us: q(0.99),
+        median_us: p.median,
+        p90_us: p.p90,
+        p99_us: p.p99,
         samples: n,
     }
 }

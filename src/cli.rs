@@ -716,6 +716,7 @@ fn bench(json: bool, quick: bool, samples: usize) -> Result<()> {
     };
     let outcome = run_experiment(scenario, &dir, &INTERRUPT, |_| {})?;
     let realtime = outcome.timing.realtime_factor;
+    let in_run = outcome.timing.control_tick_us.clone();
     let reproduce_wall = if quick {
         None
     } else {
@@ -749,6 +750,7 @@ fn bench(json: bool, quick: bool, samples: usize) -> Result<()> {
             if *name == "experiment" {
                 v["realtime_factor"] = serde_json::json!(realtime);
                 v["reproduce_wall_s"] = serde_json::json!(reproduce_wall);
+                v["control_tick_in_run_us"] = serde_json::to_value(&in_run)?;
             }
             map.insert(name.to_string(), v);
         }
@@ -768,6 +770,10 @@ fn bench(json: bool, quick: bool, samples: usize) -> Result<()> {
             );
         }
         println!("experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)", 1000.0 / realtime);
+        println!(
+            "control ticks in that run: median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1}",
+            in_run.median, in_run.p90, in_run.p99, in_run.max
+        );
         match reproduce_wall {
             Some(t) => println!("reproduce: {t:.1} s wall for the four 60 s stacks"),
             None => println!("reproduce: not timed (--quick)"),

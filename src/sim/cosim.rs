@@ -54,6 +54,8 @@ pub struct RunResult {
     pub external: Vec<(f64, RgbImage)>,
     /// The hinge names (columns of the CSV).
     pub hinges: Vec<String>,
+    /// Wall time of each control tick [µs] (controller step only).
+    pub control_tick_us: Vec<f64>,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -227,6 +229,8 @@ pub fn run(
     let mut external = Vec::new();
     let checkpoint_every = clock.ticks(10.0).max(1);
     let mut lost = false;
+    let mut tick_us: Vec<f64> =
+        Vec::with_capacity(total_ticks as usize / clock.control_every as usize + 1);
     let mut animation_stride: u64 = 2;
     let mut failing = false;
 
@@ -432,7 +436,11 @@ pub fn run(
             if lost {
                 builder.summary.features_lost_ticks += 1;
             }
-            match controller.step(&Observation { features }) {
+            let started = std::time::Instant::now();
+            let stepped = controller.step(&Observation { features });
+            // Wall-clock only: it goes to timing.json, never into the repeatable outputs.
+            tick_us.push(started.elapsed().as_secs_f64() * 1e6);
+            match stepped {
                 Ok(cmd) => {
                     last_status = (0..levels)
                         .map(|l| {
@@ -481,6 +489,7 @@ pub fn run(
         tick += 1;
     }
     Ok(RunResult {
+        control_tick_us: tick_us,
         summary: builder.finish(),
         csv,
         first_frame,

@@ -41,6 +41,38 @@ pub struct Timing {
     pub wall_time_s: f64,
     /// Simulated seconds per wall second.
     pub realtime_factor: f64,
+    /// Wall time of the controller's ticks in this run [µs]: median, p90, p99, max.
+    pub control_tick_us: TickStats,
+}
+
+/// Percentiles of the control ticks of a run [µs].
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct TickStats {
+    /// Median.
+    pub median: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Slowest tick.
+    pub max: f64,
+}
+
+impl TickStats {
+    /// From the per-tick times.
+    pub fn new(mut t: Vec<f64>) -> Self {
+        if t.is_empty() {
+            return TickStats::default();
+        }
+        t.sort_by(f64::total_cmp);
+        let q = |p: f64| t[((t.len() as f64 - 1.0) * p).round() as usize];
+        TickStats {
+            median: q(0.5),
+            p90: q(0.9),
+            p99: q(0.99),
+            max: t[t.len() - 1],
+        }
+    }
 }
 
 /// The outcome of an experiment: its summary and timing.
@@ -110,6 +142,7 @@ pub fn run_setup(
     let timing = Timing {
         wall_time_s: wall,
         realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
+        control_tick_us: TickStats::new(result.control_tick_us.clone()),
     };
     write_results(
         dir,
