@@ -74,6 +74,17 @@ macro_rules! derived_slice {
     };
 }
 
+/// A method running one stage of MuJoCo's pipeline on this state.
+macro_rules! pipeline_stage {
+    ($(#[$doc:meta])* $name:ident, $call:ident) => {
+        $(#[$doc])*
+        pub fn $name(&mut self) {
+            // SAFETY: the model and the data belong together (Data holds its Model).
+            unsafe { sys::$call(self.m(), self.raw.as_ptr()) }
+        }
+    };
+}
+
 impl Data {
     /// A fresh state at the model's default configuration `qpos0`.
     pub fn new(model: Arc<Model>) -> Data {
@@ -242,59 +253,38 @@ impl Data {
         out
     }
 
-    /// One physics step (`mj_step`).
-    pub fn step(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_step(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// The whole forward pass without integration (`mj_forward`).
-    pub fn forward(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_forward(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Forward kinematics: body, site, camera poses (`mj_kinematics`).
-    pub fn kinematics(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_kinematics(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// CoM-based quantities: subtree_com, cinert, cdof (`mj_comPos`; needs kinematics).
-    pub fn com_pos(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_comPos(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Composite rigid-body inertias and the mass matrix (`mj_crb`; needs com_pos).
-    pub fn crb_pass(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_crb(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Body spatial velocities `cvel` (`mj_comVel`; needs com_pos).
-    pub fn com_vel(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_comVel(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Subtree linear velocity and angular momentum (`mj_subtreeVel`; needs com_vel).
-    pub fn subtree_vel(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_subtreeVel(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Camera and light poses (`mj_camlight`; needs kinematics and com_pos).
-    pub fn camlight(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_camlight(self.m(), self.raw.as_ptr()) }
-    }
-
-    /// Collision detection only (`mj_collision`; needs kinematics).
-    pub fn collision(&mut self) {
-        // SAFETY: model and data match.
-        unsafe { sys::mj_collision(self.m(), self.raw.as_ptr()) }
-    }
+    pipeline_stage!(
+        /// One physics step (`mj_step`).
+        step, mj_step
+    );
+    pipeline_stage!(
+        /// The whole forward pass without integration (`mj_forward`).
+        forward, mj_forward
+    );
+    pipeline_stage!(
+        /// Forward kinematics: body and site poses (`mj_kinematics`; cameras need `camlight`).
+        kinematics, mj_kinematics
+    );
+    pipeline_stage!(
+        /// CoM-based quantities: subtree_com, cinert, cdof (`mj_comPos`; needs kinematics).
+        com_pos, mj_comPos
+    );
+    pipeline_stage!(
+        /// Body spatial velocities `cvel` (`mj_comVel`; needs com_pos).
+        com_vel, mj_comVel
+    );
+    pipeline_stage!(
+        /// Subtree linear velocity and angular momentum (`mj_subtreeVel`; needs com_vel).
+        subtree_vel, mj_subtreeVel
+    );
+    pipeline_stage!(
+        /// Camera and light poses (`mj_camlight`; needs kinematics and com_pos).
+        camlight, mj_camlight
+    );
+    pipeline_stage!(
+        /// Collision detection only (`mj_collision`; needs kinematics).
+        collision, mj_collision
+    );
 
     /// Jacobians of a world point attached to `body`: (jacp, jacr), each 3 × nv row-major (`mj_jac`).
     pub fn jac_point(
