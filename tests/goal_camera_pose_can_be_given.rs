@@ -33,22 +33,20 @@ fn a_goal_pose_that_loses_the_pattern_or_is_not_a_pose_is_refused() {
     let tmp = common::tempdir();
     let out = tmp.path().join("run");
     // The identity orientation looks straight down (MuJoCo cameras look along −z): the pattern is not in front.
-    let o = common::floatsim(&[
-        "run",
-        "--duration",
-        "0.1",
-        "--no-images",
-        "--out",
-        out.to_str().unwrap(),
-        "--goal-camera-pose",
-        "0",
-        "0",
-        "0.67",
-        "1",
-        "0",
-        "0",
-        "0",
-    ]);
+    let run = |pose: [&str; 7]| {
+        let mut args = vec![
+            "run",
+            "--duration",
+            "0.1",
+            "--no-images",
+            "--out",
+            out.to_str().unwrap(),
+            "--goal-camera-pose",
+        ];
+        args.extend_from_slice(&pose);
+        common::floatsim(&args)
+    };
+    let o = run(["0", "0", "0.67", "1", "0", "0", "0"]);
     assert_eq!(common::exit_code(&o), 1);
     assert!(
         common::stderr(&o)
@@ -56,22 +54,7 @@ fn a_goal_pose_that_loses_the_pattern_or_is_not_a_pose_is_refused() {
         "{}",
         common::stderr(&o)
     );
-    let o = common::floatsim(&[
-        "run",
-        "--duration",
-        "0.1",
-        "--no-images",
-        "--out",
-        out.to_str().unwrap(),
-        "--goal-camera-pose",
-        "0",
-        "0",
-        "0.67",
-        "1",
-        "1",
-        "0",
-        "0",
-    ]);
+    let o = run(["0", "0", "0.67", "1", "1", "0", "0"]);
     assert_eq!(common::exit_code(&o), 1);
     assert!(
         common::stderr(&o).contains("invalid value for 'goal_camera_pose'")

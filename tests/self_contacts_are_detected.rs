@@ -4,6 +4,14 @@ mod common;
 
 use floatsim::mujoco::{ObjectId, ObjectKind};
 
+/// A posture of the right arm that folds it into the chest (from the initial posture).
+const FOLDED_RIGHT_ARM: [(&str, f64); 4] = [
+    ("RShSag", -0.6),
+    ("RShLat", 0.3),
+    ("RShYaw", 1.2),
+    ("RElbj", -2.0),
+];
+
 fn contact_bodies(d: &floatsim::mujoco::Data) -> Vec<(String, String)> {
     let m = d.model();
     d.contacts()
@@ -30,12 +38,7 @@ fn the_initial_posture_has_no_contact() {
 fn an_arm_folded_into_the_torso_touches_it() {
     let (model, robot) = common::cabin();
     let mut d = common::initial_state(&model, &robot);
-    for (name, value) in [
-        ("RShSag", -0.6),
-        ("RShLat", 0.3),
-        ("RShYaw", 1.2),
-        ("RElbj", -2.0),
-    ] {
+    for (name, value) in FOLDED_RIGHT_ARM {
         d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
     }
     d.forward();
@@ -84,12 +87,7 @@ fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() 
     let fold = |model: &std::sync::Arc<floatsim::mujoco::Model>| {
         let robot = floatsim::robot::coman::Coman::new(model.clone()).unwrap();
         let mut d = common::initial_state(model, &robot);
-        for (name, value) in [
-            ("RShSag", -0.6),
-            ("RShLat", 0.3),
-            ("RShYaw", 1.2),
-            ("RElbj", -2.0),
-        ] {
+        for (name, value) in FOLDED_RIGHT_ARM {
             d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;
             d.ctrl_mut()[robot.hinge(name).unwrap().actuator] = value;
         }

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use crate::control::constraint::LinearConstraint;
 use crate::control::constraints::centroidal_momentum::CentroidalMomentumConstraint;
@@ -108,6 +108,8 @@ pub struct Controller {
     joints: JointLimits,
     contact: ContactConstraint,
     cmm: CentroidalMomentum,
+    /// This tick's `A(q)` (6 × nv): the CMC constraint and the reported `A q̇*` share it.
+    a: DMatrix<f64>,
     solver: Ihqp,
 }
 
@@ -148,9 +150,11 @@ impl Controller {
             settings.joint_limit_margin,
             settings.max_joint_velocity,
         )?;
+        let model_nv = model.nv();
         let cfg = Configuration::new(model, qpos)?;
         Ok(Controller {
-            cmc: CentroidalMomentumConstraint::new(robot.base, [0.0; 6]),
+            cmc: CentroidalMomentumConstraint::new([0.0; 6]),
+            a: DMatrix::zeros(6, model_nv),
             cmm: CentroidalMomentum::new(robot.base),
             solver: Ihqp {
                 qp: settings.qp.clone(),
@@ -220,10 +224,11 @@ impl Controller {
         &mut self,
         obs: &Observation,
     ) -> Result<(Vec<Vec<TaskTerm>>, Vec<LinearConstraint>, bool, Vec<usize>), ControlError> {
+        self.cmm.compute_into(&self.cfg, &mut self.a);
         let mut constraints: Vec<LinearConstraint> = Vec::new();
         for name in &self.stack.constraints {
             constraints.push(match name.as_str() {
-                "CMC" => self.cmc.constraint(&self.cfg),
+                "CMC" => self.cmc.constraint(&self.a),
                 "JOINTS" => self.joints.constraint(&self.cfg),
                 "CONT" => self.contact.constraint(&mut self.cfg)?,
                 other => unreachable!("the vocabulary admits no constraint '{other}'"),
@@ -289,7 +294,7 @@ impl Controller {
                     message: other.to_string(),
                 },
             })?;
-        let momentum = self.cmm.compute(&self.cfg).momentum(&solution.qdot);
+        let momentum = &self.a * &solution.qdot;
         for (report, index) in solution.levels.into_iter().zip(kept) {
             reports[index] = Some(report);
         }

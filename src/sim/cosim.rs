@@ -82,6 +82,7 @@ pub struct Silent;
 impl Observer for Silent {}
 
 /// Ground truth at one instant, from MuJoCo.
+#[derive(Clone)]
 struct Measured {
     base: [f64; 7],
     com: Vector3<f64>,
@@ -238,7 +239,7 @@ pub fn run(
     loop {
         let t = clock.time(tick);
         let m = if tick == 0 {
-            measure_again(&m0)
+            m0.clone()
         } else {
             measure(&mut physics, &robot)
         };
@@ -498,14 +499,4 @@ pub fn run(
         external,
         hinges,
     })
-}
-
-fn measure_again(m: &Measured) -> Measured {
-    Measured {
-        base: m.base,
-        com: m.com,
-        linear: m.linear,
-        angular: m.angular,
-        camera_heading: m.camera_heading,
-    }
 }

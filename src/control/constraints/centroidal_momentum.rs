@@ -3,33 +3,26 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::control::constraint::LinearConstraint;
-use crate::mujoco::BodyId;
-use crate::robot::centroidal::CentroidalMomentum;
-use crate::robot::configuration::Configuration;
 
 /// Keeps the robot's centroidal momentum at `h₀` (6: linear [kg·m/s], angular [kg·m²/s]).
 #[derive(Debug, Clone)]
 pub struct CentroidalMomentumConstraint {
-    cmm: CentroidalMomentum,
     momentum: DVector<f64>,
-    matrix: DMatrix<f64>,
 }
 
 impl CentroidalMomentumConstraint {
-    /// For the robot rooted at `root`, keeping `h = h₀`.
-    pub fn new(root: BodyId, h0: [f64; 6]) -> Self {
+    /// Keeping `h = h₀`.
+    pub fn new(h0: [f64; 6]) -> Self {
         CentroidalMomentumConstraint {
-            cmm: CentroidalMomentum::new(root),
             momentum: DVector::from_row_slice(&h0),
-            matrix: DMatrix::zeros(0, 0),
         }
     }
 
-    /// `A q̇ = h₀` at the configuration.
-    pub fn constraint(&mut self, cfg: &Configuration) -> LinearConstraint {
-        self.cmm.compute_into(cfg, &mut self.matrix);
+    /// `A q̇ = h₀` for the tick's centroidal momentum matrix `A` (6 × nv), which the
+    /// controller computes once per tick and also uses for the momentum it reports.
+    pub fn constraint(&self, a: &DMatrix<f64>) -> LinearConstraint {
         LinearConstraint {
-            matrix: self.matrix.clone(),
+            matrix: a.clone(),
             lower: self.momentum.clone(),
             upper: self.momentum.clone(),
         }
