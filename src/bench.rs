@@ -5,7 +5,7 @@ use std::time::Instant;
 use image::RgbImage;
 use serde::Serialize;
 
-use crate::control::controller::Observation;
+use crate::control::context::Observation;
 use crate::control::qp::{QpOptions, QpProblem};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{Data, ObjectId, OffscreenRenderer, RenderQuality, View};

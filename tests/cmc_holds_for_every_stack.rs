@@ -3,7 +3,7 @@
 
 mod common;
 
-use floatsim::control::controller::Observation;
+use floatsim::control::context::Observation;
 use floatsim::robot::centroidal::CentroidalMomentum;
 use floatsim::sim::scenario::Scenario;
 use floatsim::sim::setup::Setup;

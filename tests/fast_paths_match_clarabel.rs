@@ -1,7 +1,7 @@
 //! The exact fast paths (equality-only optimum, warm-started active set) solve the experiment's
 //! own QPs at least as well as clarabel, tick after tick, for every paper stack.
 
-use floatsim::control::controller::Observation;
+use floatsim::control::context::Observation;
 use floatsim::control::qp::{ActiveSet, QpOptions, SolvePath};
 use floatsim::control::tasks::visual_servo::FeatureMeasurement;
 use floatsim::sim::scenario::Scenario;

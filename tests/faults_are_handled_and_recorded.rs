@@ -5,7 +5,8 @@ mod common;
 
 use std::path::Path;
 
-use floatsim::control::controller::{ControlError, Observation};
+use floatsim::control::context::Observation;
+use floatsim::control::error::ControlError;
 use floatsim::sim::scenario::Scenario;
 use floatsim::sim::setup::Setup;
 
@@ -174,7 +175,7 @@ fn the_controller_reports_the_level_that_failed_and_does_not_move() {
         .expect("the first tick starts at the posture target");
     let before = c.configuration().qpos().to_vec();
     match c.step(&obs) {
-        Err(e @ ControlError::QpFailed { level: 1, .. }) => {
+        Err(e @ ControlError::Qp { level: 1, .. }) => {
             assert!(
                 e.to_string()
                     .starts_with("QP failed at level 1 of the stack: "),

@@ -5,50 +5,31 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::control::constraint::LinearConstraint;
-use crate::control::constraints::centroidal_momentum::CentroidalMomentumConstraint;
-use crate::control::constraints::contact::ContactConstraint;
-use crate::control::constraints::joint_limits::JointLimits;
-use crate::control::ihqp::{Ihqp, IhqpError, LevelReport};
-use crate::control::stack::{Stack, StackError, Vocabulary};
-use crate::control::task::{ParameterError, TaskTerm};
-use crate::control::tasks::posture::PostureTask;
-use crate::control::tasks::visual_servo::{FeatureMeasurement, VisualServoTask};
-use crate::mujoco::{Model, MujocoError};
+use crate::control::constraint::{Constraint, LinearConstraint};
+use crate::control::constraints;
+use crate::control::context::{BuildContext, Observation, TickContext};
+use crate::control::error::ControlError;
+use crate::control::ihqp::{CascadeLevel, CascadeWorkspace, Ihqp, IhqpError, LevelReport};
+use crate::control::parameter::ParameterError;
+use crate::control::qp::{QpOptions, QpProblem};
+use crate::control::stack::{Stack, Vocabulary};
+use crate::control::task::Task;
+use crate::control::tasks;
+use crate::control::tasks::visual_servo::VisualServoTask;
+use crate::mujoco::Model;
 use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::coman::Coman;
 use crate::robot::configuration::{Configuration, FrameRef};
 
-/// The task names of the stack language.
-pub const TASKS: &[&str] = &["VS", "P"];
-/// The constraint names of the stack language.
-pub const CONSTRAINTS: &[&str] = &["CMC", "JOINTS", "CONT"];
-
-/// The vocabulary of floatsim's stacks.
+/// The vocabulary of floatsim's stacks: the registered tasks and constraints.
 pub fn vocabulary() -> Vocabulary {
-    Vocabulary::new(TASKS, CONSTRAINTS)
-}
-
-/// Errors of the controller.
-#[derive(Debug, thiserror::Error)]
-pub enum ControlError {
-    /// The stack expression is malformed.
-    #[error(transparent)]
-    Stack(#[from] StackError),
-    /// A task or constraint parameter is out of range.
-    #[error(transparent)]
-    Parameter(#[from] ParameterError),
-    /// The model lacks something the controller needs.
-    #[error(transparent)]
-    Model(#[from] MujocoError),
-    /// A level of the cascade could not be solved.
-    #[error("QP failed at level {level} of the stack: {message}")]
-    QpFailed {
-        /// 0-based level index.
-        level: usize,
-        /// The solver's status.
-        message: String,
-    },
+    Vocabulary::new(
+        &tasks::REGISTRY.iter().map(|t| t.name).collect::<Vec<_>>(),
+        &constraints::REGISTRY
+            .iter()
+            .map(|c| c.name)
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// The numbers a controller needs besides the stack.
@@ -73,14 +54,7 @@ pub struct ControllerSettings {
     /// Frames held by `CONT`.
     pub contact_frames: Vec<FrameRef>,
     /// How each level's QP is solved (fast paths on by default).
-    pub qp: crate::control::qp::QpOptions,
-}
-
-/// What the controller sees at a tick: the latest camera features (None when lost: VS is dropped).
-#[derive(Debug, Clone, Copy)]
-pub struct Observation {
-    /// The matched features, if the camera sees all four dots.
-    pub features: Option<FeatureMeasurement>,
+    pub qp: QpOptions,
 }
 
 /// The result of one tick.
@@ -91,10 +65,14 @@ pub struct Command {
     /// Per-level solver reports, one per level of the stack (None: the level was empty this
     /// tick, e.g. VS alone while the features are lost).
     pub levels: Vec<Option<LevelReport>>,
-    /// Whether VS was part of this tick.
-    pub used_vs: bool,
     /// `h = A q̇*` (6) on the controller's model at the solved configuration: linear, angular.
     pub momentum: DVector<f64>,
+}
+
+/// A task of the stack, resolved: the task and its soft-priority weight.
+struct ResolvedTask {
+    task: Box<dyn Task>,
+    weight: f64,
 }
 
 /// The whole-body velocity controller of the paper.
@@ -102,19 +80,23 @@ pub struct Controller {
     stack: Stack,
     cfg: Configuration,
     robot: Coman,
-    settings: ControllerSettings,
-    posture: PostureTask,
-    cmc: CentroidalMomentumConstraint,
-    joints: JointLimits,
-    contact: ContactConstraint,
+    dt: f64,
+    /// The stack's levels, resolved once: tasks by level, and each level's term buffers.
+    tasks: Vec<Vec<ResolvedTask>>,
+    levels: Vec<CascadeLevel>,
+    constraints: Vec<Box<dyn Constraint>>,
+    /// The constraints' buffers, in stack order, as the cascade reads them.
+    constraint_rows: Vec<LinearConstraint>,
     cmm: CentroidalMomentum,
     /// This tick's `A(q)` (6 × nv): the CMC constraint and the reported `A q̇*` share it.
     a: DMatrix<f64>,
     solver: Ihqp,
+    workspace: CascadeWorkspace,
 }
 
 impl Controller {
-    /// A controller for `stack` on its own copy of `model`, starting at `qpos`.
+    /// A controller for `stack` on its own copy of `model`, starting at `qpos`; every name of
+    /// the stack is resolved here, once, to its registered task or constraint.
     pub fn new(
         stack: Stack,
         model: Arc<Model>,
@@ -122,13 +104,6 @@ impl Controller {
         settings: ControllerSettings,
     ) -> Result<Self, ControlError> {
         let robot = Coman::new(model.clone())?;
-        if stack.tasks().any(|t| t.name == "VS") && settings.visual_servo.is_none() {
-            return Err(ParameterError::Invalid {
-                task: "VS",
-                message: "the stack uses VS but no visual-servo task was configured".into(),
-            }
-            .into());
-        }
         if !(settings.epsilon.is_finite() && settings.epsilon >= 0.0) {
             return Err(ParameterError::Invalid {
                 task: "stack",
@@ -136,37 +111,60 @@ impl Controller {
             }
             .into());
         }
-        let posture = PostureTask::new(
-            settings.posture_target.clone(),
-            settings.posture_gain,
-            settings.posture_weights.clone(),
-            model.nq(),
-            model.nv(),
-        )?;
-        let joints = JointLimits::new(
-            &robot.hinges,
-            model.nv(),
-            settings.dt,
-            settings.joint_limit_margin,
-            settings.max_joint_velocity,
-        )?;
-        let model_nv = model.nv();
+        let nv = model.nv();
+        let build = BuildContext {
+            model: &model,
+            robot: &robot,
+            settings: &settings,
+        };
+        let mut task_levels = Vec::new();
+        let mut levels = Vec::new();
+        for level in &stack.levels {
+            let mut resolved = Vec::new();
+            let mut terms = Vec::new();
+            for weighted in &level.tasks {
+                let entry = tasks::REGISTRY
+                    .iter()
+                    .find(|e| e.name == weighted.name)
+                    .ok_or_else(|| unregistered("task", &weighted.name))?;
+                let task = (entry.build)(&build)?;
+                terms.push(task.allocate(nv));
+                resolved.push(ResolvedTask {
+                    task,
+                    weight: weighted.weight,
+                });
+            }
+            task_levels.push(resolved);
+            levels.push(CascadeLevel::new(terms));
+        }
+        let mut resolved_constraints = Vec::new();
+        let mut constraint_rows = Vec::new();
+        for name in &stack.constraints {
+            let entry = constraints::REGISTRY
+                .iter()
+                .find(|e| e.name == name)
+                .ok_or_else(|| unregistered("constraint", name))?;
+            let constraint = (entry.build)(&build)?;
+            constraint_rows.push(constraint.allocate(nv));
+            resolved_constraints.push(constraint);
+        }
         let cfg = Configuration::new(model, qpos)?;
         Ok(Controller {
-            cmc: CentroidalMomentumConstraint::new([0.0; 6]),
-            a: DMatrix::zeros(6, model_nv),
+            a: DMatrix::zeros(6, nv),
             cmm: CentroidalMomentum::new(robot.base),
             solver: Ihqp {
                 qp: settings.qp.clone(),
                 ..Ihqp::new(settings.epsilon)
             },
-            contact: ContactConstraint::new(settings.contact_frames.clone()),
+            workspace: CascadeWorkspace::default(),
+            dt: settings.dt,
             stack,
             cfg,
             robot,
-            settings,
-            posture,
-            joints,
+            tasks: task_levels,
+            levels,
+            constraints: resolved_constraints,
+            constraint_rows,
         })
     }
 
@@ -185,123 +183,73 @@ impl Controller {
         &self.robot
     }
 
-    /// The VS task, if configured.
-    pub fn visual_servo(&self) -> Option<&VisualServoTask> {
-        self.settings.visual_servo.as_ref()
-    }
-
-    /// Momentum `A q̇` that a velocity would carry at the controller's configuration (6).
-    pub fn momentum_of(&mut self, qdot: &DVector<f64>) -> DVector<f64> {
-        self.cmm.compute(&self.cfg).momentum(qdot)
-    }
-
     /// The QPs the cascade solves at the current configuration, level by level (for benchmarks
-    /// and inspection; `solve` does the same work without keeping them).
-    pub fn level_problems(
-        &mut self,
-        obs: &Observation,
-    ) -> Result<Vec<crate::control::qp::QpProblem>, ControlError> {
-        let (levels, constraints, _, _) = self.assemble(obs)?;
+    /// and inspection; `solve` does the same work, from the same warm start, without keeping them).
+    pub fn level_problems(&mut self, obs: &Observation) -> Result<Vec<QpProblem>, ControlError> {
+        self.assemble(obs)?;
         let mut problems = Vec::new();
         self.solver
-            .solve_recording(
+            .solve_with(
+                &mut self.workspace.clone(),
                 self.cfg.model().nv(),
-                &levels,
-                &constraints,
+                &self.levels,
+                &self.constraint_rows,
                 Some(&mut problems),
             )
-            .map_err(|e| ControlError::QpFailed {
-                level: 0,
-                message: e.to_string(),
-            })?;
+            .map_err(control_error)?;
         Ok(problems)
     }
 
-    /// The non-empty levels' task terms, the stack index of each, and the constraints at the
-    /// current configuration.
-    #[allow(clippy::type_complexity)]
-    fn assemble(
-        &mut self,
-        obs: &Observation,
-    ) -> Result<(Vec<Vec<TaskTerm>>, Vec<LinearConstraint>, bool, Vec<usize>), ControlError> {
+    /// Fills every task's and constraint's buffer at the current configuration.
+    fn assemble(&mut self, obs: &Observation) -> Result<(), ControlError> {
         self.cmm.compute_into(&self.cfg, &mut self.a);
-        let mut constraints: Vec<LinearConstraint> = Vec::new();
-        for name in &self.stack.constraints {
-            constraints.push(match name.as_str() {
-                "CMC" => self.cmc.constraint(&self.a),
-                "JOINTS" => self.joints.constraint(&self.cfg),
-                "CONT" => self.contact.constraint(&mut self.cfg)?,
-                other => unreachable!("the vocabulary admits no constraint '{other}'"),
-            });
+        let mut ctx = TickContext {
+            cfg: &mut self.cfg,
+            centroidal_matrix: &self.a,
+            observation: obs,
+            dt: self.dt,
+        };
+        for (c, rows) in self.constraints.iter_mut().zip(&mut self.constraint_rows) {
+            c.compute(&mut ctx, rows)?;
         }
-        let mut levels: Vec<Vec<TaskTerm>> = Vec::new();
-        let mut kept = Vec::new();
-        let mut used_vs = false;
-        for (index, level) in self.stack.levels.iter().enumerate() {
-            let mut terms = Vec::new();
-            for task in &level.tasks {
-                let mut term = match task.name.as_str() {
-                    "VS" => match (&self.settings.visual_servo, &obs.features) {
-                        (Some(vs), Some(s)) => {
-                            used_vs = true;
-                            vs.terms(&mut self.cfg, s)?
-                        }
-                        // Features lost: drop VS for this tick, the rest of the stack still runs.
-                        _ => continue,
-                    },
-                    "P" => self.posture.terms(&self.cfg),
-                    other => unreachable!("the vocabulary admits no task '{other}'"),
-                };
-                if task.weight != 1.0 {
-                    term.weight *= task.weight;
+        for (tasks, level) in self.tasks.iter_mut().zip(&mut self.levels) {
+            for (k, t) in tasks.iter_mut().enumerate() {
+                let term = &mut level.terms[k];
+                level.active[k] = t.task.compute(&mut ctx, term)?;
+                if t.weight != 1.0 {
+                    term.weight *= t.weight;
                 }
-                terms.push(term);
-            }
-            if !terms.is_empty() {
-                levels.push(terms);
-                kept.push(index);
             }
         }
-        Ok((levels, constraints, used_vs, kept))
+        Ok(())
     }
 
     /// Solves the stack at the current configuration (does not move it).
     pub fn solve(&mut self, obs: &Observation) -> Result<Command, ControlError> {
-        let (levels, constraints, used_vs, kept) = self.assemble(obs)?;
-        let mut reports = vec![None; self.stack.levels.len()];
-        if levels.is_empty() {
+        self.assemble(obs)?;
+        let nv = self.cfg.model().nv();
+        if self.levels.iter().all(|l| l.active.iter().all(|a| !a)) {
             // Nothing to do this tick (e.g. VS alone and the features lost): hold still.
-            let qdot = DVector::zeros(self.cfg.model().nv());
-            let momentum = DVector::zeros(6);
             return Ok(Command {
-                qdot,
-                levels: reports,
-                used_vs,
-                momentum,
+                qdot: DVector::zeros(nv),
+                levels: vec![None; self.levels.len()],
+                momentum: DVector::zeros(6),
             });
         }
         let solution = self
             .solver
-            .solve(self.cfg.model().nv(), &levels, &constraints)
-            .map_err(|e| match e {
-                // Name the level as the stack numbers it, even when an earlier one was empty.
-                IhqpError::Level { level, source } => ControlError::QpFailed {
-                    level: kept[level],
-                    message: source.to_string(),
-                },
-                other => ControlError::QpFailed {
-                    level: 0,
-                    message: other.to_string(),
-                },
-            })?;
+            .solve_with(
+                &mut self.workspace,
+                nv,
+                &self.levels,
+                &self.constraint_rows,
+                None,
+            )
+            .map_err(control_error)?;
         let momentum = &self.a * &solution.qdot;
-        for (report, index) in solution.levels.into_iter().zip(kept) {
-            reports[index] = Some(report);
-        }
         Ok(Command {
             qdot: solution.qdot,
-            levels: reports,
-            used_vs,
+            levels: solution.levels,
             momentum,
         })
     }
@@ -310,8 +258,24 @@ impl Controller {
     /// On a QP failure the configuration does not move (hold) and the error is returned.
     pub fn step(&mut self, obs: &Observation) -> Result<Command, ControlError> {
         let command = self.solve(obs)?;
-        self.cfg
-            .integrate(command.qdot.as_slice(), self.settings.dt)?;
+        self.cfg.integrate(command.qdot.as_slice(), self.dt)?;
         Ok(command)
+    }
+}
+
+/// A name the parser accepted but no registry holds (the vocabulary and the registries differ).
+fn unregistered(kind: &str, name: &str) -> ControlError {
+    ControlError::Invalid(format!(
+        "{kind} '{name}' is not registered; {}",
+        vocabulary()
+    ))
+}
+
+/// The cascade's failure as the controller reports it: a level's QP failure keeps its level and
+/// its cause; anything else is bad input.
+fn control_error(e: IhqpError) -> ControlError {
+    match e {
+        IhqpError::Level { level, source } => ControlError::Qp { level, source },
+        other => ControlError::Invalid(other.to_string()),
     }
 }

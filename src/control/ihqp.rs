@@ -23,66 +23,42 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use std::cell::RefCell;
-
+use super::constraint::LinearConstraint;
 use super::qp::{ActiveSet, QpError, QpOptions, QpProblem, QpStatus, SolvePath};
+use super::task::TaskTerm;
 
-/// One task's linear model `J q̇ ≈ v_r` with diagonal weights: cost `‖J q̇ − v_r‖²_W` (paper eq. 4).
+/// One level of the cascade: its task terms (a soft-priority sum) and which of them take part
+/// this tick. A level with no active term is skipped: it fixes nothing for the levels below.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TaskTerm {
-    /// `J`, `m × nv` (e.g. `J_s`, paper eq. 5, or the identity for a posture task).
-    pub jacobian: DMatrix<f64>,
-    /// `v_r`, length `m`, in the task's units per second (e.g. `[rad/s]`, `[m/s]`).
-    pub reference: DVector<f64>,
-    /// Diagonal of `W`, length `m`, each ≥ 0; a 0 leaves that row out of the level.
-    pub weight: DVector<f64>,
+pub struct CascadeLevel {
+    /// The terms, in the order the stack writes them.
+    pub terms: Vec<TaskTerm>,
+    /// `active[i]`: whether `terms[i]` is part of this tick's level.
+    pub active: Vec<bool>,
 }
 
-impl TaskTerm {
-    /// Term with one weight `w ≥ 0` on every row: `W = w I`.
-    pub fn uniform(jacobian: DMatrix<f64>, reference: DVector<f64>, weight: f64) -> Self {
-        let rows = jacobian.nrows();
-        TaskTerm {
-            jacobian,
-            reference,
-            weight: DVector::from_element(rows, weight),
-        }
+impl CascadeLevel {
+    /// A level whose terms are all active.
+    pub fn new(terms: Vec<TaskTerm>) -> Self {
+        let active = vec![true; terms.len()];
+        CascadeLevel { terms, active }
     }
 
-    /// `‖J q̇ − v_r‖²_W` at `qdot`.
-    pub fn cost(&self, qdot: &DVector<f64>) -> f64 {
-        let residual = &self.jacobian * qdot - &self.reference;
-        residual
+    /// The terms that take part this tick.
+    pub fn active_terms(&self) -> impl Iterator<Item = &TaskTerm> {
+        self.terms
             .iter()
-            .zip(self.weight.iter())
-            .map(|(r, w)| w * r * r)
-            .sum()
+            .zip(&self.active)
+            .filter(|(_, &a)| a)
+            .map(|(t, _)| t)
+    }
+
+    fn is_empty(&self) -> bool {
+        !self.active.iter().any(|&a| a)
     }
 }
 
-/// Bilateral linear constraint `lower ≤ C q̇ ≤ upper` (OpenSoT's form); `lower == upper` rows are equalities.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinearConstraint {
-    /// `C`, `c × nv`.
-    pub matrix: DMatrix<f64>,
-    /// Length `c`; `−∞` for none.
-    pub lower: DVector<f64>,
-    /// Length `c`; `+∞` for none.
-    pub upper: DVector<f64>,
-}
-
-impl LinearConstraint {
-    /// `C q̇ = b`, e.g. the centroidal momentum constraint `A q̇ = 0` (paper eq. 8, `A` is `6 × nv`).
-    pub fn equality(matrix: DMatrix<f64>, rhs: DVector<f64>) -> Self {
-        LinearConstraint {
-            matrix,
-            lower: rhs.clone(),
-            upper: rhs,
-        }
-    }
-}
-
-/// Cascade settings.
+/// Cascade settings (constant); what changes from solve to solve is in [`CascadeWorkspace`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ihqp {
     /// `ε ≥ 0` of paper eq. (4), added as `ε‖q̇‖²` to every level's cost (units of the task costs per
@@ -93,9 +69,15 @@ pub struct Ihqp {
     pub rank_tolerance: f64,
     /// Options for every level's QP.
     pub qp: QpOptions,
+}
+
+/// What the cascade carries from one solve to the next (Pinocchio's Model/Data split: the
+/// settings stay constant, the workspace is passed as `&mut`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CascadeWorkspace {
     /// Each level's active bounds at the last solve: the warm start of the next (control ticks
     /// change the problem little, so the active set rarely changes).
-    pub warm: RefCell<Vec<ActiveSet>>,
+    pub warm: Vec<ActiveSet>,
 }
 
 /// What one level's QP did.
@@ -114,10 +96,10 @@ pub struct LevelReport {
 /// The cascade's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IhqpSolution {
-    /// `q̇*` of the last level, length `nv` (`[m/s]`, `[rad/s]`).
+    /// `q̇*` of the last level solved, length `nv` (`[m/s]`, `[rad/s]`); zero if every level was skipped.
     pub qdot: DVector<f64>,
-    /// One report per level, highest priority first.
-    pub levels: Vec<LevelReport>,
+    /// One entry per level, highest priority first; `None` for a skipped level.
+    pub levels: Vec<Option<LevelReport>>,
 }
 
 /// Why the cascade could not be solved.
@@ -168,27 +150,34 @@ impl Ihqp {
             regularization,
             rank_tolerance: 1e-9,
             qp: QpOptions::default(),
-            warm: RefCell::new(Vec::new()),
         }
     }
 
-    /// Solves the cascade for `nv` variables: `levels[0]` has the highest priority, and every level is
-    /// subject to all of `constraints`.
+    /// Solves the cascade for `nv` variables with every term active and no warm start:
+    /// `levels[0]` has the highest priority, and every level is subject to all of `constraints`.
     pub fn solve(
         &self,
         nv: usize,
         levels: &[Vec<TaskTerm>],
         constraints: &[LinearConstraint],
     ) -> Result<IhqpSolution, IhqpError> {
-        self.solve_recording(nv, levels, constraints, None)
+        let levels: Vec<CascadeLevel> = levels.iter().cloned().map(CascadeLevel::new).collect();
+        self.solve_with(
+            &mut CascadeWorkspace::default(),
+            nv,
+            &levels,
+            constraints,
+            None,
+        )
     }
 
-    /// As [`solve`](Self::solve), and pushes each level's QP onto `record` (for benchmarks and
-    /// for inspecting what a level really solved).
-    pub fn solve_recording(
+    /// Solves the cascade, warm-started from and updating `workspace`; pushes each solved level's
+    /// QP onto `record` if given (for benchmarks and for inspecting what a level really solved).
+    pub fn solve_with(
         &self,
+        workspace: &mut CascadeWorkspace,
         nv: usize,
-        levels: &[Vec<TaskTerm>],
+        levels: &[CascadeLevel],
         constraints: &[LinearConstraint],
         mut record: Option<&mut Vec<QpProblem>>,
     ) -> Result<IhqpSolution, IhqpError> {
@@ -206,8 +195,16 @@ impl Ihqp {
         let mut frozen: Vec<DVector<f64>> = Vec::new();
         let mut qdot = DVector::zeros(nv);
         let mut reports = Vec::with_capacity(levels.len());
-        for (k, terms) in levels.iter().enumerate() {
-            let mut problem = level_cost(nv, terms, eps);
+        let last = levels.iter().rposition(|l| !l.is_empty());
+        if workspace.warm.len() < levels.len() {
+            workspace.warm.resize(levels.len(), ActiveSet::default());
+        }
+        for (k, level) in levels.iter().enumerate() {
+            if level.is_empty() {
+                reports.push(None);
+                continue;
+            }
+            let mut problem = level_cost(nv, level, eps);
             let basis = row_space(&frozen, nv, self.rank_tolerance);
             let kept = basis.tr_mul(&qdot);
             let (c, r) = (shared.constraints.nrows(), basis.ncols());
@@ -221,23 +218,20 @@ impl Ihqp {
             if let Some(r) = record.as_deref_mut() {
                 r.push(problem.clone());
             }
-            let mut warm = self.warm.borrow_mut();
-            if warm.len() <= k {
-                warm.resize(k + 1, ActiveSet::default());
-            }
             let solution = problem
-                .solve_warm(&self.qp, &mut warm[k])
+                .solve_warm(&self.qp, &mut workspace.warm[k])
                 .map_err(|source| IhqpError::Level { level: k, source })?;
             qdot = solution.x;
-            let cost = terms.iter().map(|t| t.cost(&qdot)).sum::<f64>() + eps * qdot.norm_squared();
-            reports.push(LevelReport {
+            let cost = level.active_terms().map(|t| t.cost(&qdot)).sum::<f64>()
+                + eps * qdot.norm_squared();
+            reports.push(Some(LevelReport {
                 status: solution.status,
                 iterations: solution.iterations,
                 path: solution.path,
                 cost,
-            });
-            if k + 1 < levels.len() {
-                for term in terms {
+            }));
+            if Some(k) != last {
+                for term in level.active_terms() {
                     for (i, &w) in term.weight.iter().enumerate() {
                         let row = term.jacobian.row(i);
                         let norm = row.norm();
@@ -257,10 +251,10 @@ impl Ihqp {
 
 /// `H = Σ JᵀWJ + εI`, `g = −Σ JᵀW v_r`: the level's cost as `½ q̇ᵀHq̇ + gᵀq̇` (up to a factor 2 and a
 /// constant, which do not move the minimiser). Constraints are left empty.
-fn level_cost(nv: usize, terms: &[TaskTerm], eps: f64) -> QpProblem {
+fn level_cost(nv: usize, level: &CascadeLevel, eps: f64) -> QpProblem {
     let mut hessian = DMatrix::identity(nv, nv) * eps;
     let mut gradient = DVector::zeros(nv);
-    for term in terms {
+    for term in level.active_terms() {
         if is_identity(&term.jacobian) {
             // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
             for (i, w) in term.weight.iter().enumerate() {
@@ -335,9 +329,23 @@ fn concat(a: &DVector<f64>, b: &DVector<f64>) -> DVector<f64> {
     DVector::from_iterator(a.len() + b.len(), a.iter().chain(b.iter()).copied())
 }
 
-fn validate_tasks(nv: usize, levels: &[Vec<TaskTerm>]) -> Result<(), IhqpError> {
-    for (level, terms) in levels.iter().enumerate() {
-        for (task, term) in terms.iter().enumerate() {
+fn validate_tasks(nv: usize, levels: &[CascadeLevel]) -> Result<(), IhqpError> {
+    for (level, cascade_level) in levels.iter().enumerate() {
+        if cascade_level.active.len() != cascade_level.terms.len() {
+            return Err(IhqpError::InvalidTask {
+                level,
+                task: 0,
+                reason: format!(
+                    "{} activity flags for {} terms",
+                    cascade_level.active.len(),
+                    cascade_level.terms.len()
+                ),
+            });
+        }
+        for (task, term) in cascade_level.terms.iter().enumerate() {
+            if !cascade_level.active[task] {
+                continue;
+            }
             let fail = |reason: String| IhqpError::InvalidTask {
                 level,
                 task,
@@ -378,11 +386,7 @@ fn validate_tasks(nv: usize, levels: &[Vec<TaskTerm>]) -> Result<(), IhqpError> 
 
 /// All constraints stacked into one `lower ≤ C q̇ ≤ upper` (a QP with no cost, used as a container).
 fn stack_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<QpProblem, IhqpError> {
-    let rows: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
-    let mut matrix = DMatrix::zeros(rows, nv);
-    let mut lower = DVector::zeros(rows);
-    let mut upper = DVector::zeros(rows);
-    let mut start = 0;
+    let mut rows = 0;
     for (index, constraint) in constraints.iter().enumerate() {
         let fail = |reason: String| IhqpError::InvalidConstraint { index, reason };
         let (c, cols) = constraint.matrix.shape();
@@ -397,19 +401,37 @@ fn stack_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<QpPr
                 )));
             }
         }
-        if constraint.matrix.iter().any(|v| !v.is_finite()) {
-            return Err(fail("matrix has a non-finite entry".to_string()));
-        }
         for i in 0..c {
             let (l, u) = (constraint.lower[i], constraint.upper[i]);
             if l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY {
                 return Err(fail(format!("row {i} has empty or NaN bounds [{l}, {u}]")));
             }
+            if constraint.is_free(i) {
+                continue;
+            }
+            if constraint.matrix.row(i).iter().any(|v| !v.is_finite()) {
+                return Err(fail(format!(
+                    "row {i} of the matrix has a non-finite entry"
+                )));
+            }
+            rows += 1;
         }
-        matrix.rows_mut(start, c).copy_from(&constraint.matrix);
-        lower.rows_mut(start, c).copy_from(&constraint.lower);
-        upper.rows_mut(start, c).copy_from(&constraint.upper);
-        start += c;
+    }
+    // Free rows constrain nothing: only the others reach the QP.
+    let mut matrix = DMatrix::zeros(rows, nv);
+    let mut lower = DVector::zeros(rows);
+    let mut upper = DVector::zeros(rows);
+    let mut r = 0;
+    for constraint in constraints {
+        for i in 0..constraint.matrix.nrows() {
+            if constraint.is_free(i) {
+                continue;
+            }
+            matrix.row_mut(r).copy_from(&constraint.matrix.row(i));
+            lower[r] = constraint.lower[i];
+            upper[r] = constraint.upper[i];
+            r += 1;
+        }
     }
     Ok(QpProblem {
         hessian: DMatrix::zeros(0, 0),
@@ -425,7 +447,6 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-    use std::time::Instant;
 
     fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize) -> DMatrix<f64> {
         DMatrix::from_fn(rows, cols, |_, _| rng.gen_range(-1.0..1.0))
@@ -529,7 +550,7 @@ mod tests {
             assert!(solution
                 .levels
                 .iter()
-                .all(|l| l.path == SolvePath::Clarabel));
+                .all(|l| l.as_ref().unwrap().path == SolvePath::Clarabel));
             assert_close(&solution.qdot, &expected, 1e-6);
         }
     }
@@ -606,7 +627,7 @@ mod tests {
             clarabel_levels += full
                 .levels
                 .iter()
-                .filter(|l| l.path == SolvePath::Clarabel)
+                .filter(|l| l.as_ref().unwrap().path == SolvePath::Clarabel)
                 .count();
             let joints = full.qdot.rows(6, 14);
             assert!(
@@ -691,7 +712,10 @@ mod tests {
             .solve(6, &[vec![task.clone()], vec![task], vec![last]], &[])
             .unwrap();
         assert_close(&once.qdot, &twice.qdot, 1e-9);
-        assert!(twice.levels.iter().all(|l| l.path == SolvePath::FastPath));
+        assert!(twice
+            .levels
+            .iter()
+            .all(|l| l.as_ref().unwrap().path == SolvePath::FastPath));
     }
 
     #[test]
@@ -783,70 +807,5 @@ mod tests {
             IhqpError::InvalidRegularization { value: -1.0 }
         );
         assert_eq!(ihqp.solve(3, &[], &[]).unwrap_err(), IhqpError::NoLevels);
-    }
-
-    /// The controller's tick: nv = 35, level 0 an 8-row VS-like task, level 1 a 35-row posture task
-    /// with zero weight on the 6 base rows; 6 dense momentum equalities and 29 joint bounds.
-    fn tick(rng: &mut ChaCha8Rng, bound: f64) -> (Vec<Vec<TaskTerm>>, Vec<LinearConstraint>) {
-        let n = 35;
-        let vs = TaskTerm::uniform(random_matrix(rng, 8, n), random_vector(rng, 8) * 0.1, 1.0);
-        let posture = TaskTerm {
-            jacobian: DMatrix::identity(n, n),
-            reference: random_vector(rng, n) * 0.1,
-            weight: DVector::from_fn(n, |i, _| if i < 6 { 0.0 } else { 1.0 }),
-        };
-        let mut joints = DMatrix::zeros(n - 6, n);
-        for i in 0..n - 6 {
-            joints[(i, i + 6)] = 1.0;
-        }
-        let constraints = vec![
-            LinearConstraint::equality(random_matrix(rng, 6, n), DVector::zeros(6)),
-            LinearConstraint {
-                matrix: joints,
-                lower: DVector::from_element(n - 6, -bound),
-                upper: DVector::from_element(n - 6, bound),
-            },
-        ];
-        (vec![vec![vs], vec![posture]], constraints)
-    }
-
-    #[test]
-    #[ignore = "timing report, run with --ignored --nocapture"]
-    fn time_one_tick() {
-        let mut rng = ChaCha8Rng::seed_from_u64(99);
-        let cases = [
-            ("fast path (bounds inactive)", 10.0, true),
-            ("fallback (some bounds active)", 0.02, true),
-            ("clarabel forced", 10.0, false),
-        ];
-        for (name, bound, fast_path) in cases {
-            let (levels, constraints) = tick(&mut rng, bound);
-            let mut ihqp = Ihqp::new(1e-6);
-            ihqp.qp.fast_path = fast_path;
-            let report = ihqp.solve(35, &levels, &constraints).unwrap();
-            // Batches, reporting the fastest and the median, since the machine is shared.
-            let runs = if fast_path && bound > 1.0 { 2000 } else { 100 };
-            let mut batches: Vec<f64> = (0..7)
-                .map(|_| {
-                    let start = Instant::now();
-                    for _ in 0..runs {
-                        std::hint::black_box(ihqp.solve(35, &levels, &constraints).unwrap());
-                    }
-                    start.elapsed().as_secs_f64() * 1e6 / runs as f64
-                })
-                .collect();
-            batches.sort_by(f64::total_cmp);
-            let paths: Vec<String> = report
-                .levels
-                .iter()
-                .map(|l| format!("{:?}/{} it", l.path, l.iterations))
-                .collect();
-            println!(
-                "{name}: {:.1} µs (median {:.1} µs) per two-level solve [{}]",
-                batches[0],
-                batches[3],
-                paths.join(", ")
-            );
-        }
     }
 }

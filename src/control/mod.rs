@@ -2,8 +2,11 @@
 
 pub mod constraint;
 pub mod constraints;
+pub mod context;
 pub mod controller;
+pub mod error;
 pub mod ihqp;
+pub mod parameter;
 pub mod qp;
 pub mod stack;
 pub mod task;

@@ -1,75 +1,70 @@
-//! Task: what a level of the stack minimises, `‖J q̇ − v_r‖²_W` (paper eq. 4).
+//! Task: what a level of the stack minimises, `‖J q̇ − v_r‖²_W` (paper eq. 4), and the contract
+//! every task implements.
 
-pub use crate::control::ihqp::TaskTerm;
+use nalgebra::{DMatrix, DVector};
 
-/// Validation errors of task and constraint parameters.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ParameterError {
-    /// A gain must be finite and ≥ 0.
-    #[error("{task}: gain λ = {value} must be a finite number ≥ 0 [1/s]")]
-    Gain {
-        /// Which task.
-        task: &'static str,
-        /// The value given.
-        value: f64,
-    },
-    /// Weights must be finite and ≥ 0, one per row.
-    #[error("{task}: weight {index} = {value} must be a finite number ≥ 0")]
-    Weight {
-        /// Which task.
-        task: &'static str,
-        /// Which entry.
-        index: usize,
-        /// The value given.
-        value: f64,
-    },
-    /// A vector of the wrong length.
-    #[error("{task}: {what} has {got} entries, expected {expected}")]
-    Size {
-        /// Which task.
-        task: &'static str,
-        /// Which vector.
-        what: &'static str,
-        /// Its length.
-        got: usize,
-        /// The length needed.
-        expected: usize,
-    },
-    /// Any other out-of-range value.
-    #[error("{task}: {message}")]
-    Invalid {
-        /// Which task or constraint.
-        task: &'static str,
-        /// What is wrong.
-        message: String,
-    },
+use crate::control::context::TickContext;
+use crate::control::error::ControlError;
+
+/// One task's linear model `J q̇ ≈ v_r` with diagonal weights: cost `‖J q̇ − v_r‖²_W` (paper eq. 4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskTerm {
+    /// `J`, `m × nv` (e.g. `J_s`, paper eq. 5, or the identity for a posture task).
+    pub jacobian: DMatrix<f64>,
+    /// `v_r`, length `m`, in the task's units per second (e.g. `[rad/s]`, `[m/s]`).
+    pub reference: DVector<f64>,
+    /// Diagonal of `W`, length `m`, each ≥ 0; a 0 leaves that row out of the level.
+    pub weight: DVector<f64>,
 }
 
-/// Checks a gain λ ≥ 0.
-pub fn check_gain(task: &'static str, value: f64) -> Result<f64, ParameterError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(ParameterError::Gain { task, value })
+impl TaskTerm {
+    /// An all-zero term of `rows × nv`, the buffer a task fills every tick.
+    pub fn zeros(rows: usize, nv: usize) -> Self {
+        TaskTerm {
+            jacobian: DMatrix::zeros(rows, nv),
+            reference: DVector::zeros(rows),
+            weight: DVector::zeros(rows),
+        }
+    }
+
+    /// Term with one weight `w ≥ 0` on every row: `W = w I`.
+    pub fn uniform(jacobian: DMatrix<f64>, reference: DVector<f64>, weight: f64) -> Self {
+        let rows = jacobian.nrows();
+        TaskTerm {
+            jacobian,
+            reference,
+            weight: DVector::from_element(rows, weight),
+        }
+    }
+
+    /// `‖J q̇ − v_r‖²_W` at `qdot`.
+    pub fn cost(&self, qdot: &DVector<f64>) -> f64 {
+        (0..self.jacobian.nrows())
+            .map(|i| {
+                let r = self.jacobian.row(i).transpose().dot(qdot) - self.reference[i];
+                self.weight[i] * r * r
+            })
+            .sum()
     }
 }
 
-/// Checks weights ≥ 0 of the expected length.
-pub fn check_weights(task: &'static str, w: &[f64], expected: usize) -> Result<(), ParameterError> {
-    if w.len() != expected {
-        return Err(ParameterError::Size {
-            task,
-            what: "weights",
-            got: w.len(),
-            expected,
-        });
+/// A task of the stack language: it fills `J`, `v_r` and `W` from the tick's context.
+///
+/// Implementations live one per file under `control/tasks/` and are registered by name in
+/// [`crate::control::tasks::REGISTRY`]; the controller resolves the stack's names to them once.
+pub trait Task: Send {
+    /// Rows `m` of the task (fixed when the task is built).
+    fn rows(&self) -> usize;
+
+    /// The buffer [`Task::compute`] fills, made once; a task may write its constant parts here
+    /// (the posture task's `J = I`) and leave them out of `compute`.
+    fn allocate(&self, nv: usize) -> TaskTerm {
+        TaskTerm::zeros(self.rows(), nv)
     }
-    match w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
-        Some(index) => Err(ParameterError::Weight {
-            task,
-            index,
-            value: w[index],
-        }),
-        None => Ok(()),
-    }
+
+    /// Writes this tick's `J` (m × nv), `v_r` and `W` into `term` (from [`Task::allocate`]). Returns
+    /// `false` when the task has nothing to track this tick (VS with the features lost): it then
+    /// sits out, and a level with no task left is skipped.
+    fn compute(&mut self, ctx: &mut TickContext, term: &mut TaskTerm)
+        -> Result<bool, ControlError>;
 }

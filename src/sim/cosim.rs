@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use image::RgbImage;
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::control::controller::{ControlError, Observation};
+use crate::control::context::Observation;
+use crate::control::error::ControlError;
 use crate::control::qp::{QpStatus, SolvePath};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{
@@ -463,7 +464,8 @@ pub fn run(
                         commanded_momentum,
                     );
                 }
-                Err(ControlError::QpFailed { level, message }) => {
+                Err(ControlError::Qp { level, source }) => {
+                    let message = source.to_string();
                     // Hold: zero velocity this tick (the commanded posture stays), log, go on.
                     builder.summary.qp_failures += 1;
                     // One event per streak of failures (all of them are counted).

@@ -32,10 +32,10 @@ pub enum SetupError {
     Clock(#[from] crate::sim::clock::ClockError),
     /// The stack or controller parameters.
     #[error(transparent)]
-    Control(#[from] crate::control::controller::ControlError),
+    Control(#[from] crate::control::error::ControlError),
     /// A task parameter.
     #[error(transparent)]
-    Parameter(#[from] crate::control::task::ParameterError),
+    Parameter(#[from] crate::control::parameter::ParameterError),
     /// The stack expression.
     #[error(transparent)]
     Stack(#[from] crate::control::stack::StackError),

@@ -1,13 +1,20 @@
 //! CentroidalMomentumConstraint `CMC`: `A(q) q̇ = h₀`, with `h₀ = 0` from rest (paper eq. 8).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
-use crate::control::constraint::LinearConstraint;
+use crate::control::constraint::{Constraint, LinearConstraint};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
 
 /// Keeps the robot's centroidal momentum at `h₀` (6: linear [kg·m/s], angular [kg·m²/s]).
 #[derive(Debug, Clone)]
 pub struct CentroidalMomentumConstraint {
     momentum: DVector<f64>,
+}
+
+/// `CMC` as the stack language builds it: the momentum of a start at rest, `h₀ = 0`.
+pub fn build(_ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
+    Ok(Box::new(CentroidalMomentumConstraint::new([0.0; 6])))
 }
 
 impl CentroidalMomentumConstraint {
@@ -17,14 +24,23 @@ impl CentroidalMomentumConstraint {
             momentum: DVector::from_row_slice(&h0),
         }
     }
+}
 
-    /// `A q̇ = h₀` for the tick's centroidal momentum matrix `A` (6 × nv), which the
-    /// controller computes once per tick and also uses for the momentum it reports.
-    pub fn constraint(&self, a: &DMatrix<f64>) -> LinearConstraint {
-        LinearConstraint {
-            matrix: a.clone(),
-            lower: self.momentum.clone(),
-            upper: self.momentum.clone(),
-        }
+impl Constraint for CentroidalMomentumConstraint {
+    fn rows(&self) -> usize {
+        6
+    }
+
+    /// `A q̇ = h₀` for the tick's centroidal momentum matrix `A` (6 × nv), which the controller
+    /// computes once per tick and also uses for the momentum it reports.
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        out: &mut LinearConstraint,
+    ) -> Result<(), ControlError> {
+        out.matrix.copy_from(ctx.centroidal_matrix);
+        out.lower.copy_from(&self.momentum);
+        out.upper.copy_from(&self.momentum);
+        Ok(())
     }
 }

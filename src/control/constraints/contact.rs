@@ -1,10 +1,10 @@
 //! ContactConstraint `CONT`: `J_c q̇ = 0` for the held frames (paper eq. 10).
 
-use nalgebra::{DMatrix, DVector};
-
-use crate::control::constraint::LinearConstraint;
-use crate::mujoco::MujocoError;
-use crate::robot::configuration::{Axes, Configuration, FrameRef};
+use crate::control::constraint::{Constraint, LinearConstraint};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
+use crate::control::parameter::ParameterError;
+use crate::robot::configuration::{Axes, FrameRef};
 
 /// Keeps named frames (e.g. the feet in a foot restraint) still: 6 rows per frame.
 #[derive(Debug, Clone)]
@@ -12,26 +12,50 @@ pub struct ContactConstraint {
     frames: Vec<FrameRef>,
 }
 
+/// `CONT` as the stack language builds it: the held frames of the settings (the feet).
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
+    if ctx.settings.contact_frames.is_empty() {
+        return Err(ParameterError::Invalid {
+            task: "CONT",
+            message: "the stack uses CONT but no frames are held".into(),
+        }
+        .into());
+    }
+    Ok(Box::new(ContactConstraint::new(
+        ctx.settings.contact_frames.clone(),
+    )))
+}
+
 impl ContactConstraint {
     /// The frames held in contact.
     pub fn new(frames: Vec<FrameRef>) -> Self {
         ContactConstraint { frames }
     }
+}
+
+impl Constraint for ContactConstraint {
+    fn rows(&self) -> usize {
+        6 * self.frames.len()
+    }
+
+    fn allocate(&self, nv: usize) -> LinearConstraint {
+        let mut c = LinearConstraint::free(self.rows(), nv);
+        c.lower.fill(0.0);
+        c.upper.fill(0.0);
+        c
+    }
 
     /// `J_c q̇ = 0`, `J_c` the stacked world Jacobians (6·k × nv).
-    pub fn constraint(&self, cfg: &mut Configuration) -> Result<LinearConstraint, MujocoError> {
-        let nv = cfg.model().nv();
-        let mut matrix = DMatrix::zeros(6 * self.frames.len(), nv);
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        out: &mut LinearConstraint,
+    ) -> Result<(), ControlError> {
         for (i, f) in self.frames.iter().enumerate() {
-            matrix
+            out.matrix
                 .rows_mut(6 * i, 6)
-                .copy_from(&cfg.jacobian(*f, Axes::World)?);
+                .copy_from(&ctx.cfg.jacobian(*f, Axes::World)?);
         }
-        let zeros = DVector::zeros(matrix.nrows());
-        Ok(LinearConstraint {
-            matrix,
-            lower: zeros.clone(),
-            upper: zeros,
-        })
+        Ok(())
     }
 }

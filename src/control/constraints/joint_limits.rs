@@ -1,19 +1,30 @@
 //! JointLimits `JOINTS`: position limits turned into velocity bounds over one control period, and velocity limits.
 
-use nalgebra::{DMatrix, DVector};
-
-use crate::control::constraint::LinearConstraint;
-use crate::control::task::ParameterError;
+use crate::control::constraint::{Constraint, LinearConstraint};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
+use crate::control::parameter::ParameterError;
 use crate::robot::coman::Hinge;
-use crate::robot::configuration::Configuration;
 
 /// `max(−q̇_max, (q_lo + m − q)/dt) ≤ q̇ ≤ min(q̇_max, (q_hi − m − q)/dt)` on every hinge.
 #[derive(Debug, Clone)]
 pub struct JointLimits {
+    /// (qpos index, dof, lower, upper) per hinge.
     rows: Vec<(usize, usize, f64, f64)>,
-    matrix: DMatrix<f64>,
     dt: f64,
     max_velocity: f64,
+}
+
+/// `JOINTS` as the stack language builds it: every hinge of the robot, the settings' margin and
+/// velocity limit, over the control period.
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
+    let s = ctx.settings;
+    Ok(Box::new(JointLimits::new(
+        &ctx.robot.hinges,
+        s.dt,
+        s.joint_limit_margin,
+        s.max_joint_velocity,
+    )?))
 }
 
 impl JointLimits {
@@ -21,7 +32,6 @@ impl JointLimits {
     /// and the velocity limit `max_velocity` [rad/s] > 0.
     pub fn new(
         hinges: &[Hinge],
-        nv: usize,
         dt: f64,
         margin: f64,
         max_velocity: f64,
@@ -44,9 +54,8 @@ impl JointLimits {
                 message: format!("margin {margin} rad must be ≥ 0"),
             });
         }
-        let mut matrix = DMatrix::zeros(hinges.len(), nv);
         let mut rows = Vec::new();
-        for (r, h) in hinges.iter().enumerate() {
+        for h in hinges {
             let (lo, hi) = (h.range.0 + margin, h.range.1 - margin);
             if lo > hi {
                 return Err(ParameterError::Invalid {
@@ -54,34 +63,44 @@ impl JointLimits {
                     message: format!("margin {margin} rad is wider than the range of {}", h.name),
                 });
             }
-            matrix[(r, h.dof)] = 1.0;
             rows.push((h.qpos, h.dof, lo, hi));
         }
         Ok(JointLimits {
             rows,
-            matrix,
             dt,
             max_velocity,
         })
     }
+}
 
-    /// The bounds at the configuration (rows: one per hinge, selecting its dof).
-    pub fn constraint(&self, cfg: &Configuration) -> LinearConstraint {
-        let q = cfg.qpos();
-        let n = self.rows.len();
-        let mut lower = DVector::zeros(n);
-        let mut upper = DVector::zeros(n);
+impl Constraint for JointLimits {
+    fn rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// One row per hinge, selecting its dof: constant, so written once.
+    fn allocate(&self, nv: usize) -> LinearConstraint {
+        let mut c = LinearConstraint::free(self.rows.len(), nv);
+        for (r, &(_, dof, _, _)) in self.rows.iter().enumerate() {
+            c.matrix[(r, dof)] = 1.0;
+        }
+        c
+    }
+
+    /// The bounds at the configuration.
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        out: &mut LinearConstraint,
+    ) -> Result<(), ControlError> {
+        let q = ctx.cfg.qpos();
         for (r, &(qi, _, lo, hi)) in self.rows.iter().enumerate() {
             let l = ((lo - q[qi]) / self.dt).max(-self.max_velocity);
             let u = ((hi - q[qi]) / self.dt).min(self.max_velocity);
             // Outside the range (e.g. a start beyond the margin) only motion back inside is allowed.
-            lower[r] = l.min(u.max(0.0));
-            upper[r] = u.max(l.min(0.0));
+            out.lower[r] = l.min(u.max(0.0));
+            out.upper[r] = u.max(l.min(0.0));
         }
-        LinearConstraint {
-            matrix: self.matrix.clone(),
-            lower,
-            upper,
-        }
+        Ok(())
     }
 }

@@ -1,5 +1,36 @@
 //! The constraints of the stack language: `CMC`, `JOINTS`, `CONT`.
+//!
+//! A new constraint is one file here implementing
+//! [`Constraint`](crate::control::constraint::Constraint) and one line in [`REGISTRY`].
 
 pub mod centroidal_momentum;
 pub mod contact;
 pub mod joint_limits;
+
+use crate::control::constraint::Constraint;
+use crate::control::context::BuildContext;
+use crate::control::error::ControlError;
+
+/// A constraint the stack language knows: its name and how to build it.
+pub struct ConstraintEntry {
+    /// The name in stack expressions, e.g. `CMC`.
+    pub name: &'static str,
+    /// Builds the constraint once, when a stack that names it is resolved.
+    pub build: fn(&BuildContext) -> Result<Box<dyn Constraint>, ControlError>,
+}
+
+/// The registered constraints, in the order error messages list them.
+pub const REGISTRY: &[ConstraintEntry] = &[
+    ConstraintEntry {
+        name: "CMC",
+        build: centroidal_momentum::build,
+    },
+    ConstraintEntry {
+        name: "JOINTS",
+        build: joint_limits::build,
+    },
+    ConstraintEntry {
+        name: "CONT",
+        build: contact::build,
+    },
+];

@@ -2,7 +2,10 @@
 
 use nalgebra::{DVector, Isometry3};
 
-use crate::control::task::{check_gain, check_weights, ParameterError, TaskTerm};
+use crate::control::context::TickContext;
+use crate::control::error::ControlError;
+use crate::control::parameter::{check_gain, check_weights, ParameterError};
+use crate::control::task::{Task, TaskTerm};
 use crate::mujoco::MujocoError;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 
@@ -43,6 +46,21 @@ impl FrameTask {
             reference,
             weight: self.weights.clone(),
         })
+    }
+}
+
+impl Task for FrameTask {
+    fn rows(&self) -> usize {
+        6
+    }
+
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        term: &mut TaskTerm,
+    ) -> Result<bool, ControlError> {
+        *term = self.terms(ctx.cfg)?;
+        Ok(true)
     }
 }
 

@@ -1,5 +1,32 @@
-//! The tasks of the stack language: `VS`, `P`, and a Cartesian frame task for library users.
+//! The tasks of the stack language (`VS`, `P`) and a Cartesian frame task for library users.
+//!
+//! A new task is one file here implementing [`Task`](crate::control::task::Task) and one line in
+//! [`REGISTRY`].
 
 pub mod frame;
 pub mod posture;
 pub mod visual_servo;
+
+use crate::control::context::BuildContext;
+use crate::control::error::ControlError;
+use crate::control::task::Task;
+
+/// A task the stack language knows: its name and how to build it.
+pub struct TaskEntry {
+    /// The name in stack expressions, e.g. `VS`.
+    pub name: &'static str,
+    /// Builds the task once, when a stack that names it is resolved.
+    pub build: fn(&BuildContext) -> Result<Box<dyn Task>, ControlError>,
+}
+
+/// The registered tasks, in the order error messages list them.
+pub const REGISTRY: &[TaskEntry] = &[
+    TaskEntry {
+        name: "VS",
+        build: visual_servo::build,
+    },
+    TaskEntry {
+        name: "P",
+        build: posture::build,
+    },
+];

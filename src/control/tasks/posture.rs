@@ -1,8 +1,11 @@
 //! PostureTask `P`: `J = I`, `v_r = q̇_d + λ (q_d ⊖ q)` with per-dof weights (paper Sect. III-A).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
-use crate::control::task::{check_gain, check_weights, ParameterError, TaskTerm};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
+use crate::control::parameter::{check_gain, check_weights, ParameterError};
+use crate::control::task::{Task, TaskTerm};
 use crate::robot::configuration::Configuration;
 
 /// Tracks a desired posture `q_d`; the base dofs may carry zero weight.
@@ -11,7 +14,19 @@ pub struct PostureTask {
     target: Vec<f64>,
     gain: f64,
     weights: DVector<f64>,
-    identity: DMatrix<f64>,
+    nv: usize,
+}
+
+/// `P` as the stack language builds it: the posture target, gain and weights of the settings.
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
+    let s = ctx.settings;
+    Ok(Box::new(PostureTask::new(
+        s.posture_target.clone(),
+        s.posture_gain,
+        s.posture_weights.clone(),
+        ctx.model.nq(),
+        ctx.model.nv(),
+    )?))
 }
 
 impl PostureTask {
@@ -42,7 +57,7 @@ impl PostureTask {
             target,
             gain: check_gain("P", gain)?,
             weights: DVector::from_vec(weights),
-            identity: DMatrix::identity(nv, nv),
+            nv,
         })
     }
 
@@ -53,13 +68,37 @@ impl PostureTask {
 
     /// `J = I` (nv × nv), `v_r = λ (q_d ⊖ q)` (the desired posture is constant, `q̇_d = 0`).
     pub fn terms(&self, cfg: &Configuration) -> TaskTerm {
-        let error = cfg
-            .difference(&self.target, cfg.qpos())
+        let mut term = self.allocate(self.nv);
+        self.fill(cfg, &mut term);
+        term
+    }
+
+    fn fill(&self, cfg: &Configuration, term: &mut TaskTerm) {
+        cfg.model()
+            .differentiate_pos(term.reference.as_mut_slice(), 1.0, cfg.qpos(), &self.target)
             .expect("target and q have the model's sizes (checked in new)");
-        TaskTerm {
-            jacobian: self.identity.clone(),
-            reference: error * self.gain,
-            weight: self.weights.clone(),
-        }
+        term.reference *= self.gain;
+        term.weight.copy_from(&self.weights);
+    }
+}
+
+impl Task for PostureTask {
+    fn rows(&self) -> usize {
+        self.nv
+    }
+
+    fn allocate(&self, nv: usize) -> TaskTerm {
+        let mut term = TaskTerm::zeros(self.nv, nv);
+        term.jacobian.fill_with_identity();
+        term
+    }
+
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        term: &mut TaskTerm,
+    ) -> Result<bool, ControlError> {
+        self.fill(ctx.cfg, term);
+        Ok(true)
     }
 }

@@ -2,7 +2,10 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6};
 
-use crate::control::task::{check_gain, ParameterError, TaskTerm};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
+use crate::control::parameter::{check_gain, ParameterError};
+use crate::control::task::{Task, TaskTerm};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 use crate::robot::frames::twist_transform;
@@ -34,6 +37,18 @@ pub struct VisualServoTask {
     gain: f64,
     weight: f64,
     depth: DepthChoice,
+}
+
+/// `VS` as the stack language builds it: the task configured in the controller's settings.
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
+    match &ctx.settings.visual_servo {
+        Some(vs) => Ok(Box::new(vs.clone())),
+        None => Err(ParameterError::Invalid {
+            task: "VS",
+            message: "the stack uses VS but no visual-servo task was configured".into(),
+        }
+        .into()),
+    }
 }
 
 impl VisualServoTask {
@@ -96,10 +111,22 @@ impl VisualServoTask {
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
     ) -> Result<DMatrix<f64>, MujocoError> {
+        let mut out = DMatrix::zeros(8, cfg.model().nv());
+        self.feature_jacobian_into(cfg, s, &mut out)?;
+        Ok(out)
+    }
+
+    fn feature_jacobian_into(
+        &self,
+        cfg: &mut Configuration,
+        s: &FeatureMeasurement,
+        out: &mut DMatrix<f64>,
+    ) -> Result<(), MujocoError> {
         let body_jacobian = cfg.jacobian(FrameRef::Body(self.body), Axes::Local)?;
         let l_cv = self.interaction(s) * self.cam_from_body_twist;
         let l_cv = DMatrix::from_column_slice(8, 6, l_cv.as_slice());
-        Ok(l_cv * body_jacobian)
+        l_cv.mul_to(&body_jacobian, out);
+        Ok(())
     }
 
     /// `J = J_s`, `v_r = λ (s_d − s)` (the pattern is fixed, `ṡ_d = 0`), weight on all 8 rows.
@@ -108,11 +135,41 @@ impl VisualServoTask {
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
     ) -> Result<TaskTerm, MujocoError> {
-        let reference = (self.desired.vector() - s.vector()) * self.gain;
-        Ok(TaskTerm {
-            jacobian: self.feature_jacobian(cfg, s)?,
-            reference,
-            weight: DVector::from_element(8, self.weight),
-        })
+        let mut term = TaskTerm::zeros(8, cfg.model().nv());
+        self.fill(cfg, s, &mut term)?;
+        Ok(term)
+    }
+
+    fn fill(
+        &self,
+        cfg: &mut Configuration,
+        s: &FeatureMeasurement,
+        term: &mut TaskTerm,
+    ) -> Result<(), MujocoError> {
+        self.feature_jacobian_into(cfg, s, &mut term.jacobian)?;
+        term.reference = (self.desired.vector() - s.vector()) * self.gain;
+        term.weight.fill(self.weight);
+        Ok(())
+    }
+}
+
+impl Task for VisualServoTask {
+    fn rows(&self) -> usize {
+        8
+    }
+
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        term: &mut TaskTerm,
+    ) -> Result<bool, ControlError> {
+        match ctx.observation.features {
+            Some(s) => {
+                self.fill(ctx.cfg, &s, term)?;
+                Ok(true)
+            }
+            // Features lost: VS sits out this tick, the rest of the stack still runs.
+            None => Ok(false),
+        }
     }
 }
