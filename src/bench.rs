@@ -179,7 +179,7 @@ pub fn time<T>(n: usize, mut f: impl FnMut() -> T) -> Stats {
             start.elapsed().as_secs_f64() * 1e6
         })
         .collect();
-    let p = crate::sim::experiment::TickStats::new(t);
+    let p = crate::sim::timing::TickStats::new(t);
     Stats {
         median_us: p.median,
         p90_us: p.p90,

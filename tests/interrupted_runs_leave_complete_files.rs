@@ -131,7 +131,8 @@ fn a_killed_run_leaves_only_complete_files() {
         "SIGKILL ends the process by a signal"
     );
 
-    // Whatever is there is complete: config.toml, the last checkpoint's CSV and summary.
+    // Whatever is there is complete: config.toml, timeseries.md, the last checkpoint's CSV and
+    // summary.
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     floatsim::sim::scenario::Scenario::from_toml(&config).expect("config.toml is complete");
     let s = common::summary(&out);
@@ -148,12 +149,18 @@ fn a_killed_run_leaves_only_complete_files() {
     for name in common::file_names(&out) {
         if let Some(rest) = name.strip_prefix('.') {
             assert!(
-                rest.starts_with("timeseries.csv.tmp") || rest.starts_with("summary.json.tmp"),
+                rest.starts_with("summary.json.tmp"),
                 "unexpected file {name}"
             );
         } else {
             assert!(
-                ["config.toml", "summary.json", "timeseries.csv"].contains(&name.as_str()),
+                [
+                    "config.toml",
+                    "summary.json",
+                    "timeseries.csv",
+                    "timeseries.md"
+                ]
+                .contains(&name.as_str()),
                 "unexpected file {name}"
             );
         }

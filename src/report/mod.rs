@@ -8,4 +8,4 @@ pub mod plots;
 pub mod record;
 pub mod run_dir;
 pub mod summary;
-pub mod table;
+pub mod trace;

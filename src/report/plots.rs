@@ -6,7 +6,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 
 use crate::report::atomic::write_atomic_with;
-use crate::report::table::Table;
+use crate::report::trace::Trace;
 
 /// One line of a plot.
 pub struct Series<'a> {
@@ -201,16 +201,14 @@ fn render(pixels: &mut [u8], w: u32, h: u32, fig: &Figure) -> Result<(), String>
     Ok(())
 }
 
-/// The figures of one run, from its timeseries; returns the file names written in `dir`.
+/// The figures of one run, from its trace; returns the file names written in `dir`.
 pub fn run_figures(
     dir: &Path,
-    table: &Table,
-    hinges: &[String],
+    trace: &Trace,
     title: &str,
     torso_limit: f64,
 ) -> Result<Vec<String>, crate::report::atomic::WriteError> {
-    let t = table.column("time_s");
-    let col = |n: &str| table.column(n).to_vec();
+    let t = &trace.time;
     let mut written = Vec::new();
     let mut put = |name: &str, fig: Figure| -> Result<(), crate::report::atomic::WriteError> {
         draw(&dir.join(name), &fig)?;
@@ -220,15 +218,14 @@ pub fn run_figures(
 
     // Fig. 4a/5a bottom: the joints that move.
     let mut moving: Vec<Series> = Vec::new();
-    for name in hinges {
-        let y = col(&format!("measured_{name}_rad"));
+    for (name, y) in trace.hinges.iter().zip(&trace.measured_joints) {
         if let Some((lo, hi)) = finite_range(y.iter().copied()) {
             if hi - lo > 0.05 {
                 let color = palette(moving.len());
                 moving.push(Series {
                     label: name.clone(),
                     x: t,
-                    y,
+                    y: y.clone(),
                     color,
                     dashed: false,
                 });
@@ -258,14 +255,14 @@ pub fn run_figures(
                 Series {
                     label: "commanded".into(),
                     x: t,
-                    y: col("commanded_base_yaw_deg"),
+                    y: trace.commanded_base_yaw_deg.clone(),
                     color: palette(1),
                     dashed: true,
                 },
                 Series {
                     label: "measured (MuJoCo)".into(),
                     x: t,
-                    y: col("measured_base_yaw_deg"),
+                    y: trace.measured_base_yaw_deg.clone(),
                     color: palette(0),
                     dashed: false,
                 },
@@ -279,14 +276,14 @@ pub fn run_figures(
         pos.push(Series {
             label: format!("{axis} commanded"),
             x: t,
-            y: col(&format!("commanded_base_{axis}_m")),
+            y: trace.commanded_base_position[i].clone(),
             color: palette(i),
             dashed: true,
         });
         pos.push(Series {
             label: format!("{axis} measured"),
             x: t,
-            y: col(&format!("measured_base_{axis}_m")),
+            y: trace.measured_base_position[i].clone(),
             color: palette(i),
             dashed: false,
         });
@@ -313,7 +310,7 @@ pub fn run_figures(
             series: vec![Series {
                 label: "|s − s_d|".into(),
                 x: t,
-                y: col("visual_error_px"),
+                y: trace.visual_error_px.clone(),
                 color: palette(0),
                 dashed: false,
             }],
@@ -333,21 +330,21 @@ pub fn run_figures(
                 Series {
                     label: "‖p‖ measured [kg·m/s]".into(),
                     x: t,
-                    y: col("measured_linear_momentum_kgm_s"),
+                    y: trace.measured_linear_momentum.clone(),
                     color: palette(0),
                     dashed: false,
                 },
                 Series {
                     label: "‖L‖ measured [kg·m²/s]".into(),
                     x: t,
-                    y: col("measured_angular_momentum_kgm2_s"),
+                    y: trace.measured_angular_momentum.clone(),
                     color: palette(1),
                     dashed: false,
                 },
                 Series {
                     label: "‖A q̇*‖ commanded".into(),
                     x: t,
-                    y: col("commanded_momentum_norm"),
+                    y: trace.commanded_momentum.clone(),
                     color: palette(2),
                     dashed: true,
                 },
@@ -356,29 +353,19 @@ pub fn run_figures(
             log_y: true,
         },
     )?;
-    let com0: Vec<f64> = ["x", "y", "z"]
-        .iter()
-        .map(|a| {
-            table
-                .column(&format!("measured_com_{a}_m"))
-                .first()
-                .copied()
-                .unwrap_or(0.0)
-        })
-        .collect();
     let com: Vec<Series> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| Series {
-            label: format!("CoM {a} − initial"),
-            x: t,
-            y: table
-                .column(&format!("measured_com_{a}_m"))
-                .iter()
-                .map(|v| (v - com0[i]) * 1000.0)
-                .collect(),
-            color: palette(i),
-            dashed: false,
+        .map(|(i, a)| {
+            let column = &trace.measured_com[i];
+            let c0 = column.first().copied().unwrap_or(0.0);
+            Series {
+                label: format!("CoM {a} − initial"),
+                x: t,
+                y: column.iter().map(|v| (v - c0) * 1000.0).collect(),
+                color: palette(i),
+                dashed: false,
+            }
         })
         .collect();
     put(
@@ -393,34 +380,36 @@ pub fn run_figures(
         },
     )?;
 
-    put(
-        "torso_yaw.png",
-        Figure {
-            title: format!("{title}: torso yaw (WaistYaw)"),
-            x_label: "time [s]",
-            y_label: "[rad]".into(),
-            series: vec![
-                Series {
-                    label: "measured".into(),
-                    x: t,
-                    y: col("measured_WaistYaw_rad"),
-                    color: palette(0),
-                    dashed: false,
-                },
-                Series {
-                    label: "commanded".into(),
-                    x: t,
-                    y: col("commanded_WaistYaw_rad"),
-                    color: palette(1),
-                    dashed: true,
-                },
-            ],
-            hlines: vec![
-                (torso_limit, "limit".into()),
-                (-torso_limit, "−limit".into()),
-            ],
-            log_y: false,
-        },
-    )?;
+    if let Some((measured, commanded)) = trace.joint(crate::robot::coman::TORSO_YAW) {
+        put(
+            "torso_yaw.png",
+            Figure {
+                title: format!("{title}: torso yaw (WaistYaw)"),
+                x_label: "time [s]",
+                y_label: "[rad]".into(),
+                series: vec![
+                    Series {
+                        label: "measured".into(),
+                        x: t,
+                        y: measured.to_vec(),
+                        color: palette(0),
+                        dashed: false,
+                    },
+                    Series {
+                        label: "commanded".into(),
+                        x: t,
+                        y: commanded.to_vec(),
+                        color: palette(1),
+                        dashed: true,
+                    },
+                ],
+                hlines: vec![
+                    (torso_limit, "limit".into()),
+                    (-torso_limit, "−limit".into()),
+                ],
+                log_y: false,
+            },
+        )?;
+    }
     Ok(written)
 }

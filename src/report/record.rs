@@ -1,10 +1,13 @@
 //! Record: one row of `timeseries.csv` per logged tick, with documented columns and units.
 
-use std::fmt::Write as _;
+use serde::Serialize;
 
 /// One logged instant; `commanded_*` from the controller, `measured_*` from MuJoCo (ground truth).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
+///
+/// Serialized by the `csv` crate in field order, arrays and vectors flattened into one column per
+/// entry, under the names [`header`] gives.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row<'a> {
     /// Simulated time [s].
     pub time: f64,
     /// Commanded base position [m] and orientation (w x y z).
@@ -29,89 +32,68 @@ pub struct Row {
     pub visual_error_px: f64,
     /// Distance of each feature to its desired position [px].
     pub feature_errors_px: [f64; 4],
-    /// Whether the last frame lost the features.
-    pub features_lost: bool,
-    /// Status per level of the last solve (e.g. `fast`, `clarabel`, `failed`).
-    pub qp_status: Vec<String>,
-    /// Number of self-contacts and the body pairs (`A|B;C|D`).
-    pub contacts: (usize, String),
-    /// Measured joint positions [rad], in hinge order.
-    pub measured_joints: Vec<f64>,
-    /// Commanded joint positions [rad], in hinge order.
-    pub commanded_joints: Vec<f64>,
+    /// 1 if the last frame lost the features.
+    pub features_lost: u8,
+    /// Status per level of the last solve (e.g. `fast`, `clarabel`, `hold`).
+    pub qp_status: &'a [&'static str],
+    /// Number of self-contacts.
+    pub contacts: usize,
+    /// The body pairs in contact, `A|B;C|D`.
+    pub contact_pairs: &'a str,
     /// Feet drift from their initial positions [mm] (only with a foot restraint; NaN otherwise).
     pub feet_drift_mm: f64,
+    /// Measured joint positions [rad], in hinge order.
+    pub measured_joints: &'a [f64],
+    /// Commanded joint positions [rad], in hinge order.
+    pub commanded_joints: &'a [f64],
 }
 
-/// The CSV header, for `hinges` joint names and `levels` stack levels.
-pub fn header(hinges: &[String], levels: usize) -> String {
-    let mut h = String::from("time_s");
+/// The column names, for `hinges` joint names and `levels` stack levels, in [`Row`]'s order.
+pub fn header(hinges: &[String], levels: usize) -> Vec<String> {
+    let mut h = vec!["time_s".to_string()];
     for prefix in ["commanded", "measured"] {
         for c in ["x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"] {
-            let _ = write!(h, ",{prefix}_base_{c}");
+            h.push(format!("{prefix}_base_{c}"));
         }
     }
-    h.push_str(",commanded_base_yaw_deg,measured_base_yaw_deg,base_orientation_error_deg");
-    h.push_str(",measured_com_x_m,measured_com_y_m,measured_com_z_m");
-    h.push_str(
-        ",measured_linear_momentum_kgm_s,measured_angular_momentum_kgm2_s,commanded_momentum_norm",
-    );
-    h.push_str(",visual_error_px,feature0_error_px,feature1_error_px,feature2_error_px,feature3_error_px,features_lost");
+    for c in [
+        "commanded_base_yaw_deg",
+        "measured_base_yaw_deg",
+        "base_orientation_error_deg",
+        "measured_com_x_m",
+        "measured_com_y_m",
+        "measured_com_z_m",
+        "measured_linear_momentum_kgm_s",
+        "measured_angular_momentum_kgm2_s",
+        "commanded_momentum_norm",
+        "visual_error_px",
+        "feature0_error_px",
+        "feature1_error_px",
+        "feature2_error_px",
+        "feature3_error_px",
+        "features_lost",
+    ] {
+        h.push(c.to_string());
+    }
     for l in 0..levels {
-        let _ = write!(h, ",qp_status_level{l}");
+        h.push(format!("qp_status_level{l}"));
     }
-    h.push_str(",contacts,contact_pairs,feet_drift_mm");
+    for c in ["contacts", "contact_pairs", "feet_drift_mm"] {
+        h.push(c.to_string());
+    }
     for name in hinges {
-        let _ = write!(h, ",measured_{name}_rad");
+        h.push(format!("measured_{name}_rad"));
     }
     for name in hinges {
-        let _ = write!(h, ",commanded_{name}_rad");
+        h.push(format!("commanded_{name}_rad"));
     }
-    h.push('\n');
     h
-}
-
-/// Appends one row in the header's order. Numbers print in Rust's shortest round-trip form,
-/// so the file is the same bit for bit for the same run.
-pub fn append(out: &mut String, row: &Row, levels: usize) {
-    let _ = write!(out, "{}", row.time);
-    for v in row.commanded_base.iter().chain(&row.measured_base) {
-        let _ = write!(out, ",{v}");
-    }
-    let _ = write!(
-        out,
-        ",{},{},{}",
-        row.commanded_base_yaw_deg, row.measured_base_yaw_deg, row.base_orientation_error_deg
-    );
-    for v in &row.measured_com {
-        let _ = write!(out, ",{v}");
-    }
-    let _ = write!(
-        out,
-        ",{},{},{}",
-        row.measured_linear_momentum, row.measured_angular_momentum, row.commanded_momentum
-    );
-    let _ = write!(out, ",{}", row.visual_error_px);
-    for v in &row.feature_errors_px {
-        let _ = write!(out, ",{v}");
-    }
-    let _ = write!(out, ",{}", row.features_lost as u8);
-    for l in 0..levels {
-        let _ = write!(out, ",{}", row.qp_status.get(l).map_or("-", |s| s.as_str()));
-    }
-    let _ = write!(
-        out,
-        ",{},{},{}",
-        row.contacts.0, row.contacts.1, row.feet_drift_mm
-    );
-    for v in row.measured_joints.iter().chain(&row.commanded_joints) {
-        let _ = write!(out, ",{v}");
-    }
-    out.push('\n');
 }
 
 /// The column documentation written next to the CSV (`timeseries.md`).
 pub const COLUMNS_DOC: &str = "# timeseries.csv columns\n\n\
+Comma-separated, one header line, fields quoted where they hold a comma (RFC 4180, as the `csv` \
+crate writes them); numbers in their shortest round-trip form (`1e-7`, `NaN`, `inf`).\n\n\
 - `time_s`: simulated time [s], tick · timestep.\n\
 - `commanded_base_*`: the controller's floating-base pose (its own open-loop configuration): position [m], quaternion w x y z.\n\
 - `measured_base_*`: MuJoCo's base pose (ground truth), same units.\n\

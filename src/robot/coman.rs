@@ -40,6 +40,14 @@ pub struct Hinge {
     pub actuator: usize,
 }
 
+impl Hinge {
+    /// The largest angle the joint may reach either way, `max(|q_lo|, |q_hi|)` [rad]: what
+    /// `|q| / limit` ratios (the torso yaw's saturation) divide by.
+    pub fn limit(&self) -> f64 {
+        self.range.0.abs().max(self.range.1.abs())
+    }
+}
+
 /// The robot inside a loaded model: checked names and indices, or an error naming what is missing.
 #[derive(Debug, Clone)]
 pub struct Coman {

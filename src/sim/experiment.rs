@@ -9,11 +9,12 @@ use crate::report::plots::run_figures;
 use crate::report::record::COLUMNS_DOC;
 use crate::report::run_dir::{RunDir, RunDirError};
 use crate::report::summary::Summary;
-use crate::report::table::Table;
-use crate::robot::coman;
+use crate::report::trace::Trace;
 use crate::sim::cosim::{run, Observer, RunError, RunResult};
+use crate::sim::recorder::Recorder;
 use crate::sim::scenario::Scenario;
 use crate::sim::setup::{Setup, SetupError};
+use crate::sim::timing::Timing;
 use crate::vision::overlay::draw_features;
 use crate::vision::pixel::PixelPoint;
 
@@ -34,54 +35,17 @@ pub enum ExperimentError {
     Write(#[from] crate::report::atomic::WriteError),
 }
 
-/// Wall-clock figures (kept out of summary.json so that it is repeatable).
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Timing {
-    /// Wall time of the simulation loop [s].
-    pub wall_time_s: f64,
-    /// Simulated seconds per wall second.
-    pub realtime_factor: f64,
-    /// Wall time of the controller's ticks in this run [µs]: median, p90, p99, max.
-    pub control_tick_us: TickStats,
-}
-
-/// Percentiles of the control ticks of a run [µs].
-#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
-pub struct TickStats {
-    /// Median.
-    pub median: f64,
-    /// 90th percentile.
-    pub p90: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// Slowest tick.
-    pub max: f64,
-}
-
-impl TickStats {
-    /// From the per-tick times.
-    pub fn new(mut t: Vec<f64>) -> Self {
-        if t.is_empty() {
-            return TickStats::default();
-        }
-        t.sort_by(f64::total_cmp);
-        let q = |p: f64| t[((t.len() as f64 - 1.0) * p).round() as usize];
-        TickStats {
-            median: q(0.5),
-            p90: q(0.9),
-            p99: q(0.99),
-            max: t[t.len() - 1],
-        }
-    }
-}
-
-/// The outcome of an experiment: its summary and timing.
+/// The outcome of an experiment: its summary, timing and the logged rows as typed columns.
 #[derive(Debug, Clone)]
 pub struct Outcome {
     /// The figures.
     pub summary: Summary,
     /// Wall-clock figures.
     pub timing: Timing,
+    /// The time series (bounded in length) for plots that compare runs.
+    pub trace: Trace,
+    /// The torso yaw joint's limit [rad], for those plots.
+    pub torso_limit: f64,
 }
 
 /// Writes the periodic checkpoints (complete files) while the run goes.
@@ -94,9 +58,8 @@ impl<P: FnMut(f64)> Observer for Checkpoints<'_, P> {
     fn progress(&mut self, t: f64) {
         (self.progress)(t);
     }
-    fn checkpoint(&mut self, csv: &str, summary: &Summary) {
-        // Each file replaces the previous checkpoint atomically: a kill leaves complete files.
-        let _ = self.dir.write("timeseries.csv", csv.as_bytes());
+    fn checkpoint(&mut self, summary: &Summary) {
+        // Replaces the previous checkpoint atomically: a kill leaves a complete file.
         let _ = self
             .dir
             .write("summary.json", summary_json(summary).as_bytes());
@@ -128,21 +91,31 @@ pub fn run_setup(
 ) -> Result<Outcome, ExperimentError> {
     let scenario = setup.scenario.clone();
     dir.write("config.toml", scenario.to_toml().as_bytes())?;
+    dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
     let desired_px = setup.goal.desired_px;
+    let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
+    let recorder = Recorder::to_file(
+        &dir.file("timeseries.csv"),
+        &hinges,
+        setup.stack.levels.len(),
+    )?;
     let torso_limit = setup
         .robot
-        .hinge(coman::TORSO_YAW)
-        .map(|h| h.range.1)
-        .unwrap_or(0.78);
+        .hinge(crate::robot::coman::TORSO_YAW)
+        .map_or(f64::NAN, |h| h.limit());
     let stack = setup.stack.to_string();
-    let duration = scenario.duration;
     let start = Instant::now();
-    let result = run(setup, interrupt, &mut Checkpoints { dir, progress })?;
+    let result = run(
+        setup,
+        recorder,
+        interrupt,
+        &mut Checkpoints { dir, progress },
+    )?;
     let wall = start.elapsed().as_secs_f64();
     let timing = Timing {
         wall_time_s: wall,
         realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
-        control_tick_us: TickStats::new(result.control_tick_us.clone()),
+        control_tick_us: result.control_ticks.stats(),
     };
     write_results(
         dir,
@@ -156,10 +129,11 @@ pub fn run_setup(
         "timing.json",
         (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes(),
     )?;
-    let _ = duration;
     Ok(Outcome {
         summary: result.summary,
         timing,
+        trace: result.trace,
+        torso_limit,
     })
 }
 
@@ -171,15 +145,12 @@ fn write_results(
     torso_limit: f64,
     images: bool,
 ) -> Result<(), ExperimentError> {
-    dir.write("timeseries.csv", r.csv.as_bytes())?;
-    dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
     dir.write("summary.json", summary_json(&r.summary).as_bytes())?;
-    let table = Table::parse(&r.csv);
-    run_figures(dir.path(), &table, &r.hinges, stack, torso_limit)?;
+    run_figures(dir.path(), &r.trace, stack, torso_limit)?;
     if images {
         for (name, snap) in [
-            ("camera_start.png", &r.first_frame),
-            ("camera_end.png", &r.last_frame),
+            ("camera_start.png", &r.frames.first),
+            ("camera_end.png", &r.frames.last),
         ] {
             if let Some(s) = snap {
                 write_png(
@@ -188,10 +159,10 @@ fn write_results(
                 )?;
             }
         }
-        for (i, (_, img)) in r.external.iter().enumerate() {
+        for (i, (_, img)) in r.frames.external.iter().enumerate() {
             write_png(&dir.file(&format!("external_{i}.png")), img)?;
         }
-        write_gif(&dir.file("camera.gif"), &r.animation, 5.0)?;
+        write_gif(&dir.file("camera.gif"), &r.frames.animation, 5.0)?;
     }
     Ok(())
 }

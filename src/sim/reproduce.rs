@@ -106,25 +106,23 @@ pub fn write_report(
     threads: usize,
 ) -> Result<(), crate::report::atomic::WriteError> {
     use crate::report::plots::{draw, palette, Figure, Series};
-    use crate::report::table::Table;
-    let tables: Vec<(String, Table)> = runs
+    let limit = runs
         .iter()
-        .filter_map(|r| {
-            std::fs::read_to_string(dir.file(&r.name).join("timeseries.csv"))
-                .ok()
-                .map(|t| (r.name.clone(), Table::parse(&t)))
-        })
-        .collect();
-    let limit = 0.78;
-    let series: Vec<Series> = tables
+        .find_map(|r| r.outcome.as_ref().ok())
+        .map_or(f64::NAN, |o| o.torso_limit);
+    let series: Vec<Series> = runs
         .iter()
+        .filter_map(|r| r.outcome.as_ref().ok().map(|o| (&r.name, &o.trace)))
         .enumerate()
-        .map(|(i, (n, t))| Series {
-            label: n.clone(),
-            x: t.column("time_s"),
-            y: t.column("measured_WaistYaw_rad").to_vec(),
-            color: palette(i),
-            dashed: false,
+        .filter_map(|(i, (n, t))| {
+            let (measured, _) = t.joint(crate::robot::coman::TORSO_YAW)?;
+            Some(Series {
+                label: n.clone(),
+                x: &t.time,
+                y: measured.to_vec(),
+                color: palette(i),
+                dashed: false,
+            })
         })
         .collect();
     draw(
@@ -134,7 +132,10 @@ pub fn write_report(
             x_label: "time [s]",
             y_label: "[rad]".into(),
             series,
-            hlines: vec![(limit, "limit ±0.78 rad".into()), (-limit, String::new())],
+            hlines: vec![
+                (limit, format!("limit ±{limit} rad")),
+                (-limit, String::new()),
+            ],
             log_y: false,
         },
     )?;

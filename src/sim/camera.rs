@@ -1,0 +1,225 @@
+//! CameraStage: renders what the robot's camera sees, extracts the four features, reports
+//! when they are lost and back, and keeps the frames the report shows.
+
+use image::RgbImage;
+
+use crate::control::tasks::visual_servo::FeatureMeasurement;
+use crate::mujoco::{CameraId, Data, Frame, MujocoError, OffscreenRenderer, RenderQuality, View};
+use crate::report::summary::SummaryBuilder;
+use crate::sim::setup::Goal;
+use crate::vision::camera::CameraModel;
+use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
+use crate::vision::pixel::PixelPoint;
+
+/// At most this many frames in the animation (a 60 s run at 10 Hz keeps every other one).
+const ANIMATION_FRAMES: usize = 600;
+
+/// A camera frame kept for the report, with what was detected in it.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Simulated time [s].
+    pub time: f64,
+    /// The image.
+    pub image: RgbImage,
+    /// Detected features, if any.
+    pub detected: Option<[PixelPoint; 4]>,
+}
+
+/// The frames a run keeps for its report.
+#[derive(Debug, Clone, Default)]
+pub struct Frames {
+    /// The first camera frame.
+    pub first: Option<Snapshot>,
+    /// The last camera frame.
+    pub last: Option<Snapshot>,
+    /// Downscaled camera frames for the animation.
+    pub animation: Vec<RgbImage>,
+    /// External views at a few instants (time, image).
+    pub external: Vec<(f64, RgbImage)>,
+}
+
+/// What the camera saw at its last frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Seen {
+    /// The features the controller gets (None while lost).
+    pub features: Option<FeatureMeasurement>,
+    /// Distance of each feature to its desired position [px] (NaN while lost).
+    pub feature_errors_px: [f64; 4],
+    /// Mean of those [px] (NaN while lost).
+    pub visual_error_px: f64,
+    /// Whether the last frame lost the features.
+    pub lost: bool,
+}
+
+/// Depth at a pixel of a frame [m] (nearest pixel, clamped to the image).
+fn depth_at(frame: &Frame, p: PixelPoint) -> f64 {
+    frame.depth_at(p.u.round().max(0.0) as usize, p.v.round().max(0.0) as usize)
+}
+
+/// The camera stage of the loop.
+pub struct CameraStage {
+    renderer: OffscreenRenderer,
+    extractor: FeatureExtractor,
+    camera: CameraId,
+    intrinsics: CameraModel,
+    desired_px: [PixelPoint; 4],
+    images: bool,
+    seen: Seen,
+    frames: Frames,
+    animation_stride: u64,
+}
+
+impl CameraStage {
+    /// Renders `camera` with `intrinsics` at `quality`; keeps images for the report if `images`.
+    pub fn new(
+        physics: &Data,
+        camera: CameraId,
+        intrinsics: CameraModel,
+        goal: &Goal,
+        quality: RenderQuality,
+        images: bool,
+    ) -> Result<Self, crate::sim::cosim::RunError> {
+        let renderer = OffscreenRenderer::new(
+            physics.model_arc().clone(),
+            intrinsics.width,
+            intrinsics.height,
+            quality,
+        )?;
+        let mut extractor = FeatureExtractor::new(FeatureSettings::default())?;
+        extractor.reset_to(goal.desired_px);
+        Ok(CameraStage {
+            renderer,
+            extractor,
+            camera,
+            intrinsics,
+            desired_px: goal.desired_px,
+            images,
+            seen: Seen {
+                features: None,
+                feature_errors_px: [f64::NAN; 4],
+                visual_error_px: f64::NAN,
+                lost: false,
+            },
+            frames: Frames::default(),
+            animation_stride: 2,
+        })
+    }
+
+    /// What the last frame showed.
+    pub fn seen(&self) -> &Seen {
+        &self.seen
+    }
+
+    /// Renders and processes frame number `frame_index` at time `t` of the physics state.
+    pub fn frame(
+        &mut self,
+        physics: &mut Data,
+        t: f64,
+        frame_index: u64,
+        builder: &mut SummaryBuilder,
+    ) -> Result<(), crate::sim::cosim::RunError> {
+        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let frame = self
+            .renderer
+            .render(physics, View::Camera(self.camera), true)?;
+        let image =
+            RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
+        let detected = match self.extractor.extract(&image) {
+            Ok(blobs) => {
+                let px: [PixelPoint; 4] = blobs.map(|b: Blob| b.centre);
+                let points = px.map(|p| self.intrinsics.normalize(p));
+                let depths = px.map(|p| depth_at(&frame, p));
+                let errors: [f64; 4] = std::array::from_fn(|i| px[i].distance(self.desired_px[i]));
+                let visual_error_px = errors.iter().sum::<f64>() / 4.0;
+                builder.visual_error(t, visual_error_px);
+                if self.seen.lost {
+                    builder.event(t, "features back: visual servoing resumes".into());
+                }
+                self.seen = Seen {
+                    features: Some(FeatureMeasurement { points, depths }),
+                    feature_errors_px: errors,
+                    visual_error_px,
+                    lost: false,
+                };
+                Some(px)
+            }
+            Err(VisionError::FeaturesLost { found }) => {
+                if !self.seen.lost {
+                    builder.event(
+                        t,
+                        format!("features lost: {found} blobs in view; VS dropped"),
+                    );
+                }
+                self.seen = Seen {
+                    features: None,
+                    feature_errors_px: [f64::NAN; 4],
+                    visual_error_px: f64::NAN,
+                    lost: true,
+                };
+                None
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let snap = || Snapshot {
+            time: t,
+            image: image.clone(),
+            detected,
+        };
+        if self.frames.first.is_none() {
+            self.frames.first = Some(snap());
+        }
+        self.frames.last = Some(snap());
+        if self.images && frame_index.is_multiple_of(self.animation_stride) {
+            let animation = &mut self.frames.animation;
+            animation.push(image::imageops::thumbnail(
+                &image,
+                w as u32 / 2,
+                h as u32 / 2,
+            ));
+            // Bounded memory on long runs: past the cap keep every other frame and halve the
+            // frame rate from then on.
+            if animation.len() >= ANIMATION_FRAMES {
+                let mut k = 0;
+                animation.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.animation_stride *= 2;
+            }
+        }
+        Ok(())
+    }
+
+    /// An external view of the robot at time `t`, from the front-left inside the cabin (it is
+    /// 4 m across), looking at the CoM `com` [m].
+    pub fn external_view(
+        &mut self,
+        physics: &mut Data,
+        t: f64,
+        com: [f64; 3],
+    ) -> Result<(), MujocoError> {
+        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let view = View::Orbit {
+            lookat: [com[0], com[1], com[2] + 0.1],
+            distance: 1.9,
+            azimuth: 150.0,
+            elevation: -15.0,
+        };
+        let frame = self.renderer.render(physics, view, false)?;
+        self.frames.external.push((
+            t,
+            RgbImage::from_raw(w as u32, h as u32, frame.rgb).expect("frame is w·h·3"),
+        ));
+        Ok(())
+    }
+
+    /// How many external views were taken.
+    pub fn external_views(&self) -> usize {
+        self.frames.external.len()
+    }
+
+    /// The frames kept for the report.
+    pub fn into_frames(self) -> Frames {
+        self.frames
+    }
+}

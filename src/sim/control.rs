@@ -1,0 +1,118 @@
+//! ControlStage: one controller tick on what the camera saw, a hold on a QP failure, and the
+//! commanded joint positions sent to the position servos.
+
+use crate::control::context::Observation;
+use crate::control::controller::Controller;
+use crate::control::error::ControlError;
+use crate::control::qp::{QpStatus, SolvePath};
+use crate::mujoco::Data;
+use crate::report::summary::SummaryBuilder;
+use crate::robot::coman::Hinge;
+use crate::sim::timing::DurationHistogram;
+
+/// How a level's last solve is named in `timeseries.csv`.
+fn status_word(path: SolvePath, status: QpStatus) -> &'static str {
+    match (path, status) {
+        (SolvePath::FastPath, _) => "fast",
+        (SolvePath::ActiveSet, _) => "active-set",
+        (SolvePath::Clarabel, QpStatus::Solved) => "clarabel",
+        (SolvePath::Clarabel, QpStatus::AlmostSolved) => "clarabel-almost",
+    }
+}
+
+/// The control stage of the loop.
+pub struct ControlStage {
+    controller: Controller,
+    hinges: Vec<Hinge>,
+    status: Vec<&'static str>,
+    failing: bool,
+    commanded_momentum: f64,
+    ticks: DurationHistogram,
+}
+
+impl ControlStage {
+    /// Drives the servos of `hinges` (the physics model's) with `controller`'s commanded posture.
+    pub fn new(controller: Controller, hinges: Vec<Hinge>) -> Self {
+        let levels = controller.stack().levels.len();
+        ControlStage {
+            controller,
+            hinges,
+            status: vec!["-"; levels],
+            failing: false,
+            commanded_momentum: 0.0,
+            ticks: DurationHistogram::default(),
+        }
+    }
+
+    /// The controller (its commanded configuration).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// How each level was solved at the last tick.
+    pub fn status(&self) -> &[&'static str] {
+        &self.status
+    }
+
+    /// ‖A q̇*‖ of the last command (0 after a hold).
+    pub fn commanded_momentum(&self) -> f64 {
+        self.commanded_momentum
+    }
+
+    /// One tick at time `t`: solve and integrate, or hold on a QP failure (the commanded
+    /// posture stays); then the commanded joint positions go to the servos' `ctrl`.
+    /// Any other controller error ends the run: it is returned.
+    pub fn tick(
+        &mut self,
+        t: f64,
+        observation: &Observation,
+        physics: &mut Data,
+        builder: &mut SummaryBuilder,
+    ) -> Result<(), ControlError> {
+        let started = std::time::Instant::now();
+        let stepped = self.controller.step(observation);
+        // Wall-clock only: it goes to timing.json, never into the repeatable outputs.
+        self.ticks.add(started.elapsed().as_secs_f64() * 1e6);
+        match stepped {
+            Ok(cmd) => {
+                for (word, report) in self.status.iter_mut().zip(&cmd.levels) {
+                    *word = report
+                        .as_ref()
+                        .map_or("-", |r| status_word(r.path, r.status));
+                }
+                if self.failing {
+                    builder.event(t, "QP solved again: control resumes".into());
+                    self.failing = false;
+                }
+                self.commanded_momentum = cmd.momentum.norm();
+                SummaryBuilder::max(
+                    &mut builder.summary.max_commanded_momentum,
+                    self.commanded_momentum,
+                );
+            }
+            Err(ControlError::Qp { level, source }) => {
+                // Hold: zero velocity this tick (the commanded posture stays), log, go on.
+                builder.summary.qp_failures += 1;
+                // One event per streak of failures (all of them are counted).
+                if !self.failing {
+                    builder.event(t, format!("QP failed at level {level}: {source}; holding"));
+                }
+                self.failing = true;
+                self.status.fill("hold");
+                self.commanded_momentum = 0.0;
+            }
+            Err(other) => return Err(other),
+        }
+        let q = self.controller.configuration().qpos();
+        let ctrl = physics.ctrl_mut();
+        for h in &self.hinges {
+            ctrl[h.actuator] = q[h.qpos];
+        }
+        Ok(())
+    }
+
+    /// The wall times of the ticks [µs].
+    pub fn into_ticks(self) -> DurationHistogram {
+        self.ticks
+    }
+}

@@ -1,0 +1,275 @@
+//! GroundTruth: MuJoCo's measurements of the run, compared with what the controller commanded.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::control::controller::Controller;
+use crate::mujoco::{take_warnings, BodyId, CameraId, Data, ObjectId};
+use crate::report::summary::SummaryBuilder;
+use crate::robot::centroidal::subtree_momentum;
+use crate::robot::coman::{self, Coman, Hinge};
+use crate::robot::frames::{isometry_from_pos_quat, yaw};
+
+/// A joint faster than this [rad/s] means the physics has run away.
+const RUNAWAY_SPEED: f64 = 100.0;
+
+/// MuJoCo's state at one instant, as floatsim reads it.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// Base position [m] and orientation (w x y z).
+    pub base: [f64; 7],
+    /// CoM [m] (root subtree CoM).
+    pub com: Vector3<f64>,
+    /// ‖linear momentum‖ [kg·m/s].
+    pub linear: f64,
+    /// ‖angular momentum about the CoM‖ [kg·m²/s].
+    pub angular: f64,
+    /// Heading of the camera's line of sight about world z [rad].
+    pub camera_heading: f64,
+}
+
+/// Commanded against measured, at one tick.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// The measurement.
+    pub measured: Measured,
+    /// The controller's base pose (position [m], quaternion w x y z).
+    pub commanded_base: [f64; 7],
+    /// Commanded base yaw, unwrapped [deg].
+    pub commanded_base_yaw_deg: f64,
+    /// Measured base yaw, unwrapped [deg].
+    pub measured_base_yaw_deg: f64,
+    /// Angle between commanded and measured base orientation [deg].
+    pub orientation_error_deg: f64,
+    /// Measured camera yaw from its initial heading, unwrapped [deg].
+    pub camera_yaw_deg: f64,
+    /// Largest drift of a held foot [mm] (NaN without held feet).
+    pub feet_drift_mm: f64,
+}
+
+/// Keeps an angle continuous across ±π.
+#[derive(Debug, Clone, Copy)]
+struct Unwrap {
+    last: f64,
+    total: f64,
+}
+
+impl Unwrap {
+    fn new(a: f64) -> Self {
+        Unwrap { last: a, total: a }
+    }
+
+    fn update(&mut self, a: f64) -> f64 {
+        let d = (a - self.last + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        self.last = a;
+        self.total += d;
+        self.total
+    }
+}
+
+fn quat(p: &[f64; 7]) -> UnitQuaternion<f64> {
+    isometry_from_pos_quat(&p[..3], &p[3..]).rotation
+}
+
+/// The ground-truth stage: measures the physics and compares it with the controller's model.
+pub struct GroundTruth {
+    base: BodyId,
+    base_qpos: usize,
+    camera: CameraId,
+    hinges: Vec<Hinge>,
+    torso_yaw: Hinge,
+    torso_limit: f64,
+    feet: Vec<usize>,
+    feet0: Vec<Vector3<f64>>,
+    com0: Vector3<f64>,
+    commanded_com0: Vector3<f64>,
+    commanded_yaw: Unwrap,
+    measured_yaw: Unwrap,
+    camera_heading: Unwrap,
+    heading0: f64,
+}
+
+impl GroundTruth {
+    /// At the physics state of t = 0 (after `mj_forward`), with the feet of a foot restraint
+    /// tracked if `feet_held`.
+    pub fn new(
+        physics: &mut Data,
+        robot: &Coman,
+        controller: &Controller,
+        feet_held: bool,
+    ) -> Result<Self, crate::mujoco::MujocoError> {
+        let torso_yaw = robot.hinge(coman::TORSO_YAW)?.clone();
+        let feet: Vec<usize> = if feet_held {
+            coman::FEET
+                .iter()
+                .filter_map(|f| physics.model().body(f).ok())
+                .map(|b| b.index())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let feet0 = feet
+            .iter()
+            .map(|&b| Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]))
+            .collect();
+        let mut truth = GroundTruth {
+            base: robot.base,
+            base_qpos: robot.base_qpos,
+            camera: robot.camera,
+            hinges: robot.hinges.clone(),
+            torso_limit: torso_yaw.limit(),
+            torso_yaw,
+            feet,
+            feet0,
+            com0: Vector3::zeros(),
+            commanded_com0: controller.configuration().com(robot.base),
+            commanded_yaw: Unwrap::new(0.0),
+            measured_yaw: Unwrap::new(0.0),
+            camera_heading: Unwrap::new(0.0),
+            heading0: 0.0,
+        };
+        let m0 = truth.measure(physics);
+        let yaw0 = yaw(&quat(&m0.base));
+        truth.com0 = m0.com;
+        truth.commanded_yaw = Unwrap::new(yaw0);
+        truth.measured_yaw = Unwrap::new(yaw0);
+        truth.camera_heading = Unwrap::new(m0.camera_heading);
+        truth.heading0 = m0.camera_heading;
+        Ok(truth)
+    }
+
+    /// Reads MuJoCo's state after `mj_step`: recomputes just what the ground truth reads.
+    pub fn measure(&self, physics: &mut Data) -> Measured {
+        // After mj_step the positions are new but the derived quantities are not: recompute
+        // just what the ground truth reads (no collision or constraint work).
+        physics.kinematics();
+        physics.com_pos();
+        physics.com_vel();
+        physics.subtree_vel();
+        // The camera pose too: the frame rendered at this tick must be seen from this state.
+        physics.camlight();
+        let b = self.base.index();
+        let q = physics.qpos();
+        let base: [f64; 7] = std::array::from_fn(|i| q[self.base_qpos + i]);
+        let c = &physics.subtree_com()[3 * b..3 * b + 3];
+        let h = subtree_momentum(physics, self.base);
+        let cam = self.camera.index();
+        let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
+        // Line of sight is the camera's −z axis (third column of the row-major matrix).
+        let heading = (-m[5]).atan2(-m[2]);
+        Measured {
+            base,
+            com: Vector3::new(c[0], c[1], c[2]),
+            linear: h.fixed_rows::<3>(0).norm(),
+            angular: h.fixed_rows::<3>(3).norm(),
+            camera_heading: heading,
+        }
+    }
+
+    /// Why the physics cannot go on at time `t` (a MuJoCo warning, a NaN state, a joint that
+    /// ran away), if it cannot.
+    pub fn trouble(&self, physics: &Data, t: f64) -> Option<String> {
+        let warnings = take_warnings();
+        if !warnings.is_empty() {
+            return Some(format!(
+                "MuJoCo warning at t = {t} s: {}",
+                warnings.join("; ")
+            ));
+        }
+        let diverged = physics
+            .qpos()
+            .iter()
+            .chain(physics.qvel())
+            .any(|v| !v.is_finite());
+        if diverged {
+            return Some(format!(
+                "the physics state became NaN/infinite at t = {t} s"
+            ));
+        }
+        self.hinges
+            .iter()
+            .find(|h| physics.qvel()[h.dof].abs() > RUNAWAY_SPEED)
+            .map(|h| {
+                format!(
+                    "joint {} ran away (|q̇| = {:.0} rad/s > {RUNAWAY_SPEED} rad/s) at t = {t} s",
+                    h.name,
+                    physics.qvel()[h.dof].abs()
+                )
+            })
+    }
+
+    /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick).
+    pub fn compare(
+        &mut self,
+        physics: &Data,
+        measured: Measured,
+        controller: &Controller,
+    ) -> Comparison {
+        let cfg_q = controller.configuration().qpos();
+        let commanded_base: [f64; 7] = std::array::from_fn(|i| cfg_q[self.base_qpos + i]);
+        let (qc, qm) = (quat(&commanded_base), quat(&measured.base));
+        let commanded_base_yaw_deg = self.commanded_yaw.update(yaw(&qc)).to_degrees();
+        let measured_base_yaw_deg = self.measured_yaw.update(yaw(&qm)).to_degrees();
+        let orientation_error_deg = (qc * qm.inverse()).angle().to_degrees();
+        let camera_yaw_deg =
+            (self.camera_heading.update(measured.camera_heading) - self.heading0).to_degrees();
+        let feet_drift_mm = self
+            .feet
+            .iter()
+            .zip(&self.feet0)
+            .map(|(&b, p0)| {
+                (Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]) - p0).norm() * 1000.0
+            })
+            .fold(if self.feet.is_empty() { f64::NAN } else { 0.0 }, f64::max);
+        Comparison {
+            measured,
+            commanded_base,
+            commanded_base_yaw_deg,
+            measured_base_yaw_deg,
+            orientation_error_deg,
+            camera_yaw_deg,
+            feet_drift_mm,
+        }
+    }
+
+    /// Folds a comparison at time `t` into the summary's final values and maxima.
+    pub fn summarize(
+        &self,
+        c: &Comparison,
+        physics: &Data,
+        controller: &Controller,
+        t: f64,
+        builder: &mut SummaryBuilder,
+    ) {
+        let s = &mut builder.summary;
+        s.sim_time_s = t;
+        SummaryBuilder::max(
+            &mut s.max_base_yaw_error_deg,
+            (c.commanded_base_yaw_deg - c.measured_base_yaw_deg).abs(),
+        );
+        SummaryBuilder::max(
+            &mut s.max_base_orientation_error_deg,
+            c.orientation_error_deg,
+        );
+        s.final_base_yaw_commanded_deg = c.commanded_base_yaw_deg;
+        s.final_base_yaw_measured_deg = c.measured_base_yaw_deg;
+        s.final_camera_yaw_measured_deg = c.camera_yaw_deg;
+        SummaryBuilder::max(
+            &mut s.com_drift_mm,
+            (c.measured.com - self.com0).norm() * 1000.0,
+        );
+        SummaryBuilder::max(
+            &mut s.commanded_com_drift_mm,
+            (controller.configuration().com(self.base) - self.commanded_com0).norm() * 1000.0,
+        );
+        SummaryBuilder::max(&mut s.max_linear_momentum, c.measured.linear);
+        SummaryBuilder::max(&mut s.max_angular_momentum, c.measured.angular);
+        let torso = physics.qpos()[self.torso_yaw.qpos];
+        SummaryBuilder::max(&mut s.max_torso_yaw_rad, torso.abs());
+        s.max_torso_yaw_ratio = s.max_torso_yaw_rad / self.torso_limit;
+        if !self.feet.is_empty() {
+            let f = s.feet_drift_mm.get_or_insert(0.0);
+            SummaryBuilder::max(f, c.feet_drift_mm);
+        }
+    }
+}
