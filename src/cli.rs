@@ -59,7 +59,7 @@ enum Command {
         #[arg(long)]
         depth: Option<PathBuf>,
         /// Render quality: fast (default) or high (shadows, reflections, supersampling).
-        #[arg(long, default_value = "fast", value_parser = parse_quality)]
+        #[arg(long, value_enum, default_value_t = RenderQuality::Fast)]
         render_quality: RenderQuality,
         /// Draw the desired features (red circles) and the detected ones (green), as in the paper's Fig. 3.
         #[arg(long)]
@@ -155,7 +155,7 @@ struct RunParams {
     #[arg(long, allow_hyphen_values = true)]
     vs_gain: Option<f64>,
     /// Depth in the interaction matrix: current, desired or mean.
-    #[arg(long)]
+    #[arg(long, value_enum)]
     vs_depth: Option<floatsim::vision::interaction::DepthChoice>,
     /// Postural gain λ_P [1/s].
     #[arg(long, allow_hyphen_values = true)]
@@ -170,13 +170,13 @@ struct RunParams {
     #[arg(long)]
     controller_mjcf: Option<PathBuf>,
     /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
-    #[arg(long)]
+    #[arg(long, value_enum)]
     solver: Option<floatsim::sim::scenario::Solver>,
     /// Self-collisions: detect (reported, no force; the built-in default, as in the paper) or physical.
-    #[arg(long)]
+    #[arg(long, value_enum)]
     self_collision: Option<floatsim::scene::SelfCollision>,
     /// Render quality of the camera: fast (default) or high.
-    #[arg(long, value_parser = parse_quality)]
+    #[arg(long, value_enum)]
     render_quality: Option<RenderQuality>,
     /// Skip the image files (frames, animation, external views).
     #[arg(long)]
@@ -252,16 +252,6 @@ impl RunParams {
 fn absolute(path: &Path) -> Result<PathBuf> {
     std::path::absolute(path)
         .with_context(|| format!("cannot resolve the path '{}'", path.display()))
-}
-
-fn parse_quality(s: &str) -> Result<RenderQuality, String> {
-    match s {
-        "fast" => Ok(RenderQuality::Fast),
-        "high" => Ok(RenderQuality::High),
-        other => Err(format!(
-            "unknown render quality '{other}'; valid: fast, high"
-        )),
-    }
 }
 
 /// Runs the parsed command.
@@ -388,11 +378,11 @@ fn render(
             width,
             height,
         );
-        let goal = floatsim::sim::setup::goal(
+        let goal = floatsim::sim::goal::goal(
             &data,
             &robot,
             &camera,
-            floatsim::sim::setup::GoalSpec::Yaw(yaw_target),
+            floatsim::sim::goal::GoalSpec::Yaw(yaw_target),
         )?;
         // Paired with the desired features as the servo pairs them (squared-distance assignment).
         let detected = extract_full_frame(&image, &FeatureSettings::default())

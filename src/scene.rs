@@ -34,26 +34,15 @@ pub fn builtin_files() -> &'static [(&'static str, &'static str)] {
 }
 
 /// How robot links that touch each other behave.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum SelfCollision {
     /// Detected and reported, no force (the built-in model's setting, as in the paper's Gazebo runs).
     Detect,
     /// Detected, reported, and the links push each other.
     Physical,
-}
-
-impl std::str::FromStr for SelfCollision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "detect" => Ok(SelfCollision::Detect),
-            "physical" => Ok(SelfCollision::Physical),
-            other => Err(format!(
-                "unknown self-collision mode '{other}'; valid: detect, physical"
-            )),
-        }
-    }
 }
 
 /// A gap larger than any penetration: contacts are listed but never active.

@@ -148,10 +148,7 @@ fn a_killed_run_leaves_only_complete_files() {
     // A kill during a write may leave that write's temporary file (never a real name half-written).
     for name in common::file_names(&out) {
         if let Some(rest) = name.strip_prefix('.') {
-            assert!(
-                rest.starts_with("summary.json.tmp"),
-                "unexpected file {name}"
-            );
+            assert!(rest.starts_with("summary.json."), "unexpected file {name}");
         } else {
             assert!(
                 [

@@ -255,7 +255,7 @@ fn level_cost(nv: usize, level: &CascadeLevel, eps: f64) -> QpProblem {
     let mut hessian = DMatrix::identity(nv, nv) * eps;
     let mut gradient = DVector::zeros(nv);
     for term in level.active_terms() {
-        if is_identity(&term.jacobian) {
+        if term.jacobian.is_square() && term.jacobian.is_identity(0.0) {
             // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
             for (i, w) in term.weight.iter().enumerate() {
                 hessian[(i, i)] += w;
@@ -284,14 +284,6 @@ fn level_cost(nv: usize, level: &CascadeLevel, eps: f64) -> QpProblem {
         lower: DVector::zeros(0),
         upper: DVector::zeros(0),
     }
-}
-
-/// Whether `j` is exactly the (square) identity.
-fn is_identity(j: &DMatrix<f64>) -> bool {
-    j.is_square()
-        && j.iter()
-            .enumerate()
-            .all(|(k, &v)| v == if k % (j.nrows() + 1) == 0 { 1.0 } else { 0.0 })
 }
 
 /// `nv × r` orthonormal basis of the span of `rows` (unit vectors) from the SVD, keeping singular

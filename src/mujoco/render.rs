@@ -12,7 +12,7 @@ use super::sys;
 
 /// Render settings: `Fast` (the default: no shadows, no reflections, one sample per pixel) or
 /// `High` (shadows, reflections and 2×2 supersampling, for report frames).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum RenderQuality {
     /// About 10 ms per 640×480 frame on llvmpipe.
     #[default]

@@ -1,11 +1,6 @@
 //! Rigid transforms between frames and the twist transformation `cV_h` they induce.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, UnitQuaternion, Vector3};
-
-/// The skew-symmetric matrix `[t]×` with `[t]× v = t × v`.
-pub fn skew(t: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -t.z, t.y, t.z, 0.0, -t.x, -t.y, t.x, 0.0)
-}
+use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, UnitQuaternion};
 
 /// Twist transformation `ᶜV_h` (6 × 6) for `c_from_h = (R, t)`: maps a twist `(v, ω)` of frame h,
 /// expressed in h, to the twist of the rigidly attached frame c, expressed in c:
@@ -15,7 +10,8 @@ pub fn twist_transform(c_from_h: &Isometry3<f64>) -> Matrix6<f64> {
     let t = c_from_h.translation.vector;
     let mut v = Matrix6::zeros();
     v.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-    v.fixed_view_mut::<3, 3>(0, 3).copy_from(&(skew(&t) * r));
+    v.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(t.cross_matrix() * r));
     v.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
     v
 }
@@ -44,6 +40,7 @@ pub fn yaw(q: &UnitQuaternion<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn twist_transform_moves_a_rigid_point_consistently() {

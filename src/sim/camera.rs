@@ -6,7 +6,7 @@ use image::RgbImage;
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{CameraId, Data, Frame, MujocoError, OffscreenRenderer, RenderQuality, View};
 use crate::report::summary::SummaryBuilder;
-use crate::sim::setup::Goal;
+use crate::sim::goal::Goal;
 use crate::vision::camera::CameraModel;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::pixel::PixelPoint;

@@ -7,6 +7,7 @@ pub mod contact_probe;
 pub mod control;
 pub mod cosim;
 pub mod experiment;
+pub mod goal;
 pub mod ground_truth;
 pub mod recorder;
 pub mod reproduce;

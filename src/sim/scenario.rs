@@ -107,7 +107,7 @@ impl Default for Scenario {
 }
 
 /// How the QP levels are solved; both give the optimum (to clarabel's tolerance).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
     /// Exact fast paths first, clarabel when they do not apply.
@@ -115,17 +115,6 @@ pub enum Solver {
     Auto,
     /// Clarabel for every level (the reference to compare with).
     Clarabel,
-}
-
-impl std::str::FromStr for Solver {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "auto" => Ok(Solver::Auto),
-            "clarabel" => Ok(Solver::Clarabel),
-            other => Err(format!("unknown solver '{other}'; valid: auto, clarabel")),
-        }
-    }
 }
 
 /// The longest run [s] (one day of simulated time).

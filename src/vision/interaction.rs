@@ -5,7 +5,17 @@ use nalgebra::{SMatrix, Vector6};
 use crate::vision::camera::ImagePoint;
 
 /// Which depth `Z` and features `L` is evaluated at (as ViSP's `vpServo` offers).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum DepthChoice {
     /// `L(s, Z)`: current features, depth measured at each blob in the rendered depth image.
@@ -15,20 +25,6 @@ pub enum DepthChoice {
     Desired,
     /// `½ (L(s, Z) + L(s_d, Z_d))`.
     Mean,
-}
-
-impl std::str::FromStr for DepthChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "current" => Ok(DepthChoice::Current),
-            "desired" => Ok(DepthChoice::Desired),
-            "mean" => Ok(DepthChoice::Mean),
-            other => Err(format!(
-                "unknown depth choice '{other}'; valid: current, desired, mean"
-            )),
-        }
-    }
 }
 
 /// `L` of one normalized point at depth `Z` [m] (2 × 6), for the camera twist `(v, ω)` in the

@@ -1,0 +1,340 @@
+//! Pipeline: the exact threshold–opening–labelling–filter pipeline, run on crops found by a grid scan.
+
+use image::{GrayImage, ImageBuffer, Luma, RgbImage};
+use imageproc::distance_transform::Norm;
+use imageproc::morphology::{dilate_mut, erode_mut};
+use imageproc::region_labelling::{connected_components, Connectivity};
+
+use super::crop::{merge, Rect};
+use super::moments::Moments;
+use super::{Blob, FeatureSettings, VisionError};
+
+/// Above this many candidate regions one full-frame crop is cheaper than many small ones.
+const MAX_CROPS: usize = 64;
+
+/// Which search produced the last result; only speed differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum SearchPath {
+    /// Crops around every candidate found by the grid scan.
+    FullFrame,
+    /// Candidates grouped by the previous detection's windows, which held all of them.
+    Tracked,
+}
+
+/// An accepted blob and the facts needed to track it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Detection {
+    pub(super) blob: Blob,
+    /// Bounding box of the opened component.
+    pub(super) bbox: Rect,
+    /// Raster index `y · width + x` of the component's first pixel: a unique, crop-independent sort key.
+    pub(super) first: u64,
+}
+
+/// Outcome of the exact pipeline on one crop.
+enum Analysis {
+    /// Every component lies clear of the crop border; these are the accepted ones.
+    Done(Vec<Detection>),
+    /// A component reaches the unreliable border; analyse this larger crop instead.
+    Grow(Rect),
+}
+
+/// The validated settings in the integer form the per-pixel tests use.
+#[derive(Debug, Clone)]
+pub(super) struct Pipeline {
+    pub(super) settings: FeatureSettings,
+    /// `min_chromaticity · 1024`, rounded up, for an integer chromaticity test.
+    chroma_q10: u32,
+    /// `min_excess_green · 255`, rounded up (≥ 1, so grey never passes).
+    excess_min: i32,
+    /// Opening radius `k` [px].
+    pub(super) k: u8,
+    /// Grid step of the candidate scan, `2k + 1` [px].
+    step: u32,
+    /// Clearance a component needs from a crop border for its analysis to be exact, `2k + max(ring, 1)` [px].
+    pub(super) margin: u32,
+}
+
+impl Pipeline {
+    pub(super) fn new(settings: FeatureSettings) -> Result<Self, VisionError> {
+        settings.validate()?;
+        let k = settings.opening_radius_px;
+        let ring = u32::from(settings.centroid_ring_px);
+        Ok(Self {
+            chroma_q10: (settings.min_chromaticity * 1024.0).ceil() as u32,
+            excess_min: (settings.min_excess_green * 255.0).ceil() as i32,
+            k,
+            step: 2 * u32::from(k) + 1,
+            margin: 2 * u32::from(k) + ring.max(1),
+            settings,
+        })
+    }
+
+    #[inline]
+    fn is_green(&self, p: &[u8]) -> bool {
+        let (r, g, b) = (u32::from(p[0]), u32::from(p[1]), u32::from(p[2]));
+        excess(p) >= self.excess_min && g * 1024 >= self.chroma_q10 * (r + g + b)
+    }
+
+    /// All accepted blobs, sorted by their first pixel, and the search that found them.
+    ///
+    /// `windows` (possibly empty) group the grid candidates if every candidate lies in one; otherwise the
+    /// candidates are grouped by labelling the grid. Either way each group gets a crop, so only speed differs.
+    pub(super) fn run(&self, image: &RgbImage, windows: &[Rect]) -> (Vec<Detection>, SearchPath) {
+        let (width, height) = image.dimensions();
+        if width == 0 || height == 0 {
+            return (Vec::new(), SearchPath::FullFrame);
+        }
+        let xs = grid(width, self.step);
+        let ys = grid(height, self.step);
+        let hits = self.scan(image, &xs, &ys);
+        if !windows.is_empty() {
+            // The windows stand in for the grid labelling: each hit joins the first window holding it, and each
+            // window's crop is then built around its hits exactly as a cluster's would be.
+            let mut boxes: Vec<Option<Rect>> = vec![None; windows.len()];
+            let all_held = hits.iter().all(|&(i, j)| {
+                let hit = Rect::point(xs[i], ys[j]);
+                match windows.iter().position(|w| w.contains(&hit)) {
+                    Some(w) => {
+                        boxes[w] = Some(boxes[w].map_or(hit, |b| b.union(&hit)));
+                        true
+                    }
+                    None => false,
+                }
+            });
+            if all_held {
+                let crops = boxes
+                    .iter()
+                    .flatten()
+                    .map(|b| self.crop_around(b, width, height));
+                return (self.detect(image, crops.collect()), SearchPath::Tracked);
+            }
+        }
+        let crops = self.candidate_crops(width, height, &xs, &ys, &hits);
+        (self.detect(image, crops), SearchPath::FullFrame)
+    }
+
+    /// Grid samples that pass the threshold, as indices into `xs` × `ys`.
+    ///
+    /// Every component of the opened mask contains a full `(2k+1)²` square of green pixels (clipped by the image
+    /// border), and a grid of step `2k+1` that includes the last row and column samples every such square. So
+    /// every blob contains a hit, and a crop that keeps all hits where its opening is exact misses no blob.
+    fn scan(&self, image: &RgbImage, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
+        let raw = image.as_raw();
+        let width = image.width() as usize;
+        let mut hits = Vec::new();
+        for (j, &y) in ys.iter().enumerate() {
+            let row = &raw[y as usize * width * 3..(y as usize + 1) * width * 3];
+            for (i, &x) in xs.iter().enumerate() {
+                let at = x as usize * 3;
+                if self.is_green(&row[at..at + 3]) && self.has_green_runs(image, x, y) {
+                    hits.push((i, j));
+                }
+            }
+        }
+        hits
+    }
+
+    /// Whether the green pixel `(x, y)` lies on a horizontal and a vertical run of `2k+1` green pixels.
+    ///
+    /// A pixel of the square that makes a blob survive the opening always does (pixels outside the image count
+    /// as green, as in imageproc's erosion), so this only discards candidates that cannot be blobs: isolated
+    /// green noise, which would otherwise send tracking to the full-frame search.
+    fn has_green_runs(&self, image: &RgbImage, x: u32, y: u32) -> bool {
+        let reach = 2 * i64::from(self.k);
+        let (width, height) = (i64::from(image.width()), i64::from(image.height()));
+        let raw = image.as_raw();
+        let green = |x: i64, y: i64| {
+            if x < 0 || y < 0 || x >= width || y >= height {
+                return true;
+            }
+            let at = ((y * width + x) * 3) as usize;
+            self.is_green(&raw[at..at + 3])
+        };
+        let run = |dx: i64, dy: i64| {
+            let side = |sign: i64| {
+                (1..=reach)
+                    .take_while(|&n| {
+                        green(i64::from(x) + sign * n * dx, i64::from(y) + sign * n * dy)
+                    })
+                    .count() as i64
+            };
+            side(-1) + side(1) >= reach
+        };
+        run(1, 0) && run(0, 1)
+    }
+
+    /// One crop per 8-connected cluster of grid hits, with room for the blob and the border margin.
+    fn candidate_crops(
+        &self,
+        width: u32,
+        height: u32,
+        xs: &[u32],
+        ys: &[u32],
+        hits: &[(usize, usize)],
+    ) -> Vec<Rect> {
+        if hits.is_empty() {
+            return Vec::new();
+        }
+        // Label only the hits' bounding box on the grid: the whole grid would cost a 0.5 MB union-find per frame.
+        let (i0, i1) = hits
+            .iter()
+            .fold((usize::MAX, 0), |(lo, hi), h| (lo.min(h.0), hi.max(h.0)));
+        let (j0, j1) = hits
+            .iter()
+            .fold((usize::MAX, 0), |(lo, hi), h| (lo.min(h.1), hi.max(h.1)));
+        let mut coarse = GrayImage::new((i1 - i0 + 1) as u32, (j1 - j0 + 1) as u32);
+        for &(i, j) in hits {
+            coarse.put_pixel((i - i0) as u32, (j - j0) as u32, Luma([255]));
+        }
+        let labels = label(&coarse);
+        let mut boxes: Vec<Rect> = Vec::new();
+        for &(i, j) in hits {
+            let label = labels.get_pixel((i - i0) as u32, (j - j0) as u32)[0] as usize;
+            if boxes.len() < label {
+                boxes.resize(label, Moments::EMPTY.bbox);
+            }
+            boxes[label - 1] = boxes[label - 1].union(&Rect::point(xs[i], ys[j]));
+        }
+        if boxes.len() > MAX_CROPS {
+            return vec![Rect::full(width, height)];
+        }
+        boxes
+            .iter()
+            .map(|b| self.crop_around(b, width, height))
+            .collect()
+    }
+
+    /// The crop for a group of hits: their box grown by one grid step (a blob's extent beyond its outermost
+    /// hits) plus the border margin, which also puts every hit where the crop's opening is exact.
+    fn crop_around(&self, hits: &Rect, width: u32, height: u32) -> Rect {
+        hits.expand(self.step + self.margin, width, height)
+    }
+
+    /// Runs the exact pipeline on `crops`, growing any crop whose border cuts a component, until all are clean.
+    pub(super) fn detect(&self, image: &RgbImage, crops: Vec<Rect>) -> Vec<Detection> {
+        let mut crops = merge(crops);
+        'restart: loop {
+            let mut found = Vec::new();
+            for i in 0..crops.len() {
+                match self.analyse(image, crops[i]) {
+                    Analysis::Done(detections) => found.extend(detections),
+                    Analysis::Grow(bigger) => {
+                        // Crops only grow, and a full-frame crop never needs to, so this terminates.
+                        crops[i] = bigger;
+                        crops = merge(crops);
+                        continue 'restart;
+                    }
+                }
+            }
+            found.sort_by_key(|d| d.first);
+            return found;
+        }
+    }
+
+    /// The exact pipeline on one crop: threshold, opening, labelling, filters, centroids.
+    fn analyse(&self, image: &RgbImage, crop: Rect) -> Analysis {
+        let (width, height) = image.dimensions();
+        let (cw, ch) = (crop.width() as usize, crop.height() as usize);
+        let raw = image.as_raw();
+        let mut mask = GrayImage::new(crop.width(), crop.height());
+        for (row, dst) in mask.chunks_exact_mut(cw).enumerate() {
+            let start = ((crop.y0 as usize + row) * width as usize + crop.x0 as usize) * 3;
+            for (d, p) in dst
+                .iter_mut()
+                .zip(raw[start..start + cw * 3].chunks_exact(3))
+            {
+                *d = if self.is_green(p) { 255 } else { 0 };
+            }
+        }
+        open(&mut mask, self.k);
+        let labels = label(&mask);
+
+        // imageproc numbers components in raster order of their first pixel, so labels are dense from 1.
+        let mut moments: Vec<Moments> = Vec::new();
+        for (row, line) in labels.chunks_exact(cw).enumerate().take(ch) {
+            for (col, &label) in line.iter().enumerate() {
+                if label == 0 {
+                    continue;
+                }
+                let label = label as usize;
+                if moments.len() < label {
+                    moments.resize(label, Moments::EMPTY);
+                }
+                moments[label - 1].add(crop.x0 + col as u32, crop.y0 + row as u32, width);
+            }
+        }
+
+        let mut grow: Option<Rect> = None;
+        for m in &moments {
+            if !crop.contains(&m.bbox.expand(self.margin, width, height)) {
+                let wanted = m.bbox.expand(self.margin + self.step, width, height);
+                grow = Some(grow.map_or(wanted, |g| g.union(&wanted)));
+            }
+        }
+        if let Some(wanted) = grow {
+            return Analysis::Grow(crop.union(&wanted));
+        }
+
+        let s = &self.settings;
+        let mut detections = Vec::new();
+        for (index, m) in moments.iter().enumerate() {
+            let area = m.count as f64;
+            if area < s.min_area_px || area > s.max_area_px || m.roundness() < s.min_roundness {
+                continue;
+            }
+            let label = index as u32 + 1;
+            if let Some(blob) = self.centroid(image, &labels, crop, label, m) {
+                detections.push(Detection {
+                    blob,
+                    bbox: m.bbox,
+                    first: m.first,
+                });
+            }
+        }
+        Analysis::Done(detections)
+    }
+}
+
+/// Excess green `g − max(r, b)` of an RGB pixel, in 0–255 units (negative when not green).
+#[inline]
+pub(super) fn excess(p: &[u8]) -> i32 {
+    i32::from(p[1]) - i32::from(p[0].max(p[2]))
+}
+
+/// Opening with a `(2k+1)²` square, via imageproc.
+///
+/// imageproc's distance transform starts every pixel at `min(width + height, 255)`, so on a mask with no
+/// background (erosion) or no foreground (dilation) a tiny image would compare that start value with `k`.
+/// Both cases have a known answer (unchanged), so they skip the call and every image size behaves alike.
+pub(super) fn open(mask: &mut GrayImage, k: u8) {
+    if k == 0 || mask.iter().all(|&p| p == 0) {
+        return;
+    }
+    if mask.contains(&0) {
+        erode_mut(mask, Norm::LInf, k);
+    }
+    if mask.iter().any(|&p| p != 0) {
+        dilate_mut(mask, Norm::LInf, k);
+    }
+}
+
+/// 8-connected components of a binary mask, numbered from 1 in raster order of their first pixel (0 = none).
+///
+/// imageproc 0.25 indexes past its union-find forest when every pixel opens a new label, which with
+/// 8-connectivity happens only for a 1×1 foreground image; that case is answered directly.
+pub(super) fn label(mask: &GrayImage) -> ImageBuffer<Luma<u32>, Vec<u32>> {
+    if mask.dimensions() == (1, 1) {
+        return ImageBuffer::from_pixel(1, 1, Luma([u32::from(mask.get_pixel(0, 0)[0] != 0)]));
+    }
+    connected_components(mask, Connectivity::Eight, Luma([0u8]))
+}
+
+/// Sample positions `0, step, 2·step, …` plus the last index `len − 1`.
+fn grid(len: u32, step: u32) -> Vec<u32> {
+    let mut samples: Vec<u32> = (0..len).step_by(step as usize).collect();
+    if !(len - 1).is_multiple_of(step) {
+        samples.push(len - 1);
+    }
+    samples
+}
