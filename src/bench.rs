@@ -11,8 +11,11 @@ use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{Data, ObjectId, OffscreenRenderer, RenderQuality, View};
 use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
+use crate::report::run_dir::RunDir;
+use crate::sim::experiment::{run_experiment, ExperimentError};
 use crate::sim::scenario::Scenario;
 use crate::sim::setup::{Setup, SetupError, IMAGE_SIZE};
+use crate::sim::timing::TickStats;
 use crate::vision::features::{FeatureExtractor, FeatureSettings};
 
 /// Everything the benchmarks time, set up once on the default `S_VS-P-CMC` experiment at t = 0.
@@ -186,4 +189,92 @@ pub fn time<T>(n: usize, mut f: impl FnMut() -> T) -> Stats {
         p99_us: p.p99,
         samples: n,
     }
+}
+
+/// Everything `floatsim bench` measures, in one process.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// Each workload's statistics, by name, in the order measured.
+    pub workloads: Vec<(&'static str, Stats)>,
+    /// A default S_VS-P-CMC run of [`EXPERIMENT_S`] simulated seconds, images off: simulated
+    /// seconds per wall second.
+    pub realtime_factor: f64,
+    /// That run's wall time per simulated second [µs].
+    pub experiment_us_per_sim_s: f64,
+    /// Its control ticks [µs].
+    pub control_tick_in_run_us: TickStats,
+    /// Wall time of a whole `floatsim reproduce` [s], if timed.
+    pub reproduce_wall_s: Option<f64>,
+}
+
+/// Simulated seconds of the benchmark's experiment.
+pub const EXPERIMENT_S: f64 = 20.0;
+
+/// Why the benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// Setting up the workloads.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// The experiment.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// The reproduction.
+    #[error("`floatsim reproduce` failed during the benchmark: {0}")]
+    Reproduce(String),
+}
+
+/// Times every workload `samples` times (the render and features workloads a tenth of that),
+/// a default run, and `floatsim reproduce` run by the binary `reproduce_with` if given.
+pub fn run_suite(
+    samples: usize,
+    reproduce_with: Option<&std::path::Path>,
+) -> Result<BenchReport, BenchError> {
+    let mut w = Workloads::new()?;
+    let workloads: Vec<(&'static str, Stats)> = vec![
+        ("cmm", time(samples, || w.cmm())),
+        ("jacobians", time(samples, || w.jacobians())),
+        ("qp_level", time(samples, || w.qp_level())),
+        (
+            "qp_level_clarabel",
+            time(samples / 4, || w.qp_level_clarabel()),
+        ),
+        ("control_tick", time(samples, || w.control_tick())),
+        ("features", time(samples / 10, || w.features())),
+        ("render", time(samples / 10, || w.render())),
+        ("physics_step", time(samples, || w.physics_step())),
+    ];
+    let tmp = tempfile::tempdir().map_err(|e| BenchError::Reproduce(e.to_string()))?;
+    let dir = RunDir::create(&tmp.path().join("run")).map_err(ExperimentError::from)?;
+    let scenario = Scenario {
+        duration: EXPERIMENT_S,
+        images: false,
+        ..Scenario::default()
+    };
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let outcome = run_experiment(scenario, &dir, &never, |_| {})?;
+    let reproduce_wall_s = match reproduce_with {
+        None => None,
+        Some(exe) => {
+            let start = Instant::now();
+            let status = std::process::Command::new(exe)
+                .args(["reproduce", "--out"])
+                .arg(tmp.path().join("reproduce"))
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .status()
+                .map_err(|e| BenchError::Reproduce(e.to_string()))?;
+            if !status.success() {
+                return Err(BenchError::Reproduce(status.to_string()));
+            }
+            Some(start.elapsed().as_secs_f64())
+        }
+    };
+    Ok(BenchReport {
+        workloads,
+        realtime_factor: outcome.timing.realtime_factor,
+        experiment_us_per_sim_s: outcome.timing.wall_time_s * 1e6 / EXPERIMENT_S,
+        control_tick_in_run_us: outcome.timing.control_tick_us,
+        reproduce_wall_s,
+    })
 }

@@ -91,7 +91,7 @@ fn a_missing_config_file_is_named() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: cannot read config file '{}'\n  caused by: No such file or directory (os error 2)\n",
+            "floatsim: error: cannot read config file '{}': No such file or directory (os error 2)\n",
             cfg.display()
         )
     );

@@ -5,4 +5,5 @@ pub mod coman;
 pub mod configuration;
 pub mod finite_difference;
 pub mod frames;
+pub mod state;
 pub mod summary;

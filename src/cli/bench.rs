@@ -1,0 +1,72 @@
+//! `floatsim bench`: timings of every piece of a run and of whole experiments.
+
+use anyhow::{bail, Result};
+
+use floatsim::bench::run_suite;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Skip the timing of a whole `reproduce` (about a minute).
+    #[arg(long)]
+    quick: bool,
+    /// Samples per workload (the render and features workloads take a tenth).
+    #[arg(long, default_value_t = 2000)]
+    samples: usize,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if a.samples < 10 {
+        bail!(
+            "--samples {}: at least 10 are needed for percentiles",
+            a.samples
+        );
+    }
+    let exe = std::env::current_exe()?;
+    let report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
+    if a.json {
+        let mut map = serde_json::Map::new();
+        for (name, s) in &report.workloads {
+            map.insert(name.to_string(), serde_json::to_value(s)?);
+        }
+        map.insert(
+            "experiment".into(),
+            serde_json::json!({
+                "median_us": report.experiment_us_per_sim_s,
+                "samples": 1,
+                "realtime_factor": report.realtime_factor,
+                "reproduce_wall_s": report.reproduce_wall_s,
+                "control_tick_in_run_us": report.control_tick_in_run_us,
+            }),
+        );
+        println!("{}", serde_json::to_string_pretty(&map)?);
+        return Ok(());
+    }
+    println!(
+        "{:<18} {:>12} {:>12} {:>12}",
+        "workload", "median [µs]", "p90 [µs]", "p99 [µs]"
+    );
+    for (name, s) in &report.workloads {
+        println!(
+            "{:<18} {:>12.1} {:>12.1} {:>12.1}",
+            name, s.median_us, s.p90_us, s.p99_us
+        );
+    }
+    let realtime = report.realtime_factor;
+    println!(
+        "experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)",
+        1000.0 / realtime
+    );
+    let t = &report.control_tick_in_run_us;
+    println!(
+        "control ticks in that run: median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1}",
+        t.median, t.p90, t.p99, t.max
+    );
+    match report.reproduce_wall_s {
+        Some(t) => println!("reproduce: {t:.1} s wall for the four 60 s stacks"),
+        None => println!("reproduce: not timed (--quick)"),
+    }
+    Ok(())
+}

@@ -1,0 +1,62 @@
+//! `floatsim features`: the four green dots of an image, in pixels.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use floatsim::vision::features::{extract_full_frame, FeatureSettings, VisionError};
+
+use super::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The image (PNG).
+    image: PathBuf,
+    /// Print JSON `{"points": [{"u", "v", "area_px"}, ...]}`.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let path = &a.image;
+    let img = match image::open(path) {
+        Ok(i) => i.to_rgb8(),
+        Err(e) => {
+            eprintln!(
+                "floatsim: error: '{}' is not a readable image: {e}",
+                path.display()
+            );
+            return Err(ExitCode(2).into());
+        }
+    };
+    match extract_full_frame(&img, &FeatureSettings::default()) {
+        Ok(blobs) => {
+            if a.json {
+                let points: Vec<_> = blobs
+                    .iter()
+                    .map(|b| serde_json::json!({"u": b.centre.u, "v": b.centre.v, "area_px": b.area_px}))
+                    .collect();
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?
+                );
+            } else {
+                for (i, b) in blobs.iter().enumerate() {
+                    println!(
+                        "{i}: u = {:.3} px, v = {:.3} px, area {:.1} px²",
+                        b.centre.u, b.centre.v, b.area_px
+                    );
+                }
+            }
+            Ok(())
+        }
+        Err(VisionError::FeaturesLost { found }) => {
+            eprintln!(
+                "floatsim: features lost: found {found} green blobs in '{}', need exactly 4",
+                path.display()
+            );
+            Err(ExitCode(3).into())
+        }
+        Err(e) => Err(e.into()),
+    }
+}

@@ -1,0 +1,30 @@
+//! `floatsim model`: the model's sizes, mass, joints, bodies and cameras.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use floatsim::robot::summary::ModelSummary;
+use floatsim::scene::SceneSource;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// An MJCF scene on disk instead of the built-in cabin.
+    #[arg(long)]
+    mjcf: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let source = SceneSource::from_option(a.mjcf.as_deref());
+    let model = source.load()?;
+    let summary = ModelSummary::new(&model, &source.describe())?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        print!("{summary}");
+    }
+    Ok(())
+}

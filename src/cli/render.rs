@@ -1,0 +1,72 @@
+//! `floatsim render`: a camera's view at the initial state, to PNG (and depth in millimetres).
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use floatsim::mujoco::RenderQuality;
+use floatsim::report::image_io::{write_depth_png, write_png};
+use floatsim::robot::coman;
+use floatsim::scene::SceneSource;
+use floatsim::sim::view::render_initial;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// An MJCF scene on disk instead of the built-in cabin.
+    #[arg(long)]
+    mjcf: Option<PathBuf>,
+    /// Camera name (default: the robot's camera, `xtion`).
+    #[arg(long, default_value = coman::CAMERA)]
+    camera: String,
+    /// Image width [px].
+    #[arg(long, default_value_t = 640)]
+    width: usize,
+    /// Image height [px].
+    #[arg(long, default_value_t = 480)]
+    height: usize,
+    /// Output PNG (RGB).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write metric depth: a 16-bit grayscale PNG in millimetres.
+    #[arg(long)]
+    depth: Option<PathBuf>,
+    /// Render quality: fast (no shadows or reflections, one sample per pixel) or high (shadows,
+    /// reflections, supersampling).
+    #[arg(long, value_enum, default_value_t = RenderQuality::Fast)]
+    render_quality: RenderQuality,
+    /// Draw the desired features (red circles) and the detected ones (green), as in the paper's Fig. 3.
+    #[arg(long)]
+    overlay: bool,
+    /// With --overlay: the task's camera rotation about the world vertical [rad].
+    #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
+    yaw_target: f64,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    super::check_output_dir(&a.out)?;
+    if let Some(d) = &a.depth {
+        super::check_output_dir(d)?;
+    }
+    let model = SceneSource::from_option(a.mjcf.as_deref()).load()?;
+    let rendered = render_initial(
+        &model,
+        &a.camera,
+        a.width,
+        a.height,
+        a.render_quality,
+        a.depth.is_some(),
+        a.overlay.then_some(a.yaw_target),
+    )?;
+    write_png(&a.out, &rendered.image)?;
+    if let Some(d) = &a.depth {
+        write_depth_png(d, &rendered.frame)?;
+    }
+    eprintln!(
+        "wrote {}{}",
+        a.out.display(),
+        a.depth
+            .as_ref()
+            .map_or(String::new(), |d| format!(" and {}", d.display()))
+    );
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! `floatsim reproduce`: the paper's four stacks in parallel, and one report comparing them.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use floatsim::report::run_dir::RunDir;
+use floatsim::sim::options::RunOptions;
+use floatsim::sim::reproduce::{combined_summary, reproduce, write_report, PAPER_STACKS};
+use floatsim::sim::scenario::Scenario;
+use floatsim::sim::setup::Setup;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    options: RunOptions,
+    /// Output directory (new or empty); default: runs/reproduce-NNN.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (each run is single-threaded; results do not depend on this); default: the cores.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if a.options.stack.is_some() {
+        bail!("reproduce runs the paper's four stacks; use `floatsim run --stack ...` for another one");
+    }
+    if a.options.mjcf.is_some() {
+        bail!(
+            "reproduce runs the built-in scenes (free-floating, and feet-held for S_VS-CONT); use --controller-mjcf for a model-mismatch study, or `floatsim run --mjcf ... --stack ...` for one stack in another scene"
+        );
+    }
+    let scenario = a.options.scenario()?;
+    // As in `run`: every stack's setup is checked before a directory is made.
+    for (name, stack) in PAPER_STACKS {
+        Setup::new(Scenario {
+            stack: stack.to_string(),
+            ..scenario.clone()
+        })
+        .with_context(|| format!("cannot set up {name} = {stack}"))?;
+    }
+    let dir = match &a.out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), "reproduce")?,
+    };
+    super::install_interrupt();
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+    let multi = indicatif::MultiProgress::new();
+    let bars: Vec<(String, indicatif::ProgressBar)> = PAPER_STACKS
+        .iter()
+        .map(|(n, _)| {
+            (
+                n.to_string(),
+                multi.add(super::progress_bar(scenario.duration, n)),
+            )
+        })
+        .collect();
+    let start = std::time::Instant::now();
+    let runs = reproduce(
+        &scenario,
+        &PAPER_STACKS,
+        &dir,
+        threads,
+        &super::INTERRUPT,
+        &|name, t| {
+            if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
+                b.set_position((t * 10.0).round() as u64);
+                b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+            }
+        },
+    )?;
+    let wall = start.elapsed().as_secs_f64();
+    for (_, b) in &bars {
+        b.finish_and_clear();
+    }
+    dir.write("summary.json", combined_summary(&runs).as_bytes())?;
+    write_report(&dir, &runs, wall, threads)?;
+    println!("{}", dir.path().display());
+    for r in &runs {
+        match &r.outcome {
+            Ok(o) => {
+                let s = &o.summary;
+                println!(
+                    "{:<11} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
+                    r.name,
+                    s.initial_visual_error_px,
+                    s.final_visual_error_px,
+                    s.converged_at_s.map_or(String::from("never"), |t| format!("{t:.1} s")),
+                    s.final_base_yaw_commanded_deg,
+                    s.final_base_yaw_measured_deg,
+                    100.0 * s.max_torso_yaw_ratio,
+                    s.com_drift_mm
+                );
+            }
+            Err(e) => println!("{:<11} FAILED: {e}", r.name),
+        }
+    }
+    println!(
+        "wall time {wall:.1} s on {threads} threads; report: {}",
+        dir.file("report.html").display()
+    );
+    if runs.iter().any(|r| r.outcome.is_err()) {
+        bail!("some runs failed (see above)");
+    }
+    if let Some(t) = runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .filter(|o| o.summary.interrupted)
+        .map(|o| o.summary.sim_time_s)
+        .reduce(f64::min)
+    {
+        return super::interrupted(t, dir.path());
+    }
+    Ok(())
+}

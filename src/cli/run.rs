@@ -1,0 +1,68 @@
+//! `floatsim run`: one stack, into a new run directory.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+
+use floatsim::report::run_dir::{slug, RunDir};
+use floatsim::sim::experiment::run_setup;
+use floatsim::sim::options::RunOptions;
+use floatsim::sim::setup::Setup;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    options: RunOptions,
+    /// Output directory (new or empty); default: runs/<stack>-NNN.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let scenario = a.options.scenario()?;
+    // Check everything (stack, models, rates, goal) before creating a directory: bad input
+    // must not leave a half-made run behind, which would also block that --out next time.
+    let setup = Setup::new(scenario.clone())?;
+    let dir = match &a.out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
+    };
+    super::install_interrupt();
+    let bar = super::progress_bar(scenario.duration, "run");
+    let outcome = run_setup(setup, &dir, &super::INTERRUPT, |t| {
+        bar.set_position((t * 10.0).round() as u64);
+        bar.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+    })?;
+    bar.finish_and_clear();
+    let s = &outcome.summary;
+    println!("{}", dir.path().display());
+    println!(
+        "{}: visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm, {:.1}× real time{}",
+        s.stack,
+        s.initial_visual_error_px,
+        s.final_visual_error_px,
+        s.converged_at_s.map_or(String::from(" (not converged)"), |t| format!(" (< 2 px from {t:.1} s)")),
+        s.final_base_yaw_commanded_deg,
+        s.final_base_yaw_measured_deg,
+        s.max_torso_yaw_ratio,
+        s.com_drift_mm,
+        outcome.timing.realtime_factor,
+        if s.interrupted { " — INTERRUPTED" } else { "" }
+    );
+    if s.qp_failures > 0 || s.features_lost_ticks > 0 {
+        println!(
+            "faults: {} control ticks held after a QP failure, {} control ticks without the four features (see \"events\" in summary.json)",
+            s.qp_failures, s.features_lost_ticks
+        );
+    }
+    if let Some(why) = &s.stopped_early {
+        bail!(
+            "the run stopped early: {why} (files in {} are complete up to then)",
+            dir.path().display()
+        );
+    }
+    if s.interrupted {
+        return super::interrupted(s.sim_time_s, dir.path());
+    }
+    Ok(())
+}

@@ -1,0 +1,182 @@
+//! RunOptions: the parameters of a run as a user gives them — a TOML file and flags over the
+//! paper's defaults, flags winning — resolved into a [`Scenario`].
+
+use std::path::{Path, PathBuf};
+
+use crate::mujoco::RenderQuality;
+use crate::scene::SelfCollision;
+use crate::sim::scenario::{Scenario, ScenarioError, Solver};
+use crate::vision::interaction::DepthChoice;
+
+/// Why the options do not make a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum OptionsError {
+    /// The config file cannot be read.
+    #[error("cannot read config file '{}': {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The config file is not a valid scenario (TOML's message, with line and column).
+    #[error("config file '{}': {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What TOML or serde said.
+        message: String,
+    },
+    /// A path cannot be made absolute.
+    #[error("cannot resolve the path '{}': {source}", path.display())]
+    Path {
+        /// The path.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A flag takes a number of values it was not given.
+    #[error("{0}")]
+    Flag(String),
+    /// A value out of range.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
+/// The parameters of a run; each flag overrides the `--config` file, which overrides the paper's defaults.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RunOptions {
+    // Numbers take `allow_hyphen_values`: `-5`, `-inf` and `-1*VS` must reach our checks, which
+    // say what is wrong, rather than clap's "unexpected argument '-i' found".
+    /// A TOML file with any of the parameters below (unknown keys are rejected).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The stack, e.g. "(VS / P) << (CMC + JOINTS)" (run only).
+    #[arg(long, allow_hyphen_values = true)]
+    pub stack: Option<String>,
+    /// Simulated time [s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Camera rotation about the world vertical that the task asks for [rad].
+    #[arg(long, allow_hyphen_values = true)]
+    pub yaw_target: Option<f64>,
+    /// Goal camera pose instead of --yaw-target: x y z [m] qw qx qy qz, MuJoCo's camera convention.
+    #[arg(long, num_args = 7, value_names = ["X", "Y", "Z", "QW", "QX", "QY", "QZ"], allow_negative_numbers = true)]
+    pub goal_camera_pose: Option<Vec<f64>>,
+    /// Controller rate [Hz].
+    #[arg(long, allow_hyphen_values = true)]
+    pub control_rate: Option<f64>,
+    /// Camera rate [Hz].
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_rate: Option<f64>,
+    /// Rows per second in timeseries.csv (up to the control rate).
+    #[arg(long, allow_hyphen_values = true)]
+    pub log_rate: Option<f64>,
+    /// Regularization ε.
+    #[arg(long, allow_hyphen_values = true)]
+    pub epsilon: Option<f64>,
+    /// Visual-servo gain λ_VS [1/s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub vs_gain: Option<f64>,
+    /// Depth in the interaction matrix.
+    #[arg(long, value_enum)]
+    pub vs_depth: Option<DepthChoice>,
+    /// Postural gain λ_P [1/s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub posture_gain: Option<f64>,
+    /// Joint velocity limit [rad/s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_joint_velocity: Option<f64>,
+    /// Physics MJCF instead of the built-in cabin.
+    #[arg(long)]
+    pub mjcf: Option<PathBuf>,
+    /// Controller MJCF (model mismatch studies); default: the physics model.
+    #[arg(long)]
+    pub controller_mjcf: Option<PathBuf>,
+    /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
+    #[arg(long, value_enum)]
+    pub solver: Option<Solver>,
+    /// Self-collisions: detect (reported, no force; the built-in default, as in the paper) or physical.
+    #[arg(long, value_enum)]
+    pub self_collision: Option<SelfCollision>,
+    /// Render quality of the camera.
+    #[arg(long, value_enum)]
+    pub render_quality: Option<RenderQuality>,
+    /// Skip the image files (frames, animation, external views).
+    #[arg(long)]
+    pub no_images: bool,
+}
+
+/// An absolute path, so that a run directory's config.toml repeats the run from anywhere.
+fn absolute(path: &Path) -> Result<PathBuf, OptionsError> {
+    std::path::absolute(path).map_err(|source| OptionsError::Path {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+impl RunOptions {
+    /// The scenario: the defaults, then the config file, then the flags; checked.
+    pub fn scenario(&self) -> Result<Scenario, OptionsError> {
+        let mut s = match &self.config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| OptionsError::Read {
+                    path: p.clone(),
+                    source,
+                })?;
+                let mut s = Scenario::from_toml(&text).map_err(|message| OptionsError::Parse {
+                    path: p.clone(),
+                    message,
+                })?;
+                // A config file's paths are relative to the file, as in Cargo.toml.
+                let base = p.parent().unwrap_or(Path::new(""));
+                for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
+                    *path = absolute(&base.join(&*path))?;
+                }
+                s
+            }
+            None => Scenario::default(),
+        };
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = &self.$f { s.$f = v.clone(); } )* };
+        }
+        set!(
+            stack,
+            duration,
+            yaw_target,
+            control_rate,
+            camera_rate,
+            epsilon,
+            vs_gain,
+            vs_depth,
+            posture_gain,
+            max_joint_velocity,
+            solver
+        );
+        if let Some(p) = &self.goal_camera_pose {
+            s.goal_camera_pose = Some(p.as_slice().try_into().map_err(|_| {
+                OptionsError::Flag("--goal-camera-pose takes 7 numbers".into())
+            })?);
+        }
+        if self.log_rate.is_some() {
+            s.log_rate = self.log_rate;
+        }
+        if let Some(p) = &self.mjcf {
+            s.mjcf = Some(absolute(p)?);
+        }
+        if let Some(p) = &self.controller_mjcf {
+            s.controller_mjcf = Some(absolute(p)?);
+        }
+        if self.self_collision.is_some() {
+            s.self_collision = self.self_collision;
+        }
+        if let Some(q) = self.render_quality {
+            s.render_quality_high = q == RenderQuality::High;
+        }
+        if self.no_images {
+            s.images = false;
+        }
+        s.validate()?;
+        Ok(s)
+    }
+}
