@@ -9,13 +9,14 @@ use crate::control::context::Observation;
 use crate::control::qp::{QpOptions, QpProblem};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{Data, ObjectId, OffscreenRenderer, RenderQuality, View};
+use crate::report::run_dir::RunDir;
 use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
-use crate::report::run_dir::RunDir;
 use crate::sim::experiment::{run_experiment, ExperimentError};
 use crate::sim::scenario::Scenario;
-use crate::sim::setup::{Setup, SetupError, IMAGE_SIZE};
+use crate::sim::setup::{Setup, SetupError};
 use crate::sim::timing::TickStats;
+use crate::vision::camera::IMAGE_SIZE;
 use crate::vision::features::{FeatureExtractor, FeatureSettings};
 
 /// Everything the benchmarks time, set up once on the default `S_VS-P-CMC` experiment at t = 0.

@@ -7,11 +7,17 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-fn valgrind_present() -> bool {
-    Command::new("valgrind")
+/// Fails (never skips) when valgrind is missing: CI installs it, and a check that does not run
+/// proves nothing.
+fn require_valgrind() {
+    let present = Command::new("valgrind")
         .arg("--version")
         .output()
-        .is_ok_and(|o| o.status.success())
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        present,
+        "valgrind is not installed: apt-get install -y valgrind (.ci/run installs it)"
+    );
 }
 
 /// Runs floatsim under memcheck with `args`; returns its exit status and valgrind's log.
@@ -53,10 +59,7 @@ fn assert_clean(status: i32, log: &str) {
 
 #[test]
 fn rendering_a_camera_with_depth_is_clean() {
-    if !valgrind_present() {
-        eprintln!("skipped: valgrind is not on PATH (apt-get install valgrind)");
-        return;
-    }
+    require_valgrind();
     let tmp = common::tempdir();
     let (rgb, depth) = (tmp.path().join("x.png"), tmp.path().join("d.png"));
     let (status, log) = memcheck(
@@ -75,10 +78,7 @@ fn rendering_a_camera_with_depth_is_clean() {
 
 #[test]
 fn a_short_run_is_clean() {
-    if !valgrind_present() {
-        eprintln!("skipped: valgrind is not on PATH (apt-get install valgrind)");
-        return;
-    }
+    require_valgrind();
     let tmp = common::tempdir();
     let out = tmp.path().join("run");
     // 50 physics steps, 50 control ticks and one camera frame with depth: every FFI call of a run.

@@ -83,7 +83,7 @@ fn the_model_has_one_free_joint_and_29_hinges() {
     let (model, robot) = common::cabin();
     assert_eq!((model.nq(), model.nv(), model.nu()), (36, 35, 29));
     assert_eq!(
-        model.joint_type(model.joint("Waist").unwrap()),
+        model.joint_type(model.joint("Waist").unwrap()).unwrap(),
         JointType::Free
     );
     assert_eq!(robot.hinges.len(), 29);

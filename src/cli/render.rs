@@ -9,6 +9,7 @@ use floatsim::report::image_io::{write_depth_png, write_png};
 use floatsim::robot::coman;
 use floatsim::scene::SceneSource;
 use floatsim::sim::view::render_initial;
+use floatsim::vision::camera::IMAGE_SIZE;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -19,10 +20,10 @@ pub struct Args {
     #[arg(long, default_value = coman::CAMERA)]
     camera: String,
     /// Image width [px].
-    #[arg(long, default_value_t = 640)]
+    #[arg(long, default_value_t = IMAGE_SIZE.0)]
     width: usize,
     /// Image height [px].
-    #[arg(long, default_value_t = 480)]
+    #[arg(long, default_value_t = IMAGE_SIZE.1)]
     height: usize,
     /// Output PNG (RGB).
     #[arg(long)]

@@ -165,16 +165,8 @@ impl Data {
         xpos, xpos, |m: &Model| 3 * m.nbody()
     );
     derived_slice!(
-        /// Body orientations in the world, nbody × 4 (w x y z).
-        xquat, xquat, |m: &Model| 4 * m.nbody()
-    );
-    derived_slice!(
         /// Body rotation matrices, nbody × 9, row-major.
         xmat, xmat, |m: &Model| 9 * m.nbody()
-    );
-    derived_slice!(
-        /// Body centres of mass in the world, nbody × 3 [m].
-        xipos, xipos, |m: &Model| 3 * m.nbody()
     );
     derived_slice!(
         /// Site positions in the world, nsite × 3 [m].
@@ -212,18 +204,6 @@ impl Data {
         /// Body inertias in the CoM-based frame, nbody × 10 (after `mj_comPos`).
         cinert, cinert, |m: &Model| 10 * m.nbody()
     );
-    derived_slice!(
-        /// Composite rigid-body inertias in the CoM-based frame, nbody × 10 (after `mj_crb`).
-        crb, crb, |m: &Model| 10 * m.nbody()
-    );
-    derived_slice!(
-        /// Body spatial velocities in the CoM-based frame, nbody × 6 (after `mj_comVel`).
-        cvel, cvel, |m: &Model| 6 * m.nbody()
-    );
-    derived_slice!(
-        /// Actuator forces, length nu [N·m].
-        actuator_force, actuator_force, |m: &Model| m.nu()
-    );
 
     /// The contacts of the last collision pass.
     pub fn contacts(&self) -> Vec<Contact> {
@@ -241,16 +221,6 @@ impl Data {
                 dist: c.dist,
             })
             .collect()
-    }
-
-    /// How many times each MuJoCo warning (`mjtWarning`) has fired, in MuJoCo's order:
-    /// inertia, contact full, constraint full, vis geom full, bad qpos, bad qvel, bad qacc, bad ctrl.
-    pub fn warning_counts(&self) -> [i32; sys::mjtWarning::mjNWARNING as usize] {
-        let mut out = [0; sys::mjtWarning::mjNWARNING as usize];
-        for (o, w) in out.iter_mut().zip(self.raw().warning.iter()) {
-            *o = w.number;
-        }
-        out
     }
 
     pipeline_stage!(

@@ -65,6 +65,16 @@ pub enum MujocoError {
         /// The length the model needs.
         expected: usize,
     },
+    /// A value MuJoCo would not take.
+    #[error("{what} = {value} is invalid; valid: {valid}")]
+    Value {
+        /// Which value, e.g. "gap of geom 'foot'".
+        what: String,
+        /// The value given.
+        value: String,
+        /// What would be valid.
+        valid: &'static str,
+    },
     /// The offscreen renderer could not be created or used.
     #[error("offscreen rendering: {0}")]
     Render(String),
@@ -144,6 +154,19 @@ pub(crate) fn init() -> Result<(), MujocoError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_value_names_itself_and_what_is_valid() {
+        let e = MujocoError::Value {
+            what: "gap of geom 'foot'".into(),
+            value: "-1".into(),
+            valid: "a finite distance ≥ 0 [m]",
+        };
+        assert_eq!(
+            e.to_string(),
+            "gap of geom 'foot' = -1 is invalid; valid: a finite distance ≥ 0 [m]"
+        );
+    }
 
     #[test]
     fn unknown_names_list_the_valid_ones_under_a_plural() {

@@ -52,12 +52,23 @@ impl ObjectKind {
     }
 }
 
-/// A typed index into one kind of model object; only `Model` hands them out, checked.
-pub trait ObjectId: Copy {
+/// The construction of ids, sealed inside the MuJoCo layer: code outside `src/mujoco/` cannot
+/// name this trait, so it cannot make an id from a raw index.
+pub(crate) mod private {
+    /// Wraps an index; only the layer that checked it calls this.
+    pub trait FromIndex {
+        /// Wraps an index (checked by the caller).
+        fn from_index(i: usize) -> Self;
+    }
+}
+
+pub(crate) use private::FromIndex;
+
+/// A typed index into one kind of model object; only `Model` hands them out, checked (by name
+/// lookup, [`Model::checked`](super::Model::checked), or as the model's own cross references).
+pub trait ObjectId: Copy + private::FromIndex {
     /// The kind of object.
     const KIND: ObjectKind;
-    /// Wraps an index (checked by the caller).
-    fn from_index(i: usize) -> Self;
     /// The raw index.
     fn index(self) -> usize;
 }
@@ -68,11 +79,14 @@ macro_rules! object_id {
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub struct $name(usize);
 
-        impl ObjectId for $name {
-            const KIND: ObjectKind = $kind;
+        impl private::FromIndex for $name {
             fn from_index(i: usize) -> Self {
                 $name(i)
             }
+        }
+
+        impl ObjectId for $name {
+            const KIND: ObjectKind = $kind;
             fn index(self) -> usize {
                 self.0
             }

@@ -7,7 +7,9 @@ use std::ptr::NonNull;
 use std::sync::Mutex;
 
 use super::error::{init, MujocoError};
-use super::ids::{BodyId, CameraId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId};
+use super::ids::{
+    BodyId, CameraId, FromIndex, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
+};
 use super::sys;
 
 /// `mjDSBL_CONTACT` of MuJoCo 2.2's `mjtDisableBit`.
@@ -351,15 +353,13 @@ impl Model {
     pub fn body_subtreemass(&self) -> &[f64] {
         self.array(self.raw().body_subtreemass, self.nbody())
     }
-    /// Parent body of each body (the world is its own parent).
-    pub fn body_parent(&self, body: BodyId) -> BodyId {
-        BodyId::from_index(
-            self.array(self.raw().body_parentid, self.nbody())[body.index()] as usize,
-        )
-    }
     /// Parent of each body, as raw indices (length nbody).
     pub fn body_parents(&self) -> &[c_int] {
         self.array(self.raw().body_parentid, self.nbody())
+    }
+    /// The root body (child of the world) of each body, as raw indices (length nbody).
+    pub fn body_roots(&self) -> &[c_int] {
+        self.array(self.raw().body_rootid, self.nbody())
     }
     /// The root body (child of the world) above each body.
     pub fn body_root(&self, body: BodyId) -> BodyId {
@@ -369,17 +369,21 @@ impl Model {
     pub fn dof_body(&self) -> &[c_int] {
         self.array(self.raw().dof_bodyid, self.nv())
     }
-    /// The parent dof of each dof (-1 for none), MuJoCo's kinematic tree over dofs.
-    pub fn dof_parent(&self) -> &[c_int] {
-        self.array(self.raw().dof_parentid, self.nv())
-    }
-    /// The joint's type.
-    pub fn joint_type(&self, joint: JointId) -> JointType {
+    /// The joint's type; a type MuJoCo 2.2 does not define is an error naming the joint.
+    pub fn joint_type(&self, joint: JointId) -> Result<JointType, MujocoError> {
         match self.array(self.raw().jnt_type, self.njnt())[joint.index()] {
-            0 => JointType::Free,
-            1 => JointType::Ball,
-            2 => JointType::Slide,
-            _ => JointType::Hinge,
+            0 => Ok(JointType::Free),
+            1 => Ok(JointType::Ball),
+            2 => Ok(JointType::Slide),
+            3 => Ok(JointType::Hinge),
+            other => Err(MujocoError::Value {
+                what: format!(
+                    "type of joint '{}'",
+                    self.name_of(ObjectKind::Joint, joint.index())
+                ),
+                value: other.to_string(),
+                valid: "0 (free), 1 (ball), 2 (slide) or 3 (hinge), MuJoCo 2.2's mjtJoint",
+            }),
         }
     }
     /// Index of the joint's first coordinate in qpos.
@@ -389,10 +393,6 @@ impl Model {
     /// Index of the joint's first dof in qvel.
     pub fn joint_dofadr(&self, joint: JointId) -> usize {
         self.array(self.raw().jnt_dofadr, self.njnt())[joint.index()] as usize
-    }
-    /// The body the joint moves.
-    pub fn joint_body(&self, joint: JointId) -> BodyId {
-        BodyId::from_index(self.array(self.raw().jnt_bodyid, self.njnt())[joint.index()] as usize)
     }
     /// Joint axis in the body frame.
     pub fn joint_axis(&self, joint: JointId) -> [f64; 3] {
@@ -409,10 +409,6 @@ impl Model {
     /// Joint armature (rotor inertia added to the dof) of each dof.
     pub fn dof_armature(&self) -> &[f64] {
         self.array(self.raw().dof_armature, self.nv())
-    }
-    /// Joint damping of each dof [N·m·s/rad].
-    pub fn dof_damping(&self) -> &[f64] {
-        self.array(self.raw().dof_damping, self.nv())
     }
     /// The joint an actuator drives, if it has a joint transmission.
     pub fn actuator_joint(&self, actuator: usize) -> Option<JointId> {
@@ -448,10 +444,13 @@ impl Model {
     pub fn set_geom_gap(&mut self, geom: GeomId, gap: f64) -> Result<(), MujocoError> {
         let geom = self.checked::<GeomId>(geom.index())?;
         if !(gap.is_finite() && gap >= 0.0) {
-            return Err(MujocoError::Length {
-                what: "geom gap must be finite and ≥ 0",
-                got: 0,
-                expected: 0,
+            return Err(MujocoError::Value {
+                what: format!(
+                    "gap of geom '{}'",
+                    self.name_of(ObjectKind::Geom, geom.index())
+                ),
+                value: gap.to_string(),
+                valid: "a finite distance ≥ 0 [m]",
             });
         }
         let n = self.ngeom();
@@ -475,10 +474,6 @@ impl Model {
         } else {
             opt.disableflags |= CONTACT_DISABLE_BIT;
         }
-    }
-    /// The body a site belongs to.
-    pub fn site_body(&self, site: SiteId) -> BodyId {
-        BodyId::from_index(self.array(self.raw().site_bodyid, self.nsite())[site.index()] as usize)
     }
     /// The body a camera is attached to.
     pub fn camera_body(&self, camera: CameraId) -> BodyId {
@@ -517,11 +512,6 @@ impl Model {
     pub fn key_qpos(&self, key: KeyId) -> &[f64] {
         let all = self.array(self.raw().key_qpos, self.nq() * self.nkey());
         &all[key.index() * self.nq()..(key.index() + 1) * self.nq()]
-    }
-    /// A keyframe's ctrl (length nu).
-    pub fn key_ctrl(&self, key: KeyId) -> &[f64] {
-        let all = self.array(self.raw().key_ctrl, self.nu() * self.nkey());
-        &all[key.index() * self.nu()..(key.index() + 1) * self.nu()]
     }
     /// The default configuration `qpos0` (length nq).
     pub fn qpos0(&self) -> &[f64] {

@@ -26,6 +26,7 @@ pub struct Event {
 }
 
 /// The figures of one run; repeatable bit for bit (wall-clock figures go to `timing.json`).
+/// Maxima and counts are taken at every control tick and at the last tick.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The stack expression as solved.
@@ -162,9 +163,14 @@ impl SummaryBuilder {
         }
     }
 
-    /// Keeps the maximum of `field`.
+    /// Keeps the maximum of `field`. A NaN is a value the run could not measure, so the maximum
+    /// of a series that holds one is NaN from then on (IEEE 754's `maximum`): the summary shows
+    /// `null` rather than a maximum over part of the run.
     pub fn max(field: &mut f64, value: f64) {
-        if value > *field || value.is_nan() {
+        if field.is_nan() {
+            return;
+        }
+        if value.is_nan() || value > *field {
             *field = value;
         }
     }
@@ -172,5 +178,23 @@ impl SummaryBuilder {
     /// The finished summary.
     pub fn finish(self) -> Summary {
         self.summary
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_makes_the_maximum_nan_for_the_rest_of_the_run() {
+        let mut m = 0.0;
+        for v in [1.0, 3.0, 2.0] {
+            SummaryBuilder::max(&mut m, v);
+        }
+        assert_eq!(m, 3.0);
+        SummaryBuilder::max(&mut m, f64::NAN);
+        assert!(m.is_nan());
+        SummaryBuilder::max(&mut m, 10.0);
+        assert!(m.is_nan(), "a later number does not hide the NaN");
     }
 }

@@ -114,7 +114,7 @@ impl CentroidalMomentum {
         for k in 0..nv {
             let b = dof_body[k] as usize;
             // Only dofs inside the robot's subtree contribute to its momentum.
-            let col = if model.body_root(BodyId::from_index(b)).index() == root {
+            let col = if model.body_roots()[b] as usize == root {
                 mul_inertia(
                     &self.composite[10 * b..10 * b + 10],
                     &cdof[6 * k..6 * k + 6],

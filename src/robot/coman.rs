@@ -73,7 +73,7 @@ impl Coman {
     pub fn new(model: Arc<Model>) -> Result<Self, MujocoError> {
         let base = model.body(BASE)?;
         let base_joint = model.joint(BASE)?;
-        if model.joint_type(base_joint) != JointType::Free {
+        if model.joint_type(base_joint)? != JointType::Free {
             return Err(MujocoError::UnknownName {
                 kind: "free joint",
                 name: BASE.into(),
@@ -86,7 +86,7 @@ impl Coman {
         let mut hinges = Vec::new();
         for j in 0..model.njnt() {
             let joint: JointId = model.checked(j)?;
-            if model.joint_type(joint) != JointType::Hinge {
+            if model.joint_type(joint)? != JointType::Hinge {
                 continue;
             }
             let name = model.name_of(ObjectKind::Joint, j);

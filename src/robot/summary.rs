@@ -6,9 +6,6 @@ use crate::mujoco::{
     BodyId, CameraId, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind,
 };
 
-/// Default render size of every camera [px] (MuJoCo 2.2 cameras carry no resolution).
-pub const DEFAULT_IMAGE_SIZE: (usize, usize) = (640, 480);
-
 /// One joint of the summary.
 #[derive(Debug, Serialize)]
 pub struct JointSummary {
@@ -81,7 +78,7 @@ impl ModelSummary {
         let mut joints = Vec::new();
         for j in 0..model.njnt() {
             let id: JointId = model.checked(j)?;
-            let kind = model.joint_type(id);
+            let kind = model.joint_type(id)?;
             let actuator = (0..model.nu())
                 .find(|&a| model.actuator_joint(a) == Some(id))
                 .map(|a| {
@@ -109,7 +106,8 @@ impl ModelSummary {
         let mut cameras = Vec::new();
         for c in 0..model.ncam() {
             let id: CameraId = model.checked(c)?;
-            let (w, h) = DEFAULT_IMAGE_SIZE;
+            // MuJoCo 2.2 cameras carry no resolution: every camera renders at floatsim's size.
+            let (w, h) = crate::vision::camera::IMAGE_SIZE;
             let fovy = model.camera_fovy_deg(id);
             let fovx = 2.0
                 * ((w as f64 / h as f64) * (fovy.to_radians() / 2.0).tan())

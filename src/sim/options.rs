@@ -154,9 +154,10 @@ impl RunOptions {
             solver
         );
         if let Some(p) = &self.goal_camera_pose {
-            s.goal_camera_pose = Some(p.as_slice().try_into().map_err(|_| {
-                OptionsError::Flag("--goal-camera-pose takes 7 numbers".into())
-            })?);
+            s.goal_camera_pose =
+                Some(p.as_slice().try_into().map_err(|_| {
+                    OptionsError::Flag("--goal-camera-pose takes 7 numbers".into())
+                })?);
         }
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;

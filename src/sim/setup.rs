@@ -14,10 +14,7 @@ use crate::sim::clock::Clock;
 use crate::sim::contact_probe::ContactProbe;
 use crate::sim::goal::{goal, Goal, GoalSpec};
 use crate::sim::scenario::{Scenario, SceneChoice};
-use crate::vision::camera::{mujoco_camera_from_optical, CameraModel};
-
-/// Image size of the on-board camera [px] (Xtion RGB, as in the paper).
-pub const IMAGE_SIZE: (usize, usize) = (640, 480);
+use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, IMAGE_SIZE};
 
 /// What can go wrong before a run starts.
 #[derive(Debug, thiserror::Error)]

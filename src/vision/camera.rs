@@ -12,6 +12,10 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use crate::vision::pixel::PixelPoint;
 
+/// Image size of the on-board camera (width, height) [px]: the Xtion's RGB stream, as in the
+/// paper; every camera floatsim renders uses it unless told otherwise.
+pub const IMAGE_SIZE: (usize, usize) = (640, 480);
+
 /// A normalized image point (x = X/Z, y = Y/Z in the optical frame), dimensionless.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImagePoint {
