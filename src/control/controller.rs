@@ -279,3 +279,37 @@ fn control_error(e: IhqpError) -> ControlError {
         other => ControlError::Invalid(other.to_string()),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::qp::QpError;
+
+    #[test]
+    fn bad_input_stops_and_a_failed_level_keeps_its_level_and_cause() {
+        let invalid = control_error(IhqpError::InvalidTask {
+            level: 0,
+            task: 0,
+            reason: "jacobian has a non-finite entry".into(),
+        });
+        assert!(matches!(invalid, ControlError::Invalid(_)), "{invalid:?}");
+        assert_eq!(
+            invalid.to_string(),
+            "invalid QP input: level 0, task 0: jacobian has a non-finite entry"
+        );
+        let failed = control_error(IhqpError::Level {
+            level: 1,
+            source: QpError::Failed {
+                status: "PrimalInfeasible".into(),
+                iterations: 7,
+            },
+        });
+        match failed {
+            ControlError::Qp {
+                level: 1,
+                source: QpError::Failed { ref status, .. },
+            } => assert_eq!(status, "PrimalInfeasible"),
+            other => panic!("{other:?}"),
+        }
+    }
+}

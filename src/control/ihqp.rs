@@ -15,16 +15,19 @@
 //! so all of its optimal points share one `z*`, and `{q̇ : √W J q̇ = z*}` (within the constraints) is
 //! exactly its optimal set. Rows with weight 0 are not in `z`: freezing them would pin directions the
 //! level never chose (e.g. the base rows of a posture task) and rob lower levels of them. The frozen
-//! rows are unit-normalised and compressed by an SVD to an orthonormal basis of their row space, so
-//! redundant rows (e.g. a task repeated at two levels) never reach the solver. Their right-hand side
-//! comes from the latest solution `q̇*_{k−1}`, which keeps every earlier level optimal and makes the
-//! stacked rows consistent by construction. With `ε > 0` each level's optimum is unique but carries the
+//! rows enter the next levels as unit-normalised equality rows whose right-hand side comes from the
+//! latest solution `q̇*_{k−1}`, which keeps every earlier level optimal and makes the stacked rows
+//! consistent by construction; the QP's rank-revealing factorization drops the redundant ones (e.g.
+//! a task repeated at two levels). With `ε > 0` each level's optimum is unique but carries the
 //! regularisation's bias, `O(ε/σ²)` for task singular values `σ`; the frozen values are the achieved ones.
+//!
+//! The cascade validates its inputs once, here, at its boundary; the QPs it builds are then solved
+//! without checking them again.
 
 use nalgebra::{DMatrix, DVector};
 
 use super::constraint::LinearConstraint;
-use super::qp::{ActiveSet, QpError, QpOptions, QpProblem, QpStatus, SolvePath};
+use super::qp::{ActiveSet, QpError, QpOptions, QpProblem, QpStatus, QpWorkspace, SolvePath};
 use super::task::TaskTerm;
 
 /// One level of the cascade: its task terms (a soft-priority sum) and which of them take part
@@ -64,20 +67,27 @@ pub struct Ihqp {
     /// `ε ≥ 0` of paper eq. (4), added as `ε‖q̇‖²` to every level's cost (units of the task costs per
     /// `‖q̇‖²`).
     pub regularization: f64,
-    /// Frozen rows with singular value below `rank_tolerance · σ_max` (of the unit-normalised rows) are
-    /// redundant and dropped (default 1e-9).
-    pub rank_tolerance: f64,
-    /// Options for every level's QP.
+    /// Options for every level's QP (its rank tolerance decides which frozen rows are redundant).
     pub qp: QpOptions,
 }
 
 /// What the cascade carries from one solve to the next (Pinocchio's Model/Data split: the
-/// settings stay constant, the workspace is passed as `&mut`).
-#[derive(Debug, Clone, Default, PartialEq)]
+/// settings stay constant, the workspace is passed as `&mut`): the warm starts, and every buffer
+/// a solve needs, sized on the first solve.
+#[derive(Debug, Clone, Default)]
 pub struct CascadeWorkspace {
     /// Each level's active bounds at the last solve: the warm start of the next (control ticks
     /// change the problem little, so the active set rarely changes).
     pub warm: Vec<ActiveSet>,
+    /// The QP of the level being solved: shared constraint rows, then frozen rows, then free rows.
+    problem: QpProblem,
+    qp: QpWorkspace,
+    x: DVector<f64>,
+    /// `Jᵀ W` of a dense task term (n × m).
+    weighted: DMatrix<f64>,
+    /// `W v_r` of a task term.
+    weighted_reference: DVector<f64>,
+    reports: Vec<Option<LevelReport>>,
 }
 
 /// What one level's QP did.
@@ -132,6 +142,14 @@ pub enum IhqpError {
         /// What is wrong.
         reason: String,
     },
+    /// Finite task numbers overflowed in a level's cost (e.g. a gain of 1e300).
+    #[error("level {level}: the cost's {what} is not finite")]
+    NotFinite {
+        /// Level index (0 = highest priority).
+        level: usize,
+        /// The entry, e.g. `gradient[3]`.
+        what: String,
+    },
     /// The QP of one level failed; `source` says how.
     #[error("QP of level {level} failed")]
     Level {
@@ -148,7 +166,6 @@ impl Ihqp {
     pub fn new(regularization: f64) -> Self {
         Ihqp {
             regularization,
-            rank_tolerance: 1e-9,
             qp: QpOptions::default(),
         }
     }
@@ -189,45 +206,70 @@ impl Ihqp {
             return Err(IhqpError::NoLevels);
         }
         validate_tasks(nv, levels)?;
-        let shared = stack_constraints(nv, constraints)?;
-
-        // Unit-normalised task rows of the levels solved so far, as columns.
-        let mut frozen: Vec<DVector<f64>> = Vec::new();
-        let mut qdot = DVector::zeros(nv);
-        let mut reports = Vec::with_capacity(levels.len());
-        let last = levels.iter().rposition(|l| !l.is_empty());
-        if workspace.warm.len() < levels.len() {
-            workspace.warm.resize(levels.len(), ActiveSet::default());
+        validate_constraints(nv, constraints)?;
+        let ws = workspace;
+        let shared: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
+        let frozen_capacity: usize = levels[..levels.len() - 1]
+            .iter()
+            .flat_map(|l| l.terms.iter())
+            .map(|t| t.jacobian.nrows())
+            .sum();
+        ws.reserve(nv, shared + frozen_capacity);
+        if ws.warm.len() < levels.len() {
+            ws.warm.resize(levels.len(), ActiveSet::default());
         }
+        // The shared rows, once: every level starts from them.
+        let mut r = 0;
+        for c in constraints {
+            let m = c.matrix.nrows();
+            ws.problem.constraints.rows_mut(r, m).copy_from(&c.matrix);
+            ws.problem.lower.rows_mut(r, m).copy_from(&c.lower);
+            ws.problem.upper.rows_mut(r, m).copy_from(&c.upper);
+            r += m;
+        }
+        let total = ws.problem.constraints.nrows();
+        for i in shared..total {
+            ws.problem.lower[i] = f64::NEG_INFINITY;
+            ws.problem.upper[i] = f64::INFINITY;
+        }
+        let mut frozen = shared;
+        ws.x.fill(0.0);
+        ws.reports.clear();
+        let last = levels.iter().rposition(|l| !l.is_empty());
         for (k, level) in levels.iter().enumerate() {
             if level.is_empty() {
-                reports.push(None);
+                ws.reports.push(None);
                 continue;
             }
-            let mut problem = level_cost(nv, level, eps);
-            let basis = row_space(&frozen, nv, self.rank_tolerance);
-            let kept = basis.tr_mul(&qdot);
-            let (c, r) = (shared.constraints.nrows(), basis.ncols());
-            let mut matrix = DMatrix::zeros(c + r, nv);
-            matrix.rows_mut(0, c).copy_from(&shared.constraints);
-            matrix.rows_mut(c, r).copy_from(&basis.transpose());
-            problem.constraints = matrix;
-            problem.lower = concat(&shared.lower, &kept);
-            problem.upper = concat(&shared.upper, &kept);
-
-            if let Some(r) = record.as_deref_mut() {
-                r.push(problem.clone());
+            ws.level_cost(level, eps);
+            if let Some(what) = ws.non_finite_cost() {
+                return Err(IhqpError::NotFinite { level: k, what });
             }
-            let solution = problem
-                .solve_warm(&self.qp, &mut workspace.warm[k])
+            // The frozen rows hold the latest solution's values.
+            for i in shared..frozen {
+                let v = ws.problem.constraints.row(i).transpose().dot(&ws.x);
+                ws.problem.lower[i] = v;
+                ws.problem.upper[i] = v;
+            }
+            if let Some(r) = record.as_deref_mut() {
+                r.push(ws.problem.clone());
+            }
+            let CascadeWorkspace {
+                warm,
+                problem,
+                qp,
+                x,
+                ..
+            } = &mut *ws;
+            let report = problem
+                .solve_checked(&self.qp, qp, &mut warm[k], x)
                 .map_err(|source| IhqpError::Level { level: k, source })?;
-            qdot = solution.x;
-            let cost = level.active_terms().map(|t| t.cost(&qdot)).sum::<f64>()
-                + eps * qdot.norm_squared();
-            reports.push(Some(LevelReport {
-                status: solution.status,
-                iterations: solution.iterations,
-                path: solution.path,
+            let cost = level.active_terms().map(|t| t.cost(&ws.x)).sum::<f64>()
+                + eps * ws.x.norm_squared();
+            ws.reports.push(Some(LevelReport {
+                status: report.status,
+                iterations: report.iterations,
+                path: report.path,
                 cost,
             }));
             if Some(k) != last {
@@ -236,89 +278,95 @@ impl Ihqp {
                         let row = term.jacobian.row(i);
                         let norm = row.norm();
                         if w > 0.0 && norm > 0.0 {
-                            frozen.push(row.transpose() / norm);
+                            ws.problem
+                                .constraints
+                                .row_mut(frozen)
+                                .copy_from(&(row / norm));
+                            frozen += 1;
                         }
                     }
                 }
             }
         }
         Ok(IhqpSolution {
-            qdot,
-            levels: reports,
+            qdot: ws.x.clone(),
+            levels: ws.reports.clone(),
         })
     }
 }
 
-/// `H = Σ JᵀWJ + εI`, `g = −Σ JᵀW v_r`: the level's cost as `½ q̇ᵀHq̇ + gᵀq̇` (up to a factor 2 and a
-/// constant, which do not move the minimiser). Constraints are left empty.
-fn level_cost(nv: usize, level: &CascadeLevel, eps: f64) -> QpProblem {
-    let mut hessian = DMatrix::identity(nv, nv) * eps;
-    let mut gradient = DVector::zeros(nv);
-    for term in level.active_terms() {
-        if term.jacobian.is_square() && term.jacobian.is_identity(0.0) {
-            // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
-            for (i, w) in term.weight.iter().enumerate() {
-                hessian[(i, i)] += w;
-                gradient[i] -= w * term.reference[i];
+impl CascadeWorkspace {
+    /// Sizes the buffers for `nv` variables and `rows` constraint rows (once, or when they grow).
+    fn reserve(&mut self, nv: usize, rows: usize) {
+        let p = &mut self.problem;
+        if p.hessian.shape() != (nv, nv) {
+            p.hessian = DMatrix::zeros(nv, nv);
+            p.gradient = DVector::zeros(nv);
+            self.x = DVector::zeros(nv);
+        }
+        if p.constraints.shape() != (rows, nv) {
+            p.constraints = DMatrix::zeros(rows, nv);
+            p.lower = DVector::zeros(rows);
+            p.upper = DVector::zeros(rows);
+        }
+    }
+
+    /// `H = εI + Σ JᵀWJ`, `g = −Σ JᵀW v_r` of the level's active terms, into the problem: its cost
+    /// as `½ q̇ᵀHq̇ + gᵀq̇` (up to a factor 2 and a constant, which do not move the minimiser).
+    fn level_cost(&mut self, level: &CascadeLevel, eps: f64) {
+        let h = &mut self.problem.hessian;
+        let g = &mut self.problem.gradient;
+        h.fill_with_identity();
+        *h *= eps;
+        g.fill(0.0);
+        for term in level.active_terms() {
+            if term.jacobian.is_square() && term.jacobian.is_identity(0.0) {
+                // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
+                for (i, w) in term.weight.iter().enumerate() {
+                    h[(i, i)] += w;
+                    g[i] -= w * term.reference[i];
+                }
+                continue;
             }
-            continue;
+            // JᵀW with contiguous column scaling, then the blocked product.
+            let (m, n) = term.jacobian.shape();
+            if self.weighted.shape() != (n, m) {
+                self.weighted = DMatrix::zeros(n, m);
+                self.weighted_reference = DVector::zeros(m);
+            }
+            term.jacobian.transpose_to(&mut self.weighted);
+            for (mut column, &w) in self.weighted.column_iter_mut().zip(term.weight.iter()) {
+                column *= w;
+            }
+            h.gemm(1.0, &self.weighted, &term.jacobian, 1.0);
+            self.weighted_reference
+                .zip_zip_apply(&term.reference, &term.weight, |wv, v, w| *wv = v * w);
+            g.gemv_tr(-1.0, &term.jacobian, &self.weighted_reference, 1.0);
         }
-        // JᵀW with contiguous column scaling, then the blocked product, several times faster here
-        // than `gemm_tr`'s dot products.
-        let mut weighted = term.jacobian.transpose();
-        for (mut column, &w) in weighted.column_iter_mut().zip(term.weight.iter()) {
-            column *= w;
+        // The blocked product need not be bitwise symmetric; the Cholesky reads one triangle and
+        // Clarabel the other, so both must hold the same numbers.
+        let n = h.nrows();
+        for j in 0..n {
+            for i in j + 1..n {
+                let v = 0.5 * (h[(i, j)] + h[(j, i)]);
+                h[(i, j)] = v;
+                h[(j, i)] = v;
+            }
         }
-        hessian += &weighted * &term.jacobian;
-        let weighted_reference = term.reference.component_mul(&term.weight);
-        gradient.gemv_tr(-1.0, &term.jacobian, &weighted_reference, 1.0);
     }
-    // The blocked product need not be bitwise symmetric, and the QP checks symmetry.
-    let mirrored = hessian.transpose();
-    hessian += mirrored;
-    hessian *= 0.5;
-    QpProblem {
-        hessian,
-        gradient,
-        constraints: DMatrix::zeros(0, nv),
-        lower: DVector::zeros(0),
-        upper: DVector::zeros(0),
-    }
-}
 
-/// `nv × r` orthonormal basis of the span of `rows` (unit vectors) from the SVD, keeping singular
-/// values above `rank_tolerance · σ_max`.
-///
-/// The SVD is taken of the small triangular factor of a QR first (`M = QR`, `R = U_R Σ Vᵀ`, so
-/// `U = Q U_R`), which has the same singular values and costs a third of the SVD of the tall `M`.
-fn row_space(rows: &[DVector<f64>], nv: usize, rank_tolerance: f64) -> DMatrix<f64> {
-    if rows.is_empty() {
-        return DMatrix::zeros(nv, 0);
+    /// The first non-finite entry of the level's cost (an overflow of finite task numbers).
+    fn non_finite_cost(&self) -> Option<String> {
+        let p = &self.problem;
+        let n = p.gradient.len();
+        if let Some(k) = p.hessian.as_slice().iter().position(|v| !v.is_finite()) {
+            return Some(format!("hessian[({}, {})]", k % n, k / n));
+        }
+        p.gradient
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|i| format!("gradient[{i}]"))
     }
-    let qr = DMatrix::from_columns(rows).qr();
-    let svd = qr.r().svd(true, false);
-    let largest = svd.singular_values.max();
-    let Some(u) = svd.u else {
-        // `svd(true, _)` always computes U; an empty basis would only drop priorities, never panic.
-        return DMatrix::zeros(nv, 0);
-    };
-    let u = qr.q() * u;
-    let kept: Vec<_> = svd
-        .singular_values
-        .iter()
-        .enumerate()
-        .filter(|&(_, &s)| s > rank_tolerance * largest)
-        .map(|(i, _)| u.column(i))
-        .collect();
-    if kept.is_empty() {
-        DMatrix::zeros(nv, 0)
-    } else {
-        DMatrix::from_columns(&kept)
-    }
-}
-
-fn concat(a: &DVector<f64>, b: &DVector<f64>) -> DVector<f64> {
-    DVector::from_iterator(a.len() + b.len(), a.iter().chain(b.iter()).copied())
 }
 
 fn validate_tasks(nv: usize, levels: &[CascadeLevel]) -> Result<(), IhqpError> {
@@ -376,9 +424,8 @@ fn validate_tasks(nv: usize, levels: &[CascadeLevel]) -> Result<(), IhqpError> {
     Ok(())
 }
 
-/// All constraints stacked into one `lower ≤ C q̇ ≤ upper` (a QP with no cost, used as a container).
-fn stack_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<QpProblem, IhqpError> {
-    let mut rows = 0;
+/// Checks every constraint: its shape, and finite rows with bounds that some value satisfies.
+fn validate_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<(), IhqpError> {
     for (index, constraint) in constraints.iter().enumerate() {
         let fail = |reason: String| IhqpError::InvalidConstraint { index, reason };
         let (c, cols) = constraint.matrix.shape();
@@ -398,40 +445,14 @@ fn stack_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<QpPr
             if l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY {
                 return Err(fail(format!("row {i} has empty or NaN bounds [{l}, {u}]")));
             }
-            if constraint.is_free(i) {
-                continue;
-            }
-            if constraint.matrix.row(i).iter().any(|v| !v.is_finite()) {
+            if !constraint.is_free(i) && constraint.matrix.row(i).iter().any(|v| !v.is_finite()) {
                 return Err(fail(format!(
                     "row {i} of the matrix has a non-finite entry"
                 )));
             }
-            rows += 1;
         }
     }
-    // Free rows constrain nothing: only the others reach the QP.
-    let mut matrix = DMatrix::zeros(rows, nv);
-    let mut lower = DVector::zeros(rows);
-    let mut upper = DVector::zeros(rows);
-    let mut r = 0;
-    for constraint in constraints {
-        for i in 0..constraint.matrix.nrows() {
-            if constraint.is_free(i) {
-                continue;
-            }
-            matrix.row_mut(r).copy_from(&constraint.matrix.row(i));
-            lower[r] = constraint.lower[i];
-            upper[r] = constraint.upper[i];
-            r += 1;
-        }
-    }
-    Ok(QpProblem {
-        hessian: DMatrix::zeros(0, 0),
-        gradient: DVector::zeros(0),
-        constraints: matrix,
-        lower,
-        upper,
-    })
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,0 +1,293 @@
+//! Dense kernels for the small QPs of a control tick (n ≈ 35): an in-place Cholesky with its
+//! triangular solves, and the one rank-revealing routine of the QP core, Householder QR with
+//! column pivoting. All of them work in buffers sized once, so a solve allocates nothing.
+
+use nalgebra::DMatrix;
+
+/// `H = L Lᵀ` of a symmetric positive definite `H`, in place.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Cholesky {
+    /// `L` in the lower triangle (the upper triangle is left as it was).
+    l: DMatrix<f64>,
+    /// `H` was diagonal: `L` is its diagonal and the solves cost O(n).
+    diagonal: bool,
+}
+
+impl Cholesky {
+    /// Factors `h` (n × n, symmetric; only its lower triangle is read); `diagonal` promises that
+    /// it is diagonal. Returns false when `h` is not positive definite to working precision: a
+    /// pivot below `singular_ratio` times the largest diagonal entry.
+    pub(super) fn factor(&mut self, h: &DMatrix<f64>, diagonal: bool, singular_ratio: f64) -> bool {
+        let n = h.nrows();
+        if self.l.shape() != (n, n) {
+            self.l = DMatrix::zeros(n, n);
+        }
+        self.diagonal = diagonal;
+        let scale = (0..n).map(|i| h[(i, i)]).fold(0.0, f64::max);
+        let floor = singular_ratio * scale;
+        if diagonal {
+            for i in 0..n {
+                let d = h[(i, i)];
+                if !(d > floor) {
+                    return false;
+                }
+                self.l[(i, i)] = d.sqrt();
+            }
+            return true;
+        }
+        self.l.copy_from(h);
+        let l = self.l.as_mut_slice();
+        // Column-major, left-looking: column j from the columns before it.
+        for j in 0..n {
+            for k in 0..j {
+                let ljk = l[j + k * n];
+                if ljk != 0.0 {
+                    for i in j..n {
+                        l[i + j * n] -= l[i + k * n] * ljk;
+                    }
+                }
+            }
+            let d = l[j + j * n];
+            if !(d > floor) {
+                return false;
+            }
+            let s = d.sqrt();
+            for i in j..n {
+                l[i + j * n] /= s;
+            }
+        }
+        true
+    }
+
+    /// `b ← L⁻¹ b`.
+    pub(super) fn solve_lower(&self, b: &mut [f64]) {
+        let n = b.len();
+        let l = self.l.as_slice();
+        if self.diagonal {
+            for i in 0..n {
+                b[i] /= l[i + i * n];
+            }
+            return;
+        }
+        for j in 0..n {
+            let bj = b[j] / l[j + j * n];
+            b[j] = bj;
+            if bj != 0.0 {
+                for i in j + 1..n {
+                    b[i] -= l[i + j * n] * bj;
+                }
+            }
+        }
+    }
+
+    /// `b ← L⁻ᵀ b`.
+    pub(super) fn solve_upper(&self, b: &mut [f64]) {
+        let n = b.len();
+        let l = self.l.as_slice();
+        if self.diagonal {
+            for i in 0..n {
+                b[i] /= l[i + i * n];
+            }
+            return;
+        }
+        for j in (0..n).rev() {
+            let mut s = b[j];
+            for i in j + 1..n {
+                s -= l[i + j * n] * b[i];
+            }
+            b[j] = s / l[j + j * n];
+        }
+    }
+}
+
+/// Householder QR with column pivoting of the rows `start..n` of an n × m matrix: `A P = Q R`,
+/// stopping at the first column whose residual norm is at most `tolerance` (with unit columns,
+/// the distance of that column from the span of the ones taken before it).
+///
+/// The one rank-revealing routine of the QP core: it finds the independent equality rows of a
+/// level (and so drops the redundant ones, e.g. a task repeated at two levels), gives the
+/// orthonormal basis of their span that Clarabel and the null-space method take, and
+/// factors the bounds an active set holds.
+#[derive(Debug, Clone, Default)]
+pub(super) struct PivotedQr {
+    /// The input columns, overwritten by R (on and above the diagonal, rows `start..`) and the
+    /// Householder vectors (below it).
+    pub(super) a: DMatrix<f64>,
+    tau: Vec<f64>,
+    /// `perm[k]`: the input column in position k.
+    pub(super) perm: Vec<usize>,
+    norms: Vec<f64>,
+    /// Columns taken (the numerical rank).
+    pub(super) rank: usize,
+    /// First row the reflectors act on.
+    start: usize,
+}
+
+impl PivotedQr {
+    /// Makes room for `m` columns of length `n`; the columns to factor are then written into
+    /// `self.a` (columns 0..m).
+    pub(super) fn reserve(&mut self, n: usize, m: usize) {
+        if self.a.nrows() != n || self.a.ncols() < m {
+            self.a = DMatrix::zeros(n, m.max(self.a.ncols()));
+        }
+        let m = self.a.ncols();
+        self.tau.resize(m, 0.0);
+        self.perm.resize(m, 0);
+        self.norms.resize(m, 0.0);
+    }
+
+    /// Factors columns `0..m` of `self.a` on rows `start..n`.
+    pub(super) fn factor(&mut self, start: usize, m: usize, tolerance: f64) {
+        let n = self.a.nrows();
+        self.start = start;
+        self.rank = 0;
+        for j in 0..m {
+            self.perm[j] = j;
+            self.norms[j] = self.a.view((start, j), (n - start, 1)).norm();
+        }
+        let steps = m.min(n - start);
+        for k in 0..steps {
+            let row = start + k;
+            // Pivot: the remaining column with the largest residual. Norms are recomputed rather
+            // than downdated, which would lose accuracy exactly where the rank is decided.
+            let (best, norm) = (k..m)
+                .map(|j| (j, self.norms[j]))
+                .fold((k, f64::NEG_INFINITY), |b, c| if c.1 > b.1 { c } else { b });
+            if norm <= tolerance {
+                break;
+            }
+            if best != k {
+                self.a.swap_columns(k, best);
+                self.perm.swap(k, best);
+                self.norms.swap(k, best);
+            }
+            // The reflector I − τ v vᵀ that maps a[row.., k] onto −sign(a_row) ‖·‖ e_row.
+            let alpha = self.a[(row, k)];
+            let beta = if alpha >= 0.0 { -norm } else { norm };
+            let tau = (beta - alpha) / beta;
+            let scale = 1.0 / (alpha - beta);
+            for i in row + 1..n {
+                self.a[(i, k)] *= scale;
+            }
+            self.a[(row, k)] = beta;
+            self.tau[k] = tau;
+            for j in k + 1..m {
+                let mut dot = self.a[(row, j)];
+                for i in row + 1..n {
+                    dot += self.a[(i, k)] * self.a[(i, j)];
+                }
+                let f = tau * dot;
+                self.a[(row, j)] -= f;
+                for i in row + 1..n {
+                    let vik = self.a[(i, k)];
+                    self.a[(i, j)] -= f * vik;
+                }
+                self.norms[j] = self.a.view((row + 1, j), (n - row - 1, 1)).norm();
+            }
+            self.rank = k + 1;
+        }
+    }
+
+    /// `v ← Qᵀ v` (the reflectors in order).
+    pub(super) fn apply_qt(&self, v: &mut [f64]) {
+        let n = self.a.nrows();
+        for k in 0..self.rank {
+            self.reflect(k, v, n);
+        }
+    }
+
+    /// `v ← Q v` (the reflectors in reverse order).
+    pub(super) fn apply_q(&self, v: &mut [f64]) {
+        let n = self.a.nrows();
+        for k in (0..self.rank).rev() {
+            self.reflect(k, v, n);
+        }
+    }
+
+    fn reflect(&self, k: usize, v: &mut [f64], n: usize) {
+        let row = self.start + k;
+        let col = &self.a.as_slice()[k * n..(k + 1) * n];
+        let mut dot = v[row];
+        for i in row + 1..n {
+            dot += col[i] * v[i];
+        }
+        let f = self.tau[k] * dot;
+        v[row] -= f;
+        for i in row + 1..n {
+            v[i] -= f * col[i];
+        }
+    }
+
+    /// `R[i][j]` for `i ≤ j < rank` (rows counted from `start`).
+    pub(super) fn r(&self, i: usize, j: usize) -> f64 {
+        self.a[(self.start + i, j)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn random(rng: &mut impl Rng, r: usize, c: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(r, c, |_, _| rng.gen_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn cholesky_solves_match_a_direct_solve() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let m = random(&mut rng, 9, 9);
+        let h = m.tr_mul(&m) + DMatrix::identity(9, 9) * 0.1;
+        let mut c = Cholesky::default();
+        assert!(c.factor(&h, false, 1e-14));
+        let b: Vec<f64> = (0..9).map(|i| i as f64 - 3.0).collect();
+        let mut x = b.clone();
+        c.solve_lower(&mut x);
+        c.solve_upper(&mut x);
+        let expected = h
+            .clone()
+            .lu()
+            .solve(&nalgebra::DVector::from_vec(b))
+            .unwrap();
+        for i in 0..9 {
+            assert!((x[i] - expected[i]).abs() < 1e-11, "{i}");
+        }
+        assert!(!c.factor(&(-h), false, 1e-14), "not positive definite");
+    }
+
+    #[test]
+    fn pivoted_qr_finds_the_rank_and_reconstructs_the_columns() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let n = 8;
+        let base = random(&mut rng, n, 3);
+        // Five columns: three independent ones, a combination of them, and a copy.
+        let mut cols = DMatrix::zeros(n, 5);
+        cols.columns_mut(0, 3).copy_from(&base);
+        cols.set_column(3, &(base.column(0) * 2.0 - base.column(2)));
+        cols.set_column(4, &base.column(1));
+        let mut qr = PivotedQr::default();
+        qr.reserve(n, 5);
+        qr.a.columns_mut(0, 5).copy_from(&cols);
+        qr.factor(0, 5, 1e-9);
+        assert_eq!(qr.rank, 3);
+        // Q R reproduces the pivoted independent columns.
+        for k in 0..qr.rank {
+            let mut v = vec![0.0; n];
+            for i in 0..=k {
+                v[i] = qr.r(i, k);
+            }
+            qr.apply_q(&mut v);
+            for i in 0..n {
+                assert!((v[i] - cols[(i, qr.perm[k])]).abs() < 1e-12);
+            }
+        }
+        // Qᵀ then Q is the identity.
+        let mut v: Vec<f64> = (0..n).map(|i| (i * i) as f64).collect();
+        let original = v.clone();
+        qr.apply_qt(&mut v);
+        qr.apply_q(&mut v);
+        for i in 0..n {
+            assert!((v[i] - original[i]).abs() < 1e-12);
+        }
+    }
+}
