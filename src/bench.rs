@@ -22,6 +22,8 @@ use crate::vision::features::{FeatureExtractor, FeatureSettings};
 /// Everything the benchmarks time, set up once on the default `S_VS-P-CMC` experiment at t = 0.
 pub struct Workloads {
     setup: Setup,
+    /// The same experiment with `SCA` in its stack (`(VS / P) << (CMC + JOINTS + SCA)`).
+    with_sca: Setup,
     observation: Observation,
     cfg: Configuration,
     cmm: CentroidalMomentum,
@@ -37,6 +39,10 @@ impl Workloads {
     /// Builds the default experiment, renders a frame, records the first tick's level-0 QP.
     pub fn new() -> Result<Self, SetupError> {
         let mut setup = Setup::new(Scenario::default())?;
+        let with_sca = Setup::new(Scenario {
+            stack: SCA_STACK.into(),
+            ..Scenario::default()
+        })?;
         let g = &setup.goal;
         let points = g.dots_world.map(|d| {
             setup
@@ -83,6 +89,7 @@ impl Workloads {
             extractor,
             physics,
             setup,
+            with_sca,
         })
     }
 
@@ -130,6 +137,16 @@ impl Workloads {
             .unwrap_or(f64::NAN)
     }
 
+    /// `sca`: one controller tick of the default stack with `SCA` (the same first ticks as
+    /// `control_tick`): its median minus `control_tick`'s is what `SCA` costs.
+    pub fn sca_tick(&mut self) -> f64 {
+        self.with_sca
+            .controller
+            .step(&self.observation)
+            .map(|c| c.qdot[0])
+            .unwrap_or(f64::NAN)
+    }
+
     /// `features`: the four dots on a rendered 640×480 frame (tracked).
     pub fn features(&mut self) -> f64 {
         self.extractor
@@ -157,6 +174,9 @@ impl Workloads {
         self.setup.robot.camera.index()
     }
 }
+
+/// The stack of the `sca` workload.
+pub const SCA_STACK: &str = "(VS / P) << (CMC + JOINTS + SCA)";
 
 /// Timing statistics of one workload [µs].
 #[derive(Debug, Clone, Serialize)]
@@ -241,6 +261,7 @@ pub fn run_suite(
             time(samples / 4, || w.qp_level_clarabel()),
         ),
         ("control_tick", time(samples, || w.control_tick())),
+        ("sca", time(samples, || w.sca_tick())),
         ("features", time(samples / 10, || w.features())),
         ("render", time(samples / 10, || w.render())),
         ("physics_step", time(samples, || w.physics_step())),

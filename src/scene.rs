@@ -45,6 +45,16 @@ pub enum SelfCollision {
     Physical,
 }
 
+impl SelfCollision {
+    /// The name in configs and reports: `detect` or `physical`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SelfCollision::Detect => "detect",
+            SelfCollision::Physical => "physical",
+        }
+    }
+}
+
 /// A gap larger than any penetration: contacts are listed but never active.
 const DETECT_ONLY_GAP: f64 = 10.0;
 

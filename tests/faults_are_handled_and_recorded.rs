@@ -96,9 +96,23 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
     let joint = column(&header, "commanded_WaistYaw_rad");
     let lost_rows: Vec<&Vec<String>> = rows.iter().filter(|r| r[flag] == "1").collect();
     assert!(lost_rows.len() >= 2);
+    // Each lost row lies within a streak, from its "lost" event to its "back" event.
+    let streaks: Vec<(f64, f64)> = events
+        .chunks(2)
+        .map(|p| {
+            (
+                p[0]["time_s"].as_f64().unwrap(),
+                p.get(1)
+                    .map_or(f64::INFINITY, |e| e["time_s"].as_f64().unwrap()),
+            )
+        })
+        .collect();
     for r in &lost_rows {
         let t: f64 = r[t].parse().unwrap();
-        assert!(time(0) <= t && t < time(1), "lost at {t}");
+        assert!(
+            streaks.iter().any(|&(a, b)| a <= t && t < b),
+            "lost at {t}, streaks {streaks:?}"
+        );
         assert_eq!(r[err], "NaN");
     }
     assert!(

@@ -21,8 +21,12 @@ fn heavier_limbs_in_the_controller_make_commanded_and_measured_base_part() {
     std::fs::write(&coman, heavier).unwrap();
     let run = |name: &str, extra: &[&str]| {
         let out = tmp.path().join(name);
+        // Contacts that only get reported: the legs touch within 8 s, and pushing contacts,
+        // which the controller does not know of either, would part the two on their own.
         let mut args = vec![
             "run",
+            "--self-collision",
+            "detect",
             "--duration",
             "8",
             "--no-images",

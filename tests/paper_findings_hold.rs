@@ -2,6 +2,7 @@
 //! without CMC the commanded base motion never happens and the error stays; with CMC the base
 //! moves as commanded and the error is zeroed but the torso yaw saturates; with the postural
 //! task in the null space the torso yaw stays near zero; with the feet held, CONT does the job.
+//! And the two stacks with self-collision avoidance do the same with the links kept apart.
 
 mod common;
 
@@ -22,6 +23,7 @@ fn reproduce() -> (tempfile::TempDir, Value) {
         "report.html",
         "report.md",
         "torso_yaw_all.png",
+        "self_distance_all.png",
         "S_VS/timeseries.csv",
         "S_VS-CONT/summary.json",
         "S_VS-P-CMC/config.toml",
@@ -144,4 +146,34 @@ fn the_paper_findings_hold_on_the_defaults() {
         r["final_visual_error_px"]
     );
     assert_eq!(f(r, "qp_failures"), 0.0);
+
+    // The paper's stacks ran as the paper did (self-contacts reported, not pushing), and the
+    // postural stack's legs pass through each other; the SCA stacks run with physical contacts.
+    for name in ["S_VS", "S_VS-CMC", "S_VS-P-CMC", "S_VS-CONT"] {
+        assert_eq!(runs[name]["self_collisions"]["mode"], "detect", "{name}");
+    }
+    assert!(f(&runs["S_VS-P-CMC"]["self_collisions"], "ticks") > 1000.0);
+    for name in ["S_VS-CMC-SCA", "S_VS-P-CMC-SCA"] {
+        let r = &runs[name];
+        assert_eq!(r["self_collisions"]["mode"], "physical", "{name}");
+        assert_eq!(
+            f(&r["self_collisions"], "ticks"),
+            0.0,
+            "{name}: no self-contact"
+        );
+        let d = &r["min_self_distance_mm"];
+        assert!(
+            f(d, "measured") >= 18.0,
+            "{name}: links ≥ d_s − 2 mm apart: {d}"
+        );
+        assert!(f(r, "max_commanded_momentum") < 1e-8, "{name}");
+        assert!(f(r, "max_base_yaw_error_deg") < 1.0, "{name}");
+        assert_eq!(f(r, "qp_failures"), 0.0, "{name}");
+        assert!(
+            f(r, "max_joint_limit_excess_rad") < 1e-3,
+            "{name}: joints in range"
+        );
+        assert!(f(r, "final_visual_error_px") < 2.0, "{name}");
+    }
+    assert!(f(&runs["S_VS-P-CMC-SCA"], "max_torso_yaw_ratio") <= 0.25);
 }

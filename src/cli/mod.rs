@@ -29,7 +29,8 @@ enum Command {
     Render(render::Args),
     /// Run one stack in the cabin and write its results into a new directory.
     Run(run::Args),
-    /// Run the paper's four stacks (in parallel) and write one report comparing them.
+    /// Run the paper's four stacks and the two with self-collision avoidance (in parallel), and
+    /// write one report comparing them.
     Reproduce(reproduce::Args),
     /// Find the four green dots in an image: pixels (u right, v down, top-left pixel centre at 0,0).
     /// Exit status 0 with four points, 3 when the features are lost, 2 when the file is not a readable image.

@@ -6,8 +6,7 @@ use anyhow::{bail, Context, Result};
 
 use floatsim::report::run_dir::RunDir;
 use floatsim::sim::options::RunOptions;
-use floatsim::sim::reproduce::{combined_summary, reproduce, write_report, PAPER_STACKS};
-use floatsim::sim::scenario::Scenario;
+use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report};
 use floatsim::sim::setup::Setup;
 
 #[derive(Debug, clap::Args)]
@@ -24,7 +23,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     if a.options.stack.is_some() {
-        bail!("reproduce runs the paper's four stacks; use `floatsim run --stack ...` for another one");
+        bail!("reproduce runs its six stacks (the paper's four and two with SCA); use `floatsim run --stack ...` for another one");
     }
     if a.options.mjcf.is_some() {
         bail!(
@@ -32,13 +31,10 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let scenario = a.options.scenario()?;
+    let runs = scenarios(&scenario);
     // As in `run`: every stack's setup is checked before a directory is made.
-    for (name, stack) in PAPER_STACKS {
-        Setup::new(Scenario {
-            stack: stack.to_string(),
-            ..scenario.clone()
-        })
-        .with_context(|| format!("cannot set up {name} = {stack}"))?;
+    for (name, s) in &runs {
+        Setup::new(s.clone()).with_context(|| format!("cannot set up {name} = {}", s.stack))?;
     }
     let dir = match &a.out {
         Some(p) => RunDir::create(p)?,
@@ -49,7 +45,7 @@ pub fn run(a: Args) -> Result<()> {
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     let multi = indicatif::MultiProgress::new();
-    let bars: Vec<(String, indicatif::ProgressBar)> = PAPER_STACKS
+    let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
         .map(|(n, _)| {
             (
@@ -59,19 +55,12 @@ pub fn run(a: Args) -> Result<()> {
         })
         .collect();
     let start = std::time::Instant::now();
-    let runs = reproduce(
-        &scenario,
-        &PAPER_STACKS,
-        &dir,
-        threads,
-        &super::INTERRUPT,
-        &|name, t| {
-            if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
-                b.set_position((t * 10.0).round() as u64);
-                b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
-            }
-        },
-    )?;
+    let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, t| {
+        if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
+            b.set_position((t * 10.0).round() as u64);
+            b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+        }
+    })?;
     let wall = start.elapsed().as_secs_f64();
     for (_, b) in &bars {
         b.finish_and_clear();
@@ -84,7 +73,7 @@ pub fn run(a: Args) -> Result<()> {
             Ok(o) => {
                 let s = &o.summary;
                 println!(
-                    "{:<11} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
+                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
                     r.name,
                     s.initial_visual_error_px,
                     s.final_visual_error_px,
@@ -95,7 +84,7 @@ pub fn run(a: Args) -> Result<()> {
                     s.com_drift_mm
                 );
             }
-            Err(e) => println!("{:<11} FAILED: {e}", r.name),
+            Err(e) => println!("{:<15} FAILED: {e}", r.name),
         }
     }
     println!(

@@ -7,6 +7,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::control::constraint::{Constraint, LinearConstraint};
 use crate::control::constraints;
+use crate::control::constraints::self_collision::SelfCollisionSettings;
 use crate::control::context::{BuildContext, Observation, TickContext};
 use crate::control::error::ControlError;
 use crate::control::ihqp::{CascadeLevel, CascadeWorkspace, Ihqp, IhqpError, LevelReport};
@@ -53,6 +54,8 @@ pub struct ControllerSettings {
     pub joint_limit_margin: f64,
     /// Frames held by `CONT`.
     pub contact_frames: Vec<FrameRef>,
+    /// The distances and gain of `SCA`.
+    pub self_collision: SelfCollisionSettings,
     /// How each level's QP is solved (fast paths on by default).
     pub qp: QpOptions,
 }

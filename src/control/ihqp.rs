@@ -88,6 +88,8 @@ pub struct CascadeWorkspace {
     /// `W v_r` of a task term.
     weighted_reference: DVector<f64>,
     reports: Vec<Option<LevelReport>>,
+    /// Rows of `problem` the last solve filled (the others are free).
+    used: usize,
 }
 
 /// What one level's QP did.
@@ -208,29 +210,37 @@ impl Ihqp {
         validate_tasks(nv, levels)?;
         validate_constraints(nv, constraints)?;
         let ws = workspace;
-        let shared: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
+        let capacity: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
         let frozen_capacity: usize = levels[..levels.len() - 1]
             .iter()
             .flat_map(|l| l.terms.iter())
             .map(|t| t.jacobian.nrows())
             .sum();
-        ws.reserve(nv, shared + frozen_capacity);
+        if ws.reserve(nv, capacity + frozen_capacity) {
+            ws.used = ws.problem.constraints.nrows();
+        }
         if ws.warm.len() < levels.len() {
             ws.warm.resize(levels.len(), ActiveSet::default());
         }
-        // The shared rows, once: every level starts from them.
+        // The shared rows that constrain something, once: every level starts from them.
+        let p = &mut ws.problem;
         let mut r = 0;
         for c in constraints {
-            let m = c.matrix.nrows();
-            ws.problem.constraints.rows_mut(r, m).copy_from(&c.matrix);
-            ws.problem.lower.rows_mut(r, m).copy_from(&c.lower);
-            ws.problem.upper.rows_mut(r, m).copy_from(&c.upper);
-            r += m;
+            for i in 0..c.matrix.nrows() {
+                if c.is_free(i) {
+                    continue;
+                }
+                p.constraints.row_mut(r).copy_from(&c.matrix.row(i));
+                p.lower[r] = c.lower[i];
+                p.upper[r] = c.upper[i];
+                r += 1;
+            }
         }
-        let total = ws.problem.constraints.nrows();
-        for i in shared..total {
-            ws.problem.lower[i] = f64::NEG_INFINITY;
-            ws.problem.upper[i] = f64::INFINITY;
+        let shared = r;
+        // Rows the last solve used beyond them are free now.
+        for i in shared..ws.used.min(p.constraints.nrows()) {
+            p.lower[i] = f64::NEG_INFINITY;
+            p.upper[i] = f64::INFINITY;
         }
         let mut frozen = shared;
         ws.x.fill(0.0);
@@ -288,6 +298,7 @@ impl Ihqp {
                 }
             }
         }
+        ws.used = frozen;
         Ok(IhqpSolution {
             qdot: ws.x.clone(),
             levels: ws.reports.clone(),
@@ -296,8 +307,9 @@ impl Ihqp {
 }
 
 impl CascadeWorkspace {
-    /// Sizes the buffers for `nv` variables and `rows` constraint rows (once, or when they grow).
-    fn reserve(&mut self, nv: usize, rows: usize) {
+    /// Sizes the buffers for `nv` variables and `rows` constraint rows (once, or when they
+    /// change); true if the constraint rows were reallocated.
+    fn reserve(&mut self, nv: usize, rows: usize) -> bool {
         let p = &mut self.problem;
         if p.hessian.shape() != (nv, nv) {
             p.hessian = DMatrix::zeros(nv, nv);
@@ -308,7 +320,9 @@ impl CascadeWorkspace {
             p.constraints = DMatrix::zeros(rows, nv);
             p.lower = DVector::zeros(rows);
             p.upper = DVector::zeros(rows);
+            return true;
         }
+        false
     }
 
     /// `H = εI + Σ JᵀWJ`, `g = −Σ JᵀW v_r` of the level's active terms, into the problem: its cost

@@ -169,6 +169,14 @@ impl Data {
         xmat, xmat, |m: &Model| 9 * m.nbody()
     );
     derived_slice!(
+        /// Geom positions in the world, ngeom × 3 [m].
+        geom_xpos, geom_xpos, |m: &Model| 3 * m.ngeom()
+    );
+    derived_slice!(
+        /// Geom rotation matrices, ngeom × 9, row-major.
+        geom_xmat, geom_xmat, |m: &Model| 9 * m.ngeom()
+    );
+    derived_slice!(
         /// Site positions in the world, nsite × 3 [m].
         site_xpos, site_xpos, |m: &Model| 3 * m.nsite()
     );

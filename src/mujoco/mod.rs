@@ -16,5 +16,5 @@ pub use error::{take_warnings, MujocoError};
 pub use ids::{
     ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
 };
-pub use model::{JointType, Model};
+pub use model::{GeomType, JointType, Model};
 pub use render::{Frame, OffscreenRenderer, RenderQuality, View};

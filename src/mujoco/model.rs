@@ -14,6 +14,8 @@ use super::sys;
 
 /// `mjDSBL_CONTACT` of MuJoCo 2.2's `mjtDisableBit`.
 const CONTACT_DISABLE_BIT: i32 = 1 << 4;
+/// `mjDSBL_FILTERPARENT` of MuJoCo 2.2's `mjtDisableBit`.
+const FILTERPARENT_DISABLE_BIT: i32 = 1 << 9;
 
 /// MuJoCo's parser and compiler keep global state; one load at a time.
 static LOAD_LOCK: Mutex<()> = Mutex::new(());
@@ -29,6 +31,27 @@ pub enum JointType {
     Slide,
     /// 1 qpos, 1 dof, rotation.
     Hinge,
+}
+
+/// The shape of a geom (`mjtGeom`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeomType {
+    /// An infinite plane.
+    Plane,
+    /// A height field.
+    HeightField,
+    /// A sphere (size: radius).
+    Sphere,
+    /// A capsule along its z axis (size: radius, half-length).
+    Capsule,
+    /// An ellipsoid (size: the three semi-axes).
+    Ellipsoid,
+    /// A cylinder along its z axis (size: radius, half-length).
+    Cylinder,
+    /// A box (size: the three half-extents).
+    Box,
+    /// A mesh.
+    Mesh,
 }
 
 /// An owned, immutable MuJoCo model. `Send + Sync`: after loading nothing writes to it.
@@ -429,6 +452,66 @@ impl Model {
     /// The body a geom belongs to.
     pub fn geom_body(&self, geom: GeomId) -> BodyId {
         BodyId::from_index(self.array(self.raw().geom_bodyid, self.ngeom())[geom.index()] as usize)
+    }
+    /// A geom's shape; a type MuJoCo 2.2 does not define is an error naming the geom.
+    pub fn geom_type(&self, geom: GeomId) -> Result<GeomType, MujocoError> {
+        use GeomType::*;
+        let code = self.array(self.raw().geom_type, self.ngeom())[geom.index()];
+        [
+            Plane,
+            HeightField,
+            Sphere,
+            Capsule,
+            Ellipsoid,
+            Cylinder,
+            Box,
+            Mesh,
+        ]
+        .get(code.max(0) as usize)
+        .copied()
+        .filter(|_| code >= 0)
+        .ok_or_else(|| MujocoError::Value {
+            what: format!(
+                "type of geom '{}'",
+                self.name_of(ObjectKind::Geom, geom.index())
+            ),
+            value: code.to_string(),
+            valid: "0 to 7, MuJoCo 2.2's mjtGeom",
+        })
+    }
+    /// A geom's size parameters (meaning by type, see [`GeomType`]) [m].
+    pub fn geom_size(&self, geom: GeomId) -> [f64; 3] {
+        let a = self.array(self.raw().geom_size, 3 * self.ngeom());
+        let i = 3 * geom.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// Radius of a geom's bounding sphere about its frame's origin [m].
+    pub fn geom_rbound(&self, geom: GeomId) -> f64 {
+        self.array(self.raw().geom_rbound, self.ngeom())[geom.index()]
+    }
+    /// A geom's `contype` and `conaffinity` bit masks.
+    pub fn geom_contact_bits(&self, geom: GeomId) -> (i32, i32) {
+        let i = geom.index();
+        (
+            self.array(self.raw().geom_contype, self.ngeom())[i],
+            self.array(self.raw().geom_conaffinity, self.ngeom())[i],
+        )
+    }
+    /// The body each body is welded to (itself if it moves), as raw indices (length nbody).
+    pub fn body_weld(&self) -> &[c_int] {
+        self.array(self.raw().body_weldid, self.nbody())
+    }
+    /// Whether the body pair is in the model's `<contact><exclude>` list (either order).
+    pub fn is_excluded(&self, body1: BodyId, body2: BodyId) -> bool {
+        let (a, b) = (body1.index() as c_int, body2.index() as c_int);
+        let signatures = self.array(self.raw().exclude_signature, self.raw().nexclude as usize);
+        signatures
+            .iter()
+            .any(|&s| s == ((a + 1) << 16) + b + 1 || s == ((b + 1) << 16) + a + 1)
+    }
+    /// Whether MuJoCo leaves out contacts between a body and its parent (`mjDSBL_FILTERPARENT` clear).
+    pub fn filters_parent(&self) -> bool {
+        self.raw().opt.disableflags & FILTERPARENT_DISABLE_BIT == 0
     }
     /// Whether a geom takes part in collisions (`contype` or `conaffinity` nonzero).
     pub fn geom_collides(&self, geom: GeomId) -> bool {

@@ -78,8 +78,9 @@ fn rows(s: &Summary) -> Vec<(&'static str, String)> {
             format!("{:.2e}", s.max_commanded_momentum),
         ),
         ("max |torso yaw| / limit", fmt(s.max_torso_yaw_ratio, 3)),
+        ("self-collisions", s.self_collisions.mode.clone()),
         (
-            "self-collisions (ticks; links)",
+            "self-contact ticks; links",
             if s.self_collisions.ticks == 0 {
                 "none".into()
             } else {
@@ -89,6 +90,22 @@ fn rows(s: &Summary) -> Vec<(&'static str, String)> {
                     s.self_collisions.pairs.join(", ")
                 )
             },
+        ),
+        (
+            "max interpenetration [mm]",
+            fmt(s.self_collisions.max_penetration_mm, 2),
+        ),
+        (
+            "min link distance, ground truth / controller model [mm]",
+            format!(
+                "{} / {}",
+                s.min_self_distance_mm
+                    .measured
+                    .map_or("–".into(), |d| fmt(d, 1)),
+                s.min_self_distance_mm
+                    .commanded
+                    .map_or("–".into(), |d| fmt(d, 1))
+            ),
         ),
         ("QP failures", s.qp_failures.to_string()),
         (
@@ -112,7 +129,7 @@ fn rows(s: &Summary) -> Vec<(&'static str, String)> {
     ]
 }
 
-const FIGURES: [(&str, &str); 7] = [
+const FIGURES: [(&str, &str); 8] = [
     (
         "camera_start.png",
         "on-board camera at the start: detected (green) and desired (red) features (Fig. 3)",
@@ -126,6 +143,10 @@ const FIGURES: [(&str, &str); 7] = [
     ("visual_error.png", "visual error (Fig. 4b/5b)"),
     ("momentum.png", "centroidal momentum (Fig. 5c)"),
     ("com.png", "CoM (Fig. 5c)"),
+    (
+        "self_distance.png",
+        "nearest pair of links, ground truth and controller model",
+    ),
 ];
 
 /// Writes `report.html` and `report.md` in `dir` (files of each stack in `dir/<name>/`).
@@ -181,6 +202,12 @@ pub fn write(
     if dir.join("torso_yaw_all.png").exists() {
         html.push_str("<h2>Torso yaw of all stacks (Fig. 6)</h2><img src=\"torso_yaw_all.png\">\n");
         md.push_str("## Torso yaw of all stacks (Fig. 6)\n\n![torso yaw](torso_yaw_all.png)\n\n");
+    }
+    if dir.join("self_distance_all.png").exists() {
+        html.push_str("<h2>Nearest links of all stacks</h2><img src=\"self_distance_all.png\">\n");
+        md.push_str(
+            "## Nearest links of all stacks\n\n![self distance](self_distance_all.png)\n\n",
+        );
     }
     for e in entries {
         let _ = writeln!(html, "<h2>{}</h2>", e.name);

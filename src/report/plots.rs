@@ -380,6 +380,33 @@ pub fn run_figures(
         },
     )?;
 
+    put(
+        "self_distance.png",
+        Figure {
+            title: format!("{title}: nearest pair of links"),
+            x_label: "time [s]",
+            y_label: "distance [mm]".into(),
+            series: vec![
+                Series {
+                    label: "measured (MuJoCo)".into(),
+                    x: t,
+                    y: trace.measured_min_self_distance_mm.clone(),
+                    color: palette(0),
+                    dashed: false,
+                },
+                Series {
+                    label: "controller model".into(),
+                    x: t,
+                    y: trace.commanded_min_self_distance_mm.clone(),
+                    color: palette(1),
+                    dashed: true,
+                },
+            ],
+            hlines: vec![(0.0, "contact".into())],
+            log_y: false,
+        },
+    )?;
+
     if let Some((measured, commanded)) = trace.joint(crate::robot::coman::TORSO_YAW) {
         put(
             "torso_yaw.png",

@@ -42,6 +42,14 @@ pub struct Row<'a> {
     pub contact_pairs: &'a str,
     /// Feet drift from their initial positions [mm] (only with a foot restraint; NaN otherwise).
     pub feet_drift_mm: f64,
+    /// The deepest interpenetration of two links in the physics [mm] (0 without contact).
+    pub max_penetration_mm: f64,
+    /// Distance of the nearest pair of links in the physics [mm] (NaN if not computed).
+    pub measured_min_self_distance_mm: f64,
+    /// That pair, `A|B`.
+    pub measured_nearest_pair: &'a str,
+    /// Distance of the nearest pair of links in the controller's model [mm].
+    pub commanded_min_self_distance_mm: f64,
     /// Measured joint positions [rad], in hinge order.
     pub measured_joints: &'a [f64],
     /// Commanded joint positions [rad], in hinge order.
@@ -78,7 +86,15 @@ pub fn header(hinges: &[String], levels: usize) -> Vec<String> {
     for l in 0..levels {
         h.push(format!("qp_status_level{l}"));
     }
-    for c in ["contacts", "contact_pairs", "feet_drift_mm"] {
+    for c in [
+        "contacts",
+        "contact_pairs",
+        "feet_drift_mm",
+        "max_penetration_mm",
+        "measured_min_self_distance_mm",
+        "measured_nearest_pair",
+        "commanded_min_self_distance_mm",
+    ] {
         h.push(c.to_string());
     }
     for name in hinges {
@@ -109,4 +125,6 @@ crate writes them); numbers in their shortest round-trip form (`1e-7`, `NaN`, `i
 - `qp_status_levelL`: how level L of the cascade was solved: `fast` (equality-only optimum, exact), `active-set` (warm-started active set, KKT-checked, exact), `clarabel`, `clarabel-almost`, `hold` (failure: zero velocity), `-` (level empty, e.g. VS dropped).\n\
 - `contacts`, `contact_pairs`: number of robot self-contacts and the body pairs `A|B` separated by `;`.\n\
 - `feet_drift_mm`: largest displacement of a held foot from its initial position [mm] (NaN without foot restraint).\n\
+- `max_penetration_mm`: the deepest interpenetration of two links in the physics [mm] (MuJoCo's contact distance; 0 without contact).\n\
+- `measured_min_self_distance_mm`, `measured_nearest_pair`: distance of the nearest pair of link collision shapes in the physics [mm] (negative: interpenetration) and that pair `A|B`; `commanded_min_self_distance_mm`: the same in the controller's own model (what `SCA` sees). Exact distances between the spheres, capsules and boxes (see `robot/geometry.rs`).\n\
 - `measured_<joint>_rad`, `commanded_<joint>_rad`: joint positions, MuJoCo's and the controller's [rad].\n";

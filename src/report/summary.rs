@@ -10,10 +10,26 @@ pub const CONVERGED_PX: f64 = 2.0;
 /// Self-collisions seen during a run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct SelfCollisions {
+    /// How the links collided: `physical` (they push each other) or `detect` (reported only).
+    pub mode: String,
     /// Control ticks with at least one robot self-contact.
     pub ticks: u64,
     /// The body pairs that touched.
     pub pairs: Vec<String>,
+    /// The deepest interpenetration of two links [mm] (MuJoCo's contact distance).
+    pub max_penetration_mm: f64,
+}
+
+/// The smallest distances between the robot's links during a run [mm].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SelfDistances {
+    /// In the physics (ground truth), over the control ticks.
+    pub measured: Option<f64>,
+    /// In the controller's own model, over the control ticks.
+    pub commanded: Option<f64>,
+    /// In the physics, per body pair `A|B`, over the logged rows, for the pairs that came within
+    /// 10 cm.
+    pub pairs: std::collections::BTreeMap<String, f64>,
 }
 
 /// A QP failure or lost-features event, with its time.
@@ -63,8 +79,13 @@ pub struct Summary {
     pub max_torso_yaw_ratio: f64,
     /// max |WaistYaw| [rad] (measured).
     pub max_torso_yaw_rad: f64,
+    /// How far a measured joint went beyond its range at most [rad] (0: every joint stayed in).
+    pub max_joint_limit_excess_rad: f64,
     /// Robot self-collisions.
     pub self_collisions: SelfCollisions,
+    /// The smallest distances between links (null for a robot whose collision shapes the
+    /// distances do not cover).
+    pub min_self_distance_mm: SelfDistances,
     /// Control ticks at which a QP level failed (the controller held still).
     pub qp_failures: u64,
     /// Control ticks without the four features (VS dropped).
@@ -114,7 +135,9 @@ impl SummaryBuilder {
                 max_commanded_momentum: 0.0,
                 max_torso_yaw_ratio: 0.0,
                 max_torso_yaw_rad: 0.0,
+                max_joint_limit_excess_rad: 0.0,
                 self_collisions: SelfCollisions::default(),
+                min_self_distance_mm: SelfDistances::default(),
                 qp_failures: 0,
                 features_lost_ticks: 0,
                 feet_drift_mm: None,
@@ -151,8 +174,10 @@ impl SummaryBuilder {
         }
     }
 
-    /// Self-contacts at a tick.
-    pub fn contacts(&mut self, pairs: &[String]) {
+    /// Self-contacts at a tick, and the deepest penetration among them [m].
+    pub fn contacts(&mut self, pairs: &[String], depth: f64) {
+        let c = &mut self.summary.self_collisions;
+        Self::max(&mut c.max_penetration_mm, depth * 1000.0);
         if !pairs.is_empty() {
             self.summary.self_collisions.ticks += 1;
             for p in pairs {
@@ -160,6 +185,15 @@ impl SummaryBuilder {
                     self.summary.self_collisions.pairs = self.pairs.iter().cloned().collect();
                 }
             }
+        }
+    }
+
+    /// Keeps the minimum of `field` (None: nothing yet); a NaN is kept as [`max`](Self::max) keeps it.
+    pub fn min(field: &mut Option<f64>, value: f64) {
+        match field {
+            Some(f) if f.is_nan() => {}
+            Some(f) if !(value.is_nan() || value < *f) => {}
+            _ => *field = Some(value),
         }
     }
 

@@ -34,6 +34,10 @@ pub struct Trace {
     pub commanded_momentum: Vec<f64>,
     /// Mean visual error per point [px] (NaN while lost).
     pub visual_error_px: Vec<f64>,
+    /// Distance of the nearest pair of links in the physics [mm].
+    pub measured_min_self_distance_mm: Vec<f64>,
+    /// The same in the controller's model [mm].
+    pub commanded_min_self_distance_mm: Vec<f64>,
     /// Measured joint positions [rad], one column per hinge.
     pub measured_joints: Vec<Vec<f64>>,
     /// Commanded joint positions [rad], one column per hinge.
@@ -92,6 +96,10 @@ impl Trace {
             .push(row.measured_angular_momentum);
         self.commanded_momentum.push(row.commanded_momentum);
         self.visual_error_px.push(row.visual_error_px);
+        self.measured_min_self_distance_mm
+            .push(row.measured_min_self_distance_mm);
+        self.commanded_min_self_distance_mm
+            .push(row.commanded_min_self_distance_mm);
         for (column, &v) in self.measured_joints.iter_mut().zip(row.measured_joints) {
             column.push(v);
         }
@@ -124,6 +132,8 @@ impl Trace {
         thin(&mut self.measured_angular_momentum);
         thin(&mut self.commanded_momentum);
         thin(&mut self.visual_error_px);
+        thin(&mut self.measured_min_self_distance_mm);
+        thin(&mut self.commanded_min_self_distance_mm);
         self.measured_joints.iter_mut().for_each(thin);
         self.commanded_joints.iter_mut().for_each(thin);
         self.stride *= 2;

@@ -134,6 +134,17 @@ impl Configuration {
         Ok(j)
     }
 
+    /// The world Jacobian of a point attached to `body` (given in world coordinates [m]) into
+    /// `jacp`: 3 × nv row-major, the point's linear velocity [m/s] per unit q̇ (`mj_jac`).
+    pub fn point_jacobian(
+        &mut self,
+        body: BodyId,
+        point: [f64; 3],
+        jacp: &mut [f64],
+    ) -> Result<(), MujocoError> {
+        self.data.jac_point(point, body, jacp, &mut self.jacr)
+    }
+
     /// Total mass of the robot subtree rooted at `root` [kg].
     pub fn mass(&self, root: BodyId) -> f64 {
         self.model().body_subtreemass()[root.index()]

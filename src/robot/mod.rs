@@ -1,9 +1,11 @@
 //! What COMAN is and its kinematics on the controller's side: configuration, frames, centroidal momentum.
 
 pub mod centroidal;
+pub mod collision_pairs;
 pub mod coman;
 pub mod configuration;
 pub mod finite_difference;
 pub mod frames;
+pub mod geometry;
 pub mod state;
 pub mod summary;

@@ -45,8 +45,9 @@ impl ContactProbe {
             .collect()
     }
 
-    /// The sorted, distinct body pairs `A|B` in contact in `physics`'s configuration.
-    pub fn pairs(&mut self, physics: &Data) -> Vec<String> {
+    /// The sorted, distinct body pairs `A|B` in contact in `physics`'s configuration, and the
+    /// deepest penetration among them [m] (0 without contact).
+    pub fn probe(&mut self, physics: &Data) -> (Vec<String>, f64) {
         let contacts = match &mut self.data {
             Some(probe) => {
                 probe.qpos_mut().copy_from_slice(physics.qpos());
@@ -56,6 +57,7 @@ impl ContactProbe {
             }
             None => physics.contacts(),
         };
+        let depth = contacts.iter().map(|c| -c.dist).fold(0.0, f64::max);
         let mut pairs: Vec<String> = contacts
             .iter()
             .map(|c| {
@@ -69,6 +71,6 @@ impl ContactProbe {
             .collect();
         pairs.sort();
         pairs.dedup();
-        pairs
+        (pairs, depth)
     }
 }

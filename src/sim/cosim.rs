@@ -110,6 +110,8 @@ impl Cosim {
         )?;
         let total_ticks = clock.ticks(scenario.duration);
         let n = robot.hinges.len();
+        let mut builder = SummaryBuilder::new(stack.to_string());
+        builder.summary.self_collisions.mode = scenario.self_collision_mode().name().to_string();
         Ok(Cosim {
             clock,
             total_ticks,
@@ -118,7 +120,7 @@ impl Cosim {
             control: ControlStage::new(controller, robot.hinges.clone()),
             recorder,
             contacts,
-            builder: SummaryBuilder::new(stack.to_string()),
+            builder,
             observation: Observation::default(),
             measured_joints: vec![0.0; n],
             commanded_joints: vec![0.0; n],
@@ -228,11 +230,12 @@ impl Cosim {
         let c = self.truth.compare(&self.physics, measured, controller);
         self.truth
             .summarize(&c, &self.physics, controller, t, &mut self.builder);
-        let pairs = self.contacts.pairs(&self.physics);
-        self.builder.contacts(&pairs);
+        let (pairs, depth) = self.contacts.probe(&self.physics);
+        self.builder.contacts(&pairs, depth);
         if !(self.tick.is_multiple_of(self.clock.log_every) || last) {
             return Ok(());
         }
+        self.truth.log_pairs(&self.physics, &mut self.builder);
         let robot_q = self.physics.qpos();
         let commanded_q = controller.configuration().qpos();
         let hinges = controller.robot().hinges.iter();
@@ -263,6 +266,10 @@ impl Cosim {
             contacts: pairs.len(),
             contact_pairs: &contact_pairs,
             feet_drift_mm: c.feet_drift_mm,
+            max_penetration_mm: depth * 1000.0,
+            measured_min_self_distance_mm: c.measured_nearest.map_or(f64::NAN, |d| d.0 * 1000.0),
+            measured_nearest_pair: c.measured_nearest.map_or("", |d| self.truth.pair_name(d.1)),
+            commanded_min_self_distance_mm: c.commanded_nearest.map_or(f64::NAN, |d| d * 1000.0),
             measured_joints: &self.measured_joints,
             commanded_joints: &self.commanded_joints,
         };

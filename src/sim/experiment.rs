@@ -46,6 +46,8 @@ pub struct Outcome {
     pub trace: Trace,
     /// The torso yaw joint's limit [rad], for those plots.
     pub torso_limit: f64,
+    /// `SCA`'s safety distance [mm], for those plots.
+    pub safety_distance_mm: f64,
 }
 
 /// Writes the periodic checkpoints (complete files) while the run goes.
@@ -134,6 +136,7 @@ pub fn run_setup(
         timing,
         trace: result.trace,
         torso_limit,
+        safety_distance_mm: scenario.sca_safety_distance * 1000.0,
     })
 }
 

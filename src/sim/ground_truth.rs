@@ -6,6 +6,7 @@ use crate::control::controller::Controller;
 use crate::mujoco::{take_warnings, BodyId, CameraId, Data, ObjectId};
 use crate::report::summary::SummaryBuilder;
 use crate::robot::centroidal::subtree_momentum;
+use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
 use crate::robot::coman::{self, Coman, Hinge};
 use crate::robot::frames::{isometry_from_pos_quat, yaw};
 
@@ -44,6 +45,11 @@ pub struct Comparison {
     pub camera_yaw_deg: f64,
     /// Largest drift of a held foot [mm] (NaN without held feet).
     pub feet_drift_mm: f64,
+    /// The nearest pair of links in the physics: its distance [m] and name (None for a robot
+    /// whose collision shapes the distances do not cover).
+    pub measured_nearest: Option<(f64, usize)>,
+    /// The nearest distance between links in the controller's model [m].
+    pub commanded_nearest: Option<f64>,
 }
 
 /// Keeps an angle continuous across ±π.
@@ -87,7 +93,14 @@ pub struct GroundTruth {
     measured_yaw: Unwrap,
     camera_heading: Unwrap,
     heading0: f64,
+    /// The link pairs of the physics model and of the controller's model.
+    physics_pairs: Option<CollisionPairs>,
+    controller_pairs: Option<CollisionPairs>,
+    near: Vec<PairDistance>,
 }
+
+/// Pairs within this distance [m] at a logged row count in the per-pair minima of the summary.
+const PAIR_REPORT_DISTANCE: f64 = 0.1;
 
 impl GroundTruth {
     /// At the physics state of t = 0 (after `mj_forward`), with the feet of a foot restraint
@@ -127,6 +140,15 @@ impl GroundTruth {
             measured_yaw: Unwrap::new(0.0),
             camera_heading: Unwrap::new(0.0),
             heading0: 0.0,
+            // A robot with shapes the distances do not cover has no distances to report; SCA
+            // refuses it with the reason when it is in the stack.
+            physics_pairs: CollisionPairs::new(physics.model_arc(), robot.base).ok(),
+            controller_pairs: CollisionPairs::new(
+                controller.configuration().data().model_arc(),
+                controller.robot().base,
+            )
+            .ok(),
+            near: Vec::new(),
         };
         let m0 = truth.measure(physics);
         let yaw0 = yaw(&quat(&m0.base));
@@ -221,6 +243,16 @@ impl GroundTruth {
                 (Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]) - p0).norm() * 1000.0
             })
             .fold(if self.feet.is_empty() { f64::NAN } else { 0.0 }, f64::max);
+        let measured_nearest = self
+            .physics_pairs
+            .as_mut()
+            .and_then(|p| p.nearest(physics))
+            .map(|d| (d.closest.distance, d.pair));
+        let commanded_nearest = self
+            .controller_pairs
+            .as_mut()
+            .and_then(|p| p.nearest(controller.configuration().data()))
+            .map(|d| d.closest.distance);
         Comparison {
             measured,
             commanded_base,
@@ -229,6 +261,27 @@ impl GroundTruth {
             orientation_error_deg,
             camera_yaw_deg,
             feet_drift_mm,
+            measured_nearest,
+            commanded_nearest,
+        }
+    }
+
+    /// The name `A|B` of a physics pair.
+    pub fn pair_name(&self, pair: usize) -> &str {
+        self.physics_pairs.as_ref().map_or("", |p| p.name(pair))
+    }
+
+    /// At a logged row: every physics pair within 10 cm into the summary's per-pair minima.
+    pub fn log_pairs(&mut self, physics: &Data, builder: &mut SummaryBuilder) {
+        let Some(pairs) = &self.physics_pairs else {
+            return;
+        };
+        pairs.within(physics, PAIR_REPORT_DISTANCE, &mut self.near);
+        let minima = &mut builder.summary.min_self_distance_mm.pairs;
+        for d in &self.near {
+            let mm = d.closest.distance * 1000.0;
+            let entry = minima.entry(pairs.name(d.pair).to_string()).or_insert(mm);
+            *entry = entry.min(mm);
         }
     }
 
@@ -264,12 +317,24 @@ impl GroundTruth {
         );
         SummaryBuilder::max(&mut s.max_linear_momentum, c.measured.linear);
         SummaryBuilder::max(&mut s.max_angular_momentum, c.measured.angular);
+        let q = physics.qpos();
+        for h in &self.hinges {
+            let excess = (h.range.0 - q[h.qpos]).max(q[h.qpos] - h.range.1).max(0.0);
+            SummaryBuilder::max(&mut s.max_joint_limit_excess_rad, excess);
+        }
         let torso = physics.qpos()[self.torso_yaw.qpos];
         SummaryBuilder::max(&mut s.max_torso_yaw_rad, torso.abs());
         s.max_torso_yaw_ratio = s.max_torso_yaw_rad / self.torso_limit;
         if !self.feet.is_empty() {
             let f = s.feet_drift_mm.get_or_insert(0.0);
             SummaryBuilder::max(f, c.feet_drift_mm);
+        }
+        let distances = &mut s.min_self_distance_mm;
+        if let Some((d, _)) = c.measured_nearest {
+            SummaryBuilder::min(&mut distances.measured, d * 1000.0);
+        }
+        if let Some(d) = c.commanded_nearest {
+            SummaryBuilder::min(&mut distances.commanded, d * 1000.0);
         }
     }
 }

@@ -96,9 +96,19 @@ pub struct RunOptions {
     /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
     #[arg(long, value_enum)]
     pub solver: Option<Solver>,
-    /// Self-collisions: detect (reported, no force; the built-in default, as in the paper) or physical.
+    /// Self-collisions: physical (the links push each other; the default of run) or detect
+    /// (reported, no force, as in the paper's Gazebo runs; reproduce's default for the paper's stacks).
     #[arg(long, value_enum)]
     pub self_collision: Option<SelfCollision>,
+    /// SCA's safety distance d_s [m] (default 0.02): no pair of links comes closer.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sca_safety_distance: Option<f64>,
+    /// SCA's influence distance d_i [m] (default 0.06): pairs closer than this are constrained.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sca_influence_distance: Option<f64>,
+    /// SCA's gain ξ [1/s] (default 2): how fast a pair may close in on d_s.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sca_gain: Option<f64>,
     /// Render quality of the camera.
     #[arg(long, value_enum)]
     pub render_quality: Option<RenderQuality>,
@@ -151,7 +161,10 @@ impl RunOptions {
             vs_depth,
             posture_gain,
             max_joint_velocity,
-            solver
+            solver,
+            sca_safety_distance,
+            sca_influence_distance,
+            sca_gain
         );
         if let Some(p) = &self.goal_camera_pose {
             s.goal_camera_pose =

@@ -1,4 +1,5 @@
-//! Reproduce: the paper's four stacks on the defaults, in parallel, and one report comparing them.
+//! Reproduce: the paper's four stacks and the two with self-collision avoidance, on the defaults,
+//! in parallel, and one report comparing them.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -6,16 +7,73 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 
 use crate::report::run_dir::RunDir;
+use crate::scene::SelfCollision;
 use crate::sim::experiment::{run_experiment, ExperimentError, Outcome};
 use crate::sim::scenario::Scenario;
 
-/// The paper's stacks (Sect. IV–V) by their names in the paper.
-pub const PAPER_STACKS: [(&str, &str); 4] = [
-    ("S_VS", "VS << JOINTS"),
-    ("S_VS-CMC", "VS << (CMC + JOINTS)"),
-    ("S_VS-P-CMC", "(VS / P) << (CMC + JOINTS)"),
-    ("S_VS-CONT", "VS << (CONT + JOINTS)"),
+/// A stack of the reproduction: its name, expression and self-collision mode when none is asked for.
+#[derive(Debug, Clone, Copy)]
+pub struct StackSpec {
+    /// The name, the paper's where it has one (e.g. `S_VS-CMC`).
+    pub name: &'static str,
+    /// The stack expression.
+    pub stack: &'static str,
+    /// Its self-collision mode unless the command line or config sets one.
+    pub self_collision: SelfCollision,
+}
+
+/// The paper's stacks (Sect. IV–V), with self-contacts reported but not pushing as in the
+/// paper's Gazebo runs, then the paper's two CMC stacks with `SCA` and physical self-collisions.
+pub const STACKS: [StackSpec; 6] = [
+    StackSpec {
+        name: "S_VS",
+        stack: "VS << JOINTS",
+        self_collision: SelfCollision::Detect,
+    },
+    StackSpec {
+        name: "S_VS-CMC",
+        stack: "VS << (CMC + JOINTS)",
+        self_collision: SelfCollision::Detect,
+    },
+    StackSpec {
+        name: "S_VS-P-CMC",
+        stack: "(VS / P) << (CMC + JOINTS)",
+        self_collision: SelfCollision::Detect,
+    },
+    StackSpec {
+        name: "S_VS-CONT",
+        stack: "VS << (CONT + JOINTS)",
+        self_collision: SelfCollision::Detect,
+    },
+    StackSpec {
+        name: "S_VS-CMC-SCA",
+        stack: "VS << (CMC + JOINTS + SCA)",
+        self_collision: SelfCollision::Physical,
+    },
+    StackSpec {
+        name: "S_VS-P-CMC-SCA",
+        stack: "(VS / P) << (CMC + JOINTS + SCA)",
+        self_collision: SelfCollision::Physical,
+    },
 ];
+
+/// The scenario of each stack: `base` with the stack, and the stack's self-collision mode unless
+/// `base` sets one.
+pub fn scenarios(base: &Scenario) -> Vec<(&'static str, Scenario)> {
+    STACKS
+        .iter()
+        .map(|s| {
+            (
+                s.name,
+                Scenario {
+                    stack: s.stack.to_string(),
+                    self_collision: Some(base.self_collision.unwrap_or(s.self_collision)),
+                    ..base.clone()
+                },
+            )
+        })
+        .collect()
+}
 
 /// One finished stack of a reproduction.
 #[derive(Debug, Clone)]
@@ -26,11 +84,10 @@ pub struct StackRun {
     pub outcome: Result<Outcome, String>,
 }
 
-/// Runs each `(name, stack)` of `runs` with `base` parameters into `dir/<name>`, on `threads`
-/// worker threads (each run single-threaded, so the results do not depend on `threads`).
+/// Runs each `(name, scenario)` of `runs` into `dir/<name>`, on `threads` worker threads (each
+/// run single-threaded, so the results do not depend on `threads`).
 pub fn reproduce(
-    base: &Scenario,
-    runs: &[(&str, &str)],
+    runs: &[(&str, Scenario)],
     dir: &RunDir,
     threads: usize,
     interrupt: &AtomicBool,
@@ -54,13 +111,10 @@ pub fn reproduce(
                 if i >= runs.len() {
                     break;
                 }
-                let (name, stack) = runs[i];
-                let scenario = Scenario {
-                    stack: stack.to_string(),
-                    ..base.clone()
-                };
-                let outcome = run_experiment(scenario, &dirs[i], interrupt, |t| progress(name, t))
-                    .map_err(|e| e.to_string());
+                let (name, scenario) = &runs[i];
+                let outcome =
+                    run_experiment(scenario.clone(), &dirs[i], interrupt, |t| progress(name, t))
+                        .map_err(|e| e.to_string());
                 results.lock().unwrap_or_else(|p| p.into_inner()).insert(
                     i,
                     StackRun {
@@ -93,9 +147,9 @@ pub fn combined_summary(runs: &[StackRun]) -> String {
 
 /// Whether `path` looks like a reproduction directory.
 pub fn is_reproduction(path: &Path) -> bool {
-    PAPER_STACKS
+    STACKS
         .iter()
-        .all(|(n, _)| path.join(n).join("summary.json").exists())
+        .all(|s| path.join(s.name).join("summary.json").exists())
 }
 
 /// Writes the comparison: the torso yaw of all stacks (Fig. 6), `report.html` and `report.md`.
@@ -135,6 +189,36 @@ pub fn write_report(
             hlines: vec![
                 (limit, format!("limit ±{limit} rad")),
                 (-limit, String::new()),
+            ],
+            log_y: false,
+        },
+    )?;
+    let distances: Vec<Series> = runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok().map(|o| (&r.name, &o.trace)))
+        .enumerate()
+        .map(|(i, (n, t))| Series {
+            label: n.clone(),
+            x: &t.time,
+            y: t.measured_min_self_distance_mm.clone(),
+            color: palette(i),
+            dashed: false,
+        })
+        .collect();
+    let safety = runs
+        .iter()
+        .find_map(|r| r.outcome.as_ref().ok())
+        .map_or(f64::NAN, |o| o.safety_distance_mm);
+    draw(
+        &dir.file("self_distance_all.png"),
+        &Figure {
+            title: "nearest pair of links, in the physics (ground truth)".into(),
+            x_label: "time [s]",
+            y_label: "distance [mm]".into(),
+            series: distances,
+            hlines: vec![
+                (safety, format!("SCA safety distance {safety} mm")),
+                (0.0, "contact".into()),
             ],
             log_y: false,
         },

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::constraints::self_collision::SelfCollisionSettings;
 use crate::vision::interaction::DepthChoice;
 
 /// Which scene the physics runs.
@@ -57,14 +58,21 @@ pub struct Scenario {
     pub max_joint_velocity: f64,
     /// Margin inside the joint position limits [rad].
     pub joint_limit_margin: f64,
+    /// `SCA`'s safety distance d_s [m]: no pair of links comes closer.
+    pub sca_safety_distance: f64,
+    /// `SCA`'s influence distance d_i [m]: pairs closer than this are constrained.
+    pub sca_influence_distance: f64,
+    /// `SCA`'s gain ξ [1/s]: how fast a pair may close in on d_s.
+    pub sca_gain: f64,
     /// Scene of the physics; `None`: the cabin, or the feet-held cabin when the stack uses CONT.
     pub scene: Option<SceneChoice>,
     /// An MJCF file for the physics instead of the built-in scene.
     pub mjcf: Option<PathBuf>,
     /// An MJCF file for the controller's own model (model-mismatch studies); default: the physics model.
     pub controller_mjcf: Option<PathBuf>,
-    /// How the robot's links collide with each other: "detect" (reported, no force; the
-    /// built-in model's setting, as in the paper) or "physical"; None: as the MJCF says.
+    /// How the robot's links collide with each other: "physical" (they push each other) or
+    /// "detect" (reported, no force: the paper's Gazebo runs); None: physical for `run`, and for
+    /// `reproduce` detect on the paper's four stacks and physical on the SCA stacks.
     pub self_collision: Option<crate::scene::SelfCollision>,
     /// QP solver: "auto" (exact fast paths — the equality-only optimum, then warm-started active
     /// sets — with clarabel when they do not apply) or "clarabel" (every level by clarabel).
@@ -95,6 +103,9 @@ impl Default for Scenario {
             posture_weight_joints: 1.0,
             max_joint_velocity: 1.0,
             joint_limit_margin: 0.0,
+            sca_safety_distance: SelfCollisionSettings::default().safety_distance,
+            sca_influence_distance: SelfCollisionSettings::default().influence_distance,
+            sca_gain: SelfCollisionSettings::default().gain,
             scene: None,
             mjcf: None,
             controller_mjcf: None,
@@ -142,6 +153,21 @@ impl Scenario {
     /// The TOML text of this scenario.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a Scenario always serializes")
+    }
+
+    /// `SCA`'s distances and gain.
+    pub fn self_collision_settings(&self) -> SelfCollisionSettings {
+        SelfCollisionSettings {
+            safety_distance: self.sca_safety_distance,
+            influence_distance: self.sca_influence_distance,
+            gain: self.sca_gain,
+        }
+    }
+
+    /// The self-collision mode of the physics (physical unless set).
+    pub fn self_collision_mode(&self) -> crate::scene::SelfCollision {
+        self.self_collision
+            .unwrap_or(crate::scene::SelfCollision::Physical)
     }
 
     /// Checks every number; the first bad one is named.
@@ -212,6 +238,12 @@ impl Scenario {
         non_negative("posture_weight_joints", self.posture_weight_joints)?;
         positive("max_joint_velocity", self.max_joint_velocity)?;
         non_negative("joint_limit_margin", self.joint_limit_margin)?;
+        self.self_collision_settings()
+            .validate()
+            .map_err(|e| ScenarioError {
+                key: "sca_safety_distance",
+                message: e.to_string(),
+            })?;
         Ok(())
     }
 }

@@ -87,14 +87,15 @@ impl Setup {
             (None, SceneChoice::Cabin) => SceneSource::Cabin,
             (None, SceneChoice::CabinFeetHeld) => SceneSource::CabinFeetHeld,
         };
-        let mut physics_owned = source.load_owned(scenario.self_collision)?;
+        let mut physics_owned = source.load_owned(Some(scenario.self_collision_mode()))?;
         // Contacts that can only be reported need not slow every RK4 stage: the physics runs
         // without collision detection and a probe model detects them once per control tick.
         let contacts = if crate::scene::contacts_can_push(&physics_owned) {
             ContactProbe::in_physics(&physics_owned)
         } else {
-            let probe =
-                ContactProbe::separate(Arc::new(source.load_owned(scenario.self_collision)?));
+            let probe = ContactProbe::separate(Arc::new(
+                source.load_owned(Some(scenario.self_collision_mode()))?,
+            ));
             physics_owned.set_contacts_enabled(false);
             probe
         };
@@ -174,6 +175,7 @@ impl Setup {
             max_joint_velocity: scenario.max_joint_velocity,
             joint_limit_margin: scenario.joint_limit_margin,
             contact_frames,
+            self_collision: scenario.self_collision_settings(),
             qp: crate::control::qp::QpOptions {
                 fast_path: scenario.solver == crate::sim::scenario::Solver::Auto,
                 active_set: scenario.solver == crate::sim::scenario::Solver::Auto,

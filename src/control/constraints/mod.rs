@@ -1,4 +1,4 @@
-//! The constraints of the stack language: `CMC`, `JOINTS`, `CONT`.
+//! The constraints of the stack language: `CMC`, `JOINTS`, `CONT`, `SCA`.
 //!
 //! A new constraint is one file here implementing
 //! [`Constraint`](crate::control::constraint::Constraint) and one line in [`REGISTRY`].
@@ -6,6 +6,7 @@
 pub mod centroidal_momentum;
 pub mod contact;
 pub mod joint_limits;
+pub mod self_collision;
 
 use crate::control::constraint::Constraint;
 use crate::control::context::BuildContext;
@@ -32,5 +33,9 @@ pub const REGISTRY: &[ConstraintEntry] = &[
     ConstraintEntry {
         name: "CONT",
         build: contact::build,
+    },
+    ConstraintEntry {
+        name: "SCA",
+        build: self_collision::build,
     },
 ];

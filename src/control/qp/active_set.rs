@@ -39,9 +39,6 @@ pub(super) fn solve(
     extra_iterations: usize,
 ) -> Option<u32> {
     let tol = options.feasibility_tolerance;
-    if scratch.cx.len() != problem.constraints.nrows() {
-        scratch.cx = DVector::zeros(problem.constraints.nrows());
-    }
     let scale = 1.0 + problem.gradient.amax();
     let max_iterations = 1 + extra_iterations + active.bounds.len();
     for iteration in 0..max_iterations {
@@ -77,7 +74,7 @@ pub(super) fn solve(
             }
         }
         // Primal: add the most violated inequality side.
-        problem.constraints.mul_to(x, &mut scratch.cx);
+        problem.constrained_values(rows, x, &mut scratch.cx);
         let cx = &scratch.cx;
         let mut worst: Option<(usize, Side, f64)> = None;
         for &i in rows.upper_sides.iter().chain(&rows.lower_sides) {
@@ -101,7 +98,7 @@ pub(super) fn solve(
             continue;
         }
         // Inconsistent equalities (or held bounds that contradict them) are Clarabel's to report.
-        if !problem.is_feasible(x, tol, &mut scratch.cx) {
+        if !problem.is_feasible(rows, &scratch.cx, tol) {
             return None;
         }
         // Dual: an upper bound needs ν ≥ 0, a lower bound ν ≤ 0; drop the worst offender.

@@ -302,14 +302,14 @@ fn bounds_held(
     held: &mut Vec<(usize, Side)>,
 ) {
     held.clear();
-    let cx = &problem.constraints * x;
-    for i in 0..cx.len() {
+    for i in 0..problem.constraints.nrows() {
         if problem.lower[i] == problem.upper[i] {
             continue;
         }
+        let cx = problem.row_dot(i, x);
         for side in [Side::Lower, Side::Upper] {
             let b = equality::held_value(problem, i, side);
-            if b.is_finite() && (cx[i] - b).abs() <= tolerance * (1.0 + b.abs()) {
+            if b.is_finite() && (cx - b).abs() <= tolerance * (1.0 + b.abs()) {
                 held.push((i, side));
             }
         }

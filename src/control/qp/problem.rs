@@ -107,15 +107,27 @@ impl QpProblem {
         Ok(())
     }
 
-    /// Every row within `tolerance · (1 + |bound|)` of its bounds (free rows included: they hold).
-    pub(super) fn is_feasible(
-        &self,
-        x: &DVector<f64>,
-        tolerance: f64,
-        cx: &mut DVector<f64>,
-    ) -> bool {
-        self.constraints.mul_to(x, cx);
-        (0..cx.len()).all(|i| {
+    /// `C_i x`.
+    pub(super) fn row_dot(&self, i: usize, x: &DVector<f64>) -> f64 {
+        let m = self.constraints.nrows();
+        let c = self.constraints.as_slice();
+        x.iter().enumerate().map(|(k, xk)| c[i + k * m] * xk).sum()
+    }
+
+    /// `C_i x` of every row `rows` lists, into `cx` (free rows are left alone: they always hold).
+    pub(super) fn constrained_values(&self, rows: &Rows, x: &DVector<f64>, cx: &mut DVector<f64>) {
+        if cx.len() != self.constraints.nrows() {
+            *cx = DVector::zeros(self.constraints.nrows());
+        }
+        for &i in &rows.constrained {
+            cx[i] = self.row_dot(i, x);
+        }
+    }
+
+    /// Every row within `tolerance · (1 + |bound|)` of its bounds, from `cx` of
+    /// [`QpProblem::constrained_values`].
+    pub(super) fn is_feasible(&self, rows: &Rows, cx: &DVector<f64>, tolerance: f64) -> bool {
+        rows.constrained.iter().all(|&i| {
             let (lower, upper) = (self.lower[i], self.upper[i]);
             cx[i] >= lower - tolerance * (1.0 + lower.abs())
                 && cx[i] <= upper + tolerance * (1.0 + upper.abs())
@@ -132,6 +144,8 @@ pub(super) struct Rows {
     pub(super) upper_sides: Vec<usize>,
     /// Inequality rows with a finite lower bound.
     pub(super) lower_sides: Vec<usize>,
+    /// Every row that is not free, in order.
+    pub(super) constrained: Vec<usize>,
 }
 
 impl Rows {
@@ -140,8 +154,13 @@ impl Rows {
         self.equalities.clear();
         self.upper_sides.clear();
         self.lower_sides.clear();
+        self.constrained.clear();
         for i in 0..problem.constraints.nrows() {
             let (lower, upper) = (problem.lower[i], problem.upper[i]);
+            if lower == f64::NEG_INFINITY && upper == f64::INFINITY {
+                continue;
+            }
+            self.constrained.push(i);
             if lower == upper {
                 self.equalities.push(i);
                 continue;

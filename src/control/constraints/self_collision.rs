@@ -1,0 +1,219 @@
+//! SelfCollisionAvoidance `SCA`: the velocity damper of Faverjon & Tournassoud on every pair of
+//! the robot's collision geoms closer than the influence distance `d_i`:
+//! `−nᵀ (J_p₂ − J_p₁) q̇ ≤ ξ (d − d_s)`, i.e. `ḋ ≥ −ξ (d − d_s)`.
+//!
+//! `d` is the signed distance, `p₁`, `p₂` the closest points and `n = (p₂ − p₁)/d`, all from the
+//! controller's own model at its own configuration (the controller never reads the physics).
+//! With the gain `ξ` in 1/s the bound is a velocity [m/s]: `d − d_s` decays at most as
+//! `exp(−ξ t)`, so a pair that starts beyond the safety distance `d_s` never crosses it (to the
+//! first order of a control period). It is OpenSoT's and tvm's damper
+//! `ξ' (d − d_s) / (d_i − d_s)` with `ξ' = ξ (d_i − d_s)` in m/s; taking the gain per second
+//! keeps its unit independent of the distances, and nothing is divided by the control period.
+//! Pairs beyond `d_i` leave their rows free.
+
+use crate::control::constraint::{Constraint, LinearConstraint};
+use crate::control::context::{BuildContext, TickContext};
+use crate::control::error::ControlError;
+use crate::control::parameter::ParameterError;
+use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
+
+/// The distances and gain of the damper.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SelfCollisionSettings {
+    /// `d_s` [m] ≥ 0: the distance no pair may come closer than.
+    pub safety_distance: f64,
+    /// `d_i` [m] > `d_s`: pairs closer than this are constrained.
+    pub influence_distance: f64,
+    /// `ξ` [1/s] > 0: how fast a pair may close in on `d_s`.
+    pub gain: f64,
+}
+
+impl Default for SelfCollisionSettings {
+    /// COMAN's: 2 cm, 6 cm, 2/s (see the README for how they were chosen).
+    fn default() -> Self {
+        SelfCollisionSettings {
+            safety_distance: 0.02,
+            influence_distance: 0.06,
+            gain: 2.0,
+        }
+    }
+}
+
+impl SelfCollisionSettings {
+    /// Checks `0 ≤ d_s < d_i` (finite) and `ξ > 0`.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let invalid = |message: String| ParameterError::Invalid {
+            task: "SCA",
+            message,
+        };
+        let (ds, di, xi) = (self.safety_distance, self.influence_distance, self.gain);
+        if !(ds.is_finite() && ds >= 0.0) {
+            return Err(invalid(format!("safety distance d_s = {ds} m must be ≥ 0")));
+        }
+        if !(di.is_finite() && di > ds) {
+            return Err(invalid(format!(
+                "influence distance d_i = {di} m must be larger than the safety distance d_s = {ds} m"
+            )));
+        }
+        if !(xi.is_finite() && xi > 0.0) {
+            return Err(invalid(format!("gain ξ = {xi} 1/s must be > 0")));
+        }
+        Ok(())
+    }
+}
+
+/// The self-collision avoidance constraint.
+#[derive(Debug, Clone)]
+pub struct SelfCollisionAvoidance {
+    pairs: CollisionPairs,
+    settings: SelfCollisionSettings,
+    near: Vec<PairDistance>,
+    jac1: Vec<f64>,
+    jac2: Vec<f64>,
+    /// Rows written at the last tick (the ones to free if fewer pairs are near now).
+    used: usize,
+}
+
+/// `SCA` as the stack language builds it: the robot's pairs and the settings' distances and gain.
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
+    Ok(Box::new(SelfCollisionAvoidance::new(
+        CollisionPairs::new(ctx.model, ctx.robot.base)?,
+        ctx.settings.self_collision,
+        ctx.model.nv(),
+    )?))
+}
+
+impl SelfCollisionAvoidance {
+    /// The damper on `pairs` with `settings`, for a model of `nv` dofs.
+    pub fn new(
+        pairs: CollisionPairs,
+        settings: SelfCollisionSettings,
+        nv: usize,
+    ) -> Result<Self, ParameterError> {
+        settings.validate()?;
+        Ok(SelfCollisionAvoidance {
+            near: Vec::with_capacity(pairs.len()),
+            pairs,
+            settings,
+            jac1: vec![0.0; 3 * nv],
+            jac2: vec![0.0; 3 * nv],
+            used: 0,
+        })
+    }
+}
+
+impl Constraint for SelfCollisionAvoidance {
+    /// One row per candidate pair: the most that can be near at once.
+    fn rows(&self) -> usize {
+        self.pairs.len()
+    }
+
+    fn compute(
+        &mut self,
+        ctx: &mut TickContext,
+        out: &mut LinearConstraint,
+    ) -> Result<(), ControlError> {
+        let s = self.settings;
+        self.pairs
+            .within(ctx.cfg.data(), s.influence_distance, &mut self.near);
+        let nv = out.matrix.ncols();
+        for (row, near) in self.near.iter().enumerate() {
+            let c = &near.closest;
+            let (b1, b2) = self.pairs.bodies(near.pair);
+            ctx.cfg
+                .point_jacobian(b1, [c.p1.x, c.p1.y, c.p1.z], &mut self.jac1)?;
+            ctx.cfg
+                .point_jacobian(b2, [c.p2.x, c.p2.y, c.p2.z], &mut self.jac2)?;
+            // −nᵀ (J_p₂ − J_p₁), column by column (the Jacobians are 3 × nv row-major).
+            for k in 0..nv {
+                let mut v = 0.0;
+                for a in 0..3 {
+                    v -= c.normal[a] * (self.jac2[a * nv + k] - self.jac1[a * nv + k]);
+                }
+                out.matrix[(row, k)] = v;
+            }
+            out.lower[row] = f64::NEG_INFINITY;
+            out.upper[row] = s.gain * (c.distance - s.safety_distance);
+        }
+        for row in self.near.len()..self.used {
+            out.lower[row] = f64::NEG_INFINITY;
+            out.upper[row] = f64::INFINITY;
+        }
+        self.used = self.near.len();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::context::Observation;
+    use crate::robot::configuration::Configuration;
+    use crate::robot::finite_difference::directional_derivative;
+    use nalgebra::DMatrix;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn each_row_is_the_rate_of_its_distance_to_one_part_in_a_million() {
+        let model = crate::scene::SceneSource::Cabin.load().unwrap();
+        let robot = crate::robot::coman::Coman::new(model.clone()).unwrap();
+        let pairs = CollisionPairs::new(&model, robot.base).unwrap();
+        let mut sca = SelfCollisionAvoidance::new(
+            pairs.clone(),
+            SelfCollisionSettings {
+                influence_distance: 0.1,
+                ..Default::default()
+            },
+            model.nv(),
+        )
+        .unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut checked = 0;
+        for _ in 0..5 {
+            // The initial posture, moved a little and turned, so no pair sits on a symmetry.
+            let mut q = robot.initial_qpos();
+            for h in &robot.hinges {
+                q[h.qpos] += rng.gen_range(-0.1..0.1);
+            }
+            q[3..7].copy_from_slice(&[0.9, 0.1, -0.2, 0.3]);
+            let n = q[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+            q[3..7].iter_mut().for_each(|v| *v /= n);
+            let mut cfg = Configuration::new(model.clone(), &q).unwrap();
+            let a = DMatrix::zeros(6, model.nv());
+            let mut out = sca.allocate(model.nv());
+            sca.compute(
+                &mut TickContext {
+                    cfg: &mut cfg,
+                    centroidal_matrix: &a,
+                    observation: &Observation::default(),
+                    dt: 1e-3,
+                },
+                &mut out,
+            )
+            .unwrap();
+            let near = sca.near.clone();
+            assert!(!near.is_empty());
+            let qdot: Vec<f64> = (0..model.nv()).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            for (row, d) in near.iter().enumerate() {
+                let rate = directional_derivative(&model, &q, &qdot, 1e-6, |qq| {
+                    let c = Configuration::new(model.clone(), qq).unwrap();
+                    nalgebra::DVector::from_element(
+                        1,
+                        pairs.distance(c.data(), d.pair).closest.distance,
+                    )
+                })
+                .unwrap()[0];
+                let predicted: f64 = -(0..model.nv())
+                    .map(|k| out.matrix[(row, k)] * qdot[k])
+                    .sum::<f64>();
+                assert!(
+                    (predicted - rate).abs() <= 1e-6 * rate.abs().max(1e-3),
+                    "{}: ḋ = {predicted} from the row, {rate} by finite differences",
+                    pairs.name(d.pair)
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 20, "{checked} rows checked");
+    }
+}

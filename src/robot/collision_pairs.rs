@@ -1,0 +1,337 @@
+//! CollisionPairs: the pairs of the robot's collision geoms that may touch, by MuJoCo's own
+//! filter, and their distances at a configuration.
+//!
+//! The filter is the one `mj_collision` applies (so the pairs are the ones the contact report
+//! can name): both geoms on the robot, `contype`/`conaffinity` compatible, on different weld
+//! bodies, not a body and its parent (unless the model disables that filter), and not in the
+//! model's `<contact><exclude>` list. Pairs that no joint can move relative to each other (a
+//! sphere centred on the axes of the joints between it and its neighbour, such as COMAN's
+//! shoulders against its chest) are left out too: their distance is a constant of the model,
+//! which no constraint can change and no motion can make smaller. They are found by their
+//! distance gradient, which vanishes at every one of [`RIGID_SAMPLES`] sampled postures.
+
+use std::sync::Arc;
+
+use nalgebra::{Matrix3, Point3, Vector3};
+
+use crate::mujoco::{BodyId, Data, GeomId, GeomType, Model, MujocoError, ObjectId, ObjectKind};
+use crate::robot::geometry::{closest, Closest, Core, Cuboid, Shape};
+
+/// Postures at which a pair's distance gradient is sampled to tell a rigid pair.
+pub const RIGID_SAMPLES: usize = 8;
+
+/// How a geom's core is built from its pose and size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Primitive {
+    /// A sphere of this radius (also the bound of an ellipsoid).
+    Sphere(f64),
+    /// A capsule of this radius and half-length (also the bound of a cylinder).
+    Capsule(f64, f64),
+    /// A box of these half-extents.
+    Box([f64; 3]),
+}
+
+/// The primitive of a geom, or an error naming a shape the distances do not cover.
+fn primitive(model: &Model, id: GeomId) -> Result<Primitive, MujocoError> {
+    let size = model.geom_size(id);
+    Ok(match model.geom_type(id)? {
+        GeomType::Sphere => Primitive::Sphere(size[0]),
+        GeomType::Ellipsoid => Primitive::Sphere(size[0].max(size[1]).max(size[2])),
+        GeomType::Capsule | GeomType::Cylinder => Primitive::Capsule(size[0], size[1]),
+        GeomType::Box => Primitive::Box(size),
+        other => {
+            return Err(MujocoError::Value {
+                what: format!(
+                    "type of collision geom '{}' on body '{}'",
+                    model.name_of(ObjectKind::Geom, id.index()),
+                    model.name_of(ObjectKind::Body, model.geom_body(id).index())
+                ),
+                value: format!("{other:?}"),
+                valid: "sphere, capsule or box (cylinders and ellipsoids are bounded by a capsule and a sphere); set contype=\"0\" conaffinity=\"0\" on geoms that only show",
+            })
+        }
+    })
+}
+
+/// One robot collision geom.
+#[derive(Debug, Clone)]
+struct Geom {
+    id: GeomId,
+    body: BodyId,
+    primitive: Primitive,
+    rbound: f64,
+}
+
+/// The distance of one pair at a configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct PairDistance {
+    /// Index of the pair.
+    pub pair: usize,
+    /// The distance, closest points and normal (from the first geom to the second).
+    pub closest: Closest,
+}
+
+/// The robot's candidate self-collision pairs.
+#[derive(Debug, Clone)]
+pub struct CollisionPairs {
+    geoms: Vec<Geom>,
+    pairs: Vec<(usize, usize)>,
+    names: Vec<String>,
+    /// The pair nearest at the last [`CollisionPairs::nearest`] call: tried first next time.
+    last_nearest: usize,
+}
+
+impl CollisionPairs {
+    /// The pairs of the robot rooted at `root`; a collision geom of a shape the distances do not
+    /// cover (plane, height field, mesh) is an error naming it.
+    pub fn new(model: &Arc<Model>, root: BodyId) -> Result<Self, MujocoError> {
+        let mut geoms = Vec::new();
+        for g in 0..model.ngeom() {
+            let id: GeomId = model.checked(g)?;
+            let body = model.geom_body(id);
+            if !model.geom_collides(id) || model.body_root(body) != root {
+                continue;
+            }
+            geoms.push(Geom {
+                id,
+                body,
+                primitive: primitive(model, id)?,
+                rbound: model.geom_rbound(id),
+            });
+        }
+        let weld = model.body_weld();
+        let parents = model.body_parents();
+        let weld_parent = |b: usize| weld[parents[weld[b] as usize] as usize];
+        let mut pairs = Vec::new();
+        let mut names = Vec::new();
+        for i in 0..geoms.len() {
+            for j in i + 1..geoms.len() {
+                let (a, b) = (&geoms[i], &geoms[j]);
+                let (ta, ca) = model.geom_contact_bits(a.id);
+                let (tb, cb) = model.geom_contact_bits(b.id);
+                if ta & cb == 0 && tb & ca == 0 {
+                    continue;
+                }
+                let (ba, bb) = (a.body.index(), b.body.index());
+                let (wa, wb) = (weld[ba], weld[bb]);
+                if wa == wb {
+                    continue;
+                }
+                if model.filters_parent()
+                    && wa != 0
+                    && wb != 0
+                    && (wa == weld_parent(bb) || wb == weld_parent(ba))
+                {
+                    continue;
+                }
+                if model.is_excluded(a.body, b.body) {
+                    continue;
+                }
+                let (na, nb) = (
+                    model.name_of(ObjectKind::Body, ba),
+                    model.name_of(ObjectKind::Body, bb),
+                );
+                names.push(if na <= nb {
+                    format!("{na}|{nb}")
+                } else {
+                    format!("{nb}|{na}")
+                });
+                pairs.push((i, j));
+            }
+        }
+        let mut all = CollisionPairs {
+            geoms,
+            pairs,
+            names,
+            last_nearest: 0,
+        };
+        let moving = all.movable(model)?;
+        let mut k = 0;
+        all.pairs.retain(|_| {
+            k += 1;
+            moving[k - 1]
+        });
+        let mut k = 0;
+        all.names.retain(|_| {
+            k += 1;
+            moving[k - 1]
+        });
+        Ok(all)
+    }
+
+    /// Whether each pair's distance changes with some joint: its gradient `nᵀ(J_p₂ − J_p₁)` is
+    /// not zero at one of [`RIGID_SAMPLES`] postures drawn (seeded) within the joint ranges.
+    fn movable(&self, model: &Arc<Model>) -> Result<Vec<bool>, MujocoError> {
+        use rand::{Rng, SeedableRng};
+        let mut data = Data::new(model.clone());
+        let nv = model.nv();
+        let (mut j1, mut j2, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+        let mut moving = vec![false; self.pairs.len()];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5CA);
+        for _ in 0..RIGID_SAMPLES {
+            data.reset();
+            for j in 0..model.njnt() {
+                let joint = model.checked(j)?;
+                if model.joint_type(joint)? == crate::mujoco::JointType::Hinge {
+                    let (lo, hi) = model
+                        .joint_range(joint)
+                        .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
+                    data.qpos_mut()[model.joint_qposadr(joint)] = rng.gen_range(lo..=hi);
+                }
+            }
+            // mj_jac reads the dof axes that mj_comPos computes.
+            data.kinematics();
+            data.com_pos();
+            for (k, m) in moving.iter_mut().enumerate() {
+                if *m {
+                    continue;
+                }
+                let d = self.distance(&data, k).closest;
+                let (b1, b2) = self.bodies(k);
+                data.jac_point([d.p1.x, d.p1.y, d.p1.z], b1, &mut j1, &mut jr)?;
+                data.jac_point([d.p2.x, d.p2.y, d.p2.z], b2, &mut j2, &mut jr)?;
+                let gradient = (0..nv)
+                    .map(|c| {
+                        (0..3)
+                            .map(|a| d.normal[a] * (j2[a * nv + c] - j1[a * nv + c]))
+                            .sum::<f64>()
+                            .powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                *m = gradient > 1e-9;
+            }
+        }
+        Ok(moving)
+    }
+
+    /// Number of candidate pairs.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Whether there is no candidate pair.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// The body pair `A|B` (sorted names) of pair `k`.
+    pub fn name(&self, k: usize) -> &str {
+        &self.names[k]
+    }
+
+    /// The bodies of pair `k` (first geom's, second geom's).
+    pub fn bodies(&self, k: usize) -> (BodyId, BodyId) {
+        let (i, j) = self.pairs[k];
+        (self.geoms[i].body, self.geoms[j].body)
+    }
+
+    /// The shape of robot geom `i` at the state `data` (kinematics current).
+    fn shape(&self, data: &Data, i: usize) -> Shape {
+        let g = &self.geoms[i];
+        let k = g.id.index();
+        let p = &data.geom_xpos()[3 * k..3 * k + 3];
+        let centre = Point3::new(p[0], p[1], p[2]);
+        let rotation = Matrix3::from_row_slice(&data.geom_xmat()[9 * k..9 * k + 9]);
+        match g.primitive {
+            Primitive::Sphere(r) => Shape {
+                core: Core::Point(centre),
+                radius: r,
+            },
+            Primitive::Capsule(r, h) => {
+                let axis: Vector3<f64> = rotation.column(2) * h;
+                Shape {
+                    core: Core::Segment(centre - axis, centre + axis),
+                    radius: r,
+                }
+            }
+            Primitive::Box(h) => Shape {
+                core: Core::Box(Cuboid {
+                    centre,
+                    rotation,
+                    half: Vector3::new(h[0], h[1], h[2]),
+                }),
+                radius: 0.0,
+            },
+        }
+    }
+
+    /// A lower bound on pair `k`'s distance from the geoms' bounding spheres.
+    fn lower_bound(&self, data: &Data, k: usize) -> f64 {
+        let (i, j) = self.pairs[k];
+        let (a, b) = (&self.geoms[i], &self.geoms[j]);
+        let x = data.geom_xpos();
+        let (ia, ib) = (3 * a.id.index(), 3 * b.id.index());
+        let d2 = (0..3).map(|c| (x[ia + c] - x[ib + c]).powi(2)).sum::<f64>();
+        d2.sqrt() - a.rbound - b.rbound
+    }
+
+    /// The exact distance of pair `k` at `data`.
+    pub fn distance(&self, data: &Data, k: usize) -> PairDistance {
+        let (i, j) = self.pairs[k];
+        PairDistance {
+            pair: k,
+            closest: closest(&self.shape(data, i), &self.shape(data, j)),
+        }
+    }
+
+    /// The pairs closer than `within` [m] at `data`, into `out` (cleared first); the others are
+    /// ruled out by their bounding spheres or their exact distance.
+    pub fn within(&self, data: &Data, within: f64, out: &mut Vec<PairDistance>) {
+        out.clear();
+        for k in 0..self.pairs.len() {
+            if self.lower_bound(data, k) < within {
+                let d = self.distance(data, k);
+                if d.closest.distance < within {
+                    out.push(d);
+                }
+            }
+        }
+    }
+
+    /// The nearest pair at `data` (exact; the pairs whose bounding spheres are farther than the
+    /// best so far are skipped), if the robot has any pair.
+    pub fn nearest(&mut self, data: &Data) -> Option<PairDistance> {
+        if self.pairs.is_empty() {
+            return None;
+        }
+        // Last call's nearest first: it is usually still the nearest, and prunes the most.
+        let mut best = self.distance(data, self.last_nearest.min(self.pairs.len() - 1));
+        for k in 0..self.pairs.len() {
+            if k != best.pair && self.lower_bound(data, k) < best.closest.distance {
+                let d = self.distance(data, k);
+                if d.closest.distance < best.closest.distance {
+                    best = d;
+                }
+            }
+        }
+        self.last_nearest = best.pair;
+        Some(best)
+    }
+}
+
+/// The exact distance between geoms `g1` and `g2` of `model` at `data` (any two geoms, on the
+/// robot or not), or an error naming a shape the distances do not cover.
+pub fn distance_between_geoms(
+    model: &Model,
+    data: &Data,
+    g1: usize,
+    g2: usize,
+) -> Result<Closest, MujocoError> {
+    let geom = |g: usize| -> Result<Geom, MujocoError> {
+        let id: GeomId = model.checked(g)?;
+        Ok(Geom {
+            id,
+            body: model.geom_body(id),
+            primitive: primitive(model, id)?,
+            rbound: model.geom_rbound(id),
+        })
+    };
+    let pairs = CollisionPairs {
+        geoms: vec![geom(g1)?, geom(g2)?],
+        pairs: vec![(0, 1)],
+        names: vec![String::new()],
+        last_nearest: 0,
+    };
+    Ok(pairs.distance(data, 0).closest)
+}
