@@ -53,7 +53,7 @@ fn feature_jacobian_times_qdot_matches_finite_differences() {
     let site_pose = cfg.pose(site) * mujoco_camera_from_optical();
     assert!((physics_pose.translation.vector - site_pose.translation.vector).norm() < 1e-9);
     assert!((physics_pose.rotation.angle_to(&site_pose.rotation)) < 1e-9);
-    let vs = VisualServoTask::new(
+    let mut vs = VisualServoTask::new(
         model.camera_body(cam),
         optical_from_body,
         s0,

@@ -95,6 +95,7 @@ pub struct Controller {
     a: DMatrix<f64>,
     solver: Ihqp,
     workspace: CascadeWorkspace,
+    command: Command,
 }
 
 impl Controller {
@@ -160,6 +161,11 @@ impl Controller {
                 ..Ihqp::new(settings.epsilon)
             },
             workspace: CascadeWorkspace::default(),
+            command: Command {
+                qdot: DVector::zeros(nv),
+                levels: vec![None; stack.levels.len()],
+                momentum: DVector::zeros(6),
+            },
             dt: settings.dt,
             stack,
             cfg,
@@ -227,42 +233,44 @@ impl Controller {
         Ok(())
     }
 
-    /// Solves the stack at the current configuration (does not move it).
-    pub fn solve(&mut self, obs: &Observation) -> Result<Command, ControlError> {
+    /// Solves the stack at the current configuration (does not move it); the command is
+    /// [`Controller::command`] until the next solve.
+    pub fn solve(&mut self, obs: &Observation) -> Result<&Command, ControlError> {
         self.assemble(obs)?;
-        let nv = self.cfg.model().nv();
+        let c = &mut self.command;
         if self.levels.iter().all(|l| l.active.iter().all(|a| !a)) {
             // Nothing to do this tick (e.g. VS alone and the features lost): hold still.
-            return Ok(Command {
-                qdot: DVector::zeros(nv),
-                levels: vec![None; self.levels.len()],
-                momentum: DVector::zeros(6),
-            });
+            c.qdot.fill(0.0);
+            c.levels.iter_mut().for_each(|l| *l = None);
+            c.momentum.fill(0.0);
+            return Ok(&self.command);
         }
-        let solution = self
-            .solver
+        self.solver
             .solve_with(
                 &mut self.workspace,
-                nv,
+                self.cfg.model().nv(),
                 &self.levels,
                 &self.constraint_rows,
                 None,
             )
             .map_err(control_error)?;
-        let momentum = &self.a * &solution.qdot;
-        Ok(Command {
-            qdot: solution.qdot,
-            levels: solution.levels,
-            momentum,
-        })
+        c.qdot.copy_from(self.workspace.qdot());
+        c.levels.clone_from_slice(self.workspace.reports());
+        self.a.mul_to(&c.qdot, &mut c.momentum);
+        Ok(&self.command)
+    }
+
+    /// The last command solved.
+    pub fn command(&self) -> &Command {
+        &self.command
     }
 
     /// One control tick: solve, then integrate `q̇*` over dt into the commanded configuration.
     /// On a QP failure the configuration does not move (hold) and the error is returned.
-    pub fn step(&mut self, obs: &Observation) -> Result<Command, ControlError> {
-        let command = self.solve(obs)?;
-        self.cfg.integrate(command.qdot.as_slice(), self.dt)?;
-        Ok(command)
+    pub fn step(&mut self, obs: &Observation) -> Result<&Command, ControlError> {
+        self.solve(obs)?;
+        self.cfg.integrate(self.command.qdot.as_slice(), self.dt)?;
+        Ok(&self.command)
     }
 }
 

@@ -83,10 +83,6 @@ pub struct CascadeWorkspace {
     problem: QpProblem,
     qp: QpWorkspace,
     x: DVector<f64>,
-    /// `Jᵀ W` of a dense task term (n × m).
-    weighted: DMatrix<f64>,
-    /// `W v_r` of a task term.
-    weighted_reference: DVector<f64>,
     reports: Vec<Option<LevelReport>>,
     /// Rows of `problem` the last solve filled (the others are free).
     used: usize,
@@ -181,17 +177,18 @@ impl Ihqp {
         constraints: &[LinearConstraint],
     ) -> Result<IhqpSolution, IhqpError> {
         let levels: Vec<CascadeLevel> = levels.iter().cloned().map(CascadeLevel::new).collect();
-        self.solve_with(
-            &mut CascadeWorkspace::default(),
-            nv,
-            &levels,
-            constraints,
-            None,
-        )
+        let mut workspace = CascadeWorkspace::default();
+        self.solve_with(&mut workspace, nv, &levels, constraints, None)?;
+        Ok(IhqpSolution {
+            qdot: workspace.qdot().clone(),
+            levels: workspace.reports().to_vec(),
+        })
     }
 
-    /// Solves the cascade, warm-started from and updating `workspace`; pushes each solved level's
+    /// Solves the cascade, warm-started from and updating `workspace`, where the solution then
+    /// is ([`CascadeWorkspace::qdot`], [`CascadeWorkspace::reports`]); pushes each solved level's
     /// QP onto `record` if given (for benchmarks and for inspecting what a level really solved).
+    /// After the first solve of a stack it allocates nothing.
     pub fn solve_with(
         &self,
         workspace: &mut CascadeWorkspace,
@@ -199,7 +196,7 @@ impl Ihqp {
         levels: &[CascadeLevel],
         constraints: &[LinearConstraint],
         mut record: Option<&mut Vec<QpProblem>>,
-    ) -> Result<IhqpSolution, IhqpError> {
+    ) -> Result<(), IhqpError> {
         let eps = self.regularization;
         if !eps.is_finite() || eps < 0.0 {
             return Err(IhqpError::InvalidRegularization { value: eps });
@@ -218,6 +215,7 @@ impl Ihqp {
             .sum();
         if ws.reserve(nv, capacity + frozen_capacity) {
             ws.used = ws.problem.constraints.nrows();
+            ws.reports.reserve(levels.len());
         }
         if ws.warm.len() < levels.len() {
             ws.warm.resize(levels.len(), ActiveSet::default());
@@ -257,7 +255,7 @@ impl Ihqp {
             }
             // The frozen rows hold the latest solution's values.
             for i in shared..frozen {
-                let v = ws.problem.constraints.row(i).transpose().dot(&ws.x);
+                let v = ws.problem.row_dot(i, &ws.x);
                 ws.problem.lower[i] = v;
                 ws.problem.upper[i] = v;
             }
@@ -288,10 +286,9 @@ impl Ihqp {
                         let row = term.jacobian.row(i);
                         let norm = row.norm();
                         if w > 0.0 && norm > 0.0 {
-                            ws.problem
-                                .constraints
-                                .row_mut(frozen)
-                                .copy_from(&(row / norm));
+                            for (c, v) in row.iter().enumerate() {
+                                ws.problem.constraints[(frozen, c)] = v / norm;
+                            }
                             frozen += 1;
                         }
                     }
@@ -299,14 +296,21 @@ impl Ihqp {
             }
         }
         ws.used = frozen;
-        Ok(IhqpSolution {
-            qdot: ws.x.clone(),
-            levels: ws.reports.clone(),
-        })
+        Ok(())
     }
 }
 
 impl CascadeWorkspace {
+    /// `q̇*` of the last solve (the last level solved; zero if every level was skipped).
+    pub fn qdot(&self) -> &DVector<f64> {
+        &self.x
+    }
+
+    /// One report per level of the last solve, highest priority first; `None` for a skipped level.
+    pub fn reports(&self) -> &[Option<LevelReport>] {
+        &self.reports
+    }
+
     /// Sizes the buffers for `nv` variables and `rows` constraint rows (once, or when they
     /// change); true if the constraint rows were reallocated.
     fn reserve(&mut self, nv: usize, rows: usize) -> bool {
@@ -342,29 +346,34 @@ impl CascadeWorkspace {
                 }
                 continue;
             }
-            // JᵀW with contiguous column scaling, then the blocked product.
+            // JᵀWJ row by row into the lower triangle (a few rows of n: nothing to block), and
+            // JᵀW v_r; no buffer, so nothing to allocate.
             let (m, n) = term.jacobian.shape();
-            if self.weighted.shape() != (n, m) {
-                self.weighted = DMatrix::zeros(n, m);
-                self.weighted_reference = DVector::zeros(m);
+            let j = term.jacobian.as_slice();
+            let hs = h.as_mut_slice();
+            for r in 0..m {
+                let w = term.weight[r];
+                if w == 0.0 {
+                    continue;
+                }
+                for c in 0..n {
+                    let a = w * j[r + c * m];
+                    if a == 0.0 {
+                        continue;
+                    }
+                    g[c] -= a * term.reference[r];
+                    for i in c..n {
+                        hs[i + c * n] += a * j[r + i * m];
+                    }
+                }
             }
-            term.jacobian.transpose_to(&mut self.weighted);
-            for (mut column, &w) in self.weighted.column_iter_mut().zip(term.weight.iter()) {
-                column *= w;
-            }
-            h.gemm(1.0, &self.weighted, &term.jacobian, 1.0);
-            self.weighted_reference
-                .zip_zip_apply(&term.reference, &term.weight, |wv, v, w| *wv = v * w);
-            g.gemv_tr(-1.0, &term.jacobian, &self.weighted_reference, 1.0);
         }
-        // The blocked product need not be bitwise symmetric; the Cholesky reads one triangle and
-        // Clarabel the other, so both must hold the same numbers.
+        // The upper triangle from the lower: Cholesky reads one triangle and Clarabel the other,
+        // so both must hold the same numbers.
         let n = h.nrows();
-        for j in 0..n {
-            for i in j + 1..n {
-                let v = 0.5 * (h[(i, j)] + h[(j, i)]);
-                h[(i, j)] = v;
-                h[(j, i)] = v;
+        for c in 0..n {
+            for i in c + 1..n {
+                h[(c, i)] = h[(i, c)];
             }
         }
     }

@@ -39,9 +39,12 @@ impl TaskTerm {
 
     /// `‖J q̇ − v_r‖²_W` at `qdot`.
     pub fn cost(&self, qdot: &DVector<f64>) -> f64 {
-        (0..self.jacobian.nrows())
+        let m = self.jacobian.nrows();
+        let j = self.jacobian.as_slice();
+        (0..m)
             .map(|i| {
-                let r = self.jacobian.row(i).transpose().dot(qdot) - self.reference[i];
+                let jq: f64 = qdot.iter().enumerate().map(|(k, q)| j[i + k * m] * q).sum();
+                let r = jq - self.reference[i];
                 self.weight[i] * r * r
             })
             .sum()

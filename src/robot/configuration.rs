@@ -107,31 +107,50 @@ impl Configuration {
     /// Frame Jacobian (6 × nv): rows (linear velocity of the frame origin; angular velocity),
     /// in world or local axes, in MuJoCo's velocity convention.
     pub fn jacobian(&mut self, frame: FrameRef, axes: Axes) -> Result<DMatrix<f64>, MujocoError> {
+        let mut j = DMatrix::zeros(6, self.model().nv());
+        self.jacobian_into(frame, axes, &mut j)?;
+        Ok(j)
+    }
+
+    /// As [`jacobian`](Self::jacobian), into `j` (6 × nv), allocating nothing.
+    pub fn jacobian_into(
+        &mut self,
+        frame: FrameRef,
+        axes: Axes,
+        j: &mut DMatrix<f64>,
+    ) -> Result<(), MujocoError> {
+        let nv = self.model().nv();
+        self.model().check_len("frame jacobian", j.len(), 6 * nv)?;
         match frame {
             FrameRef::Body(b) => self.data.jac_body(b, &mut self.jacp, &mut self.jacr)?,
             FrameRef::Site(s) => self.data.jac_site(s, &mut self.jacp, &mut self.jacr)?,
         }
-        let nv = self.model().nv();
-        let mut j = DMatrix::zeros(6, nv);
-        for r in 0..3 {
-            for c in 0..nv {
-                j[(r, c)] = self.jacp[r * nv + c];
-                j[(r + 3, c)] = self.jacr[r * nv + c];
+        // In the frame's axes: rows Rᵀ J (R row-major in MuJoCo's xmat, so Rᵀ[r][k] = xmat[k][r]).
+        let rotation = match (axes, frame) {
+            (Axes::World, _) => None,
+            (Axes::Local, FrameRef::Body(b)) => {
+                Some(&self.data.xmat()[9 * b.index()..9 * b.index() + 9])
+            }
+            (Axes::Local, FrameRef::Site(s)) => {
+                Some(&self.data.site_xmat()[9 * s.index()..9 * s.index() + 9])
+            }
+        };
+        for c in 0..nv {
+            let lin = [self.jacp[c], self.jacp[nv + c], self.jacp[2 * nv + c]];
+            let ang = [self.jacr[c], self.jacr[nv + c], self.jacr[2 * nv + c]];
+            for r in 0..3 {
+                let (l, a) = match rotation {
+                    None => (lin[r], ang[r]),
+                    Some(m) => (
+                        m[r] * lin[0] + m[3 + r] * lin[1] + m[6 + r] * lin[2],
+                        m[r] * ang[0] + m[3 + r] * ang[1] + m[6 + r] * ang[2],
+                    ),
+                };
+                j[(r, c)] = l;
+                j[(r + 3, c)] = a;
             }
         }
-        if axes == Axes::Local {
-            let rt = self
-                .pose(frame)
-                .rotation
-                .to_rotation_matrix()
-                .into_inner()
-                .transpose();
-            let lin = rt * j.rows(0, 3);
-            let ang = rt * j.rows(3, 3);
-            j.rows_mut(0, 3).copy_from(&lin);
-            j.rows_mut(3, 3).copy_from(&ang);
-        }
-        Ok(j)
+        Ok(())
     }
 
     /// The world Jacobian of a point attached to `body` (given in world coordinates [m]) into

@@ -1,5 +1,7 @@
 //! ContactConstraint `CONT`: `J_c q̇ = 0` for the held frames (paper eq. 10).
 
+use nalgebra::DMatrix;
+
 use crate::control::constraint::{Constraint, LinearConstraint};
 use crate::control::context::{BuildContext, TickContext};
 use crate::control::error::ControlError;
@@ -10,6 +12,8 @@ use crate::robot::configuration::{Axes, FrameRef};
 #[derive(Debug, Clone)]
 pub struct ContactConstraint {
     frames: Vec<FrameRef>,
+    /// One frame's Jacobian (6 × nv), the buffer of every tick.
+    jacobian: DMatrix<f64>,
 }
 
 /// `CONT` as the stack language builds it: the held frames of the settings (the feet).
@@ -29,7 +33,10 @@ pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
 impl ContactConstraint {
     /// The frames held in contact.
     pub fn new(frames: Vec<FrameRef>) -> Self {
-        ContactConstraint { frames }
+        ContactConstraint {
+            frames,
+            jacobian: DMatrix::zeros(6, 0),
+        }
     }
 }
 
@@ -51,10 +58,13 @@ impl Constraint for ContactConstraint {
         ctx: &mut TickContext,
         out: &mut LinearConstraint,
     ) -> Result<(), ControlError> {
+        let nv = out.matrix.ncols();
+        if self.jacobian.ncols() != nv {
+            self.jacobian = DMatrix::zeros(6, nv);
+        }
         for (i, f) in self.frames.iter().enumerate() {
-            out.matrix
-                .rows_mut(6 * i, 6)
-                .copy_from(&ctx.cfg.jacobian(*f, Axes::World)?);
+            ctx.cfg.jacobian_into(*f, Axes::World, &mut self.jacobian)?;
+            out.matrix.rows_mut(6 * i, 6).copy_from(&self.jacobian);
         }
         Ok(())
     }

@@ -25,6 +25,17 @@ pub(super) struct Scratch {
     cx: DVector<f64>,
 }
 
+impl Scratch {
+    /// Room for `m` held rows of an `n`-variable problem.
+    pub(super) fn reserve(&mut self, _n: usize, m: usize) {
+        if self.cx.len() != m {
+            self.cx = DVector::zeros(m);
+        }
+        self.held.reserve(m.saturating_sub(self.held.len()));
+        self.nu.reserve(m.saturating_sub(self.nu.len()));
+    }
+}
+
 /// Iterates from `active` to a KKT point, leaving it in `x` and its held bounds in `active`;
 /// returns the iterations, or `None` when it cannot certify one (then Clarabel decides). With
 /// `max_iterations = 0` beyond the first solve only the equality-only optimum is tried.

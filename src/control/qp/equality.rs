@@ -58,6 +58,28 @@ pub(super) struct RangeSpace {
 }
 
 impl RangeSpace {
+    /// Room for `m` rows of an `n`-variable problem (equalities or held bounds).
+    pub(super) fn reserve(&mut self, n: usize, m: usize) {
+        self.equalities.reserve(n, m);
+        self.bounds.reserve(n, m);
+        for v in [
+            &mut self.equality_rhs,
+            &mut self.equality_value,
+            &mut self.equality_scale,
+            &mut self.bound_rhs,
+            &mut self.bound_scale,
+            &mut self.t,
+            &mut self.correction,
+        ] {
+            v.reserve(m.saturating_sub(v.len()));
+        }
+        self.equality_rows
+            .reserve(m.saturating_sub(self.equality_rows.len()));
+        self.g_hat.reserve(n.saturating_sub(self.g_hat.len()));
+        self.z.reserve(n.saturating_sub(self.z.len()));
+        self.column.resize(n, 0.0);
+    }
+
     /// Factors `H` and the equality rows of `problem`; false if `H` is not positive definite.
     pub(super) fn prepare(
         &mut self,
@@ -209,7 +231,7 @@ impl RangeSpace {
                 let input = self.bounds.perm[j - r_eq];
                 (held[input].row, held[input].value, self.bound_scale[input])
             };
-            let residual = (problem.constraints.row(row).transpose().dot(x) - value) * scale;
+            let residual = (problem.row_dot(row, x) - value) * scale;
             let mut s = -residual;
             for i in 0..j {
                 s -= self.r(i, j) * self.correction[i];

@@ -234,6 +234,11 @@ impl QpProblem {
             equalities,
         } = workspace;
         rows.classify(self);
+        // Room for every row to be held, once: the active set then never allocates.
+        let m = self.constraints.nrows();
+        active.bounds.reserve(m.saturating_sub(active.bounds.len()));
+        scratch.reserve(self.nv(), m);
+        range.reserve(self.nv(), m);
         if options.fast_path {
             // Held sides that no longer exist (the problem changed shape) or became equalities.
             active.bounds.retain(|&(i, side)| {

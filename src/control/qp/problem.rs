@@ -108,7 +108,7 @@ impl QpProblem {
     }
 
     /// `C_i x`.
-    pub(super) fn row_dot(&self, i: usize, x: &DVector<f64>) -> f64 {
+    pub(crate) fn row_dot(&self, i: usize, x: &DVector<f64>) -> f64 {
         let m = self.constraints.nrows();
         let c = self.constraints.as_slice();
         x.iter().enumerate().map(|(k, xk)| c[i + k * m] * xk).sum()
@@ -151,6 +151,16 @@ pub(super) struct Rows {
 impl Rows {
     /// Sorts the rows of `problem`; free rows (both bounds infinite) are in no list.
     pub(super) fn classify(&mut self, problem: &QpProblem) {
+        let m = problem.constraints.nrows();
+        for v in [
+            &mut self.equalities,
+            &mut self.upper_sides,
+            &mut self.lower_sides,
+            &mut self.constrained,
+        ] {
+            v.clear();
+            v.reserve(m);
+        }
         self.equalities.clear();
         self.upper_sides.clear();
         self.lower_sides.clear();

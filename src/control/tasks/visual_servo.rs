@@ -37,6 +37,8 @@ pub struct VisualServoTask {
     gain: f64,
     weight: f64,
     depth: DepthChoice,
+    /// `ʰJ_h` (6 × nv), the buffer of every tick.
+    body_jacobian: DMatrix<f64>,
 }
 
 /// `VS` as the stack language builds it: the task configured in the controller's settings.
@@ -86,6 +88,7 @@ impl VisualServoTask {
             gain: check_gain("VS", gain)?,
             weight,
             depth,
+            body_jacobian: DMatrix::zeros(6, 0),
         })
     }
 
@@ -107,7 +110,7 @@ impl VisualServoTask {
 
     /// The feature Jacobian `J_s = L · ᶜV_h · ʰJ_h` (8 × nv) on the controller's configuration.
     pub fn feature_jacobian(
-        &self,
+        &mut self,
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
     ) -> Result<DMatrix<f64>, MujocoError> {
@@ -117,21 +120,35 @@ impl VisualServoTask {
     }
 
     fn feature_jacobian_into(
-        &self,
+        &mut self,
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
         out: &mut DMatrix<f64>,
     ) -> Result<(), MujocoError> {
-        let body_jacobian = cfg.jacobian(FrameRef::Body(self.body), Axes::Local)?;
+        let nv = cfg.model().nv();
+        if self.body_jacobian.ncols() != nv {
+            self.body_jacobian = DMatrix::zeros(6, nv);
+        }
+        cfg.jacobian_into(
+            FrameRef::Body(self.body),
+            Axes::Local,
+            &mut self.body_jacobian,
+        )?;
         let l_cv = self.interaction(s) * self.cam_from_body_twist;
-        let l_cv = DMatrix::from_column_slice(8, 6, l_cv.as_slice());
-        l_cv.mul_to(&body_jacobian, out);
+        // (8 × 6)(6 × nv) by hand: nalgebra's blocked product allocates packing buffers.
+        for c in 0..nv {
+            for r in 0..8 {
+                out[(r, c)] = (0..6)
+                    .map(|k| l_cv[(r, k)] * self.body_jacobian[(k, c)])
+                    .sum();
+            }
+        }
         Ok(())
     }
 
     /// `J = J_s`, `v_r = λ (s_d − s)` (the pattern is fixed, `ṡ_d = 0`), weight on all 8 rows.
     pub fn terms(
-        &self,
+        &mut self,
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
     ) -> Result<TaskTerm, MujocoError> {
@@ -141,13 +158,16 @@ impl VisualServoTask {
     }
 
     fn fill(
-        &self,
+        &mut self,
         cfg: &mut Configuration,
         s: &FeatureMeasurement,
         term: &mut TaskTerm,
     ) -> Result<(), MujocoError> {
         self.feature_jacobian_into(cfg, s, &mut term.jacobian)?;
-        term.reference = (self.desired.vector() - s.vector()) * self.gain;
+        for (i, (d, p)) in self.desired.points.iter().zip(&s.points).enumerate() {
+            term.reference[2 * i] = (d.x - p.x) * self.gain;
+            term.reference[2 * i + 1] = (d.y - p.y) * self.gain;
+        }
         term.weight.fill(self.weight);
         Ok(())
     }
