@@ -224,8 +224,15 @@ pub struct BenchReport {
     pub experiment_us_per_sim_s: f64,
     /// Its control ticks [µs].
     pub control_tick_in_run_us: TickStats,
+    /// Its slowest control tick after the first second [µs].
+    pub max_control_tick_after_1s_us: f64,
+    /// Where its wall time went, and its floor ratio.
+    pub breakdown: crate::sim::timing::Breakdown,
     /// Wall time of a whole `floatsim reproduce` [s], if timed.
     pub reproduce_wall_s: Option<f64>,
+    /// That wall time over the sum of its runs' wall times divided by its threads: 1 when no
+    /// time goes to scheduling, writing or the report.
+    pub reproduce_overhead_ratio: Option<f64>,
 }
 
 /// Simulated seconds of the benchmark's experiment.
@@ -275,13 +282,15 @@ pub fn run_suite(
     };
     let never = std::sync::atomic::AtomicBool::new(false);
     let outcome = run_experiment(scenario, &dir, &never, |_| {})?;
-    let reproduce_wall_s = match reproduce_with {
-        None => None,
+    let (reproduce_wall_s, reproduce_overhead_ratio) = match reproduce_with {
+        None => (None, None),
         Some(exe) => {
+            let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+            let out = tmp.path().join("reproduce");
             let start = Instant::now();
             let status = std::process::Command::new(exe)
-                .args(["reproduce", "--out"])
-                .arg(tmp.path().join("reproduce"))
+                .args(["reproduce", "--threads", &threads.to_string(), "--out"])
+                .arg(&out)
                 .stdout(std::process::Stdio::null())
                 .stderr(std::process::Stdio::null())
                 .status()
@@ -289,7 +298,16 @@ pub fn run_suite(
             if !status.success() {
                 return Err(BenchError::Reproduce(status.to_string()));
             }
-            Some(start.elapsed().as_secs_f64())
+            let wall = start.elapsed().as_secs_f64();
+            let mut runs = 0.0;
+            for s in crate::sim::reproduce::STACKS {
+                let text = std::fs::read_to_string(out.join(s.name).join("timing.json"))
+                    .map_err(|e| BenchError::Reproduce(e.to_string()))?;
+                let t: crate::sim::timing::Timing = serde_json::from_str(&text)
+                    .map_err(|e| BenchError::Reproduce(e.to_string()))?;
+                runs += t.wall_time_s;
+            }
+            (Some(wall), Some(wall / (runs / threads as f64)))
         }
     };
     Ok(BenchReport {
@@ -297,6 +315,9 @@ pub fn run_suite(
         realtime_factor: outcome.timing.realtime_factor,
         experiment_us_per_sim_s: outcome.timing.wall_time_s * 1e6 / EXPERIMENT_S,
         control_tick_in_run_us: outcome.timing.control_tick_us,
+        max_control_tick_after_1s_us: outcome.timing.max_control_tick_after_1s_us,
+        breakdown: outcome.timing.breakdown,
         reproduce_wall_s,
+        reproduce_overhead_ratio,
     })
 }

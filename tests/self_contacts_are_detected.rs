@@ -122,3 +122,39 @@ fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() 
         "physical contacts push the arm out: {moved_physical} rad"
     );
 }
+
+#[test]
+fn skipping_the_probe_when_no_pair_is_near_misses_no_contact() {
+    use floatsim::scene::SelfCollision;
+    use floatsim::sim::cosim::{run, Observer};
+    use floatsim::sim::recorder::Recorder;
+    use floatsim::sim::scenario::Scenario;
+    use floatsim::sim::setup::Setup;
+    struct Quiet;
+    impl Observer for Quiet {}
+    // The postural stack's legs touch from about 4 s, in detect mode (the probe's own model).
+    let summary = |every_tick: bool| {
+        let mut setup = Setup::new(Scenario {
+            duration: 8.0,
+            images: false,
+            self_collision: Some(SelfCollision::Detect),
+            ..Scenario::default()
+        })
+        .unwrap();
+        if every_tick {
+            setup.contacts = setup.contacts.every_tick();
+        }
+        let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
+        let recorder = Recorder::discard(&hinges, setup.stack.levels.len());
+        let never = std::sync::atomic::AtomicBool::new(false);
+        run(setup, recorder, &never, &mut Quiet).unwrap().summary
+    };
+    let (skipping, every) = (summary(false), summary(true));
+    assert!(
+        every.self_collisions.ticks > 1000,
+        "{:?}",
+        every.self_collisions
+    );
+    assert_eq!(skipping.self_collisions, every.self_collisions);
+    assert_eq!(skipping, every, "the whole summary is the same");
+}

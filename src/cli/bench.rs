@@ -38,7 +38,11 @@ pub fn run(a: Args) -> Result<()> {
                 "samples": 1,
                 "realtime_factor": report.realtime_factor,
                 "reproduce_wall_s": report.reproduce_wall_s,
+                "reproduce_overhead_ratio": report.reproduce_overhead_ratio,
                 "control_tick_in_run_us": report.control_tick_in_run_us,
+                "max_control_tick_after_1s_us": report.max_control_tick_after_1s_us,
+                "stages": report.breakdown.stages,
+                "floor_ratio": report.breakdown.floor_ratio,
             }),
         );
         println!("{}", serde_json::to_string_pretty(&map)?);
@@ -61,11 +65,27 @@ pub fn run(a: Args) -> Result<()> {
     );
     let t = &report.control_tick_in_run_us;
     println!(
-        "control ticks in that run: median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1}",
-        t.median, t.p90, t.p99, t.max
+        "control ticks in that run: median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1} (after the first second {:.1})",
+        t.median, t.p90, t.p99, t.max, report.max_control_tick_after_1s_us
     );
+    println!(
+        "where that run's time went (floor ratio {:.2}: wall / (physics + render)):",
+        report.breakdown.floor_ratio
+    );
+    let mut stages: Vec<_> = report.breakdown.stages.iter().collect();
+    stages.sort_by(|a, b| b.1.ms_per_sim_s.total_cmp(&a.1.ms_per_sim_s));
+    for (name, s) in stages {
+        println!(
+            "  {name:<14} {:>7.1} ms per simulated second  {:>5.1} %",
+            s.ms_per_sim_s,
+            100.0 * s.share
+        );
+    }
     match report.reproduce_wall_s {
-        Some(t) => println!("reproduce: {t:.1} s wall for the four 60 s stacks"),
+        Some(t) => println!(
+            "reproduce: {t:.1} s wall for its six 60 s stacks, {:.2}× the sum of their wall times over the threads",
+            report.reproduce_overhead_ratio.unwrap_or(f64::NAN)
+        ),
         None => println!("reproduce: not timed (--quick)"),
     }
     Ok(())

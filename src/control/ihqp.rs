@@ -177,6 +177,8 @@ impl Ihqp {
         constraints: &[LinearConstraint],
     ) -> Result<IhqpSolution, IhqpError> {
         let levels: Vec<CascadeLevel> = levels.iter().cloned().map(CascadeLevel::new).collect();
+        // Terms from outside the controller: every entry is checked, naming the one at fault.
+        validate_tasks(nv, &levels, true)?;
         let mut workspace = CascadeWorkspace::default();
         self.solve_with(&mut workspace, nv, &levels, constraints, None)?;
         Ok(IhqpSolution {
@@ -188,7 +190,9 @@ impl Ihqp {
     /// Solves the cascade, warm-started from and updating `workspace`, where the solution then
     /// is ([`CascadeWorkspace::qdot`], [`CascadeWorkspace::reports`]); pushes each solved level's
     /// QP onto `record` if given (for benchmarks and for inspecting what a level really solved).
-    /// After the first solve of a stack it allocates nothing.
+    /// After the first solve of a stack it allocates nothing. It checks shapes, not every entry:
+    /// a NaN or an infinity in a term shows as a non-finite level cost
+    /// ([`IhqpError::NotFinite`]), and one in a constraint row when the row is copied.
     pub fn solve_with(
         &self,
         workspace: &mut CascadeWorkspace,
@@ -204,7 +208,7 @@ impl Ihqp {
         if levels.is_empty() {
             return Err(IhqpError::NoLevels);
         }
-        validate_tasks(nv, levels)?;
+        validate_tasks(nv, levels, false)?;
         validate_constraints(nv, constraints)?;
         let ws = workspace;
         let capacity: usize = constraints.iter().map(|c| c.matrix.nrows()).sum();
@@ -392,7 +396,8 @@ impl CascadeWorkspace {
     }
 }
 
-fn validate_tasks(nv: usize, levels: &[CascadeLevel]) -> Result<(), IhqpError> {
+/// Checks the terms' shapes and weights, and, with `entries`, that every number is finite.
+fn validate_tasks(nv: usize, levels: &[CascadeLevel], entries: bool) -> Result<(), IhqpError> {
     for (level, cascade_level) in levels.iter().enumerate() {
         if cascade_level.active.len() != cascade_level.terms.len() {
             return Err(IhqpError::InvalidTask {
@@ -429,6 +434,9 @@ fn validate_tasks(nv: usize, levels: &[CascadeLevel]) -> Result<(), IhqpError> {
                     "weight has length {}, expected {m} (jacobian rows)",
                     term.weight.len()
                 )));
+            }
+            if !entries {
+                continue;
             }
             if term.jacobian.iter().any(|v| !v.is_finite()) {
                 return Err(fail("jacobian has a non-finite entry".to_string()));

@@ -364,7 +364,11 @@ fn flip_rows<T: Copy>(pixels: &[T], width: usize, channels: usize) -> Vec<T> {
     if row == 0 {
         return Vec::new();
     }
-    pixels.chunks_exact(row).rev().flatten().copied().collect()
+    let mut out = Vec::with_capacity(pixels.len());
+    for line in pixels.chunks_exact(row).rev() {
+        out.extend_from_slice(line);
+    }
+    out
 }
 
 /// Box-filters `scale × scale` blocks (supersampling anti-aliasing).

@@ -25,7 +25,7 @@ pub struct SelfCollisions {
 pub struct SelfDistances {
     /// In the physics (ground truth), over the control ticks.
     pub measured: Option<f64>,
-    /// In the controller's own model, over the control ticks.
+    /// In the controller's own model, over the logged rows.
     pub commanded: Option<f64>,
     /// In the physics, per body pair `A|B`, over the logged rows, for the pairs that came within
     /// 10 cm.
@@ -106,6 +106,7 @@ pub struct SummaryBuilder {
     /// The summary so far.
     pub summary: Summary,
     pairs: BTreeSet<String>,
+    seen: BTreeSet<(usize, usize)>,
     below_since: Option<f64>,
     seen_error: bool,
 }
@@ -146,6 +147,7 @@ impl SummaryBuilder {
                 events: Vec::new(),
             },
             pairs: BTreeSet::new(),
+            seen: BTreeSet::new(),
             below_since: None,
             seen_error: false,
         }
@@ -174,16 +176,23 @@ impl SummaryBuilder {
         }
     }
 
-    /// Self-contacts at a tick, and the deepest penetration among them [m].
-    pub fn contacts(&mut self, pairs: &[String], depth: f64) {
+    /// Self-contacts at a tick (body pairs by index, `name` gives `A|B`), and the deepest
+    /// penetration among them [m]. Names are made only for pairs not seen before.
+    pub fn contacts(
+        &mut self,
+        pairs: &[(usize, usize)],
+        depth: f64,
+        name: impl Fn((usize, usize)) -> String,
+    ) {
         let c = &mut self.summary.self_collisions;
         Self::max(&mut c.max_penetration_mm, depth * 1000.0);
-        if !pairs.is_empty() {
-            self.summary.self_collisions.ticks += 1;
-            for p in pairs {
-                if self.pairs.insert(p.clone()) {
-                    self.summary.self_collisions.pairs = self.pairs.iter().cloned().collect();
-                }
+        if pairs.is_empty() {
+            return;
+        }
+        c.ticks += 1;
+        for &p in pairs {
+            if self.seen.insert(p) && self.pairs.insert(name(p)) {
+                c.pairs = self.pairs.iter().cloned().collect();
             }
         }
     }

@@ -79,6 +79,8 @@ pub struct CollisionPairs {
     names: Vec<String>,
     /// The pair nearest at the last [`CollisionPairs::nearest`] call: tried first next time.
     last_nearest: usize,
+    /// The smallest distance of the pairs left out as rigid (their distance never changes) [m].
+    rigid_distance: f64,
 }
 
 impl CollisionPairs {
@@ -144,8 +146,10 @@ impl CollisionPairs {
             pairs,
             names,
             last_nearest: 0,
+            rigid_distance: f64::INFINITY,
         };
-        let moving = all.movable(model)?;
+        let (moving, rigid_distance) = all.movable(model)?;
+        all.rigid_distance = rigid_distance;
         let mut k = 0;
         all.pairs.retain(|_| {
             k += 1;
@@ -160,8 +164,9 @@ impl CollisionPairs {
     }
 
     /// Whether each pair's distance changes with some joint: its gradient `nᵀ(J_p₂ − J_p₁)` is
-    /// not zero at one of [`RIGID_SAMPLES`] postures drawn (seeded) within the joint ranges.
-    fn movable(&self, model: &Arc<Model>) -> Result<Vec<bool>, MujocoError> {
+    /// not zero at one of [`RIGID_SAMPLES`] postures drawn (seeded) within the joint ranges; and
+    /// the smallest distance of the others (rigid pairs keep theirs).
+    fn movable(&self, model: &Arc<Model>) -> Result<(Vec<bool>, f64), MujocoError> {
         use rand::{Rng, SeedableRng};
         let mut data = Data::new(model.clone());
         let nv = model.nv();
@@ -202,7 +207,17 @@ impl CollisionPairs {
                 *m = gradient > 1e-9;
             }
         }
-        Ok(moving)
+        let rigid = (0..self.pairs.len())
+            .filter(|&k| !moving[k])
+            .map(|k| self.distance(&data, k).closest.distance)
+            .fold(f64::INFINITY, f64::min);
+        Ok((moving, rigid))
+    }
+
+    /// The smallest distance of the pairs left out because no joint moves them apart [m]
+    /// (`+∞` if none): with [`CollisionPairs::nearest`], a bound on every pair MuJoCo checks.
+    pub fn rigid_distance(&self) -> f64 {
+        self.rigid_distance
     }
 
     /// Number of candidate pairs.
@@ -332,6 +347,7 @@ pub fn distance_between_geoms(
         pairs: vec![(0, 1)],
         names: vec![String::new()],
         last_nearest: 0,
+        rigid_distance: f64::INFINITY,
     };
     Ok(pairs.distance(data, 0).closest)
 }

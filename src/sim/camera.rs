@@ -7,6 +7,7 @@ use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{CameraId, Data, Frame, MujocoError, OffscreenRenderer, RenderQuality, View};
 use crate::report::summary::SummaryBuilder;
 use crate::sim::goal::Goal;
+use crate::sim::timing::{Stage, StageTimes};
 use crate::vision::camera::CameraModel;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::pixel::PixelPoint;
@@ -67,6 +68,7 @@ pub struct CameraStage {
     seen: Seen,
     frames: Frames,
     animation_stride: u64,
+    times: StageTimes,
 }
 
 impl CameraStage {
@@ -102,6 +104,7 @@ impl CameraStage {
             },
             frames: Frames::default(),
             animation_stride: 2,
+            times: StageTimes::default(),
         })
     }
 
@@ -119,12 +122,16 @@ impl CameraStage {
         builder: &mut SummaryBuilder,
     ) -> Result<(), crate::sim::cosim::RunError> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        let started = std::time::Instant::now();
         let frame = self
             .renderer
             .render(physics, View::Camera(self.camera), true)?;
         let image =
             RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
-        let detected = match self.extractor.extract(&image) {
+        let rendered = self.times.add(Stage::Render, started);
+        let extracted = self.extractor.extract(&image);
+        self.times.add(Stage::Features, rendered);
+        let detected = match extracted {
             Ok(blobs) => {
                 let px: [PixelPoint; 4] = blobs.map(|b: Blob| b.centre);
                 let points = px.map(|p| self.intrinsics.normalize(p));
@@ -205,7 +212,9 @@ impl CameraStage {
             azimuth: 150.0,
             elevation: -15.0,
         };
+        let started = std::time::Instant::now();
         let frame = self.renderer.render(physics, view, false)?;
+        self.times.add(Stage::Render, started);
         self.frames.external.push((
             t,
             RgbImage::from_raw(w as u32, h as u32, frame.rgb).expect("frame is w·h·3"),
@@ -218,8 +227,8 @@ impl CameraStage {
         self.frames.external.len()
     }
 
-    /// The frames kept for the report.
-    pub fn into_frames(self) -> Frames {
-        self.frames
+    /// The frames kept for the report, and the time spent rendering and finding the dots.
+    pub fn into_frames(self) -> (Frames, StageTimes) {
+        (self.frames, self.times)
     }
 }

@@ -28,6 +28,7 @@ pub struct ControlStage {
     failing: bool,
     commanded_momentum: f64,
     ticks: DurationHistogram,
+    slowest_after_1s_us: f64,
 }
 
 impl ControlStage {
@@ -41,6 +42,7 @@ impl ControlStage {
             failing: false,
             commanded_momentum: 0.0,
             ticks: DurationHistogram::default(),
+            slowest_after_1s_us: 0.0,
         }
     }
 
@@ -72,7 +74,11 @@ impl ControlStage {
         let started = std::time::Instant::now();
         let stepped = self.controller.step(observation);
         // Wall-clock only: it goes to timing.json, never into the repeatable outputs.
-        self.ticks.add(started.elapsed().as_secs_f64() * 1e6);
+        let us = started.elapsed().as_secs_f64() * 1e6;
+        self.ticks.add(us);
+        if t >= 1.0 {
+            self.slowest_after_1s_us = self.slowest_after_1s_us.max(us);
+        }
         match stepped {
             Ok(cmd) => {
                 for (word, report) in self.status.iter_mut().zip(&cmd.levels) {
@@ -111,8 +117,8 @@ impl ControlStage {
         Ok(())
     }
 
-    /// The wall times of the ticks [µs].
-    pub fn into_ticks(self) -> DurationHistogram {
-        self.ticks
+    /// The wall times of the ticks [µs], and the slowest after the first simulated second.
+    pub fn into_ticks(self) -> (DurationHistogram, f64) {
+        (self.ticks, self.slowest_after_1s_us)
     }
 }

@@ -22,7 +22,7 @@ use crate::sim::control::ControlStage;
 use crate::sim::ground_truth::GroundTruth;
 use crate::sim::recorder::Recorder;
 use crate::sim::setup::Setup;
-use crate::sim::timing::DurationHistogram;
+use crate::sim::timing::{DurationHistogram, Stage, StageTimes};
 use crate::vision::features::VisionError;
 
 /// What a run produced (the files are written by `sim::experiment`).
@@ -35,6 +35,10 @@ pub struct RunResult {
     pub frames: Frames,
     /// Wall times of the control ticks [µs] (controller step only).
     pub control_ticks: DurationHistogram,
+    /// The slowest control tick after the first simulated second [µs].
+    pub slowest_tick_after_1s_us: f64,
+    /// Wall time per stage.
+    pub stages: StageTimes,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -76,6 +80,7 @@ pub struct Cosim {
     measured_joints: Vec<f64>,
     commanded_joints: Vec<f64>,
     tick: u64,
+    times: StageTimes,
 }
 
 impl Cosim {
@@ -100,6 +105,9 @@ impl Cosim {
             RenderQuality::Fast
         };
         let truth = GroundTruth::new(&mut physics, &robot, &controller, feet_held)?;
+        let mut times = StageTimes::default();
+        // The camera's GL context is made once per run: part of what the camera costs.
+        let started = std::time::Instant::now();
         let camera = CameraStage::new(
             &physics,
             robot.camera,
@@ -108,6 +116,7 @@ impl Cosim {
             quality,
             scenario.images,
         )?;
+        times.add(Stage::Render, started);
         let total_ticks = clock.ticks(scenario.duration);
         let n = robot.hinges.len();
         let mut builder = SummaryBuilder::new(stack.to_string());
@@ -127,6 +136,7 @@ impl Cosim {
             truth,
             physics,
             tick: 0,
+            times,
         })
     }
 
@@ -154,14 +164,21 @@ impl Cosim {
     ) -> Result<bool, RunError> {
         let (tick, clock) = (self.tick, self.clock);
         let t = clock.time(tick);
-        let measured = self.truth.measure(&mut self.physics);
+        let started = std::time::Instant::now();
+        let at_end = tick >= self.total_ticks;
+        let last = at_end || interrupted;
+        let logged = tick.is_multiple_of(clock.log_every) || last;
+        let measured = self.truth.measure(
+            &mut self.physics,
+            tick.is_multiple_of(clock.camera_every) || logged,
+        );
         // Physics trouble ends the run with what was recorded so far.
-        if let Some(why) = self.truth.trouble(&self.physics, t) {
+        let trouble = self.truth.trouble(&self.physics, t);
+        self.times.add(Stage::GroundTruth, started);
+        if let Some(why) = trouble {
             self.builder.summary.stopped_early = Some(why);
             return Ok(false);
         }
-        let at_end = tick >= self.total_ticks;
-        let last = at_end || interrupted;
 
         // Camera: what the robot sees in the physics state.
         if tick.is_multiple_of(clock.camera_every) {
@@ -192,8 +209,10 @@ impl Cosim {
             return Ok(false);
         }
         if tick > 0 && tick.is_multiple_of(clock.ticks(10.0).max(1)) {
+            let started = std::time::Instant::now();
             self.recorder.flush()?;
             observer.checkpoint(&self.builder.summary);
+            self.times.add(Stage::Recording, started);
         }
         if tick.is_multiple_of(clock.physics_hz) {
             observer.progress(t);
@@ -204,16 +223,20 @@ impl Cosim {
             if self.camera.seen().lost {
                 self.builder.summary.features_lost_ticks += 1;
             }
-            if let Err(e) =
+            let started = std::time::Instant::now();
+            let ticked =
                 self.control
-                    .tick(t, &self.observation, &mut self.physics, &mut self.builder)
-            {
+                    .tick(t, &self.observation, &mut self.physics, &mut self.builder);
+            self.times.add(Stage::Control, started);
+            if let Err(e) = ticked {
                 self.builder.summary.stopped_early =
                     Some(format!("controller error at t = {t} s: {e}"));
                 return Ok(false);
             }
         }
+        let started = std::time::Instant::now();
         self.physics.step();
+        self.times.add(Stage::Physics, started);
         self.tick += 1;
         Ok(true)
     }
@@ -226,16 +249,29 @@ impl Cosim {
         t: f64,
         last: bool,
     ) -> Result<(), RunError> {
+        let started = std::time::Instant::now();
         let controller = self.control.controller();
-        let c = self.truth.compare(&self.physics, measured, controller);
+        let logged = self.tick.is_multiple_of(self.clock.log_every) || last;
+        let c = self
+            .truth
+            .compare(&self.physics, measured, controller, logged);
         self.truth
             .summarize(&c, &self.physics, controller, t, &mut self.builder);
-        let (pairs, depth) = self.contacts.probe(&self.physics);
-        self.builder.contacts(&pairs, depth);
-        if !(self.tick.is_multiple_of(self.clock.log_every) || last) {
+        let compared = self.times.add(Stage::GroundTruth, started);
+        let nearest = c
+            .measured_nearest
+            .map(|(d, _)| d.min(self.truth.rigid_distance()));
+        let depth = self.contacts.probe(&self.physics, nearest);
+        let probe = &self.contacts;
+        self.builder
+            .contacts(probe.pairs(), depth, |p| probe.pair_name(p));
+        let n_pairs = probe.pairs().len();
+        let probed = self.times.add(Stage::ContactProbe, compared);
+        if !logged {
             return Ok(());
         }
         self.truth.log_pairs(&self.physics, &mut self.builder);
+        let logged = self.times.add(Stage::GroundTruth, probed);
         let robot_q = self.physics.qpos();
         let commanded_q = controller.configuration().qpos();
         let hinges = controller.robot().hinges.iter();
@@ -247,7 +283,13 @@ impl Cosim {
             *cmd = commanded_q[h.qpos];
         }
         let seen = self.camera.seen();
-        let contact_pairs = pairs.join(";");
+        let contact_pairs = self
+            .contacts
+            .pairs()
+            .iter()
+            .map(|&p| self.contacts.pair_name(p))
+            .collect::<Vec<_>>()
+            .join(";");
         let row = Row {
             time: t,
             commanded_base: c.commanded_base,
@@ -263,7 +305,7 @@ impl Cosim {
             feature_errors_px: seen.feature_errors_px,
             features_lost: seen.lost as u8,
             qp_status: self.control.status(),
-            contacts: pairs.len(),
+            contacts: n_pairs,
             contact_pairs: &contact_pairs,
             feet_drift_mm: c.feet_drift_mm,
             max_penetration_mm: depth * 1000.0,
@@ -274,16 +316,25 @@ impl Cosim {
             commanded_joints: &self.commanded_joints,
         };
         self.recorder.record(&row)?;
+        self.times.add(Stage::Recording, logged);
         Ok(())
     }
 
     /// Ends the run: flushes the time series and hands over what it produced.
-    pub fn finish(self) -> Result<RunResult, RunError> {
+    pub fn finish(mut self) -> Result<RunResult, RunError> {
+        let started = std::time::Instant::now();
+        let trace = self.recorder.finish()?;
+        self.times.add(Stage::Recording, started);
+        let (frames, camera_times) = self.camera.into_frames();
+        self.times.merge(&camera_times);
+        let (control_ticks, slowest_tick_after_1s_us) = self.control.into_ticks();
         Ok(RunResult {
             summary: self.builder.finish(),
-            trace: self.recorder.finish()?,
-            frames: self.camera.into_frames(),
-            control_ticks: self.control.into_ticks(),
+            trace,
+            frames,
+            control_ticks,
+            slowest_tick_after_1s_us,
+            stages: self.times,
         })
     }
 }

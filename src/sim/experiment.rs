@@ -118,6 +118,8 @@ pub fn run_setup(
         wall_time_s: wall,
         realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
         control_tick_us: result.control_ticks.stats(),
+        max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
+        breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
     };
     write_results(
         dir,

@@ -24,8 +24,8 @@ pub struct Measured {
     pub linear: f64,
     /// ‖angular momentum about the CoM‖ [kg·m²/s].
     pub angular: f64,
-    /// Heading of the camera's line of sight about world z [rad].
-    pub camera_heading: f64,
+    /// Heading of the camera's line of sight about world z [rad], when asked for.
+    pub camera_heading: Option<f64>,
 }
 
 /// Commanded against measured, at one tick.
@@ -48,7 +48,7 @@ pub struct Comparison {
     /// The nearest pair of links in the physics: its distance [m] and name (None for a robot
     /// whose collision shapes the distances do not cover).
     pub measured_nearest: Option<(f64, usize)>,
-    /// The nearest distance between links in the controller's model [m].
+    /// The nearest distance between links in the controller's model [m] (at logged rows).
     pub commanded_nearest: Option<f64>,
 }
 
@@ -93,6 +93,8 @@ pub struct GroundTruth {
     measured_yaw: Unwrap,
     camera_heading: Unwrap,
     heading0: f64,
+    /// The camera yaw at the last measurement that had it [deg].
+    camera_yaw_deg: f64,
     /// The link pairs of the physics model and of the controller's model.
     physics_pairs: Option<CollisionPairs>,
     controller_pairs: Option<CollisionPairs>,
@@ -140,6 +142,7 @@ impl GroundTruth {
             measured_yaw: Unwrap::new(0.0),
             camera_heading: Unwrap::new(0.0),
             heading0: 0.0,
+            camera_yaw_deg: 0.0,
             // A robot with shapes the distances do not cover has no distances to report; SCA
             // refuses it with the reason when it is in the stack.
             physics_pairs: CollisionPairs::new(physics.model_arc(), robot.base).ok(),
@@ -150,35 +153,40 @@ impl GroundTruth {
             .ok(),
             near: Vec::new(),
         };
-        let m0 = truth.measure(physics);
+        let m0 = truth.measure(physics, true);
         let yaw0 = yaw(&quat(&m0.base));
         truth.com0 = m0.com;
         truth.commanded_yaw = Unwrap::new(yaw0);
         truth.measured_yaw = Unwrap::new(yaw0);
-        truth.camera_heading = Unwrap::new(m0.camera_heading);
-        truth.heading0 = m0.camera_heading;
+        let heading0 = m0.camera_heading.expect("asked for");
+        truth.camera_heading = Unwrap::new(heading0);
+        truth.heading0 = heading0;
         Ok(truth)
     }
 
-    /// Reads MuJoCo's state after `mj_step`: recomputes just what the ground truth reads.
-    pub fn measure(&self, physics: &mut Data) -> Measured {
+    /// Reads MuJoCo's state after `mj_step`: recomputes just what the ground truth reads, the
+    /// camera's pose only `with_camera` (camera frames and logged rows: the frame rendered at
+    /// this tick must be seen from this state).
+    pub fn measure(&self, physics: &mut Data, with_camera: bool) -> Measured {
         // After mj_step the positions are new but the derived quantities are not: recompute
         // just what the ground truth reads (no collision or constraint work).
         physics.kinematics();
         physics.com_pos();
         physics.com_vel();
         physics.subtree_vel();
-        // The camera pose too: the frame rendered at this tick must be seen from this state.
-        physics.camlight();
+        let heading = with_camera.then(|| {
+            physics.camlight();
+            let cam = self.camera.index();
+            let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
+            // Line of sight is the camera's −z axis (third column of the row-major matrix).
+            (-m[5]).atan2(-m[2])
+        });
         let b = self.base.index();
         let q = physics.qpos();
         let base: [f64; 7] = std::array::from_fn(|i| q[self.base_qpos + i]);
         let c = &physics.subtree_com()[3 * b..3 * b + 3];
         let h = subtree_momentum(physics, self.base);
-        let cam = self.camera.index();
-        let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
-        // Line of sight is the camera's −z axis (third column of the row-major matrix).
-        let heading = (-m[5]).atan2(-m[2]);
+
         Measured {
             base,
             com: Vector3::new(c[0], c[1], c[2]),
@@ -220,12 +228,14 @@ impl GroundTruth {
             })
     }
 
-    /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick).
+    /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick);
+    /// the controller model's nearest links only at a `logged` row.
     pub fn compare(
         &mut self,
         physics: &Data,
         measured: Measured,
         controller: &Controller,
+        logged: bool,
     ) -> Comparison {
         let cfg_q = controller.configuration().qpos();
         let commanded_base: [f64; 7] = std::array::from_fn(|i| cfg_q[self.base_qpos + i]);
@@ -233,8 +243,11 @@ impl GroundTruth {
         let commanded_base_yaw_deg = self.commanded_yaw.update(yaw(&qc)).to_degrees();
         let measured_base_yaw_deg = self.measured_yaw.update(yaw(&qm)).to_degrees();
         let orientation_error_deg = (qc * qm.inverse()).angle().to_degrees();
-        let camera_yaw_deg =
-            (self.camera_heading.update(measured.camera_heading) - self.heading0).to_degrees();
+        if let Some(heading) = measured.camera_heading {
+            self.camera_yaw_deg =
+                (self.camera_heading.update(heading) - self.heading0).to_degrees();
+        }
+        let camera_yaw_deg = self.camera_yaw_deg;
         let feet_drift_mm = self
             .feet
             .iter()
@@ -251,6 +264,7 @@ impl GroundTruth {
         let commanded_nearest = self
             .controller_pairs
             .as_mut()
+            .filter(|_| logged)
             .and_then(|p| p.nearest(controller.configuration().data()))
             .map(|d| d.closest.distance);
         Comparison {
@@ -264,6 +278,13 @@ impl GroundTruth {
             measured_nearest,
             commanded_nearest,
         }
+    }
+
+    /// A bound from below on the distance of the physics pairs left out as rigid [m].
+    pub fn rigid_distance(&self) -> f64 {
+        self.physics_pairs
+            .as_ref()
+            .map_or(f64::NEG_INFINITY, |p| p.rigid_distance())
     }
 
     /// The name `A|B` of a physics pair.

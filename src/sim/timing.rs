@@ -99,6 +99,117 @@ impl DurationHistogram {
     }
 }
 
+/// The parts of the loop whose wall time a run accounts for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// `mj_step`.
+    Physics,
+    /// Offscreen frames: the on-board camera and the external views.
+    Render,
+    /// The four dots in the camera frames.
+    Features,
+    /// The controller's ticks and the servo references.
+    Control,
+    /// MuJoCo's measurements and their comparison with the commands (the summary's figures).
+    GroundTruth,
+    /// Which links touch.
+    ContactProbe,
+    /// The time series: rows, CSV, flushes.
+    Recording,
+}
+
+impl Stage {
+    /// Every stage, in report order.
+    pub const ALL: [Stage; 7] = [
+        Stage::Physics,
+        Stage::Render,
+        Stage::Features,
+        Stage::Control,
+        Stage::GroundTruth,
+        Stage::ContactProbe,
+        Stage::Recording,
+    ];
+
+    /// The name in timing.json and `floatsim bench`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Physics => "physics",
+            Stage::Render => "render",
+            Stage::Features => "features",
+            Stage::Control => "control",
+            Stage::GroundTruth => "ground_truth",
+            Stage::ContactProbe => "contact_probe",
+            Stage::Recording => "recording",
+        }
+    }
+}
+
+/// Wall time spent per stage [s], accumulated over a run.
+#[derive(Debug, Clone, Default)]
+pub struct StageTimes {
+    seconds: [f64; 7],
+}
+
+impl StageTimes {
+    /// Adds the time since `since` to `stage`, and returns now (the start of the next stage).
+    pub fn add(&mut self, stage: Stage, since: std::time::Instant) -> std::time::Instant {
+        let now = std::time::Instant::now();
+        self.seconds[stage as usize] += (now - since).as_secs_f64();
+        now
+    }
+
+    /// Adds `other`'s times.
+    pub fn merge(&mut self, other: &StageTimes) {
+        for (a, b) in self.seconds.iter_mut().zip(other.seconds) {
+            *a += b;
+        }
+    }
+
+    /// Seconds spent in `stage`.
+    pub fn seconds(&self, stage: Stage) -> f64 {
+        self.seconds[stage as usize]
+    }
+
+    /// The breakdown of a run of `wall` seconds that simulated `sim` seconds: each stage and
+    /// the rest ("other") as ms per simulated second and share of the wall time.
+    pub fn breakdown(&self, wall: f64, sim: f64) -> Breakdown {
+        let per = |s: f64| StageShare {
+            ms_per_sim_s: 1000.0 * s / sim.max(1e-12),
+            share: s / wall.max(1e-12),
+        };
+        let accounted: f64 = self.seconds.iter().sum();
+        let mut stages: std::collections::BTreeMap<String, StageShare> = Stage::ALL
+            .iter()
+            .map(|&s| (s.name().to_string(), per(self.seconds(s))))
+            .collect();
+        stages.insert("other".into(), per((wall - accounted).max(0.0)));
+        let floor = self.seconds(Stage::Physics) + self.seconds(Stage::Render);
+        Breakdown {
+            stages,
+            floor_ratio: wall / floor.max(1e-12),
+        }
+    }
+}
+
+/// A stage's cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StageShare {
+    /// Wall milliseconds per simulated second.
+    pub ms_per_sim_s: f64,
+    /// Fraction of the run's wall time.
+    pub share: f64,
+}
+
+/// Where a run's wall time went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Breakdown {
+    /// Per stage (and "other": everything else), by name.
+    pub stages: std::collections::BTreeMap<String, StageShare>,
+    /// The run's wall time over what its physics and its camera cost in it: how close the run
+    /// is to the floor that nobody can avoid.
+    pub floor_ratio: f64,
+}
+
 /// Wall-clock figures of a run (`timing.json`; kept out of summary.json so that it is repeatable).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Timing {
@@ -108,6 +219,11 @@ pub struct Timing {
     pub realtime_factor: f64,
     /// Wall time of the controller's ticks in this run [µs]: median, p90, p99, max.
     pub control_tick_us: TickStats,
+    /// The slowest control tick after the first simulated second [µs] (the first carries the
+    /// one-off sizing of every buffer).
+    pub max_control_tick_after_1s_us: f64,
+    /// Where the wall time went.
+    pub breakdown: Breakdown,
 }
 
 #[cfg(test)]
