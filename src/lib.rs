@@ -9,6 +9,7 @@
 
 pub mod bench;
 pub mod control;
+pub mod input;
 pub mod mujoco;
 pub mod report;
 pub mod robot;

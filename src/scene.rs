@@ -55,6 +55,31 @@ impl SelfCollision {
     }
 }
 
+/// The offscreen buffer of a run's renderer [px]: the camera image, twice for supersampling.
+pub const OFFSCREEN: (usize, usize) = (
+    2 * crate::vision::camera::IMAGE_SIZE.0,
+    2 * crate::vision::camera::IMAGE_SIZE.1,
+);
+
+/// Why a scene cannot be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// A file of the scene is beyond its budget (before MuJoCo reads it).
+    #[error(transparent)]
+    Budget(#[from] crate::input::mjcf::BudgetError),
+    /// MuJoCo refused it, or a name or value in it.
+    #[error(transparent)]
+    Model(#[from] MujocoError),
+    /// A number of the model is not finite.
+    #[error("'{file}': {what} is not finite")]
+    NotFinite {
+        /// The scene.
+        file: String,
+        /// Which element and field, with its values.
+        what: String,
+    },
+}
+
 /// A gap larger than any penetration: contacts are listed but never active.
 const DETECT_ONLY_GAP: f64 = 10.0;
 
@@ -77,7 +102,7 @@ impl SceneSource {
     }
 
     /// Loads the model.
-    pub fn load(&self) -> Result<Arc<Model>, MujocoError> {
+    pub fn load(&self) -> Result<Arc<Model>, SceneError> {
         self.load_with(None)
     }
 
@@ -85,19 +110,41 @@ impl SceneSource {
     pub fn load_with(
         &self,
         self_collision: Option<SelfCollision>,
-    ) -> Result<Arc<Model>, MujocoError> {
+    ) -> Result<Arc<Model>, SceneError> {
         Ok(Arc::new(self.load_owned(self_collision)?))
     }
 
-    /// As [`load_with`](Self::load_with), not yet shared (so it can still be adjusted).
-    pub fn load_owned(&self, self_collision: Option<SelfCollision>) -> Result<Model, MujocoError> {
+    /// As [`load_with`](Self::load_with), not yet shared (so it can still be adjusted), with
+    /// the offscreen buffer floatsim needs for its camera and external views.
+    pub fn load_owned(&self, self_collision: Option<SelfCollision>) -> Result<Model, SceneError> {
+        self.load_sized(self_collision, OFFSCREEN)
+    }
+
+    /// As [`load_owned`](Self::load_owned), with an offscreen buffer of `offscreen` [px]
+    /// (whatever the file's `<visual><global offwidth offheight>` asks). A file on disk is
+    /// checked against its budget before MuJoCo reads it, and its numbers after.
+    pub fn load_sized(
+        &self,
+        self_collision: Option<SelfCollision>,
+        offscreen: (usize, usize),
+    ) -> Result<Model, SceneError> {
         let mut model = match self {
             SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
             SceneSource::CabinFeetHeld => {
                 Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?
             }
-            SceneSource::File(p) => Model::from_xml_file(p)?,
+            SceneSource::File(p) => {
+                crate::input::mjcf::check(p)?;
+                Model::from_xml_file(p)?
+            }
         };
+        if let Some(what) = model.first_non_finite() {
+            return Err(SceneError::NotFinite {
+                file: self.describe(),
+                what,
+            });
+        }
+        model.set_offscreen_size(offscreen.0, offscreen.1);
         if let Some(mode) = self_collision {
             let gap = if mode == SelfCollision::Physical {
                 0.0

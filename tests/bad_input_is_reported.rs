@@ -58,7 +58,7 @@ fn a_directory_given_as_mjcf_file_is_named_as_such() {
         &o,
         &out,
         &format!(
-            "floatsim: error: cannot read model file '{}': is a directory\n",
+            "floatsim: error: model file '{}' is not a regular file (a directory)\n",
             tmp.path().display()
         ),
     );
@@ -97,7 +97,7 @@ fn a_file_that_is_not_xml_gets_the_xml_parser_message_with_its_line() {
         &o,
         &out,
         &format!(
-            "floatsim: error: MuJoCo could not load '{}': XML parse error 8:\nError=XML_ERROR_PARSING_TEXT ErrorID=8 (0x8) Line number=1\n",
+            "floatsim: error: '{}' is not XML: unknown token at 1:1\n",
             mjcf.display()
         ),
     );
@@ -293,19 +293,19 @@ fn gains_and_numbers_of_the_wrong_sign_or_not_finite_are_refused_by_name() {
     let cases: [(&[&str], &str); 5] = [
         (
             &["--vs-gain", "-0.2"],
-            "invalid value for 'vs_gain': -0.2 must be a finite number ≥ 0",
+            "invalid value for 'vs_gain': -0.2 is out of range: valid ≥ 0 and ≤ 1000 1/s (the control rate)",
         ),
         (
             &["--posture-gain", "nan"],
-            "invalid value for 'posture_gain': NaN must be a finite number ≥ 0",
+            "invalid value for 'posture_gain': NaN is out of range: valid ≥ 0 and ≤ 1000 1/s (the control rate)",
         ),
         (
             &["--epsilon", "inf"],
-            "invalid value for 'epsilon': inf must be a finite number ≥ 0",
+            "invalid value for 'epsilon': inf is out of range: valid ≥ 0 and ≤ 1000000",
         ),
         (
             &["--max-joint-velocity", "0"],
-            "invalid value for 'max_joint_velocity': 0 must be a finite number > 0",
+            "invalid value for 'max_joint_velocity': 0 is out of range: valid > 0 and ≤ 100 rad/s",
         ),
         (
             &["--yaw-target", "-inf"],
@@ -380,7 +380,7 @@ fn a_malformed_stack_is_shown_with_a_caret_at_the_position() {
         ),
         (
             "-1*VS << JOINTS",
-            "weight must be finite and non-negative, got -1 at position 0 in stack \
+            "weight must be between 0 and 1e6, got -1 at position 0 in stack \
              expression:\n  -1*VS << JOINTS\n  ^^\n",
         ),
     ];
@@ -400,7 +400,7 @@ fn features_of_a_file_that_is_not_an_image_exit_with_status_2() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: '{}' is not a readable image: Format error decoding Png: Invalid PNG signature.\n",
+            "floatsim: error: '{}' is not a PNG image: The image format could not be determined\n",
             fake.display()
         )
     );
@@ -411,7 +411,7 @@ fn features_of_a_file_that_is_not_an_image_exit_with_status_2() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: '{}' is not a readable image: No such file or directory (os error 2)\n",
+            "floatsim: error: cannot read image '{}': No such file or directory (os error 2)\n",
             missing.display()
         )
     );

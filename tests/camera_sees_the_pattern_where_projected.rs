@@ -95,7 +95,7 @@ fn features_command_prints_four_points_and_exit_codes_say_what_happened() {
     let o = common::floatsim(&["features", text.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        common::stderr(&o).contains("is not a readable image"),
+        common::stderr(&o).contains("is not a PNG image"),
         "{}",
         common::stderr(&o)
     );

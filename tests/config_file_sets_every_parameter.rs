@@ -105,7 +105,8 @@ fn every_parameter_changed() -> Scenario {
     Scenario {
         stack: "(VS / 0.5*P) << (CMC + JOINTS)".into(),
         duration: 0.2,
-        yaw_target: 0.7,
+        // An alternative to goal_camera_pose: see the_alternatives_come_from_the_file_too.
+        yaw_target: Scenario::default().yaw_target,
         // The initial camera pose turned by 0.7 rad about the vertical through the CoM.
         goal_camera_pose: Some([
             0.006648595,
@@ -132,7 +133,8 @@ fn every_parameter_changed() -> Scenario {
         sca_safety_distance: 0.015,
         sca_influence_distance: 0.05,
         sca_gain: 3.0,
-        scene: Some(SceneChoice::Cabin),
+        // An alternative to mjcf: see the_alternatives_come_from_the_file_too.
+        scene: None,
         mjcf: Some(scene.clone()),
         controller_mjcf: Some(scene),
         self_collision: Some(SelfCollision::Detect),
@@ -140,6 +142,41 @@ fn every_parameter_changed() -> Scenario {
         render_quality_high: true,
         images: false,
     }
+}
+
+/// Keys that are one of two alternatives (`scene` or `mjcf`, `yaw_target` or
+/// `goal_camera_pose`): the scenario above sets the other one.
+const ALTERNATIVES: [&str; 2] = ["scene", "yaw_target"];
+
+#[test]
+fn the_alternatives_come_from_the_file_too() {
+    let wanted = Scenario {
+        stack: "VS << (CONT + JOINTS)".into(),
+        duration: 0.2,
+        yaw_target: 0.7,
+        scene: Some(SceneChoice::CabinFeetHeld),
+        images: false,
+        ..Scenario::default()
+    };
+    for key in ALTERNATIVES {
+        assert_ne!(
+            serde_json::to_value(&wanted).unwrap()[key],
+            serde_json::to_value(Scenario::default()).unwrap()[key],
+            "'{key}' is set to its default"
+        );
+    }
+    let tmp = common::tempdir();
+    let cfg = write(tmp.path(), "alt.toml", &wanted.to_toml());
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert_eq!(config_of(&out), wanted);
 }
 
 #[test]
@@ -151,6 +188,9 @@ fn every_parameter_comes_from_the_file_into_the_runs_config() {
         serde_json::to_value(Scenario::default()).unwrap(),
     );
     for (key, value) in a.as_object().unwrap() {
+        if ALTERNATIVES.contains(&key.as_str()) {
+            continue;
+        }
         assert_ne!(Some(value), b.get(key), "'{key}' is set to its default");
     }
     let tmp = common::tempdir();

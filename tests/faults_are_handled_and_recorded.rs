@@ -1,5 +1,6 @@
 //! Faults during a run are handled and recorded: lost features drop VS and come back, a failed
-//! QP level holds still for that tick, and physics trouble stops the run with complete files.
+//! QP level holds still for that tick (a QP failing at every tick is an error), and physics
+//! trouble stops the run with complete files.
 
 mod common;
 
@@ -124,79 +125,97 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
     assert_ne!(rows.last().unwrap()[err], "NaN");
 }
 
+/// The arguments of a stack whose QP is infeasible from the first tick: the legs start 3–5 cm
+/// apart, SCA with d_s = 5 cm demands they separate, and 1 µrad/s joints cannot.
+const INFEASIBLE: [&str; 8] = [
+    "--stack",
+    "VS << (CMC + JOINTS + SCA)",
+    "--sca-safety-distance",
+    "0.05",
+    "--sca-influence-distance",
+    "0.08",
+    "--max-joint-velocity",
+    "1e-6",
+];
+
+fn infeasible_scenario() -> Scenario {
+    Scenario {
+        stack: INFEASIBLE[1].into(),
+        sca_safety_distance: 0.05,
+        sca_influence_distance: 0.08,
+        max_joint_velocity: 1e-6,
+        ..Scenario::default()
+    }
+}
+
 #[test]
-fn a_failed_qp_level_holds_still_for_the_tick_and_is_counted_with_its_level() {
-    // λ_P = 1e300/s overflows level 1 (P) as soon as the posture differs from its target (after
-    // the first tick): every later tick fails there, and the run goes on to its end.
+fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_level() {
     let tmp = common::tempdir();
     let out = tmp.path().join("run");
-    let o = common::floatsim(&[
+    let mut args = vec![
         "run",
-        "--posture-gain",
-        "1e300",
         "--duration",
         "0.5",
         "--no-images",
         "--out",
         out.to_str().unwrap(),
-    ]);
-    assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
+    ];
+    args.extend_from_slice(&INFEASIBLE);
+    let o = common::floatsim(&args);
+    let s = common::summary(&out);
+    let what = s["events"][0]["what"].as_str().unwrap().to_string();
     assert!(
-        common::stdout(&o).contains("faults: 499 control ticks held after a QP failure, 0 control ticks without the four features (see \"events\" in summary.json)\n"),
+        what.starts_with("QP failed at level 0: ") && what.ends_with("; holding"),
+        "{what}"
+    );
+    assert_eq!(
+        common::stderr(&o),
+        format!(
+            "floatsim: error: the QP failed at every one of the 500 control ticks, so the robot was never controlled; the first, at t = 0 s: {} (files in {} are complete up to t = 0.5 s)\n",
+            what.trim_end_matches("; holding"),
+            out.display()
+        )
+    );
+    assert_eq!(common::exit_code(&o), 1);
+    assert!(
+        common::stdout(&o).contains("faults: 500 control ticks held after a QP failure, 0 control ticks without the four features (see \"events\" in summary.json)\n"),
         "{}",
         common::stdout(&o)
     );
     assert_complete_files(&out);
-    let s = common::summary(&out);
-    assert_eq!(s["qp_failures"], 499);
+    assert_eq!(s["qp_failures"], 500);
+    assert_eq!(s["control_ticks"], 500);
     assert_eq!(s["sim_time_s"], 0.5);
     // One event for the streak of failures (every failing tick is counted above).
-    let events = s["events"].as_array().unwrap();
-    assert_eq!(events.len(), 1, "{events:?}");
-    assert_eq!(events[0]["time_s"], 0.001);
-    let what = events[0]["what"].as_str().unwrap();
-    assert!(
-        what.starts_with("QP failed at level 1: ") && what.ends_with("; holding"),
-        "{what}"
-    );
-    // Holding: the commanded posture stays where the one good tick left it.
+    assert_eq!(s["events"].as_array().unwrap().len(), 1, "{}", s["events"]);
+    assert_eq!(s["events"][0]["time_s"], 0.0);
+    // Holding: the commanded posture stays the initial one.
     let (header, rows) = common::timeseries(&out);
-    let status = column(&header, "qp_status_level1");
+    let status = column(&header, "qp_status_level0");
     let first_joint = column(&header, "commanded_RHipSag_rad");
     for r in &rows[1..] {
         assert_eq!(r[status], "hold");
-        assert_eq!(r[first_joint..], rows[1][first_joint..]);
+        assert_eq!(r[first_joint..], rows[0][first_joint..]);
     }
 }
 
 #[test]
 fn the_controller_reports_the_level_that_failed_and_does_not_move() {
-    let mut setup = Setup::new(Scenario {
-        posture_gain: 1e300,
-        ..Scenario::default()
-    })
-    .unwrap();
-    // Features off their goal, so that VS moves the robot on the first tick.
-    let mut seen = setup.goal.desired;
-    for p in &mut seen.points {
-        p.x -= 0.05;
-    }
+    let mut setup = Setup::new(infeasible_scenario()).unwrap();
     let obs = Observation {
-        features: Some(seen),
+        features: Some(setup.goal.desired),
     };
     let c = &mut setup.controller;
-    c.step(&obs)
-        .expect("the first tick starts at the posture target");
     let before = c.configuration().qpos().to_vec();
     match c.step(&obs) {
-        Err(e @ ControlError::Qp { level: 1, .. }) => {
+        Err(e @ ControlError::Qp { level: 0, .. }) => {
             assert!(
                 e.to_string()
-                    .starts_with("QP failed at level 1 of the stack: "),
+                    .starts_with("QP failed at level 0 of the stack: "),
                 "{e}"
             )
         }
-        other => panic!("expected a QP failure at level 1, got {other:?}"),
+        other => panic!("expected a QP failure at level 0, got {other:?}"),
     }
     assert_eq!(c.configuration().qpos(), &before[..], "a failed tick moved");
 }
@@ -232,7 +251,7 @@ fn a_runaway_joint_stops_the_run_with_the_time_and_complete_files() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: the run stopped early: joint RHipLat ran away (|q̇| = 136 rad/s > 100 rad/s) at t = 0.009 s (files in {} are complete up to then)\n",
+            "floatsim: error: the run stopped early: joint RHipLat ran away (|q̇| = 136 rad/s > 100 rad/s) at t = 0.009 s (files in {} are complete up to t = 0.008 s)\n",
             out.display()
         )
     );
@@ -269,8 +288,9 @@ fn a_mujoco_warning_stops_the_run_with_mujocos_text_and_complete_files() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "floatsim: error: the run stopped early: {why} (files in {} are complete up to then)\n",
-            out.display()
+            "floatsim: error: the run stopped early: {why} (files in {} are complete up to t = {} s)\n",
+            out.display(),
+            common::summary(&out)["sim_time_s"].as_f64().unwrap()
         )
     );
     assert_eq!(common::exit_code(&o), 1);

@@ -178,7 +178,7 @@ fn truncated_or_corrupted_png_files_exit_with_status_2_never_a_panic() {
         assert_eq!(common::exit_code(&o), 2, "cut at {n}: {err}");
         assert!(
             err.starts_with(&format!(
-                "floatsim: error: '{}' is not a readable image: ",
+                "floatsim: error: '{}' is not a PNG image: ",
                 path.display()
             )),
             "cut at {n}: {err}"

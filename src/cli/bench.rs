@@ -45,48 +45,54 @@ pub fn run(a: Args) -> Result<()> {
                 "floor_ratio": report.breakdown.floor_ratio,
             }),
         );
-        println!("{}", serde_json::to_string_pretty(&map)?);
+        super::outln!("{}", serde_json::to_string_pretty(&map)?);
         return Ok(());
     }
-    println!(
+    super::outln!(
         "{:<18} {:>12} {:>12} {:>12}",
-        "workload", "median [µs]", "p90 [µs]", "p99 [µs]"
+        "workload",
+        "median [µs]",
+        "p90 [µs]",
+        "p99 [µs]"
     );
     for (name, s) in &report.workloads {
-        println!(
+        super::outln!(
             "{:<18} {:>12.1} {:>12.1} {:>12.1}",
-            name, s.median_us, s.p90_us, s.p99_us
+            name,
+            s.median_us,
+            s.p90_us,
+            s.p99_us
         );
     }
     let realtime = report.realtime_factor;
-    println!(
+    super::outln!(
         "experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)",
         1000.0 / realtime
     );
     let t = &report.control_tick_in_run_us;
-    println!(
+    super::outln!(
         "control ticks in that run: median {:.1} µs, p90 {:.1}, p99 {:.1}, max {:.1} (after the first second {:.1})",
         t.median, t.p90, t.p99, t.max, report.max_control_tick_after_1s_us
     );
-    println!(
+    super::outln!(
         "where that run's time went (floor ratio {:.2}: wall / (physics + render)):",
         report.breakdown.floor_ratio
     );
     let mut stages: Vec<_> = report.breakdown.stages.iter().collect();
     stages.sort_by(|a, b| b.1.ms_per_sim_s.total_cmp(&a.1.ms_per_sim_s));
     for (name, s) in stages {
-        println!(
+        super::outln!(
             "  {name:<14} {:>7.1} ms per simulated second  {:>5.1} %",
             s.ms_per_sim_s,
             100.0 * s.share
         );
     }
     match report.reproduce_wall_s {
-        Some(t) => println!(
+        Some(t) => super::outln!(
             "reproduce: {t:.1} s wall for its six 60 s stacks, {:.2}× the sum of their wall times over the threads",
             report.reproduce_overhead_ratio.unwrap_or(f64::NAN)
         ),
-        None => println!("reproduce: not timed (--quick)"),
+        None => super::outln!("reproduce: not timed (--quick)"),
     }
     Ok(())
 }

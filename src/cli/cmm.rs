@@ -21,6 +21,6 @@ pub fn run(a: Args) -> Result<()> {
     let model = SceneSource::from_option(a.mjcf.as_deref()).load()?;
     let state = State::from_file(&a.state, &model)?;
     let report = MomentumReport::new(&model, &state)?;
-    println!("{}", serde_json::to_string_pretty(&report)?);
+    super::outln!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

@@ -19,13 +19,10 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let path = &a.image;
-    let img = match image::open(path) {
-        Ok(i) => i.to_rgb8(),
+    let img = match floatsim::input::image::read_rgb(path) {
+        Ok(i) => i,
         Err(e) => {
-            eprintln!(
-                "floatsim: error: '{}' is not a readable image: {e}",
-                path.display()
-            );
+            super::warnln!("floatsim: error: {e}");
             return Err(ExitCode(2).into());
         }
     };
@@ -36,23 +33,30 @@ pub fn run(a: Args) -> Result<()> {
                     .iter()
                     .map(|b| serde_json::json!({"u": b.centre.u, "v": b.centre.v, "area_px": b.area_px}))
                     .collect();
-                println!(
+                super::outln!(
                     "{}",
                     serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?
                 );
             } else {
                 for (i, b) in blobs.iter().enumerate() {
-                    println!(
+                    super::outln!(
                         "{i}: u = {:.3} px, v = {:.3} px, area {:.1} px²",
-                        b.centre.u, b.centre.v, b.area_px
+                        b.centre.u,
+                        b.centre.v,
+                        b.area_px
                     );
                 }
             }
             Ok(())
         }
-        Err(VisionError::FeaturesLost { found }) => {
-            eprintln!(
-                "floatsim: features lost: found {found} green blobs in '{}', need exactly 4",
+        Err(VisionError::FeaturesLost { found, cut }) => {
+            let cut = match cut {
+                0 => String::new(),
+                1 => " and 1 cut by the image border (a cut dot's centre is biased)".into(),
+                n => format!(" and {n} cut by the image border (a cut dot's centre is biased)"),
+            };
+            super::warnln!(
+                "floatsim: features lost: found {found} green blobs{cut} in '{}', need exactly 4",
                 path.display()
             );
             Err(ExitCode(3).into())

@@ -9,6 +9,8 @@ mod render;
 mod reproduce;
 mod run;
 
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
@@ -59,18 +61,84 @@ pub fn run(cli: Cli) -> Result<()> {
 #[error("exit status {0}")]
 pub struct ExitCode(pub i32);
 
-/// Set by Ctrl-C: the run stops at the next tick and writes complete files.
-static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Set by SIGINT (Ctrl-C), SIGTERM or SIGHUP: the run stops at the next tick and writes
+/// complete files.
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+/// The signal that set [`INTERRUPT`] (0: none yet).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
 
+/// The exit status of a run ended by `signal` (128 + its number, as shells report it).
+fn signal_status(signal: i32) -> i32 {
+    128 + signal
+}
+
+fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        _ => "a signal",
+    }
+}
+
+/// Ends runs cleanly on SIGINT, SIGTERM and SIGHUP (`timeout`, `kill`, a CI cancel, a dropped ssh
+/// session): the first finishes the files, a second ends the process at once.
 fn install_interrupt() {
-    let _ = ctrlc::set_handler(|| {
-        if INTERRUPT.swap(true, std::sync::atomic::Ordering::SeqCst) {
-            // A second Ctrl-C: the user really wants out.
-            std::process::exit(130);
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        for signal in signals.forever() {
+            if INTERRUPT.swap(true, Ordering::SeqCst) {
+                std::process::exit(signal_status(signal));
+            }
+            SIGNAL.store(signal, Ordering::SeqCst);
+            warn(format_args!(
+                "\nfloatsim: {} received; finishing the files of what was simulated (send it again to quit at once)",
+                signal_name(signal)
+            ));
         }
-        eprintln!("\nfloatsim: interrupted; finishing the files of what was simulated (Ctrl-C again to quit at once)");
     });
 }
+
+/// Writes to standard error, ignoring failures (a closed terminal must not end a run that
+/// still has files to write).
+pub fn warn(message: std::fmt::Arguments) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{message}");
+}
+
+/// Writes to standard output. A closed pipe (`floatsim model | head -3`) ends the command
+/// quietly with status 141 (128 + SIGPIPE, as a tool killed by it); a terminal hung up by a
+/// SIGHUP is ignored (the run's files say it all); any other failure, such as a full device,
+/// is an error that names it.
+pub fn print(text: std::fmt::Arguments) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(text).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ExitCode(141).into()),
+        Err(_) if SIGNAL.load(Ordering::SeqCst) == signal_hook::consts::SIGHUP => Ok(()),
+        Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+    }
+}
+
+/// `println!` that returns the error of [`print`].
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::cli::print(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+pub(crate) use outln;
+
+/// `eprintln!` through [`warn`].
+macro_rules! warnln {
+    ($($t:tt)*) => {
+        $crate::cli::warn(format_args!($($t)*))
+    };
+}
+pub(crate) use warnln;
 
 fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
@@ -85,13 +153,15 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Exit status of an interrupted run (128 + SIGINT, as shells report it), after saying so.
+/// Exit status of an interrupted run (128 + the signal, as shells report it), after saying so.
 fn interrupted(t: f64, dir: &std::path::Path) -> Result<()> {
-    eprintln!(
-        "floatsim: interrupted at t = {t} s; the files in {} are complete up to then (\"interrupted\": true in summary.json)",
+    let signal = SIGNAL.load(Ordering::SeqCst);
+    warn(format_args!(
+        "floatsim: interrupted by {} at t = {t} s; the files in {} are complete up to then (\"interrupted\": true in summary.json)",
+        signal_name(signal),
         dir.display()
-    );
-    Err(ExitCode(130).into())
+    ));
+    Err(ExitCode(signal_status(signal)).into())
 }
 
 /// Refuses an output file whose directory does not exist (before any work is done).

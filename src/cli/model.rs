@@ -22,9 +22,9 @@ pub fn run(a: Args) -> Result<()> {
     let model = source.load()?;
     let summary = ModelSummary::new(&model, &source.describe())?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        super::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print!("{summary}");
+        super::print(format_args!("{summary}"))?;
     }
     Ok(())
 }

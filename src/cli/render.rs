@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use floatsim::mujoco::RenderQuality;
+use floatsim::mujoco::{RenderQuality, MAX_PIXELS};
 use floatsim::report::image_io::{write_depth_png, write_png};
 use floatsim::robot::coman;
 use floatsim::scene::SceneSource;
@@ -47,8 +47,35 @@ pub fn run(a: Args) -> Result<()> {
     super::check_output_dir(&a.out)?;
     if let Some(d) = &a.depth {
         super::check_output_dir(d)?;
+        if std::path::absolute(d)? == std::path::absolute(&a.out)? {
+            anyhow::bail!(
+                "--depth '{}' is the file --out writes the RGB image to: give the depth image its own name",
+                d.display()
+            );
+        }
     }
-    let model = SceneSource::from_option(a.mjcf.as_deref()).load()?;
+    let scale = if a.render_quality == RenderQuality::High {
+        2
+    } else {
+        1
+    };
+    let pixels = (a.width as u128 * scale) * (a.height as u128 * scale);
+    if a.width == 0 || a.height == 0 || pixels > MAX_PIXELS as u128 {
+        anyhow::bail!(
+            "--width {} --height {}: an image has 1 to {MAX_PIXELS} pixels{}",
+            a.width,
+            a.height,
+            if scale > 1 {
+                " (twice that in each direction with --render-quality high)"
+            } else {
+                ""
+            }
+        );
+    }
+    let offscreen = (a.width * scale as usize, a.height * scale as usize);
+    let model = std::sync::Arc::new(
+        SceneSource::from_option(a.mjcf.as_deref()).load_sized(None, offscreen)?,
+    );
     let rendered = render_initial(
         &model,
         &a.camera,
@@ -62,7 +89,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(d) = &a.depth {
         write_depth_png(d, &rendered.frame)?;
     }
-    eprintln!(
+    super::warnln!(
         "wrote {}{}",
         a.out.display(),
         a.depth

@@ -16,9 +16,10 @@ pub struct Args {
     /// Output directory (new or empty); default: runs/reproduce-NNN.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads (each run is single-threaded; results do not depend on this); default: the cores.
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads, at least 1 (each run is single-threaded; results do not depend on
+    /// this); at most one per stack is used; default: the cores.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    threads: Option<u16>,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -30,7 +31,15 @@ pub fn run(a: Args) -> Result<()> {
             "reproduce runs the built-in scenes (free-floating, and feet-held for S_VS-CONT); use --controller-mjcf for a model-mismatch study, or `floatsim run --mjcf ... --stack ...` for one stack in another scene"
         );
     }
-    let scenario = a.options.scenario()?;
+    let (scenario, keys) = a.options.scenario_and_file_keys()?;
+    for key in ["stack", "mjcf", "scene"] {
+        if keys.iter().any(|k| k == key) {
+            bail!(
+                "config file '{}' sets '{key}', which reproduce chooses itself (its six stacks in the built-in scenes, feet held for S_VS-CONT); use `floatsim run --config ...` for one stack",
+                a.options.config.as_deref().unwrap_or(Path::new("")).display()
+            );
+        }
+    }
     let runs = scenarios(&scenario);
     // As in `run`: every stack's setup is checked before a directory is made.
     for (name, s) in &runs {
@@ -41,9 +50,12 @@ pub fn run(a: Args) -> Result<()> {
         None => RunDir::next_free(Path::new("runs"), "reproduce")?,
     };
     super::install_interrupt();
+    // More workers than stacks would idle; the count reported is the one used.
     let threads = a
         .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
+        .map(usize::from)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .min(runs.len());
     let multi = indicatif::MultiProgress::new();
     let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
@@ -67,12 +79,13 @@ pub fn run(a: Args) -> Result<()> {
     }
     dir.write("summary.json", combined_summary(&runs).as_bytes())?;
     write_report(&dir, &runs, wall, threads)?;
-    println!("{}", dir.path().display());
+    dir.release();
+    super::outln!("{}", dir.path().display());
     for r in &runs {
         match &r.outcome {
             Ok(o) => {
                 let s = &o.summary;
-                println!(
+                super::outln!(
                     "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
                     r.name,
                     s.initial_visual_error_px,
@@ -84,14 +97,26 @@ pub fn run(a: Args) -> Result<()> {
                     s.com_drift_mm
                 );
             }
-            Err(e) => println!("{:<15} FAILED: {e}", r.name),
+            Err(e) => super::outln!("{:<15} FAILED: {e}", r.name),
         }
     }
-    println!(
+    super::outln!(
         "wall time {wall:.1} s on {threads} threads; report: {}",
         dir.file("report.html").display()
     );
-    if runs.iter().any(|r| r.outcome.is_err()) {
+    let mut failed = false;
+    for r in &runs {
+        match &r.outcome {
+            Err(_) => failed = true,
+            Ok(o) => {
+                if let Some(why) = o.summary.failure() {
+                    super::warnln!("floatsim: {}: {why}", r.name);
+                    failed = true;
+                }
+            }
+        }
+    }
+    if failed {
         bail!("some runs failed (see above)");
     }
     if let Some(t) = runs

@@ -35,8 +35,8 @@ pub fn run(a: Args) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let s = &outcome.summary;
-    println!("{}", dir.path().display());
-    println!(
+    super::outln!("{}", dir.path().display());
+    super::outln!(
         "{}: visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm, {:.1}× real time{}",
         s.stack,
         s.initial_visual_error_px,
@@ -50,15 +50,16 @@ pub fn run(a: Args) -> Result<()> {
         if s.interrupted { " — INTERRUPTED" } else { "" }
     );
     if s.qp_failures > 0 || s.features_lost_ticks > 0 {
-        println!(
+        super::outln!(
             "faults: {} control ticks held after a QP failure, {} control ticks without the four features (see \"events\" in summary.json)",
             s.qp_failures, s.features_lost_ticks
         );
     }
-    if let Some(why) = &s.stopped_early {
+    if let Some(why) = s.failure() {
         bail!(
-            "the run stopped early: {why} (files in {} are complete up to then)",
-            dir.path().display()
+            "{why} (files in {} are complete up to t = {} s)",
+            dir.path().display(),
+            s.sim_time_s
         );
     }
     if s.interrupted {

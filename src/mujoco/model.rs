@@ -639,6 +639,95 @@ impl Model {
         Ok(())
     }
 
+    /// The first number of the model that is not finite, as "body 'X' pos = [nan, 0, 0]": MuJoCo
+    /// 2.2 reads `nan` and `inf` in an MJCF without a word, and they would surface only as wrong
+    /// numbers later.
+    pub fn first_non_finite(&self) -> Option<String> {
+        let m = self.raw();
+        let (nbody, njnt, ngeom, nsite, ncam, nu, nkey) = (
+            self.nbody(),
+            self.njnt(),
+            self.ngeom(),
+            self.nsite(),
+            self.ncam(),
+            self.nu(),
+            self.nkey(),
+        );
+        let (nv, nq) = (self.nv(), self.nq());
+        let fields: [(ObjectKind, &str, *const f64, usize, usize); 22] = [
+            (ObjectKind::Body, "pos", m.body_pos, nbody, 3),
+            (ObjectKind::Body, "quat", m.body_quat, nbody, 4),
+            (ObjectKind::Body, "ipos", m.body_ipos, nbody, 3),
+            (ObjectKind::Body, "iquat", m.body_iquat, nbody, 4),
+            (ObjectKind::Body, "mass", m.body_mass, nbody, 1),
+            (ObjectKind::Body, "inertia", m.body_inertia, nbody, 3),
+            (ObjectKind::Joint, "pos", m.jnt_pos, njnt, 3),
+            (ObjectKind::Joint, "axis", m.jnt_axis, njnt, 3),
+            (ObjectKind::Joint, "range", m.jnt_range, njnt, 2),
+            (ObjectKind::Joint, "stiffness", m.jnt_stiffness, njnt, 1),
+            (ObjectKind::Geom, "pos", m.geom_pos, ngeom, 3),
+            (ObjectKind::Geom, "quat", m.geom_quat, ngeom, 4),
+            (ObjectKind::Geom, "size", m.geom_size, ngeom, 3),
+            (ObjectKind::Site, "pos", m.site_pos, nsite, 3),
+            (ObjectKind::Camera, "pos", m.cam_pos, ncam, 3),
+            (ObjectKind::Camera, "quat", m.cam_quat, ncam, 4),
+            (ObjectKind::Camera, "fovy", m.cam_fovy, ncam, 1),
+            (ObjectKind::Actuator, "gainprm", m.actuator_gainprm, nu, 10),
+            (ObjectKind::Actuator, "biasprm", m.actuator_biasprm, nu, 10),
+            (
+                ObjectKind::Actuator,
+                "ctrlrange",
+                m.actuator_ctrlrange,
+                nu,
+                2,
+            ),
+            (ObjectKind::Key, "qpos", m.key_qpos, nkey, nq),
+            (
+                ObjectKind::Joint,
+                "armature (per dof)",
+                m.dof_armature,
+                nv,
+                1,
+            ),
+        ];
+        for (kind, field, ptr, count, stride) in fields {
+            let values = self.array(ptr, count * stride);
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                let i = k / stride;
+                // Armature is per dof: name the joint that owns the dof.
+                let (index, shown_kind) = if field.starts_with("armature") {
+                    let j = self.array(m.dof_jntid, nv)[i].max(0) as usize;
+                    (j, ObjectKind::Joint)
+                } else {
+                    (i, kind)
+                };
+                let row = &values[i * stride..(i + 1) * stride];
+                return Some(format!(
+                    "{} '{}' {field} = {row:?}",
+                    shown_kind.word(),
+                    self.name_of(shown_kind, index)
+                ));
+            }
+        }
+        let opt = &m.opt;
+        if !opt.timestep.is_finite() || opt.gravity.iter().any(|v| !v.is_finite()) {
+            return Some(format!(
+                "option timestep = {}, gravity = {:?}",
+                opt.timestep, opt.gravity
+            ));
+        }
+        None
+    }
+
+    /// Sets the offscreen buffer (`<visual><global offwidth offheight>`) to what floatsim renders,
+    /// whatever the file asks; only while the model is not shared yet (`&mut`).
+    pub fn set_offscreen_size(&mut self, width: usize, height: usize) {
+        // SAFETY: &mut self is the only handle to this model; vis is plain data.
+        let global = unsafe { &mut self.raw.as_mut().vis.global };
+        global.offwidth = width as i32;
+        global.offheight = height as i32;
+    }
+
     pub(crate) fn check_len(
         &self,
         what: &'static str,

@@ -10,6 +10,9 @@ use super::ids::{CameraId, ObjectId};
 use super::model::Model;
 use super::sys;
 
+/// The most pixels of a frame (supersampling included): the budget of every image floatsim handles.
+pub use crate::input::MAX_PIXELS;
+
 /// Render settings: `Fast` (the default: no shadows, no reflections, one sample per pixel) or
 /// `High` (shadows, reflections and 2×2 supersampling, for report frames).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -165,6 +168,17 @@ impl OffscreenRenderer {
             )));
         }
         let scale = if quality == RenderQuality::High { 2 } else { 1 };
+        let pixels = (width as u128 * scale as u128) * (height as u128 * scale as u128);
+        if pixels > MAX_PIXELS as u128 {
+            return Err(MujocoError::Render(format!(
+                "image {width}×{height}{} is more than the {MAX_PIXELS} pixels floatsim renders",
+                if scale > 1 {
+                    " (supersampled twice)"
+                } else {
+                    ""
+                }
+            )));
+        }
         let (offw, offh) = model.offscreen_size();
         if width * scale > offw || height * scale > offh {
             return Err(MujocoError::Render(format!(
@@ -199,7 +213,7 @@ impl OffscreenRenderer {
             sys::mjv_defaultPerturb(perturb.as_mut());
             let mut scene: Box<sys::mjvScene> = Box::new_zeroed().assume_init();
             sys::mjv_defaultScene(scene.as_mut());
-            sys::mjv_makeScene(model.as_ptr(), scene.as_mut(), 2000);
+            sys::mjv_makeScene(model.as_ptr(), scene.as_mut(), max_geoms(&model));
             let mut context: Box<sys::mjrContext> = Box::new_zeroed().assume_init();
             sys::mjr_defaultContext(context.as_mut());
             sys::mjr_makeContext(model.as_ptr(), context.as_mut(), 100);
@@ -356,6 +370,12 @@ impl Drop for OffscreenRenderer {
         // may have made its own current since); the fields then drop in order.
         let _ = self.gl.make_current();
     }
+}
+
+/// Room in the abstract scene for every geom of the model and MuJoCo's decorations, so that no
+/// geom (the pattern's dots are the last ones) is dropped for want of space.
+fn max_geoms(model: &Model) -> i32 {
+    (2 * model.ngeom() + 1000).min(i32::MAX as usize) as i32
 }
 
 /// OpenGL reads rows bottom-up; images are top-down.

@@ -10,6 +10,20 @@ pub enum RunDirError {
     /// It already holds files: floatsim never writes into an earlier run.
     #[error("output directory '{}' already holds files; floatsim never overwrites a run: choose a new --out", .0.display())]
     NotEmpty(PathBuf),
+    /// Another run claimed it first (two runs started at once into the same directory).
+    #[error("output directory '{}' was just taken by another run started at the same time: choose a new --out", .0.display())]
+    Taken(PathBuf),
+    /// It is a symbolic link to nothing.
+    #[error("output directory '{}' is a symbolic link to '{}', which does not exist", path.display(), target.display())]
+    DanglingLink {
+        /// The link.
+        path: PathBuf,
+        /// Where it points.
+        target: PathBuf,
+    },
+    /// It exists and is not a directory.
+    #[error("output directory '{}' exists and is not a directory", .0.display())]
+    NotADirectory(PathBuf),
     /// It cannot be created or written.
     #[error("cannot create output directory '{}': {source}", path.display())]
     Create {
@@ -23,6 +37,11 @@ pub enum RunDirError {
     Write(#[from] WriteError),
 }
 
+/// The hidden file by which a run claims its directory, created exclusively (`O_EXCL`): of two
+/// runs started at once into one directory, exactly one creates it. It is removed when the
+/// run's files are complete.
+const CLAIM: &str = ".floatsim-run";
+
 /// A directory that belongs to one run.
 #[derive(Debug, Clone)]
 pub struct RunDir {
@@ -30,39 +49,75 @@ pub struct RunDir {
 }
 
 impl RunDir {
-    /// Uses `path` if it does not exist or is empty (creating it), else refuses.
+    /// Uses `path` if it does not exist (creating it) or is an empty directory, and claims it;
+    /// else refuses. Of two runs claiming one directory at once, one wins and the other gets
+    /// [`RunDirError::Taken`].
     pub fn create(path: &Path) -> Result<Self, RunDirError> {
-        if path.exists() {
-            let mut entries = std::fs::read_dir(path).map_err(|source| RunDirError::Create {
-                path: path.to_path_buf(),
-                source,
-            })?;
-            if entries.next().is_some() {
-                return Err(RunDirError::NotEmpty(path.to_path_buf()));
-            }
-        }
-        std::fs::create_dir_all(path).map_err(|source| RunDirError::Create {
+        let create_err = |source| RunDirError::Create {
             path: path.to_path_buf(),
             source,
-        })?;
-        // Probe writability now rather than after minutes of simulation.
-        let probe = path.join(".floatsim-probe");
-        write_atomic(&probe, b"").map_err(|e| RunDirError::Create {
-            path: path.to_path_buf(),
-            source: e.source,
-        })?;
-        let _ = std::fs::remove_file(probe);
+        };
+        if let Ok(meta) = std::fs::symlink_metadata(path) {
+            if meta.file_type().is_symlink() && std::fs::metadata(path).is_err() {
+                return Err(RunDirError::DanglingLink {
+                    path: path.to_path_buf(),
+                    target: std::fs::read_link(path).unwrap_or_default(),
+                });
+            }
+        }
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            // create_dir_all says "File exists" when a parent is a file; the OS's word is ENOTDIR.
+            if parent.exists() && !parent.is_dir() {
+                return Err(create_err(std::io::Error::from_raw_os_error(20)));
+            }
+            std::fs::create_dir_all(parent).map_err(create_err)?;
+        }
+        match std::fs::create_dir(path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                if !path.is_dir() {
+                    return Err(RunDirError::NotADirectory(path.to_path_buf()));
+                }
+                let mut entries = std::fs::read_dir(path).map_err(create_err)?;
+                if let Some(entry) = entries.next() {
+                    let taken = entry.is_ok_and(|e| e.file_name() == CLAIM);
+                    return Err(if taken {
+                        RunDirError::Taken(path.to_path_buf())
+                    } else {
+                        RunDirError::NotEmpty(path.to_path_buf())
+                    });
+                }
+            }
+            Err(e) => return Err(create_err(e)),
+        }
+        // The claim; it also proves the directory writable before minutes of simulation.
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path.join(CLAIM))
+        {
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                return Err(RunDirError::Taken(path.to_path_buf()))
+            }
+            Err(e) => return Err(create_err(e)),
+        }
         Ok(RunDir {
             path: path.to_path_buf(),
         })
     }
 
-    /// The next free `base/prefix-NNN` directory (001, 002, ...), created.
+    /// The next free `base/prefix-NNN` directory (001, 002, ...), created and claimed.
     pub fn next_free(base: &Path, prefix: &str) -> Result<Self, RunDirError> {
         for n in 1..100_000 {
             let candidate = base.join(format!("{prefix}-{n:03}"));
-            if !candidate.exists() {
-                return Self::create(&candidate);
+            if candidate.exists() {
+                continue;
+            }
+            match Self::create(&candidate) {
+                // Another run took this number between the check and the claim: try the next.
+                Err(RunDirError::Taken(_)) | Err(RunDirError::NotEmpty(_)) => continue,
+                other => return other,
             }
         }
         Err(RunDirError::NotEmpty(base.to_path_buf()))
@@ -82,19 +137,35 @@ impl RunDir {
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), WriteError> {
         write_atomic(&self.file(name), bytes)
     }
+
+    /// The run's files are complete: gives up the claim (the files keep the directory taken).
+    pub fn release(&self) {
+        let _ = std::fs::remove_file(self.file(CLAIM));
+    }
 }
 
-/// A short directory-friendly name for a stack (`(VS / P) << (CMC + JOINTS)` → `VS-P-CMC-JOINTS`).
+/// The longest directory name made from a stack [characters].
+const MAX_SLUG: usize = 48;
+
+/// A short directory-friendly name for a stack (`(VS / P) << (CMC + JOINTS)` → `VS-P-CMC-JOINTS`);
+/// a long one is cut and ends with a hash of the whole stack, so that names stay short and distinct.
 pub fn slug(stack: &str) -> String {
     let words: Vec<&str> = stack
         .split(|c: char| !c.is_ascii_alphanumeric() && c != '_')
         .filter(|w| !w.is_empty())
         .collect();
     if words.is_empty() {
-        "run".into()
-    } else {
-        words.join("-")
+        return "run".into();
     }
+    let joined = words.join("-");
+    if joined.len() <= MAX_SLUG {
+        return joined;
+    }
+    // FNV-1a: stable across runs and platforms, unlike the std hasher.
+    let hash = stack.bytes().fold(0xcbf29ce484222325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100000001b3)
+    });
+    format!("{}-{:08x}", &joined[..MAX_SLUG - 9], hash as u32)
 }
 
 #[cfg(test)]
@@ -120,7 +191,11 @@ mod tests {
     }
 
     #[test]
-    fn slugs_name_the_stack() {
+    fn slugs_name_the_stack_and_stay_short() {
         assert_eq!(slug("(VS / P) << (CMC + JOINTS)"), "VS-P-CMC-JOINTS");
+        let long = format!("{}VS", "1*".repeat(400));
+        let s = slug(&long);
+        assert_eq!(s.len(), MAX_SLUG);
+        assert_ne!(s, slug(&format!("{}VS", "2*".repeat(400))));
     }
 }

@@ -86,6 +86,8 @@ pub struct Summary {
     /// The smallest distances between links (null for a robot whose collision shapes the
     /// distances do not cover).
     pub min_self_distance_mm: SelfDistances,
+    /// Control ticks run.
+    pub control_ticks: u64,
     /// Control ticks at which a QP level failed (the controller held still).
     pub qp_failures: u64,
     /// Control ticks without the four features (VS dropped).
@@ -98,6 +100,31 @@ pub struct Summary {
     pub stopped_early: Option<String>,
     /// The first QP failures and feature losses, with their times.
     pub events: Vec<Event>,
+}
+
+impl Summary {
+    /// Why this run is not a result, if it is not: the physics stopped it, or the QP failed at
+    /// every control tick (the robot was never controlled, whatever the figures say).
+    pub fn failure(&self) -> Option<String> {
+        if let Some(why) = &self.stopped_early {
+            return Some(format!("the run stopped early: {why}"));
+        }
+        if self.control_ticks > 0 && self.qp_failures == self.control_ticks {
+            let first = self
+                .events
+                .iter()
+                .find(|e| e.what.starts_with("QP failed"))
+                .map_or(String::new(), |e| {
+                    let what = e.what.trim_end_matches("; holding");
+                    format!("; the first, at t = {} s: {what}", e.time_s)
+                });
+            return Some(format!(
+                "the QP failed at every one of the {} control ticks, so the robot was never controlled{first}",
+                self.control_ticks
+            ));
+        }
+        None
+    }
 }
 
 /// Accumulates the summary while the run goes.
@@ -139,6 +166,7 @@ impl SummaryBuilder {
                 max_joint_limit_excess_rad: 0.0,
                 self_collisions: SelfCollisions::default(),
                 min_self_distance_mm: SelfDistances::default(),
+                control_ticks: 0,
                 qp_failures: 0,
                 features_lost_ticks: 0,
                 feet_drift_mm: None,

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::mujoco::{Model, MujocoError};
+use crate::mujoco::{JointId, JointType, Model, MujocoError, ObjectKind};
 use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::coman::Coman;
 use crate::robot::configuration::Configuration;
@@ -14,14 +14,9 @@ use crate::robot::configuration::Configuration;
 /// Why a state file cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum StateError {
-    /// The file cannot be read.
-    #[error("cannot read state file '{}': {source}", path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        source: std::io::Error,
-    },
+    /// The file cannot be read (missing, not a regular file, larger than its budget).
+    #[error(transparent)]
+    Read(#[from] crate::input::InputError),
     /// The file is not `{"qpos": [..], "qvel": [..]}`.
     #[error("'{}' is not a state {{\"qpos\": [..], \"qvel\": [..]}}: {message}", path.display())]
     Parse {
@@ -56,11 +51,8 @@ pub struct State {
 impl State {
     /// Reads and checks a state file for `model`.
     pub fn from_file(path: &Path, model: &Model) -> Result<Self, StateError> {
-        let text = std::fs::read_to_string(path).map_err(|source| StateError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let s: State = serde_json::from_str(&text).map_err(|e| StateError::Parse {
+        let text = crate::input::read_text(path, "state file", crate::input::STATE_BYTES)?;
+        let mut s: State = serde_json::from_str(&text).map_err(|e| StateError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
@@ -77,14 +69,42 @@ impl State {
                 model.nv()
             )));
         }
-        if let Some(i) = s.qpos.iter().chain(&s.qvel).position(|v| !v.is_finite()) {
-            return Err(invalid(format!(
-                "entry {i} of qpos/qvel is not a finite number"
-            )));
+        for (name, values) in [("qpos", &s.qpos), ("qvel", &s.qvel)] {
+            if let Some(i) = values.iter().position(|v| !(v.abs() <= MAX_ENTRY)) {
+                return Err(invalid(format!(
+                    "{name}[{i}] = {} is out of range: every entry is finite and within ±{MAX_ENTRY:e} (m, rad, m/s, rad/s), where double precision still resolves the robot's millimetres",
+                    crate::input::shown(values[i])
+                )));
+            }
+        }
+        for j in 0..model.njnt() {
+            let joint: JointId = model.checked(j)?;
+            let first = match model.joint_type(joint)? {
+                JointType::Free => model.joint_qposadr(joint) + 3,
+                JointType::Ball => model.joint_qposadr(joint),
+                JointType::Slide | JointType::Hinge => continue,
+            };
+            let quat = &mut s.qpos[first..first + 4];
+            let norm = quat.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if (norm - 1.0).abs() > QUAT_TOLERANCE {
+                return Err(invalid(format!(
+                    "qpos[{first}..{}] of joint '{}' is a quaternion of norm {norm}, not a unit quaternion (within {QUAT_TOLERANCE:e} of 1)",
+                    first + 4,
+                    model.name_of(ObjectKind::Joint, j)
+                )));
+            }
+            // MuJoCo normalises too; doing it here makes the report's state the one used.
+            quat.iter_mut().for_each(|v| *v /= norm);
         }
         Ok(s)
     }
 }
+
+/// The largest magnitude of a state entry: 10 km or 10⁴ rad(/s). Beyond ~10¹² m, CoM differences of
+/// millimetres are below double precision and A(q) is quietly wrong.
+pub const MAX_ENTRY: f64 = 1e4;
+/// How far from 1 a quaternion's norm may be (rounded values written by hand pass; zero does not).
+pub const QUAT_TOLERANCE: f64 = 1e-3;
 
 /// What `floatsim cmm` prints: `A(q)`, `h = A q̇`, the mass and the CoM.
 #[derive(Debug, Clone, Serialize)]

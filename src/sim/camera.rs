@@ -150,11 +150,15 @@ impl CameraStage {
                 };
                 Some(px)
             }
-            Err(VisionError::FeaturesLost { found }) => {
+            Err(VisionError::FeaturesLost { found, cut }) => {
                 if !self.seen.lost {
+                    let cut = match cut {
+                        0 => String::new(),
+                        n => format!(" and {n} cut by the border"),
+                    };
                     builder.event(
                         t,
-                        format!("features lost: {found} blobs in view; VS dropped"),
+                        format!("features lost: {found} blobs in view{cut}; VS dropped"),
                     );
                 }
                 self.seen = Seen {

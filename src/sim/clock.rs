@@ -45,19 +45,19 @@ fn divisor(
     what: &'static str,
     rate: f64,
     base: &'static str,
-    base_hz: u64,
+    base_hz: f64,
 ) -> Result<u64, ClockError> {
     if !(rate.is_finite() && rate > 0.0) {
         return Err(ClockError::NotPositive { what, value: rate });
     }
-    let n = base_hz as f64 / rate;
+    let n = base_hz / rate;
     let k = n.round();
     if k < 1.0 || (n - k).abs() > 1e-9 * n.max(1.0) {
         return Err(ClockError::DoesNotDivide {
             what,
             value: rate,
             base,
-            base_hz: base_hz as f64,
+            base_hz,
         });
     }
     Ok(k as u64)
@@ -80,8 +80,9 @@ impl Clock {
             return Err(ClockError::Timestep(timestep));
         }
         let physics_hz = hz as u64;
-        let control_every = divisor("control", control_hz, "physics", physics_hz)?;
-        let control_rate = physics_hz / control_every;
+        let control_every = divisor("control", control_hz, "physics", hz)?;
+        // Exact: control_every divides the physics rate (checked just above).
+        let control_rate = hz / control_every as f64;
         let camera_every = divisor("camera", camera_hz, "control", control_rate)? * control_every;
         let log_every = divisor("log", log_hz, "control", control_rate)? * control_every;
         Ok(Clock {

@@ -71,6 +71,7 @@ impl ControlStage {
         physics: &mut Data,
         builder: &mut SummaryBuilder,
     ) -> Result<(), ControlError> {
+        builder.summary.control_ticks += 1;
         let started = std::time::Instant::now();
         let stepped = self.controller.step(observation);
         // Wall-clock only: it goes to timing.json, never into the repeatable outputs.

@@ -80,12 +80,30 @@ pub fn run_experiment(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    run_setup(Setup::new(scenario)?, dir, interrupt, progress)
+    match Setup::new(scenario) {
+        Ok(setup) => run_setup(setup, dir, interrupt, progress),
+        Err(e) => {
+            dir.release();
+            Err(e.into())
+        }
+    }
 }
 
 /// Runs a checked `setup` into the new directory `dir` (build the setup before creating the
 /// directory, so that bad input leaves nothing behind); `progress` as for [`run_experiment`].
+/// The directory's claim is given up when its files are complete, also after an error.
 pub fn run_setup(
+    setup: Setup,
+    dir: &RunDir,
+    interrupt: &AtomicBool,
+    progress: impl FnMut(f64),
+) -> Result<Outcome, ExperimentError> {
+    let outcome = run_claimed(setup, dir, interrupt, progress);
+    dir.release();
+    outcome
+}
+
+fn run_claimed(
     setup: Setup,
     dir: &RunDir,
     interrupt: &AtomicBool,

@@ -35,9 +35,20 @@ pub enum OptionsError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// A flag takes a number of values it was not given.
+    /// A flag takes a number of values it was not given, or two settings conflict.
     #[error("{0}")]
     Flag(String),
+    /// The config file is too large, not a file, or not text.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
+    /// Two keys of the config file conflict.
+    #[error("config file '{}': {message}", path.display())]
+    Conflict {
+        /// The file.
+        path: PathBuf,
+        /// Which keys, and why.
+        message: String,
+    },
     /// A value out of range.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
@@ -57,8 +68,9 @@ pub struct RunOptions {
     /// Simulated time [s].
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
-    /// Camera rotation about the world vertical that the task asks for [rad].
-    #[arg(long, allow_hyphen_values = true)]
+    /// Camera rotation about the world vertical that the task asks for [rad] (default 0.8);
+    /// replaces a goal_camera_pose of the config file.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "goal_camera_pose")]
     pub yaw_target: Option<f64>,
     /// Goal camera pose instead of --yaw-target: x y z [m] qw qx qy qz, MuJoCo's camera convention.
     #[arg(long, num_args = 7, value_names = ["X", "Y", "Z", "QW", "QX", "QY", "QZ"], allow_negative_numbers = true)]
@@ -87,7 +99,7 @@ pub struct RunOptions {
     /// Joint velocity limit [rad/s].
     #[arg(long, allow_hyphen_values = true)]
     pub max_joint_velocity: Option<f64>,
-    /// Physics MJCF instead of the built-in cabin.
+    /// Physics MJCF instead of the built-in cabin (replaces a scene of the config file).
     #[arg(long)]
     pub mjcf: Option<PathBuf>,
     /// Controller MJCF (model mismatch studies); default: the physics model.
@@ -128,16 +140,29 @@ fn absolute(path: &Path) -> Result<PathBuf, OptionsError> {
 impl RunOptions {
     /// The scenario: the defaults, then the config file, then the flags; checked.
     pub fn scenario(&self) -> Result<Scenario, OptionsError> {
+        self.scenario_and_file_keys().map(|(s, _)| s)
+    }
+
+    /// [`scenario`](Self::scenario), and the keys the config file set (for commands that refuse
+    /// some of them).
+    pub fn scenario_and_file_keys(&self) -> Result<(Scenario, Vec<String>), OptionsError> {
+        let mut keys = Vec::new();
         let mut s = match &self.config {
             Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|source| OptionsError::Read {
-                    path: p.clone(),
-                    source,
-                })?;
+                let text = crate::input::read_text(p, "config file", crate::input::CONFIG_BYTES)?;
                 let mut s = Scenario::from_toml(&text).map_err(|message| OptionsError::Parse {
                     path: p.clone(),
                     message,
                 })?;
+                keys = toml::from_str::<toml::Table>(&text)
+                    .map(|t| t.keys().cloned().collect())
+                    .unwrap_or_default();
+                if let Some(message) = Scenario::conflict(&keys) {
+                    return Err(OptionsError::Conflict {
+                        path: p.clone(),
+                        message,
+                    });
+                }
                 // A config file's paths are relative to the file, as in Cargo.toml.
                 let base = p.parent().unwrap_or(Path::new(""));
                 for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
@@ -172,11 +197,17 @@ impl RunOptions {
                     OptionsError::Flag("--goal-camera-pose takes 7 numbers".into())
                 })?);
         }
+        // A yaw target on the command line replaces the file's goal pose (its alternative).
+        if self.yaw_target.is_some() {
+            s.goal_camera_pose = None;
+        }
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;
         }
         if let Some(p) = &self.mjcf {
             s.mjcf = Some(absolute(p)?);
+            // The command line's MJCF replaces the file's built-in scene (its alternative).
+            s.scene = None;
         }
         if let Some(p) = &self.controller_mjcf {
             s.controller_mjcf = Some(absolute(p)?);
@@ -191,6 +222,6 @@ impl RunOptions {
             s.images = false;
         }
         s.validate()?;
-        Ok(s)
+        Ok((s, keys))
     }
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::control::constraints::self_collision::SelfCollisionSettings;
+use crate::input::shown;
 use crate::vision::interaction::DepthChoice;
 
 /// Which scene the physics runs.
@@ -31,6 +32,7 @@ pub struct Scenario {
     pub yaw_target: f64,
     /// A goal camera pose instead of the yaw target: x y z [m] and the quaternion w x y z of
     /// the camera in the world, MuJoCo's camera convention (looks along −z, y up).
+    #[serde(deserialize_with = "seven_numbers", default)]
     pub goal_camera_pose: Option<[f64; 7]>,
     /// Controller rate [Hz] (divides the physics rate).
     pub control_rate: f64,
@@ -128,6 +130,27 @@ pub enum Solver {
     Clarabel,
 }
 
+/// `[x, y, z, qw, qx, qy, qz]`, exactly seven numbers (TOML's own reading would drop extra ones).
+fn seven_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 7]>, D::Error> {
+    let v: Option<Vec<f64>> = Option::deserialize(d)?;
+    v.map(|v| {
+        <[f64; 7]>::try_from(v.as_slice()).map_err(|_| {
+            serde::de::Error::custom(format!(
+                "{} numbers where x y z [m] and the quaternion qw qx qy qz take exactly 7",
+                v.len()
+            ))
+        })
+    })
+    .transpose()
+}
+
+/// The largest weight of a task or of ε (beyond it the level's cost loses the other tasks).
+pub const MAX_WEIGHT: f64 = 1e6;
+/// The fastest joint velocity limit [rad/s]: beyond it the physics counts a joint as run away.
+pub const MAX_JOINT_SPEED: f64 = 100.0;
+/// The farthest a goal pose may be from the cabin's centre [m].
+pub const MAX_POSITION: f64 = 100.0;
+
 /// The longest run [s] (one day of simulated time).
 pub const MAX_DURATION_S: f64 = 86_400.0;
 
@@ -150,9 +173,24 @@ impl Scenario {
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
-    /// The TOML text of this scenario.
+    /// The TOML text of this scenario; with a goal camera pose it leaves `yaw_target` out, since
+    /// the two are alternatives (the file then repeats the run without a conflict).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a Scenario always serializes")
+        let mut table = toml::Table::try_from(self).expect("a Scenario always serializes");
+        if self.goal_camera_pose.is_some() {
+            table.remove("yaw_target");
+        }
+        toml::to_string(&table).expect("a table always serializes")
+    }
+
+    /// The conflicts between keys a config file sets: a yaw target and a goal pose, a built-in
+    /// scene and an MJCF; the first found, as a message naming both keys.
+    pub fn conflict(keys: &[String]) -> Option<String> {
+        let has = |k: &str| keys.iter().any(|x| x == k);
+        [("yaw_target", "goal_camera_pose"), ("scene", "mjcf")]
+            .iter()
+            .find(|(a, b)| has(a) && has(b))
+            .map(|(a, b)| format!("'{a}' and '{b}' are alternatives: set one of them"))
     }
 
     /// `SCA`'s distances and gain.
@@ -172,33 +210,62 @@ impl Scenario {
 
     /// Checks every number; the first bad one is named.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        // Each number within the range that makes sense for it, said in the error.
+        let within = |key: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool, unit: &str| {
+            let above = if open_lo { v > lo } else { v >= lo };
+            if v.is_finite() && above && v <= hi {
+                Ok(())
+            } else {
+                let lower = if open_lo {
+                    format!("> {lo}")
+                } else {
+                    format!("≥ {lo}")
+                };
+                Err(ScenarioError {
+                    key,
+                    message: format!(
+                        "{} is out of range: valid {lower} and ≤ {hi}{unit}",
+                        shown(v)
+                    ),
+                })
+            }
+        };
         let positive = |key: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
                 Err(ScenarioError {
                     key,
-                    message: format!("{v} must be a finite number > 0"),
+                    message: format!("{} must be a finite number > 0", shown(v)),
                 })
             }
         };
-        let non_negative = |key: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(ScenarioError {
-                    key,
-                    message: format!("{v} must be a finite number ≥ 0"),
-                })
-            }
+        // A gain above the control rate overshoots within one tick.
+        let gain = |key: &'static str, v: f64| {
+            within(
+                key,
+                v,
+                0.0,
+                self.control_rate.max(0.0),
+                false,
+                " 1/s (the control rate)",
+            )
         };
+        let weight = |key: &'static str, v: f64| within(key, v, 0.0, MAX_WEIGHT, false, "");
+        if self.scene.is_some() && self.mjcf.is_some() {
+            return Err(ScenarioError {
+                key: "scene",
+                message: "a built-in scene and an MJCF ('mjcf') are alternatives: set one of them"
+                    .into(),
+            });
+        }
         positive("duration", self.duration)?;
         if self.duration > MAX_DURATION_S {
             return Err(ScenarioError {
                 key: "duration",
                 message: format!(
-                    "{:?} s is longer than the {MAX_DURATION_S} s a run may last",
-                    self.duration
+                    "{} s is longer than the {MAX_DURATION_S} s a run may last",
+                    shown(self.duration)
                 ),
             });
         }
@@ -212,11 +279,20 @@ impl Scenario {
         if !self.yaw_target.is_finite() {
             return Err(ScenarioError {
                 key: "yaw_target",
-                message: format!("{} must be a finite angle [rad]", self.yaw_target),
+                message: format!("{} must be a finite angle [rad]", shown(self.yaw_target)),
             });
         }
         if let Some(p) = self.goal_camera_pose {
             let norm = (p[3] * p[3] + p[4] * p[4] + p[5] * p[5] + p[6] * p[6]).sqrt();
+            if p[..3].iter().any(|v| !(v.abs() <= MAX_POSITION)) {
+                return Err(ScenarioError {
+                    key: "goal_camera_pose",
+                    message: format!(
+                        "position {:?} m is out of range: valid |x|, |y|, |z| ≤ {MAX_POSITION} m",
+                        &p[..3]
+                    ),
+                });
+            }
             if p.iter().any(|v| !v.is_finite()) || (norm - 1.0).abs() > 1e-6 {
                 return Err(ScenarioError {
                     key: "goal_camera_pose",
@@ -226,18 +302,57 @@ impl Scenario {
         }
         positive("control_rate", self.control_rate)?;
         positive("camera_rate", self.camera_rate)?;
+        if self.duration < 1.0 / self.control_rate {
+            return Err(ScenarioError {
+                key: "duration",
+                message: format!(
+                    "{} s is shorter than one control period ({} s): nothing would be simulated",
+                    self.duration,
+                    1.0 / self.control_rate
+                ),
+            });
+        }
+        // A run is a whole number of control ticks; say so rather than round without a word.
+        let periods = self.duration * self.control_rate;
+        if (periods - periods.round()).abs() > 1e-9 * periods.max(1.0) {
+            let dt = 1.0 / self.control_rate;
+            return Err(ScenarioError {
+                key: "duration",
+                message: format!(
+                    "{} s is not a whole number of control periods ({dt} s); the nearest are {} s and {} s",
+                    self.duration,
+                    periods.floor() / self.control_rate,
+                    periods.ceil() / self.control_rate
+                ),
+            });
+        }
         if let Some(r) = self.log_rate {
             positive("log_rate", r)?;
         }
-        non_negative("epsilon", self.epsilon)?;
-        non_negative("vs_gain", self.vs_gain)?;
-        non_negative("vs_weight", self.vs_weight)?;
-        non_negative("posture_gain", self.posture_gain)?;
-        non_negative("posture_weight_base", self.posture_weight_base)?;
-        non_negative("posture_weight_torso_yaw", self.posture_weight_torso_yaw)?;
-        non_negative("posture_weight_joints", self.posture_weight_joints)?;
-        positive("max_joint_velocity", self.max_joint_velocity)?;
-        non_negative("joint_limit_margin", self.joint_limit_margin)?;
+        within("epsilon", self.epsilon, 0.0, MAX_WEIGHT, false, "")?;
+        gain("vs_gain", self.vs_gain)?;
+        weight("vs_weight", self.vs_weight)?;
+        gain("posture_gain", self.posture_gain)?;
+        weight("posture_weight_base", self.posture_weight_base)?;
+        weight("posture_weight_torso_yaw", self.posture_weight_torso_yaw)?;
+        weight("posture_weight_joints", self.posture_weight_joints)?;
+        within(
+            "max_joint_velocity",
+            self.max_joint_velocity,
+            0.0,
+            MAX_JOINT_SPEED,
+            true,
+            " rad/s",
+        )?;
+        within(
+            "joint_limit_margin",
+            self.joint_limit_margin,
+            0.0,
+            std::f64::consts::PI,
+            false,
+            " rad",
+        )?;
+        gain("sca_gain", self.sca_gain)?;
         self.self_collision_settings()
             .validate()
             .map_err(|e| ScenarioError {

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use crate::control::controller::{vocabulary, Controller, ControllerSettings};
 use crate::control::stack::Stack;
 use crate::control::tasks::visual_servo::VisualServoTask;
-use crate::mujoco::{Data, Model, MujocoError};
+use crate::mujoco::{Data, Model, MujocoError, ObjectId};
 use crate::robot::coman::{self, Coman};
 use crate::robot::configuration::FrameRef;
 use crate::robot::frames::isometry_from_pos_quat;
@@ -37,6 +37,9 @@ pub enum SetupError {
     /// The model.
     #[error(transparent)]
     Model(#[from] MujocoError),
+    /// A scene file.
+    #[error(transparent)]
+    SceneFile(#[from] crate::scene::SceneError),
     /// A controller model that does not match the physics model.
     #[error("the controller model does not match the physics model: {0}")]
     Mismatch(String),
@@ -122,6 +125,7 @@ impl Setup {
                 .is_ok();
 
         let cam = robot.camera;
+        check_camera(&physics_model, &robot)?;
         let (w, h) = IMAGE_SIZE;
         let camera = CameraModel::from_fovy(physics_model.camera_fovy_deg(cam), w, h);
         let spec = match scenario.goal_camera_pose {
@@ -197,6 +201,28 @@ impl Setup {
             contacts,
         })
     }
+}
+
+/// The on-board camera must ride on the robot (a camera on the world body does not move with
+/// anything the controller commands) and see through a field of view a pinhole can have.
+fn check_camera(model: &Model, robot: &Coman) -> Result<(), SetupError> {
+    let cam = robot.camera;
+    let name = model.name_of(crate::mujoco::ObjectKind::Camera, cam.index());
+    let body = model.camera_body(cam);
+    if model.body_root(body) != robot.base {
+        return Err(SetupError::Scene(format!(
+            "camera '{name}' is on body '{}', which is not part of the robot (its base is '{}'): the robot cannot move it; attach it to a robot body",
+            model.name_of(crate::mujoco::ObjectKind::Body, body.index()),
+            model.name_of(crate::mujoco::ObjectKind::Body, robot.base.index())
+        )));
+    }
+    let fovy = model.camera_fovy_deg(cam);
+    if !(fovy > 0.0 && fovy < 180.0) {
+        return Err(SetupError::Scene(format!(
+            "camera '{name}' has fovy = {fovy}°: a pinhole camera needs 0° < fovy < 180°"
+        )));
+    }
+    Ok(())
 }
 
 /// The joints of both models must be the same, in the same order.

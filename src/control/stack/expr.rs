@@ -19,8 +19,19 @@ use std::fmt;
 
 use super::{Level, Stack, WeightedTask};
 
-/// Parentheses deeper than this are rejected, so hostile input cannot overflow the parser's stack.
+/// Parentheses deeper than this are rejected, so hostile input cannot overflow the parser's stack
+/// (chains of weights and of `<<` are parsed in loops, so they nest nothing).
 const MAX_DEPTH: usize = 64;
+
+/// The largest weight (a product of weights included): beyond it a task drowns the others.
+pub const MAX_WEIGHT: f64 = 1e6;
+
+/// The longest expression accepted [bytes]: a stack of every task and constraint there is fits in
+/// a few hundred.
+pub const MAX_LENGTH: usize = 4096;
+
+/// At most this many characters of the expression are shown around an error's caret.
+const SHOWN: usize = 60;
 
 /// The names a stack expression may use: task names (before `<<`) and constraint names (after it).
 ///
@@ -82,8 +93,8 @@ pub enum StackErrorKind {
     /// A numeric literal that `f64` parsing rejects, e.g. `1e` or `1.2.3`.
     #[error("invalid number '{0}'")]
     InvalidNumber(String),
-    /// A weight that is negative (including `-0`), infinite or NaN.
-    #[error("weight must be finite and non-negative, got {0}")]
+    /// A weight that is negative (including `-0`), above [`MAX_WEIGHT`], infinite or NaN.
+    #[error("weight must be between 0 and {MAX_WEIGHT:e}, got {0}")]
     InvalidWeight(f64),
     /// A token where another was required.
     #[error("expected {expected} but found {found}")]
@@ -108,6 +119,9 @@ pub enum StackErrorKind {
     /// More nested parentheses than the parser accepts.
     #[error("parentheses nested deeper than {MAX_DEPTH}")]
     TooDeep,
+    /// A longer expression than the parser accepts.
+    #[error("stack expression of {0} bytes is longer than the {MAX_LENGTH} accepted")]
+    TooLong(usize),
     /// A task-part name that is no task.
     #[error("unknown task '{name}'")]
     UnknownTask {
@@ -211,19 +225,38 @@ pub struct StackError {
 }
 
 fn render(kind: &StackErrorKind, expression: &str, position: usize, length: usize) -> String {
+    if let StackErrorKind::TooLong(_) = kind {
+        // No caret: the point is that the expression is too long to show.
+        return kind.to_string();
+    }
     // Columns count characters, not bytes, so the caret lines up under non-ASCII input too; layout
-    // characters become spaces to keep the expression on one line.
+    // characters become spaces to keep the expression on one line. A long expression is shown
+    // as a window around the error.
+    let chars: Vec<char> = expression.chars().collect();
     let column = expression
         .get(..position)
-        .map_or(expression.chars().count(), |s| s.chars().count());
+        .map_or(chars.len(), |s| s.chars().count());
     let width = expression
         .get(position..position + length)
         .map_or(0, |s| s.chars().count())
         .max(1);
-    let shown: String = expression
-        .chars()
-        .map(|c| if c.is_whitespace() { ' ' } else { c })
-        .collect();
+    let from = column.saturating_sub(SHOWN);
+    let to = (column + width + SHOWN).min(chars.len());
+    let mut shown: String = if from > 0 {
+        "…".into()
+    } else {
+        String::new()
+    };
+    let column = column - from + shown.chars().count();
+    shown.extend(
+        chars[from..to]
+            .iter()
+            .map(|&c| if c.is_whitespace() { ' ' } else { c }),
+    );
+    if to < chars.len() {
+        shown.push('…');
+    }
+    let width = width.min(2 * SHOWN);
     let mut text = format!(
         "{kind} at position {position} in stack expression:\n  {shown}\n  {}{}",
         " ".repeat(column),
@@ -247,6 +280,15 @@ pub fn parse(expression: &str, vocabulary: &Vocabulary) -> Result<Stack, StackEr
         position,
         length,
     };
+    if expression.len() > MAX_LENGTH {
+        return Err(StackError {
+            kind: StackErrorKind::TooLong(expression.len()),
+            // Not kept: a message must not carry megabytes of input.
+            expression: String::new(),
+            position: 0,
+            length: 0,
+        });
+    }
     let tokens = lex(expression).map_err(|(kind, span)| fail(kind, span))?;
     let mut parser = Parser {
         expression,
@@ -412,10 +454,10 @@ enum Node {
         parts: Vec<Node>,
         slashes: Vec<Span>,
     },
+    /// `tasks << c₁ << c₂ …`: the constraint operands, each with its `<<`.
     Insert {
         tasks: Box<Node>,
-        constraints: Box<Node>,
-        op: Span,
+        constraints: Vec<(Node, Span)>,
     },
     Group(Box<Node>),
 }
@@ -471,17 +513,20 @@ impl Parser<'_> {
     }
 
     fn insert(&mut self) -> Result<Node, Failure> {
-        let mut node = self.hard()?;
+        let tasks = self.hard()?;
+        let mut constraints = Vec::new();
         while self.peek().kind == TokenKind::Insert {
             let op = self.advance().span;
-            let constraints = self.hard()?;
-            node = Node::Insert {
-                tasks: Box::new(node),
-                constraints: Box::new(constraints),
-                op,
-            };
+            constraints.push((self.hard()?, op));
         }
-        Ok(node)
+        Ok(if constraints.is_empty() {
+            tasks
+        } else {
+            Node::Insert {
+                tasks: Box::new(tasks),
+                constraints,
+            }
+        })
     }
 
     fn hard(&mut self) -> Result<Node, Failure> {
@@ -511,31 +556,44 @@ impl Parser<'_> {
         Ok(Node::Soft(terms))
     }
 
+    /// `w₁ * w₂ * … * primary`, in a loop (a chain of weights nests nothing): one weight, their
+    /// product, which must stay finite.
     fn term(&mut self) -> Result<Node, Failure> {
-        let token = self.peek().clone();
-        let TokenKind::Number(weight) = token.kind else {
-            return self.primary();
-        };
-        self.advance();
-        if !weight.is_finite() || weight.is_sign_negative() {
-            return Err((StackErrorKind::InvalidWeight(weight), token.span));
+        let first = self.peek().clone();
+        let mut product: Option<f64> = None;
+        while let TokenKind::Number(weight) = self.peek().kind {
+            let token = self.advance();
+            if !(weight.is_finite() && weight <= MAX_WEIGHT) || weight.is_sign_negative() {
+                return Err((StackErrorKind::InvalidWeight(weight), token.span));
+            }
+            let star = self.peek().clone();
+            if star.kind != TokenKind::Star {
+                return Err((
+                    StackErrorKind::Expected {
+                        expected: "'*' after a weight",
+                        found: self.found(&star),
+                    },
+                    star.span,
+                ));
+            }
+            self.advance();
+            let p = product.unwrap_or(1.0) * weight;
+            if !(p.is_finite() && p <= MAX_WEIGHT) {
+                return Err((
+                    StackErrorKind::InvalidWeight(p),
+                    (first.span.0, token.span.0 + token.span.1 - first.span.0),
+                ));
+            }
+            product = Some(p);
         }
-        let star = self.peek().clone();
-        if star.kind != TokenKind::Star {
-            return Err((
-                StackErrorKind::Expected {
-                    expected: "'*' after a weight",
-                    found: self.found(&star),
-                },
-                star.span,
-            ));
-        }
-        self.advance();
-        let inner = self.term()?;
-        Ok(Node::Weighted {
-            weight,
-            weight_span: token.span,
-            inner: Box::new(inner),
+        let inner = self.primary()?;
+        Ok(match product {
+            Some(weight) => Node::Weighted {
+                weight,
+                weight_span: first.span,
+                inner: Box::new(inner),
+            },
+            None => inner,
         })
     }
 
@@ -593,11 +651,11 @@ impl Lowering<'_> {
         match node {
             Node::Group(inner) => self.stack(inner),
             // The left operand may itself be `(A << B)`, so chains accumulate constraints.
-            Node::Insert {
-                tasks, constraints, ..
-            } => {
+            Node::Insert { tasks, constraints } => {
                 let (levels, mut names) = self.stack(tasks)?;
-                names.extend(self.constraints(constraints)?);
+                for (c, _) in constraints {
+                    names.extend(self.constraints(c)?);
+                }
                 Ok((levels, names))
             }
             _ => Ok((self.tasks(node)?, Vec::new())),
@@ -649,7 +707,9 @@ impl Lowering<'_> {
                 Ok(levels)
             }
             Node::Group(inner) => self.tasks(inner),
-            Node::Insert { op, .. } => Err((StackErrorKind::NestedInsert, *op)),
+            Node::Insert { constraints, .. } => {
+                Err((StackErrorKind::NestedInsert, constraints[0].1))
+            }
         }
     }
 
@@ -683,7 +743,9 @@ impl Lowering<'_> {
             Node::Weighted { weight_span, .. } => {
                 Err((StackErrorKind::WeightOnConstraint, *weight_span))
             }
-            Node::Insert { op, .. } => Err((StackErrorKind::NestedInsert, *op)),
+            Node::Insert { constraints, .. } => {
+                Err((StackErrorKind::NestedInsert, constraints[0].1))
+            }
         }
     }
 }

@@ -443,8 +443,13 @@ mod tests {
 
     #[test]
     fn rejects_deep_nesting_without_overflowing() {
-        let text = format!("{}VS{}", "(".repeat(10_000), ")".repeat(10_000));
+        let text = format!("{}VS{}", "(".repeat(1_000), ")".repeat(1_000));
         assert_eq!(parse_err(&text, &paper()).kind, StackErrorKind::TooDeep);
+        let text = format!("{}VS{}", "(".repeat(10_000), ")".repeat(10_000));
+        assert_eq!(
+            parse_err(&text, &paper()).kind,
+            StackErrorKind::TooLong(20_002)
+        );
         let text = format!("{}VS{}", "(".repeat(60), ")".repeat(60));
         assert_eq!(parse_ok(&text), Stack::new().level(Level::new().task("VS")));
     }
@@ -459,14 +464,15 @@ mod tests {
         })
     }
 
-    /// Finite non-negative weights, from tiny subnormals to huge values, often exactly 1.
+    /// Valid weights, from tiny subnormals to the largest allowed, often exactly 1.
     fn weight_strategy() -> impl Strategy<Value = f64> {
         prop_oneof![
             Just(1.0),
+            Just(expr::MAX_WEIGHT),
             0.0..10.0f64,
             any::<u64>()
                 .prop_map(|bits| f64::from_bits(bits).abs())
-                .prop_filter("finite", |w| w.is_finite()),
+                .prop_filter("valid", |w| *w <= expr::MAX_WEIGHT),
         ]
     }
 

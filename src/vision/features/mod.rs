@@ -37,10 +37,12 @@ pub use tracker::FeatureExtractor;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum VisionError {
     /// The image did not contain exactly four green dots that passed the area and roundness filters.
-    #[error("features lost: expected 4 green dots, found {found}")]
+    #[error("features lost: expected 4 green dots, found {found}{}", cut_note(*.cut))]
     FeaturesLost {
         /// Number of accepted blobs.
         found: usize,
+        /// Blobs that passed the filters but are cut by the image border, not counted in `found`.
+        cut: usize,
     },
     /// A [`FeatureSettings`] field is out of range.
     #[error("feature setting `{field}` = {value} is invalid; valid: {valid}")]
@@ -72,7 +74,11 @@ pub fn detect_blobs(
 ) -> Result<Vec<Blob>, VisionError> {
     let pipeline = Pipeline::new(settings.clone())?;
     let (detections, _) = pipeline.run(image, &[]);
-    Ok(detections.into_iter().map(|d| d.blob).collect())
+    Ok(detections
+        .into_iter()
+        .filter(|d| !d.cut)
+        .map(|d| d.blob)
+        .collect())
 }
 
 /// Extracts the four features from one image with no history, ordered by [`order_by_angle`].
@@ -110,8 +116,25 @@ pub fn match_to(blobs: [Blob; 4], reference: &[PixelPoint; 4]) -> [Blob; 4] {
     order.map(|i| blobs[i])
 }
 
-/// Exactly four detections, or [`VisionError::FeaturesLost`] with the count.
-fn four(detections: Vec<Detection>) -> Result<[Detection; 4], VisionError> {
+/// Exactly four whole detections, or [`VisionError::FeaturesLost`] with the counts.
+///
+/// A dot cut by the image border counts as lost: the centroid of its visible part is biased towards the
+/// image centre (by 3–4 px for a quarter dot), and a biased feature would be servoed to a wrong pose.
+fn four(mut detections: Vec<Detection>) -> Result<[Detection; 4], VisionError> {
+    let all = detections.len();
+    detections.retain(|d| !d.cut);
     let found = detections.len();
-    <[Detection; 4]>::try_from(detections).map_err(|_| VisionError::FeaturesLost { found })
+    <[Detection; 4]>::try_from(detections).map_err(|_| VisionError::FeaturesLost {
+        found,
+        cut: all - found,
+    })
+}
+
+/// The tail of the lost-features message: how many dots the border cut.
+fn cut_note(cut: usize) -> String {
+    match cut {
+        0 => String::new(),
+        1 => " (and 1 cut by the image border, not counted)".into(),
+        n => format!(" (and {n} cut by the image border, not counted)"),
+    }
 }

@@ -29,6 +29,8 @@ pub(crate) struct Detection {
     pub(super) bbox: Rect,
     /// Raster index `y · width + x` of the component's first pixel: a unique, crop-independent sort key.
     pub(super) first: u64,
+    /// The pixels its centroid reads (the component and its ring) reach past the image border.
+    pub(super) cut: bool,
 }
 
 /// Outcome of the exact pipeline on one crop.
@@ -285,10 +287,13 @@ impl Pipeline {
             }
             let label = index as u32 + 1;
             if let Some(blob) = self.centroid(image, &labels, crop, label, m) {
+                let ring = u32::from(s.centroid_ring_px).max(1);
+                let b = m.bbox;
                 detections.push(Detection {
                     blob,
-                    bbox: m.bbox,
+                    bbox: b,
                     first: m.first,
+                    cut: b.x0 < ring || b.y0 < ring || b.x1 + ring > width || b.y1 + ring > height,
                 });
             }
         }

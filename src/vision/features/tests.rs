@@ -197,7 +197,7 @@ fn a_fifth_blob_reports_five() {
     let mut all = dots.to_vec();
     all.push(dot(330.0, 245.0, 7.0));
     let error = extract_full_frame(&render(&all), &FeatureSettings::default());
-    assert_eq!(error, Err(VisionError::FeaturesLost { found: 5 }));
+    assert_eq!(error, Err(VisionError::FeaturesLost { found: 5, cut: 0 }));
     assert_eq!(
         error.unwrap_err().to_string(),
         "features lost: expected 4 green dots, found 5"
@@ -208,13 +208,13 @@ fn a_fifth_blob_reports_five() {
 fn a_missing_dot_reports_three() {
     let dots = pattern(&mut ChaCha8Rng::seed_from_u64(4));
     let error = extract_full_frame(&render(&dots[..3]), &FeatureSettings::default());
-    assert_eq!(error, Err(VisionError::FeaturesLost { found: 3 }));
+    assert_eq!(error, Err(VisionError::FeaturesLost { found: 3, cut: 0 }));
 }
 
 #[test]
 fn a_grey_wall_reports_zero() {
     let error = extract_full_frame(&render(&[]), &FeatureSettings::default());
-    assert_eq!(error, Err(VisionError::FeaturesLost { found: 0 }));
+    assert_eq!(error, Err(VisionError::FeaturesLost { found: 0, cut: 0 }));
 }
 
 #[test]
@@ -225,7 +225,7 @@ fn a_dot_cut_by_the_image_border_is_rejected() {
     let image = render(&dots);
     assert_eq!(
         extract_full_frame(&image, &settings),
-        Err(VisionError::FeaturesLost { found: 3 })
+        Err(VisionError::FeaturesLost { found: 3, cut: 0 })
     );
     assert_eq!(
         Pipeline::new(settings.clone())
@@ -402,7 +402,7 @@ fn a_lost_frame_keeps_the_identity() {
     let turned = moved(&square, 60.0_f64.to_radians(), 0.0, 0.0);
     assert_eq!(
         extractor.extract(&render(&turned[..3])),
-        Err(VisionError::FeaturesLost { found: 3 })
+        Err(VisionError::FeaturesLost { found: 3, cut: 0 })
     );
     let turned = moved(&square, 20.0_f64.to_radians(), 0.0, 0.0);
     let blobs = extractor.extract(&render(&turned)).expect("four dots");
@@ -416,7 +416,7 @@ fn empty_and_tiny_images_report_zero() {
         let mut extractor = FeatureExtractor::new(FeatureSettings::default()).expect("valid");
         assert_eq!(
             extractor.extract(&image),
-            Err(VisionError::FeaturesLost { found: 0 })
+            Err(VisionError::FeaturesLost { found: 0, cut: 0 })
         );
     }
 }

@@ -1,5 +1,7 @@
-//! Ctrl-C ends a run with complete files marked `"interrupted": true`; a kill (SIGKILL) leaves
-//! only complete files, because every file is written atomically (temporary file, then rename).
+//! SIGINT (Ctrl-C), SIGTERM (`timeout`, `kill`, a CI cancel) and SIGHUP (a dropped ssh session)
+//! end a run alike: complete files marked `"interrupted": true`, exit status 128 + the signal. A
+//! kill (SIGKILL) leaves only complete files, because every file is written atomically
+//! (temporary file, then rename).
 
 mod common;
 
@@ -67,17 +69,17 @@ fn finish(mut child: Child) -> std::process::Output {
     child.wait_with_output().unwrap()
 }
 
-#[test]
-fn ctrl_c_ends_the_run_with_complete_files_marked_interrupted() {
+/// Sends `name` (e.g. `TERM`) two seconds into a 60 s run and checks what it leaves.
+fn interrupt_with(name: &str, status: i32) {
     let tmp = common::tempdir();
     let out = tmp.path().join("run");
     let mut child = start_long_run(&out);
     wait_for(&mut child, &out.join("config.toml"));
     std::thread::sleep(Duration::from_secs(2));
-    signal(&child, "-INT");
+    signal(&child, &format!("-{name}"));
     let o = finish(child);
 
-    assert_eq!(common::exit_code(&o), 130, "{}", common::stderr(&o));
+    assert_eq!(common::exit_code(&o), status, "{}", common::stderr(&o));
     let s = common::summary(&out);
     assert_eq!(s["interrupted"], true);
     assert_eq!(s["stopped_early"], serde_json::Value::Null);
@@ -86,8 +88,8 @@ fn ctrl_c_ends_the_run_with_complete_files_marked_interrupted() {
     assert_eq!(
         common::stderr(&o),
         format!(
-            "\nfloatsim: interrupted; finishing the files of what was simulated (Ctrl-C again to quit at once)\n\
-             floatsim: interrupted at t = {t} s; the files in {} are complete up to then (\"interrupted\": true in summary.json)\n",
+            "\nfloatsim: SIG{name} received; finishing the files of what was simulated (send it again to quit at once)\n\
+             floatsim: interrupted by SIG{name} at t = {t} s; the files in {} are complete up to then (\"interrupted\": true in summary.json)\n",
             out.display()
         )
     );
@@ -103,6 +105,8 @@ fn ctrl_c_ends_the_run_with_complete_files_marked_interrupted() {
     let names = common::file_names(&out);
     for f in [
         "config.toml",
+        "summary.json",
+        "timeseries.csv",
         "timeseries.md",
         "timing.json",
         "visual_error.png",
@@ -111,8 +115,23 @@ fn ctrl_c_ends_the_run_with_complete_files_marked_interrupted() {
     }
     assert!(
         !names.iter().any(|n| n.starts_with('.')),
-        "temporary files left: {names:?}"
+        "temporary files or the run's claim left: {names:?}"
     );
+}
+
+#[test]
+fn ctrl_c_ends_the_run_with_complete_files_marked_interrupted() {
+    interrupt_with("INT", 130);
+}
+
+#[test]
+fn sigterm_ends_the_run_as_ctrl_c_does() {
+    interrupt_with("TERM", 143);
+}
+
+#[test]
+fn sighup_ends_the_run_as_ctrl_c_does() {
+    interrupt_with("HUP", 129);
 }
 
 #[test]
@@ -148,7 +167,11 @@ fn a_killed_run_leaves_only_complete_files() {
     // A kill during a write may leave that write's temporary file (never a real name half-written).
     for name in common::file_names(&out) {
         if let Some(rest) = name.strip_prefix('.') {
-            assert!(rest.starts_with("summary.json."), "unexpected file {name}");
+            // The run's claim on its directory stays too: a killed run cannot release it.
+            assert!(
+                rest.starts_with("summary.json.") || rest == "floatsim-run",
+                "unexpected file {name}"
+            );
         } else {
             assert!(
                 [
@@ -196,7 +219,14 @@ fn ctrl_c_ends_a_reproduction_with_every_stack_marked_interrupted() {
         )),
         "{err}"
     );
-    for name in ["S_VS", "S_VS-CMC", "S_VS-P-CMC", "S_VS-CONT"] {
+    for name in [
+        "S_VS",
+        "S_VS-CMC",
+        "S_VS-P-CMC",
+        "S_VS-CONT",
+        "S_VS-CMC-SCA",
+        "S_VS-P-CMC-SCA",
+    ] {
         let dir = out.join(name);
         let s = common::summary(&dir);
         assert_eq!(s["interrupted"], true, "{name}");
