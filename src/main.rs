@@ -24,12 +24,13 @@ fn main() {
         // or full stdout must not panic either.
         Err(e) => {
             if let Err(write) = e.print() {
-                if write.kind() != std::io::ErrorKind::BrokenPipe {
-                    cli::warn(format_args!(
-                        "floatsim: error: cannot write to standard output: {write}"
-                    ));
-                    std::process::exit(1);
+                if write.kind() == std::io::ErrorKind::BrokenPipe {
+                    std::process::exit(cli::CLOSED_PIPE);
                 }
+                cli::warn(format_args!(
+                    "floatsim: error: cannot write to standard output: {write}"
+                ));
+                std::process::exit(1);
             }
             std::process::exit(e.exit_code());
         }

@@ -70,9 +70,17 @@ pub enum SceneError {
     /// MuJoCo refused it, or a name or value in it.
     #[error(transparent)]
     Model(#[from] MujocoError),
-    /// A number of the model is not finite.
-    #[error("'{file}': {what} is not finite")]
-    NotFinite {
+    /// MuJoCo warned while loading it.
+    #[error("'{file}': MuJoCo warns: {warning}")]
+    Warning {
+        /// The scene.
+        file: String,
+        /// MuJoCo's text.
+        warning: String,
+    },
+    /// A number of the model is not finite or out of its range.
+    #[error("'{file}': {what}")]
+    OutOfRange {
         /// The scene.
         file: String,
         /// Which element and field, with its values.
@@ -128,6 +136,8 @@ impl SceneSource {
         self_collision: Option<SelfCollision>,
         offscreen: (usize, usize),
     ) -> Result<Model, SceneError> {
+        // Only this load's warnings count below.
+        crate::mujoco::take_warnings();
         let mut model = match self {
             SceneSource::Cabin => Model::from_memory("space_vehicle.xml", BUILTIN)?,
             SceneSource::CabinFeetHeld => {
@@ -138,8 +148,15 @@ impl SceneSource {
                 Model::from_xml_file(p)?
             }
         };
-        if let Some(what) = model.first_non_finite() {
-            return Err(SceneError::NotFinite {
+        // A warning while loading is a defect of the file (MuJoCo goes on regardless).
+        if let Some(warning) = crate::mujoco::take_warnings().into_iter().next() {
+            return Err(SceneError::Warning {
+                file: self.describe(),
+                warning,
+            });
+        }
+        if let Some(what) = model.first_out_of_range() {
+            return Err(SceneError::OutOfRange {
                 file: self.describe(),
                 what,
             });

@@ -44,22 +44,6 @@ fn check_parse(text: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// An image of `w × h` with the given green discs (centre u, v and radius [px]) on grey noise.
-fn dots(w: u32, h: u32, seed: u8, discs: &[(f64, f64, f64)]) -> RgbImage {
-    RgbImage::from_fn(w, h, |x, y| {
-        let (u, v) = (f64::from(x), f64::from(y));
-        if discs
-            .iter()
-            .any(|&(cu, cv, r)| (u - cu).powi(2) + (v - cv).powi(2) <= r * r)
-        {
-            Rgb([25, 204, 25])
-        } else {
-            let g = 150u8.wrapping_add(((x * 31 + y * 17) as u8) ^ seed) / 2;
-            Rgb([g, g, g])
-        }
-    })
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -109,7 +93,7 @@ proptest! {
             centroid_ring_px: ring,
             window_margin_px: margin,
         };
-        let image = dots(64, 48, 7, &[(10.0, 10.0, 4.0), (50.0, 10.0, 4.0), (50.0, 38.0, 4.0), (10.0, 38.0, 4.0)]);
+        let image = common::green_dots(64, 48, 7, &[(10.0, 10.0, 4.0), (50.0, 10.0, 4.0), (50.0, 38.0, 4.0), (10.0, 38.0, 4.0)]);
         match FeatureExtractor::new(settings.clone()) {
             Err(e) => {
                 let text = e.to_string();
@@ -137,10 +121,10 @@ proptest! {
         let mut tracker = FeatureExtractor::new(FeatureSettings::default()).unwrap();
         // First a clean view of four dots, so that the tracker has history and search windows.
         let four = [(40.0, 40.0, 8.0), (160.0, 40.0, 8.0), (160.0, 110.0, 8.0), (40.0, 110.0, 8.0)];
-        let found = tracker.extract(&dots(200, 150, 0, &four));
+        let found = tracker.extract(&common::green_dots(200, 150, 0, &four));
         prop_assert!(found.is_ok(), "{:?}", found);
         for (w, h, seed, discs) in frames {
-            let image = dots(w, h, seed, &discs);
+            let image = common::green_dots(w, h, seed, &discs);
             if let Ok(blobs) = tracker.extract(&image) {
                 for b in blobs {
                     prop_assert!(b.centre.u >= -0.5 && b.centre.u <= f64::from(w) - 0.5);
@@ -161,7 +145,7 @@ fn truncated_or_corrupted_png_files_exit_with_status_2_never_a_panic() {
         (40.0, 110.0, 8.0),
     ];
     let mut png = Vec::new();
-    dots(200, 150, 0, &four)
+    common::green_dots(200, 150, 0, &four)
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .unwrap();
     let whole = tmp.path().join("whole.png");

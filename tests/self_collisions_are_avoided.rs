@@ -114,7 +114,7 @@ fn bad_sca_parameters_are_refused_by_name() {
     assert_eq!(common::exit_code(&o), 1);
     assert_eq!(
         common::stderr(&o),
-        "floatsim: error: invalid value for 'sca_safety_distance': SCA: influence distance d_i = 0.04 m must be larger than the safety distance d_s = 0.05 m\n"
+        "floatsim: error: invalid value for 'sca_influence_distance': SCA: influence distance d_i = 0.04 m must be larger than the safety distance d_s = 0.05 m and ≤ 1 m\n"
     );
     assert!(!out.exists());
 }

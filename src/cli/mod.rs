@@ -109,6 +109,9 @@ pub fn warn(message: std::fmt::Arguments) {
     let _ = writeln!(std::io::stderr(), "{message}");
 }
 
+/// The exit status when standard output is closed early: 128 + SIGPIPE, as a tool killed by it.
+pub const CLOSED_PIPE: i32 = 141;
+
 /// Writes to standard output. A closed pipe (`floatsim model | head -3`) ends the command
 /// quietly with status 141 (128 + SIGPIPE, as a tool killed by it); a terminal hung up by a
 /// SIGHUP is ignored (the run's files say it all); any other failure, such as a full device,
@@ -118,7 +121,7 @@ pub fn print(text: std::fmt::Arguments) -> Result<()> {
     let mut out = std::io::stdout().lock();
     match out.write_fmt(text).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ExitCode(141).into()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ExitCode(CLOSED_PIPE).into()),
         Err(_) if SIGNAL.load(Ordering::SeqCst) == signal_hook::consts::SIGHUP => Ok(()),
         Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
     }
@@ -162,6 +165,23 @@ fn interrupted(t: f64, dir: &std::path::Path) -> Result<()> {
         dir.display()
     ));
     Err(ExitCode(signal_status(signal)).into())
+}
+
+/// Whether two output paths name the same file: through `..`, `.` and symbolic links of their
+/// directories, and by inode when both exist (a link to the other).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        return (x.dev(), x.ino()) == (y.dev(), y.ino());
+    }
+    let resolved = |p: &std::path::Path| {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
+        let dir = dir.unwrap_or(std::path::Path::new("."));
+        std::fs::canonicalize(dir)
+            .unwrap_or_else(|_| dir.to_path_buf())
+            .join(p.file_name().unwrap_or_default())
+    };
+    resolved(a) == resolved(b)
 }
 
 /// Refuses an output file whose directory does not exist (before any work is done).

@@ -47,7 +47,7 @@ pub fn run(a: Args) -> Result<()> {
     super::check_output_dir(&a.out)?;
     if let Some(d) = &a.depth {
         super::check_output_dir(d)?;
-        if std::path::absolute(d)? == std::path::absolute(&a.out)? {
+        if super::same_file(d, &a.out) {
             anyhow::bail!(
                 "--depth '{}' is the file --out writes the RGB image to: give the depth image its own name",
                 d.display()

@@ -29,7 +29,7 @@ pub enum BudgetError {
         message: String,
     },
     /// An element asks for more than floatsim lets MuJoCo allocate.
-    #[error("'{}' line {line}: <{element}> {attribute} = {value} is beyond the budget of {limit}", path.display())]
+    #[error("'{}' line {line}: <{element}> {attribute} = {} is beyond the budget of {limit}", path.display(), super::shown(*value))]
     Element {
         /// The file.
         path: PathBuf,
@@ -43,6 +43,21 @@ pub enum BudgetError {
         value: f64,
         /// What is allowed.
         limit: String,
+    },
+    /// An attribute of numbers holds NaN or an infinity (MuJoCo reads them, warns, and the
+    /// simulation fails later with nothing to say where).
+    #[error("'{}' line {line}: <{element}> {attribute} = \"{value}\" holds a number that is not finite", path.display())]
+    NotFinite {
+        /// The file.
+        path: PathBuf,
+        /// The line of the element.
+        line: u32,
+        /// The element, with its name if it has one.
+        element: String,
+        /// The attribute.
+        attribute: String,
+        /// Its text.
+        value: String,
     },
     /// Too many files, or an include cycle.
     #[error("'{}': {message}", path.display())]
@@ -72,6 +87,27 @@ struct AssetDirs {
     asset: Option<String>,
     mesh: Option<String>,
     texture: Option<String>,
+}
+
+/// Attributes that name things (a body may be called `inf`), never numbers.
+const NAMES: [&str; 8] = [
+    "name",
+    "class",
+    "childclass",
+    "file",
+    "prefix",
+    "material",
+    "texture",
+    "target",
+];
+
+/// Whether an attribute is a list of numbers of which one is NaN or infinite.
+fn is_non_finite_numbers(attribute: &str, value: &str) -> bool {
+    if NAMES.contains(&attribute) {
+        return false;
+    }
+    let numbers: Option<Vec<f64>> = value.split_whitespace().map(|t| t.parse().ok()).collect();
+    numbers.is_some_and(|n| n.iter().any(|v| !v.is_finite()))
 }
 
 /// The text with every `<!-- … -->` comment blanked (newlines kept, so lines stay where they
@@ -153,6 +189,22 @@ fn check_file_tree(
         p.exists().then_some(p)
     };
     for node in doc.descendants().filter(|n| n.is_element()) {
+        if let Some(a) = node
+            .attributes()
+            .find(|a| is_non_finite_numbers(a.name(), a.value()))
+        {
+            let tag = node.tag_name().name();
+            return Err(BudgetError::NotFinite {
+                path: path.to_path_buf(),
+                line: doc.text_pos_at(node.range().start).row,
+                element: match node.attribute("name") {
+                    Some(n) => format!("{tag} name=\"{n}\""),
+                    None => tag.to_string(),
+                },
+                attribute: a.name().to_string(),
+                value: a.value().to_string(),
+            });
+        }
         match node.tag_name().name() {
             "include" => {
                 if let Some(file) = node.attribute("file") {
@@ -187,7 +239,11 @@ fn check_file_tree(
                 if pixels > MAX_PIXELS as f64 {
                     return Err(over(
                         &node,
-                        "width × height",
+                        if faces > 1.0 {
+                            "6 faces × width × height"
+                        } else {
+                            "width × height"
+                        },
                         pixels,
                         format!("{MAX_PIXELS} pixels"),
                     ));

@@ -42,7 +42,7 @@ pub enum InputError {
         kind: &'static str,
     },
     /// It is larger than its budget.
-    #[error("{what} '{}' is larger than the {} a {what} may be", path.display(), human(*.limit))]
+    #[error("{what} '{}' is larger than {} (the budget for {what}s)", path.display(), human(*.limit))]
     TooLarge {
         /// Which kind of file.
         what: &'static str,
@@ -64,7 +64,7 @@ pub enum InputError {
 /// A number as an error message shows it: as written for everyday magnitudes, in scientific
 /// notation beyond them (`1e300`, not three hundred digits).
 pub fn shown(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
         format!("{v}")
     } else {
         format!("{v:e}")
@@ -184,7 +184,7 @@ mod tests {
         assert_eq!(
             e.to_string(),
             format!(
-                "config file '{}' is larger than the 1 MB a config file may be",
+                "config file '{}' is larger than 1 MB (the budget for config files)",
                 big.display()
             )
         );

@@ -33,6 +33,14 @@ pub enum JointType {
     Hinge,
 }
 
+/// The largest length of a model [m]: positions, sizes, keyframe coordinates. Beyond it, double
+/// precision no longer resolves a robot's millimetres.
+pub const MAX_LENGTH_M: f64 = 1e4;
+/// The largest mass of a body [kg].
+pub const MAX_MASS_KG: f64 = 1e6;
+/// The largest inertia or armature [kg·m²].
+pub const MAX_INERTIA: f64 = 1e9;
+
 /// The shape of a geom (`mjtGeom`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GeomType {
@@ -578,6 +586,22 @@ impl Model {
     pub fn camera_fovy_deg(&self, camera: CameraId) -> f64 {
         self.array(self.raw().cam_fovy, self.ncam())[camera.index()]
     }
+    /// The camera's vertical field of view [deg], refused unless a pinhole camera can have it.
+    pub fn pinhole_fovy_deg(&self, camera: CameraId) -> Result<f64, MujocoError> {
+        let fovy = self.camera_fovy_deg(camera);
+        if fovy > 0.0 && fovy < 180.0 {
+            Ok(fovy)
+        } else {
+            Err(MujocoError::Value {
+                what: format!(
+                    "fovy of camera '{}'",
+                    self.name_of(ObjectKind::Camera, camera.index())
+                ),
+                value: format!("{fovy}°"),
+                valid: "0° < fovy < 180° (a pinhole camera)",
+            })
+        }
+    }
     /// Size of the offscreen buffer (`<visual><global offwidth offheight>`) [px].
     pub fn offscreen_size(&self) -> (usize, usize) {
         let g = &self.raw().vis.global;
@@ -639,10 +663,11 @@ impl Model {
         Ok(())
     }
 
-    /// The first number of the model that is not finite, as "body 'X' pos = [nan, 0, 0]": MuJoCo
-    /// 2.2 reads `nan` and `inf` in an MJCF without a word, and they would surface only as wrong
-    /// numbers later.
-    pub fn first_non_finite(&self) -> Option<String> {
+    /// The first number of the model that is not finite or beyond its range, as "body 'X' pos
+    /// = [1e30, 0, 0] is out of range: valid |value| ≤ 10000 m". MuJoCo 2.2 reads `nan`, `inf`
+    /// and absurd magnitudes in an MJCF without a word, and they would surface only as wrong
+    /// numbers later (a robot 10³⁰ m away "cannot see its goal").
+    pub fn first_out_of_range(&self) -> Option<String> {
         let m = self.raw();
         let (nbody, njnt, ngeom, nsite, ncam, nu, nkey) = (
             self.nbody(),
@@ -654,45 +679,203 @@ impl Model {
             self.nkey(),
         );
         let (nv, nq) = (self.nv(), self.nq());
-        let fields: [(ObjectKind, &str, *const f64, usize, usize); 22] = [
-            (ObjectKind::Body, "pos", m.body_pos, nbody, 3),
-            (ObjectKind::Body, "quat", m.body_quat, nbody, 4),
-            (ObjectKind::Body, "ipos", m.body_ipos, nbody, 3),
-            (ObjectKind::Body, "iquat", m.body_iquat, nbody, 4),
-            (ObjectKind::Body, "mass", m.body_mass, nbody, 1),
-            (ObjectKind::Body, "inertia", m.body_inertia, nbody, 3),
-            (ObjectKind::Joint, "pos", m.jnt_pos, njnt, 3),
-            (ObjectKind::Joint, "axis", m.jnt_axis, njnt, 3),
-            (ObjectKind::Joint, "range", m.jnt_range, njnt, 2),
-            (ObjectKind::Joint, "stiffness", m.jnt_stiffness, njnt, 1),
-            (ObjectKind::Geom, "pos", m.geom_pos, ngeom, 3),
-            (ObjectKind::Geom, "quat", m.geom_quat, ngeom, 4),
-            (ObjectKind::Geom, "size", m.geom_size, ngeom, 3),
-            (ObjectKind::Site, "pos", m.site_pos, nsite, 3),
-            (ObjectKind::Camera, "pos", m.cam_pos, ncam, 3),
-            (ObjectKind::Camera, "quat", m.cam_quat, ncam, 4),
-            (ObjectKind::Camera, "fovy", m.cam_fovy, ncam, 1),
-            (ObjectKind::Actuator, "gainprm", m.actuator_gainprm, nu, 10),
-            (ObjectKind::Actuator, "biasprm", m.actuator_biasprm, nu, 10),
+        // (kind, field, array, count, stride, largest magnitude, unit); f64::MAX: finite only.
+        #[allow(clippy::type_complexity)]
+        let fields: [(ObjectKind, &str, *const f64, usize, usize, f64, &str); 22] = [
+            (
+                ObjectKind::Body,
+                "pos",
+                m.body_pos,
+                nbody,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Body,
+                "quat",
+                m.body_quat,
+                nbody,
+                4,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Body,
+                "ipos",
+                m.body_ipos,
+                nbody,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Body,
+                "iquat",
+                m.body_iquat,
+                nbody,
+                4,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Body,
+                "mass",
+                m.body_mass,
+                nbody,
+                1,
+                MAX_MASS_KG,
+                "kg",
+            ),
+            (
+                ObjectKind::Body,
+                "inertia",
+                m.body_inertia,
+                nbody,
+                3,
+                MAX_INERTIA,
+                "kg·m²",
+            ),
+            (
+                ObjectKind::Joint,
+                "pos",
+                m.jnt_pos,
+                njnt,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (ObjectKind::Joint, "axis", m.jnt_axis, njnt, 3, f64::MAX, ""),
+            (
+                ObjectKind::Joint,
+                "range",
+                m.jnt_range,
+                njnt,
+                2,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Joint,
+                "stiffness",
+                m.jnt_stiffness,
+                njnt,
+                1,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Geom,
+                "pos",
+                m.geom_pos,
+                ngeom,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Geom,
+                "quat",
+                m.geom_quat,
+                ngeom,
+                4,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Geom,
+                "size",
+                m.geom_size,
+                ngeom,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Site,
+                "pos",
+                m.site_pos,
+                nsite,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Camera,
+                "pos",
+                m.cam_pos,
+                ncam,
+                3,
+                MAX_LENGTH_M,
+                "m",
+            ),
+            (
+                ObjectKind::Camera,
+                "quat",
+                m.cam_quat,
+                ncam,
+                4,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Camera,
+                "fovy",
+                m.cam_fovy,
+                ncam,
+                1,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Actuator,
+                "gainprm",
+                m.actuator_gainprm,
+                nu,
+                10,
+                f64::MAX,
+                "",
+            ),
+            (
+                ObjectKind::Actuator,
+                "biasprm",
+                m.actuator_biasprm,
+                nu,
+                10,
+                f64::MAX,
+                "",
+            ),
             (
                 ObjectKind::Actuator,
                 "ctrlrange",
                 m.actuator_ctrlrange,
                 nu,
                 2,
+                f64::MAX,
+                "",
             ),
-            (ObjectKind::Key, "qpos", m.key_qpos, nkey, nq),
+            (
+                ObjectKind::Key,
+                "qpos",
+                m.key_qpos,
+                nkey,
+                nq,
+                MAX_LENGTH_M,
+                "m or rad",
+            ),
             (
                 ObjectKind::Joint,
                 "armature (per dof)",
                 m.dof_armature,
                 nv,
                 1,
+                MAX_INERTIA,
+                "kg·m²",
             ),
         ];
-        for (kind, field, ptr, count, stride) in fields {
+        for (kind, field, ptr, count, stride, limit, unit) in fields {
             let values = self.array(ptr, count * stride);
-            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            if let Some(k) = values.iter().position(|v| !(v.abs() <= limit)) {
                 let i = k / stride;
                 // Armature is per dof: name the joint that owns the dof.
                 let (index, shown_kind) = if field.starts_with("armature") {
@@ -702,8 +885,13 @@ impl Model {
                     (i, kind)
                 };
                 let row = &values[i * stride..(i + 1) * stride];
+                let why = if !values[k].is_finite() {
+                    "is not finite".to_string()
+                } else {
+                    format!("is out of range: valid |value| ≤ {limit:e} {unit}")
+                };
                 return Some(format!(
-                    "{} '{}' {field} = {row:?}",
+                    "{} '{}' {field} = {row:?} {why}",
                     shown_kind.word(),
                     self.name_of(shown_kind, index)
                 ));
@@ -712,7 +900,7 @@ impl Model {
         let opt = &m.opt;
         if !opt.timestep.is_finite() || opt.gravity.iter().any(|v| !v.is_finite()) {
             return Some(format!(
-                "option timestep = {}, gravity = {:?}",
+                "option timestep = {}, gravity = {:?} is not finite",
                 opt.timestep, opt.gravity
             ));
         }

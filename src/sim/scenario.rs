@@ -353,12 +353,16 @@ impl Scenario {
             " rad",
         )?;
         gain("sca_gain", self.sca_gain)?;
-        self.self_collision_settings()
-            .validate()
-            .map_err(|e| ScenarioError {
-                key: "sca_safety_distance",
-                message: e.to_string(),
-            })?;
+        if let Some((field, message)) = self.self_collision_settings().first_invalid() {
+            return Err(ScenarioError {
+                key: match field {
+                    "safety_distance" => "sca_safety_distance",
+                    "influence_distance" => "sca_influence_distance",
+                    _ => "sca_gain",
+                },
+                message: format!("SCA: {message}"),
+            });
+        }
         Ok(())
     }
 }

@@ -216,12 +216,7 @@ fn check_camera(model: &Model, robot: &Coman) -> Result<(), SetupError> {
             model.name_of(crate::mujoco::ObjectKind::Body, robot.base.index())
         )));
     }
-    let fovy = model.camera_fovy_deg(cam);
-    if !(fovy > 0.0 && fovy < 180.0) {
-        return Err(SetupError::Scene(format!(
-            "camera '{name}' has fovy = {fovy}°: a pinhole camera needs 0° < fovy < 180°"
-        )));
-    }
+    model.pinhole_fovy_deg(cam)?;
     Ok(())
 }
 

@@ -60,6 +60,7 @@ pub fn render_initial(
     overlay_yaw_target: Option<f64>,
 ) -> Result<Rendered, ViewError> {
     let cam = model.camera(camera)?;
+    model.pinhole_fovy_deg(cam)?;
     let mut data = initial_data(model);
     let mut renderer = OffscreenRenderer::new(model.clone(), width, height, quality)?;
     let frame = renderer.render(&mut data, View::Camera(cam), with_depth)?;

@@ -151,3 +151,19 @@ pub fn floatsim_in(cwd: &std::path::Path, args: &[&str]) -> Output {
         .output()
         .expect("the binary runs")
 }
+
+/// An image of `w × h` with the given green discs (centre u, v and radius [px]) on grey noise.
+pub fn green_dots(w: u32, h: u32, seed: u8, discs: &[(f64, f64, f64)]) -> image::RgbImage {
+    image::RgbImage::from_fn(w, h, |x, y| {
+        let (u, v) = (f64::from(x), f64::from(y));
+        if discs
+            .iter()
+            .any(|&(cu, cv, r)| (u - cu).powi(2) + (v - cv).powi(2) <= r * r)
+        {
+            image::Rgb([25, 204, 25])
+        } else {
+            let g = 150u8.wrapping_add(((x * 31 + y * 17) as u8) ^ seed) / 2;
+            image::Rgb([g, g, g])
+        }
+    })
+}

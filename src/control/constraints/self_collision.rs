@@ -40,27 +40,45 @@ impl Default for SelfCollisionSettings {
 }
 
 impl SelfCollisionSettings {
-    /// Checks `0 ≤ d_s < d_i` (finite) and `ξ > 0`.
+    /// Checks `0 ≤ d_s ≤ 0.5 m`, `d_s < d_i ≤ 1 m` and `ξ > 0`.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        let invalid = |message: String| ParameterError::Invalid {
-            task: "SCA",
-            message,
-        };
-        let (ds, di, xi) = (self.safety_distance, self.influence_distance, self.gain);
-        if !(ds.is_finite() && ds >= 0.0) {
-            return Err(invalid(format!("safety distance d_s = {ds} m must be ≥ 0")));
+        match self.first_invalid() {
+            None => Ok(()),
+            Some((_, message)) => Err(ParameterError::Invalid {
+                task: "SCA",
+                message,
+            }),
         }
-        if !(di.is_finite() && di > ds) {
-            return Err(invalid(format!(
-                "influence distance d_i = {di} m must be larger than the safety distance d_s = {ds} m"
-            )));
+    }
+
+    /// The first invalid field (`safety_distance`, `influence_distance` or `gain`) and why.
+    pub fn first_invalid(&self) -> Option<(&'static str, String)> {
+        let (ds, di, xi) = (self.safety_distance, self.influence_distance, self.gain);
+        if !(0.0..=MAX_SAFETY_DISTANCE_M).contains(&ds) {
+            return Some((
+                "safety_distance",
+                format!("safety distance d_s = {ds} m must be ≥ 0 and ≤ {MAX_SAFETY_DISTANCE_M} m"),
+            ));
+        }
+        if !(di > ds && di <= MAX_INFLUENCE_DISTANCE_M) {
+            return Some((
+                "influence_distance",
+                format!(
+                    "influence distance d_i = {di} m must be larger than the safety distance d_s = {ds} m and ≤ {MAX_INFLUENCE_DISTANCE_M} m"
+                ),
+            ));
         }
         if !(xi.is_finite() && xi > 0.0) {
-            return Err(invalid(format!("gain ξ = {xi} 1/s must be > 0")));
+            return Some(("gain", format!("gain ξ = {xi} 1/s must be > 0")));
         }
-        Ok(())
+        None
     }
 }
+
+/// The largest safety distance d_s [m]: beyond it no posture keeps every pair of links apart.
+pub const MAX_SAFETY_DISTANCE_M: f64 = 0.5;
+/// The largest influence distance d_i [m].
+pub const MAX_INFLUENCE_DISTANCE_M: f64 = 1.0;
 
 /// The self-collision avoidance constraint.
 #[derive(Debug, Clone)]

@@ -94,7 +94,7 @@ pub enum StackErrorKind {
     #[error("invalid number '{0}'")]
     InvalidNumber(String),
     /// A weight that is negative (including `-0`), above [`MAX_WEIGHT`], infinite or NaN.
-    #[error("weight must be between 0 and {MAX_WEIGHT:e}, got {0}")]
+    #[error("weight must be between 0 and {MAX_WEIGHT:e}, got {}", crate::input::shown(*.0))]
     InvalidWeight(f64),
     /// A token where another was required.
     #[error("expected {expected} but found {found}")]
