@@ -10,6 +10,7 @@ const HEADERS: &[(&str, &str)] = &[
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    git_commit();
     let include_dirs = ["/usr/include", "/usr/local/include"];
     for (header, package) in HEADERS {
         if !include_dirs
@@ -30,7 +31,7 @@ fn main() {
     let bindings = bindgen::Builder::default()
         .header_contents("floatsim_wrapper.h", "#include <mujoco/mujoco.h>\n#include <GL/osmesa.h>\n")
         // Only what src/mujoco/ uses: keeps the generated surface small and reviewable.
-        .allowlist_function("mj_(version|loadXML|deleteModel|makeData|deleteData|resetData|resetDataKeyframe|copyData|forward|step|kinematics|comPos|comVel|subtreeVel|jac|jacBody|jacSite|integratePos|differentiatePos|name2id|id2name|defaultVFS|makeEmptyFileVFS|deleteVFS|collision|camlight)")
+        .allowlist_function("mj_(version|loadXML|saveLastXML|deleteModel|makeData|deleteData|resetData|resetDataKeyframe|copyData|forward|step|kinematics|comPos|comVel|subtreeVel|jac|jacBody|jacSite|integratePos|differentiatePos|name2id|id2name|defaultVFS|makeEmptyFileVFS|deleteVFS|collision|camlight)")
         .allowlist_function("mjv_(defaultOption|defaultCamera|defaultScene|defaultPerturb|makeScene|freeScene|updateScene)")
         .allowlist_function("mjr_(defaultContext|makeContext|freeContext|setBuffer|render|readPixels)")
         .allowlist_function("OSMesa(CreateContextExt|DestroyContext|MakeCurrent)")
@@ -53,4 +54,24 @@ fn main() {
     bindings
         .write_to_file(out.join("mujoco_sys.rs"))
         .expect("OUT_DIR is writable");
+}
+
+/// `FLOATSIM_GIT_COMMIT`: the commit the binary was built from, for reports ("unknown" outside
+/// a git checkout). Rebuilt when HEAD moves.
+fn git_commit() {
+    for f in [".git/HEAD", ".git/refs/heads"] {
+        if Path::new(f).exists() {
+            println!("cargo:rerun-if-changed={f}");
+        }
+    }
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".into());
+    println!("cargo:rustc-env=FLOATSIM_GIT_COMMIT={commit}");
 }

@@ -2,8 +2,6 @@
 
 mod cli;
 
-use clap::Parser;
-
 fn main() {
     // Mesa's llvmpipe rasterizes on a thread pool by default; one run per core is faster
     // (5 vs 8 ms a frame here) and keeps each run on one thread, as `reproduce` assumes.
@@ -18,7 +16,7 @@ fn main() {
         ));
         default_hook(info);
     }));
-    let cli = match cli::Cli::try_parse() {
+    let cli = match cli::parse() {
         Ok(cli) => cli,
         // Help and version go to stdout (status 0), usage errors to stderr (status 2); a closed
         // or full stdout must not panic either.

@@ -8,6 +8,24 @@ mod common;
 
 use serde_json::Value;
 
+/// The README's results table is the current binary's: it is what `reproduce` writes as
+/// `results.md` (the physics is bit-for-bit repeatable, so the figures are exact).
+fn readme_table_is_current(out: &std::path::Path) {
+    let generated = std::fs::read_to_string(out.join("results.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let begin = readme
+        .find("<!-- results: begin")
+        .expect("README has the results markers");
+    let body = &readme[begin..];
+    let body = &body[body.find('\n').unwrap() + 1..];
+    let section = &body[..body.find("<!-- results: end -->").expect("end marker")];
+    assert!(
+        section == generated,
+        "README.md's results table is stale; replace the lines between its results markers with:\n{generated}"
+    );
+}
+
 fn reproduce() -> (tempfile::TempDir, Value) {
     let dir = common::tempdir();
     let out = dir.path().join("rep");
@@ -22,6 +40,7 @@ fn reproduce() -> (tempfile::TempDir, Value) {
     for f in [
         "report.html",
         "report.md",
+        "results.md",
         "torso_yaw_all.png",
         "self_distance_all.png",
         "S_VS/timeseries.csv",
@@ -30,6 +49,7 @@ fn reproduce() -> (tempfile::TempDir, Value) {
     ] {
         assert!(out.join(f).exists(), "{f} is written");
     }
+    readme_table_is_current(&out);
     (dir, summary)
 }
 

@@ -144,8 +144,7 @@ fn skipping_the_probe_when_no_pair_is_near_misses_no_contact() {
         if every_tick {
             setup.contacts = setup.contacts.every_tick();
         }
-        let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
-        let recorder = Recorder::discard(&hinges, setup.stack.levels.len());
+        let recorder = Recorder::discard(&floatsim::report::record::Layout::of(&setup));
         let never = std::sync::atomic::AtomicBool::new(false);
         run(setup, recorder, &never, &mut Quiet).unwrap().summary
     };

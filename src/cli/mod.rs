@@ -3,9 +3,11 @@
 
 mod bench;
 mod cmm;
+mod export;
 mod features;
 mod model;
 mod render;
+mod replay;
 mod reproduce;
 mod run;
 
@@ -27,8 +29,14 @@ pub struct Cli {
 enum Command {
     /// Print the model: sizes, mass, joints with ranges and actuators, bodies, cameras.
     Model(model::Args),
-    /// Render a camera's view at the initial state (after mj_forward) to PNG.
+    /// Render a camera's view at the initial state (after mj_forward), or any logged instant of
+    /// a run (--run DIR --time T) from any camera or orbit, to PNG.
     Render(render::Args),
+    /// Render a run again from its logged states, from any camera or orbit, to a GIF or PNG frames.
+    Replay(replay::Args),
+    /// Export a run to one MCAP file for Foxglove: time series, body poses, the robot's shapes,
+    /// the on-board camera re-rendered from the logged states, its calibration and the features.
+    Export(export::Args),
     /// Run one stack in the cabin and write its results into a new directory.
     Run(run::Args),
     /// Run the paper's four stacks and the two with self-collision avoidance (in parallel), and
@@ -43,11 +51,40 @@ enum Command {
     Cmm(cmm::Args),
 }
 
+/// The command line, with every run parameter's default in its help (from the code's defaults).
+pub fn command() -> clap::Command {
+    use clap::CommandFactory;
+    let mut cmd = Cli::command();
+    for (name, run) in [("run", true), ("reproduce", false)] {
+        let defaults = floatsim::sim::options::flag_defaults(run);
+        cmd = cmd.mut_subcommand(name, |mut sub| {
+            for (id, value) in &defaults {
+                if sub.get_arguments().any(|a| a.get_id() == id.as_str()) {
+                    sub = sub.mut_arg(id.as_str(), |a| {
+                        let help = a.get_help().map(|h| h.to_string()).unwrap_or_default();
+                        a.help(format!("{help} [default: {value}]"))
+                    });
+                }
+            }
+            sub
+        });
+    }
+    cmd
+}
+
+/// Parses the process's arguments (help and usage errors as clap reports them).
+pub fn parse() -> Result<Cli, clap::Error> {
+    use clap::FromArgMatches;
+    Cli::from_arg_matches(&command().try_get_matches()?)
+}
+
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Model(a) => model::run(a),
         Command::Render(a) => render::run(a),
+        Command::Replay(a) => replay::run(a),
+        Command::Export(a) => export::run(a),
         Command::Run(a) => run::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Features(a) => features::run(a),
@@ -147,7 +184,7 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
-            "{prefix:>12} [{bar:30}] {msg} sim s, {elapsed} wall",
+            "{prefix:>15} [{bar:30}] {percent:>3}% {msg}  {elapsed} wall, ETA {eta}",
         )
         .expect("valid template")
         .progress_chars("=> "),

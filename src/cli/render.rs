@@ -1,24 +1,37 @@
-//! `floatsim render`: a camera's view at the initial state, to PNG (and depth in millimetres).
+//! `floatsim render`: a camera's view at the initial state, or at any logged instant of a run
+//! from any camera or orbit, to PNG (and depth in millimetres).
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 
 use floatsim::mujoco::{RenderQuality, MAX_PIXELS};
-use floatsim::report::image_io::{write_depth_png, write_png};
+use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
 use floatsim::robot::coman;
 use floatsim::scene::SceneSource;
+use floatsim::sim::replay::LoggedRun;
 use floatsim::sim::view::render_initial;
+use floatsim::sim::view::{LoggedRenderer, Viewpoint};
 use floatsim::vision::camera::IMAGE_SIZE;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// An MJCF scene on disk instead of the built-in cabin.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "run")]
     mjcf: Option<PathBuf>,
+    /// A run directory: render its state at --time instead of a scene's initial state.
+    #[arg(long, requires = "time")]
+    run: Option<PathBuf>,
+    /// With --run: the logged instant to render [s] (a row of its timeseries.csv).
+    #[arg(long, requires = "run")]
+    time: Option<f64>,
     /// Camera name (default: the robot's camera, `xtion`).
     #[arg(long, default_value = coman::CAMERA)]
     camera: String,
+    /// With --run: a free camera looking at the robot's CoM instead of a model camera:
+    /// azimuth [deg], elevation [deg] (negative looks down), distance [m].
+    #[arg(long, num_args = 3, value_names = ["AZIMUTH", "ELEVATION", "DISTANCE"], allow_negative_numbers = true, requires = "run", conflicts_with = "camera")]
+    orbit: Option<Vec<f64>>,
     /// Image width [px].
     #[arg(long, default_value_t = IMAGE_SIZE.0)]
     width: usize,
@@ -36,7 +49,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = RenderQuality::Fast)]
     render_quality: RenderQuality,
     /// Draw the desired features (red circles) and the detected ones (green), as in the paper's Fig. 3.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "run")]
     overlay: bool,
     /// With --overlay: the task's camera rotation about the world vertical [rad].
     #[arg(long, default_value_t = 0.8, allow_negative_numbers = true)]
@@ -72,6 +85,21 @@ pub fn run(a: Args) -> Result<()> {
             }
         );
     }
+    if let (Some(dir), Some(time)) = (&a.run, a.time) {
+        let run = LoggedRun::open(dir)?;
+        let state = run.state_at(time)?;
+        let view = match &a.orbit {
+            Some(o) => Viewpoint::Orbit {
+                azimuth: o[0],
+                elevation: o[1],
+                distance: o[2],
+            },
+            None => Viewpoint::Camera(a.camera.clone()),
+        };
+        let mut renderer = LoggedRenderer::new(&run, view, a.width, a.height, a.render_quality)?;
+        let frame = renderer.render(&state, a.depth.is_some())?;
+        return write(&a, &frame_rgb(&frame), &frame);
+    }
     let offscreen = (a.width * scale as usize, a.height * scale as usize);
     let model = std::sync::Arc::new(
         SceneSource::from_option(a.mjcf.as_deref()).load_sized(None, offscreen)?,
@@ -85,9 +113,14 @@ pub fn run(a: Args) -> Result<()> {
         a.depth.is_some(),
         a.overlay.then_some(a.yaw_target),
     )?;
-    write_png(&a.out, &rendered.image)?;
+    write(&a, &rendered.image, &rendered.frame)
+}
+
+/// Writes the picture (and the depth if asked) and says so.
+fn write(a: &Args, image: &image::RgbImage, frame: &floatsim::mujoco::Frame) -> Result<()> {
+    write_png(&a.out, image)?;
     if let Some(d) = &a.depth {
-        write_depth_png(d, &rendered.frame)?;
+        write_depth_png(d, frame)?;
     }
     super::warnln!(
         "wrote {}{}",

@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 
 use floatsim::report::run_dir::RunDir;
 use floatsim::sim::options::RunOptions;
-use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report};
+use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
 use floatsim::sim::setup::Setup;
 
 #[derive(Debug, clap::Args)]
@@ -56,27 +56,52 @@ pub fn run(a: Args) -> Result<()> {
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
         .min(runs.len());
+    // One line per stack (queued, running with its own clock, or done) and a total; all of
+    // them cleared at the end, when the results table replaces them.
     let multi = indicatif::MultiProgress::new();
+    let per_stack = scenario.duration;
     let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
         .map(|(n, _)| {
-            (
-                n.to_string(),
-                multi.add(super::progress_bar(scenario.duration, n)),
-            )
+            let bar = multi.add(super::progress_bar(per_stack, n));
+            bar.set_message("queued");
+            (n.to_string(), bar)
         })
         .collect();
+    let total = multi.add(super::progress_bar(per_stack * runs.len() as f64, "total"));
+    let done = std::sync::Mutex::new(vec![0.0f64; runs.len()]);
     let start = std::time::Instant::now();
-    let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, t| {
-        if let Some((_, b)) = bars.iter().find(|(n, _)| n == name) {
-            b.set_position((t * 10.0).round() as u64);
-            b.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+    let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, event| {
+        let Some(i) = bars.iter().position(|(n, _)| n == name) else {
+            return;
+        };
+        let b = &bars[i].1;
+        let mut done = done.lock().unwrap_or_else(|p| p.into_inner());
+        match event {
+            Progress::Started => {
+                b.reset_elapsed();
+                b.reset_eta();
+                b.set_message("running");
+            }
+            Progress::At(t) => {
+                b.set_position((t * 10.0).round() as u64);
+                done[i] = t;
+                b.set_message(format!("{t:.0}/{per_stack:.0} sim s"));
+            }
+            Progress::Finished(wall) => {
+                b.set_position(b.length().unwrap_or(0));
+                done[i] = per_stack;
+                b.set_message(format!("done in {wall:.1} s"));
+                b.tick();
+                b.abandon();
+            }
         }
+        let sum: f64 = done.iter().sum();
+        total.set_position((sum * 10.0).round() as u64);
     })?;
     let wall = start.elapsed().as_secs_f64();
-    for (_, b) in &bars {
-        b.finish_and_clear();
-    }
+    total.finish_and_clear();
+    let _ = multi.clear();
     dir.write("summary.json", combined_summary(&runs).as_bytes())?;
     write_report(&dir, &runs, wall, threads)?;
     dir.release();

@@ -31,7 +31,7 @@ pub fn run(a: Args) -> Result<()> {
     let bar = super::progress_bar(scenario.duration, "run");
     let outcome = run_setup(setup, &dir, &super::INTERRUPT, |t| {
         bar.set_position((t * 10.0).round() as u64);
-        bar.set_message(format!("{t:.0}/{:.0}", scenario.duration));
+        bar.set_message(format!("{t:.0}/{:.0} sim s", scenario.duration));
     })?;
     bar.finish_and_clear();
     let s = &outcome.summary;

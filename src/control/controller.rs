@@ -70,6 +70,9 @@ pub struct Command {
     pub levels: Vec<Option<LevelReport>>,
     /// `h = A q̇*` (6) on the controller's model at the solved configuration: linear, angular.
     pub momentum: DVector<f64>,
+    /// Per level, `√(Σ ‖J q̇* − v_r‖²_W)` of its active tasks at the command `q̇*`: how far the
+    /// command is from what the level asks (NaN for an empty level).
+    pub task_error: Vec<f64>,
 }
 
 /// A task of the stack, resolved: the task and its soft-priority weight.
@@ -165,6 +168,7 @@ impl Controller {
                 qdot: DVector::zeros(nv),
                 levels: vec![None; stack.levels.len()],
                 momentum: DVector::zeros(6),
+                task_error: vec![f64::NAN; stack.levels.len()],
             },
             dt: settings.dt,
             stack,
@@ -243,6 +247,7 @@ impl Controller {
             c.qdot.fill(0.0);
             c.levels.iter_mut().for_each(|l| *l = None);
             c.momentum.fill(0.0);
+            c.task_error.fill(f64::NAN);
             return Ok(&self.command);
         }
         self.solver
@@ -257,6 +262,14 @@ impl Controller {
         c.qdot.copy_from(self.workspace.qdot());
         c.levels.clone_from_slice(self.workspace.reports());
         self.a.mul_to(&c.qdot, &mut c.momentum);
+        for (error, level) in c.task_error.iter_mut().zip(&self.levels) {
+            let mut terms = level.active_terms().peekable();
+            *error = if terms.peek().is_none() {
+                f64::NAN
+            } else {
+                terms.map(|t| t.cost(&c.qdot)).sum::<f64>().sqrt()
+            };
+        }
         Ok(&self.command)
     }
 

@@ -148,6 +148,11 @@ impl Data {
         self.raw().time
     }
 
+    /// Sets the simulation time [s] (to restart from a logged state).
+    pub fn set_time(&mut self, t: f64) {
+        self.raw_mut().time = t;
+    }
+
     state_slice!(
         /// Generalized coordinates (length nq): free joint position, quaternion (w x y z), hinges.
         qpos, qpos_mut, qpos, |m: &Model| m.nq()
@@ -159,6 +164,11 @@ impl Data {
     state_slice!(
         /// Actuator controls (length nu); for position servos, the joint references [rad].
         ctrl, ctrl_mut, ctrl, |m: &Model| m.nu()
+    );
+    state_slice!(
+        /// The constraint solver's warm start (length nv): part of the state a step depends on
+        /// when contacts act, so a logged run restarts bit for bit only with it.
+        qacc_warmstart, qacc_warmstart_mut, qacc_warmstart, |m: &Model| m.nv()
     );
     derived_slice!(
         /// Body positions in the world, nbody × 3 [m].

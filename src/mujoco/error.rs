@@ -151,6 +151,13 @@ pub(crate) fn init() -> Result<(), MujocoError> {
     checked.map_err(|(library, header)| MujocoError::VersionMismatch { library, header })
 }
 
+/// MuJoCo's version as `major.minor.patch` (the header's, which [`init`] checks the library
+/// against), e.g. `2.2.2`.
+pub fn version() -> String {
+    let v = sys::mjVERSION_HEADER as i32;
+    format!("{}.{}.{}", v / 100, (v / 10) % 10, v % 10)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,7 +12,7 @@ pub mod render;
 mod sys;
 
 pub use data::{Contact, Data};
-pub use error::{take_warnings, MujocoError};
+pub use error::{take_warnings, version, MujocoError};
 pub use ids::{
     ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
 };

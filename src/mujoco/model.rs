@@ -172,6 +172,77 @@ impl Model {
         Self::load(&cmain, Some(&vfs), main)
     }
 
+    /// A URDF file as MJCF text, through MuJoCo's own URDF import (`mj_loadXML`, then
+    /// `mj_saveLastXML` of what it parsed): what a user's URDF robot becomes before floatsim
+    /// builds a scene around it.
+    pub fn urdf_to_mjcf(path: &Path) -> Result<String, MujocoError> {
+        init()?;
+        let io = |source| MujocoError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let dir = tempfile::tempdir().map_err(io)?;
+        let out = dir.path().join("robot.xml");
+        let cpath =
+            CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
+                file: path.display().to_string(),
+                message: "path contains a NUL byte".into(),
+            })?;
+        let cout =
+            CString::new(out.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
+                file: out.display().to_string(),
+                message: "path contains a NUL byte".into(),
+            })?;
+        let mut error = vec![0 as c_char; 1024];
+        // mj_saveLastXML writes what the last mj_loadXML of the process parsed: both under the
+        // load lock, so no other load comes between.
+        let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
+        // SAFETY: both paths are NUL-terminated, error has the length we pass; the model is
+        // deleted below before the lock is released.
+        let raw = unsafe {
+            sys::mj_loadXML(
+                cpath.as_ptr(),
+                std::ptr::null(),
+                error.as_mut_ptr(),
+                error.len() as c_int,
+            )
+        };
+        let Some(raw) = NonNull::new(raw) else {
+            // SAFETY: MuJoCo leaves a NUL-terminated message in the zeroed buffer.
+            let message = unsafe { CStr::from_ptr(error.as_ptr()) }
+                .to_string_lossy()
+                .trim()
+                .to_string();
+            return Err(MujocoError::Load {
+                file: path.display().to_string(),
+                message,
+            });
+        };
+        // SAFETY: raw is the model just loaded; out is a path in our temporary directory.
+        let saved = unsafe {
+            let ok = sys::mj_saveLastXML(
+                cout.as_ptr(),
+                raw.as_ptr(),
+                error.as_mut_ptr(),
+                error.len() as c_int,
+            );
+            sys::mj_deleteModel(raw.as_ptr());
+            ok
+        };
+        if saved == 0 {
+            // SAFETY: as above.
+            let message = unsafe { CStr::from_ptr(error.as_ptr()) }
+                .to_string_lossy()
+                .trim()
+                .to_string();
+            return Err(MujocoError::Load {
+                file: path.display().to_string(),
+                message,
+            });
+        }
+        std::fs::read_to_string(&out).map_err(io)
+    }
+
     /// Loads a model from one MJCF string (no includes).
     pub fn from_xml_string(xml: &str) -> Result<Model, MujocoError> {
         Self::from_memory("model.xml", &[("model.xml", xml)])
@@ -416,6 +487,10 @@ impl Model {
                 valid: "0 (free), 1 (ball), 2 (slide) or 3 (hinge), MuJoCo 2.2's mjtJoint",
             }),
         }
+    }
+    /// The body the joint moves.
+    pub fn joint_body(&self, joint: JointId) -> BodyId {
+        BodyId::from_index(self.array(self.raw().jnt_bodyid, self.njnt())[joint.index()] as usize)
     }
     /// Index of the joint's first coordinate in qpos.
     pub fn joint_qposadr(&self, joint: JointId) -> usize {

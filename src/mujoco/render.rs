@@ -261,6 +261,19 @@ impl OffscreenRenderer {
         view: View,
         with_depth: bool,
     ) -> Result<Frame, MujocoError> {
+        self.render_lit(data, view, with_depth, false)
+    }
+
+    /// As [`render`](Self::render), with every light casting shadows if `shadows` (whatever the
+    /// model and the quality say): for external views, where the robot's shadow on the floor
+    /// shows that it floats. Several times slower.
+    pub fn render_lit(
+        &mut self,
+        data: &mut Data,
+        view: View,
+        with_depth: bool,
+        shadows: bool,
+    ) -> Result<Frame, MujocoError> {
         if !Arc::ptr_eq(data.model_arc(), &self.model) {
             return Err(MujocoError::Render(
                 "the Data belongs to another Model than the renderer".into(),
@@ -325,6 +338,20 @@ impl OffscreenRenderer {
                 sys::mjtCatBit::mjCAT_ALL as i32,
                 self.scene.0.as_mut(),
             );
+        }
+        let shadow_flag = sys::mjtRndFlag__mjRND_SHADOW as usize;
+        let quality_shadows = self.scene.0.flags[shadow_flag];
+        if shadows {
+            // mjv_updateScene copied the model's lights; this frame's copies cast shadows.
+            let scene = self.scene.0.as_mut();
+            let n = (scene.nlight.max(0) as usize).min(scene.lights.len());
+            for light in &mut scene.lights[..n] {
+                light.castshadow = 1;
+            }
+            scene.flags[shadow_flag] = 1;
+        }
+        // SAFETY: as above.
+        unsafe {
             sys::mjr_render(viewport, self.scene.0.as_mut(), self.context.0.as_ref());
             sys::mjr_readPixels(
                 rgb.as_mut_ptr(),
@@ -337,6 +364,7 @@ impl OffscreenRenderer {
                 self.context.0.as_ref(),
             );
         }
+        self.scene.0.flags[shadow_flag] = quality_shadows;
         let clip = self.model.clip_planes();
         let rgb = flip_rows(&rgb, w, 3);
         let depth = flip_rows(&depth, w, 1);

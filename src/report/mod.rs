@@ -2,10 +2,14 @@
 
 pub mod animation;
 pub mod atomic;
+pub mod caption;
+pub mod figures;
 pub mod image_io;
 pub mod page;
 pub mod plots;
+pub mod provenance;
 pub mod record;
 pub mod run_dir;
 pub mod summary;
+pub mod ticks;
 pub mod trace;

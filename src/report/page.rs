@@ -1,102 +1,190 @@
-//! The report page (`report.html` and `report.md`) of a reproduction: a table per stack, plots and frames.
+//! The report page (`report.html` and `report.md`): what made the results, every run's
+//! parameters and figures side by side, the stacks on shared axes, and each run's figures and
+//! snapshots at a legible size.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::report::atomic::{write_atomic, WriteError};
+use crate::report::plots::FigureInfo;
+use crate::report::provenance::Provenance;
 use crate::report::summary::Summary;
+use crate::sim::experiment::Outcome;
 
-/// One stack's entry on the page: its name, its directory (relative) and its summary or error.
+/// One run on the page.
 pub struct Entry<'a> {
-    /// The paper's name.
+    /// Its name (the paper's for a reproduction).
     pub name: &'a str,
-    /// The run's figures, or why it failed.
-    pub summary: Result<&'a Summary, &'a str>,
-    /// Real-time factor of the run.
-    pub realtime_factor: Option<f64>,
+    /// Where its files are, relative to the page ("" when the page is in the run's directory).
+    pub dir: &'a str,
+    /// What it gave, or why it failed.
+    pub outcome: Result<&'a Outcome, &'a str>,
 }
+
+/// The page.
+pub struct Page<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// The runs, one column each.
+    pub entries: &'a [Entry<'a>],
+    /// Figures that put the runs on shared axes (files beside the page).
+    pub comparison: &'a [FigureInfo],
+    /// Sentences under the title (plain text).
+    pub notes: &'a [String],
+    /// What made it.
+    pub provenance: &'a Provenance,
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1040px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+table{border-collapse:collapse;margin:1em 0;font-size:90%;table-layout:fixed;width:100%}table#results th:first-child,table#parameters th:first-child{width:20%}td{overflow-wrap:anywhere}td,th{border:1px solid #ccc;padding:4px 8px;text-align:left;vertical-align:top}\
+th{background:#f3f3f3}td.diff{background:#fff6d5}.warn{color:#b00020;font-weight:bold}.ok{color:#1b6e20}\
+figure{margin:1.2em 0}figure img{width:1000px;max-width:100%;border:1px solid #ddd}figcaption{font-size:92%;color:#444}\
+.snaps{display:grid;grid-template-columns:1fr 1fr;gap:10px}.snaps img{width:100%}code{background:#f3f3f3;padding:0 3px}\
+dl.meta{display:grid;grid-template-columns:max-content auto;gap:2px 12px}dl.meta dt{font-weight:bold}dl.meta dd{margin:0}";
 
 fn fmt(v: f64, digits: usize) -> String {
     if v.is_finite() {
-        format!("{v:.digits$}")
+        format!("{v:.digits$}").replace('-', "−")
     } else {
         "–".into()
     }
 }
 
-fn rows(s: &Summary) -> Vec<(&'static str, String)> {
+/// HTML-escaped text, with `code` spans (between backticks) as `<code>`: no literal backticks.
+fn html_text(s: &str) -> String {
+    let escaped = s
+        .replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;");
+    let mut out = String::new();
+    for (i, part) in escaped.split('`').enumerate() {
+        if i % 2 == 1 {
+            let _ = write!(out, "<code>{part}</code>");
+        } else {
+            out.push_str(part);
+        }
+    }
+    out
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// A value of the results table: plain text, or text with a warning flag.
+struct Cell {
+    text: String,
+    warn: bool,
+}
+
+impl From<String> for Cell {
+    fn from(text: String) -> Self {
+        Cell { text, warn: false }
+    }
+}
+
+/// The self-collision mode, and a visible flag when links went through each other.
+fn self_collision_cell(s: &Summary) -> Cell {
+    let c = &s.self_collisions;
+    if c.ticks == 0 {
+        return format!("{}: no self-contact", c.mode).into();
+    }
+    let pushed = c.mode == "physical";
+    Cell {
+        text: format!(
+            "{}: {} for {} ticks, up to {} mm ({})",
+            c.mode,
+            if pushed {
+                "links touched and pushed"
+            } else {
+                "⚠ links interpenetrate"
+            },
+            c.ticks,
+            fmt(c.max_penetration_mm, 1),
+            c.pairs.join(", ")
+        ),
+        warn: !pushed || c.max_penetration_mm > 5.0,
+    }
+}
+
+fn result_rows(o: &Outcome) -> Vec<(&'static str, Cell)> {
+    let s = &o.summary;
+    let target = if o.scenario.goal_camera_pose.is_some() {
+        "the goal pose".to_string()
+    } else {
+        format!("target {}°", fmt(o.scenario.yaw_target.to_degrees(), 1))
+    };
     vec![
-        ("stack", s.stack.clone()),
+        ("stack", s.stack.clone().into()),
         (
-            "initial → final visual error [px]",
+            "visual error, initial → final [px]",
             format!(
                 "{} → {}",
                 fmt(s.initial_visual_error_px, 1),
                 fmt(s.final_visual_error_px, 2)
-            ),
+            )
+            .into(),
         ),
         (
-            "time to converge (< 2 px) [s]",
-            s.converged_at_s.map_or("never".into(), |t| fmt(t, 1)),
+            "converged (< 2 px) at [s]",
+            s.converged_at_s
+                .map_or("never".into(), |t| fmt(t, 1))
+                .into(),
         ),
         (
-            "base yaw final, commanded / ground truth [deg]",
+            "base yaw at the end, commanded / ground truth [deg]",
             format!(
                 "{} / {}",
                 fmt(s.final_base_yaw_commanded_deg, 2),
                 fmt(s.final_base_yaw_measured_deg, 2)
-            ),
+            )
+            .into(),
         ),
         (
-            "base yaw max |commanded − ground truth| [deg]",
-            fmt(s.max_base_yaw_error_deg, 3),
+            "base yaw, max |commanded − ground truth| [deg]",
+            fmt(s.max_base_yaw_error_deg, 3).into(),
         ),
         (
-            "base orientation max error [deg]",
-            fmt(s.max_base_orientation_error_deg, 3),
+            "camera yaw at the end, ground truth [deg]",
+            format!("{} ({target})", fmt(s.final_camera_yaw_measured_deg, 2)).into(),
         ),
         (
-            "camera yaw, measured [deg]",
-            fmt(s.final_camera_yaw_measured_deg, 2),
+            "camera from its goal pose at the end [mm, deg]",
+            format!(
+                "{} mm, {}°",
+                fmt(s.final_camera_goal_error.position_mm, 1),
+                fmt(s.final_camera_goal_error.orientation_deg, 2)
+            )
+            .into(),
         ),
         (
-            "CoM drift, measured / controller model [mm]",
+            "CoM drift, ground truth / controller model [mm]",
             format!(
                 "{} / {}",
                 fmt(s.com_drift_mm, 4),
                 fmt(s.commanded_com_drift_mm, 1)
-            ),
+            )
+            .into(),
         ),
         (
-            "max ‖p‖ [kg·m/s], max ‖L‖ [kg·m²/s] (measured)",
+            "max ‖p‖ [kg·m/s], ‖L‖ [kg·m²/s], ground truth",
             format!(
-                "{:.2e}, {:.2e}",
+                "{:.1e}, {:.1e}",
                 s.max_linear_momentum, s.max_angular_momentum
-            ),
+            )
+            .into(),
         ),
         (
-            "max ‖A q̇*‖ (commanded)",
-            format!("{:.2e}", s.max_commanded_momentum),
-        ),
-        ("max |torso yaw| / limit", fmt(s.max_torso_yaw_ratio, 3)),
-        ("self-collisions", s.self_collisions.mode.clone()),
-        (
-            "self-contact ticks; links",
-            if s.self_collisions.ticks == 0 {
-                "none".into()
-            } else {
-                format!(
-                    "{}; {}",
-                    s.self_collisions.ticks,
-                    s.self_collisions.pairs.join(", ")
-                )
-            },
+            "max ‖A q̇*‖, commanded",
+            format!("{:.1e}", s.max_commanded_momentum).into(),
         ),
         (
-            "max interpenetration [mm]",
-            fmt(s.self_collisions.max_penetration_mm, 2),
+            "max |torso yaw| / limit",
+            fmt(s.max_torso_yaw_ratio, 3).into(),
         ),
+        ("self-collisions", self_collision_cell(s)),
         (
-            "min link distance, ground truth / controller model [mm]",
+            "nearest links, ground truth / controller model [mm]",
             format!(
                 "{} / {}",
                 s.min_self_distance_mm
@@ -105,164 +193,288 @@ fn rows(s: &Summary) -> Vec<(&'static str, String)> {
                 s.min_self_distance_mm
                     .commanded
                     .map_or("–".into(), |d| fmt(d, 1))
-            ),
+            )
+            .into(),
         ),
-        ("QP failures", s.qp_failures.to_string()),
         (
-            "features lost [control ticks]",
-            s.features_lost_ticks.to_string(),
+            "QP failures; ticks without features",
+            format!("{}; {}", s.qp_failures, s.features_lost_ticks).into(),
         ),
         (
             "feet drift [mm]",
-            s.feet_drift_mm.map_or("–".into(), |d| fmt(d, 4)),
+            s.feet_drift_mm.map_or("–".into(), |d| fmt(d, 4)).into(),
         ),
         (
-            "interrupted",
-            if s.interrupted {
-                "yes".into()
-            } else if let Some(why) = &s.stopped_early {
-                format!("stopped: {why}")
-            } else {
-                "no".into()
+            "simulated [s]; speed",
+            format!(
+                "{}; {:.1}× real time",
+                fmt(s.sim_time_s, 1),
+                o.timing.realtime_factor
+            )
+            .into(),
+        ),
+        (
+            "complete",
+            Cell {
+                text: if s.interrupted {
+                    "no: interrupted".into()
+                } else if let Some(why) = &s.stopped_early {
+                    format!("no: {why}")
+                } else {
+                    "yes".into()
+                },
+                warn: s.interrupted || s.stopped_early.is_some(),
             },
         ),
     ]
 }
 
-const FIGURES: [(&str, &str); 8] = [
-    (
-        "camera_start.png",
-        "on-board camera at the start: detected (green) and desired (red) features (Fig. 3)",
-    ),
-    ("camera_end.png", "on-board camera at the end"),
-    (
-        "base_yaw.png",
-        "base yaw, commanded vs ground truth (Fig. 4a/5a)",
-    ),
-    ("joints.png", "joints that move (Fig. 4a/5a)"),
-    ("visual_error.png", "visual error (Fig. 4b/5b)"),
-    ("momentum.png", "centroidal momentum (Fig. 5c)"),
-    ("com.png", "CoM (Fig. 5c)"),
-    (
-        "self_distance.png",
-        "nearest pair of links, ground truth and controller model",
-    ),
-];
-
-/// Writes `report.html` and `report.md` in `dir` (files of each stack in `dir/<name>/`).
-pub fn write(
-    dir: &Path,
-    entries: &[Entry],
-    notes: &[String],
-) -> Result<(), crate::report::atomic::WriteError> {
-    let mut html = String::from(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>floatsim: reproduction of Mingo Hoffman &amp; Paolillo (ICRA 2021)</title>\
-         <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}table{border-collapse:collapse;margin:1em 0}\
-         td,th{border:1px solid #ccc;padding:4px 8px;text-align:left}th{background:#f3f3f3}img{max-width:100%}\
-         .figs{display:grid;grid-template-columns:1fr 1fr;gap:8px}.figs figure{margin:0}figcaption{font-size:90%;color:#555}</style></head><body>\n",
-    );
-    let mut md =
-        String::from("# floatsim: reproduction of Mingo Hoffman & Paolillo (ICRA 2021)\n\n");
-    html.push_str("<h1>floatsim: reproduction of Mingo Hoffman &amp; Paolillo (ICRA 2021)</h1>\n");
-    html.push_str("<p>What the controller <em>commanded</em> against what MuJoCo <em>says happened</em> (ground truth), for the paper's stacks.</p>\n");
-    for n in notes {
-        let _ = writeln!(html, "<p>{}</p>", escape(n));
-        let _ = writeln!(md, "{n}\n");
+/// The parameters of a run as `key → value` (from its `config.toml`), nested tables flattened.
+fn parameters(o: &Outcome) -> Vec<(String, String)> {
+    fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<(String, String)>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(inner) => flatten(&key, inner, out),
+                toml::Value::String(s) => out.push((key, s.clone())),
+                other => out.push((key, other.to_string())),
+            }
+        }
     }
-    // One comparison table, a column per stack.
-    let ok: Vec<(&str, &Summary)> = entries
+    let mut out = Vec::new();
+    if let Ok(t) = o.scenario.to_toml().parse::<toml::Table>() {
+        flatten("", &t, &mut out);
+    }
+    out
+}
+
+/// What "ground truth" and "commanded" mean on this page.
+const READING: &str = "<b>Ground truth</b> is what MuJoCo's physics says happened: the floating base's pose from the free joint of the simulated robot, \
+the camera's pose from MuJoCo's camera frame, the linear and angular momentum about the CoM from MuJoCo's subtree momenta, \
+and self-contacts from MuJoCo's collision detection. <b>Commanded</b> is what the controller computed on its own model: \
+the configuration it integrates from its solution q̇*, its A q̇*, its own link distances. The controller sees the physics only \
+through the joint encoders and the camera image; where the two columns of a row differ, the physics did not do what the \
+controller believed.";
+
+/// Why the camera's yaw at the end is not the target's, in the paper's terms.
+const CAMERA_YAW: &str = "The visual task zeroes the error <em>in the image</em>, not the camera's pose error. The four dots are about 2 m away, \
+so moving the camera sideways shifts them in the image almost as a yaw does; the QP takes whichever is cheaper. \
+With CMC the CoM cannot move, so the camera can barely translate and must turn: its yaw ends within a few degrees of the \
+target, the rest made up by a small shift. Without CMC (S_VS) the commanded base rotation never happens in the physics, \
+the camera turns only as far as the joints reach it, and the error is not zeroed.";
+
+fn write_results_table(html: &mut String, md: &mut String, entries: &[Entry]) {
+    html.push_str("<table id=\"results\"><tr><th></th>");
+    md.push_str("| |");
+    for e in entries {
+        let _ = write!(html, "<th>{}</th>", html_text(e.name));
+        let _ = write!(md, " {} |", md_cell(e.name));
+    }
+    html.push_str("</tr>\n");
+    md.push('\n');
+    md.push_str(&"|---".repeat(entries.len() + 1));
+    md.push_str("|\n");
+    let columns: Vec<Option<Vec<(&str, Cell)>>> = entries
         .iter()
-        .filter_map(|e| e.summary.ok().map(|s| (e.name, s)))
+        .map(|e| e.outcome.ok().map(result_rows))
         .collect();
-    if !ok.is_empty() {
-        html.push_str("<h2>Comparison</h2><table><tr><th></th>");
-        md.push_str("## Comparison\n\n| |");
-        for (name, _) in &ok {
-            let _ = write!(html, "<th>{name}</th>");
-            let _ = write!(md, " {name} |");
+    let Some(labels) = columns.iter().flatten().next() else {
+        html.push_str("</table>\n");
+        return;
+    };
+    let labels: Vec<&str> = labels.iter().map(|(l, _)| *l).collect();
+    for (r, label) in labels.iter().enumerate() {
+        let _ = write!(html, "<tr><th>{}</th>", html_text(label));
+        let _ = write!(md, "| {} |", md_cell(label));
+        for (e, col) in entries.iter().zip(&columns) {
+            match (col, e.outcome) {
+                (Some(rows), _) => {
+                    let c = &rows[r].1;
+                    let class = if c.warn { " class=\"warn\"" } else { "" };
+                    let _ = write!(html, "<td{class}>{}</td>", html_text(&c.text));
+                    let _ = write!(md, " {} |", md_cell(&c.text));
+                }
+                (None, Err(why)) if r == 0 => {
+                    let _ = write!(html, "<td class=\"warn\">failed: {}</td>", html_text(why));
+                    let _ = write!(md, " failed: {} |", md_cell(why));
+                }
+                _ => {
+                    html.push_str("<td>–</td>");
+                    md.push_str(" – |");
+                }
+            }
         }
         html.push_str("</tr>\n");
         md.push('\n');
-        md.push_str(&"|---".repeat(ok.len() + 1));
-        md.push_str("|\n");
-        let table: Vec<Vec<(&str, String)>> = ok.iter().map(|(_, s)| rows(s)).collect();
-        for r in 0..table[0].len() {
-            let _ = write!(html, "<tr><th>{}</th>", escape(table[0][r].0));
-            let _ = write!(md, "| {} |", table[0][r].0.replace('|', "\\|"));
-            for col in &table {
-                let _ = write!(html, "<td>{}</td>", escape(&col[r].1));
-                let _ = write!(md, " {} |", col[r].1.replace('|', "\\|"));
-            }
-            html.push_str("</tr>\n");
-            md.push('\n');
+    }
+    html.push_str("</table>\n");
+    md.push('\n');
+}
+
+fn write_parameters_table(html: &mut String, md: &mut String, entries: &[Entry]) {
+    let columns: Vec<Vec<(String, String)>> = entries
+        .iter()
+        .map(|e| e.outcome.ok().map(parameters).unwrap_or_default())
+        .collect();
+    let mut keys: Vec<String> = Vec::new();
+    for (k, _) in columns.iter().flatten() {
+        if !keys.contains(k) {
+            keys.push(k.clone());
         }
-        html.push_str("</table>\n");
+    }
+    html.push_str("<table id=\"parameters\"><tr><th>key of config.toml</th>");
+    md.push_str("| key of config.toml |");
+    for e in entries {
+        let _ = write!(html, "<th>{}</th>", html_text(e.name));
+        let _ = write!(md, " {} |", md_cell(e.name));
+    }
+    html.push_str("</tr>\n");
+    md.push('\n');
+    md.push_str(&"|---".repeat(entries.len() + 1));
+    md.push_str("|\n");
+    for k in &keys {
+        let values: Vec<String> = columns
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .find(|(key, _)| key == k)
+                    .map_or("–".into(), |(_, v)| v.clone())
+            })
+            .collect();
+        // Where the runs differ is what a reader looks for.
+        let differs = values.iter().any(|v| v != &values[0]);
+        let _ = write!(html, "<tr><th><code>{}</code></th>", html_text(k));
+        let _ = write!(md, "| {} |", md_cell(k));
+        for v in &values {
+            let class = if differs { " class=\"diff\"" } else { "" };
+            let _ = write!(html, "<td{class}>{}</td>", html_text(v));
+            let _ = write!(md, " {} |", md_cell(v));
+        }
+        html.push_str("</tr>\n");
         md.push('\n');
     }
-    if dir.join("torso_yaw_all.png").exists() {
-        html.push_str("<h2>Torso yaw of all stacks (Fig. 6)</h2><img src=\"torso_yaw_all.png\">\n");
-        md.push_str("## Torso yaw of all stacks (Fig. 6)\n\n![torso yaw](torso_yaw_all.png)\n\n");
+    html.push_str("</table>\n");
+    md.push('\n');
+}
+
+/// A figure, shown 1000 px wide; a click opens the PNG at full size; the SVG beside it.
+fn write_figure(html: &mut String, md: &mut String, dir: &str, f: &FigureInfo) {
+    let _ = write!(
+        html,
+        "<figure><a href=\"{dir}{png}\"><img src=\"{dir}{png}\" alt=\"{title}\"></a>\
+         <figcaption>{title} · <a href=\"{dir}{png}\">PNG</a> · <a href=\"{dir}{svg}\">SVG</a></figcaption></figure>\n",
+        png = f.png,
+        svg = f.svg,
+        title = html_text(&f.title)
+    );
+    let _ = writeln!(md, "![{}]({dir}{})\n", md_cell(&f.title), f.png);
+}
+
+/// Writes `report.html` and `report.md` in `dir`.
+pub fn write(dir: &Path, page: &Page) -> Result<(), WriteError> {
+    let title = html_text(page.title);
+    let mut html = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{title}</title><style>{STYLE}</style></head><body>\n<h1>{title}</h1>\n"
+    );
+    let mut md = format!("# {}\n\n", page.title);
+    html.push_str("<p>What the controller <em>commanded</em> against what MuJoCo <em>says happened</em> (ground truth).</p>\n");
+    for n in page.notes {
+        let _ = writeln!(html, "<p>{}</p>", html_text(n));
+        let _ = writeln!(md, "{n}\n");
     }
-    if dir.join("self_distance_all.png").exists() {
-        html.push_str("<h2>Nearest links of all stacks</h2><img src=\"self_distance_all.png\">\n");
-        md.push_str(
-            "## Nearest links of all stacks\n\n![self distance](self_distance_all.png)\n\n",
-        );
+    let p = page.provenance;
+    let _ = writeln!(
+        html,
+        "<dl class=\"meta\"><dt>floatsim</dt><dd>{} (commit {})</dd><dt>MuJoCo</dt><dd>{}</dd>\
+         <dt>machine</dt><dd>{}, {} cores</dd><dt>system</dt><dd>{}</dd></dl>",
+        html_text(&p.floatsim),
+        html_text(&p.commit),
+        html_text(&p.mujoco),
+        html_text(&p.cpu),
+        p.cores,
+        html_text(&p.os)
+    );
+    let _ = writeln!(
+        md,
+        "floatsim {} (commit {}), MuJoCo {}, {} with {} cores, {}.\n",
+        p.floatsim, p.commit, p.mujoco, p.cpu, p.cores, p.os
+    );
+
+    html.push_str("<h2 id=\"reading\">How to read it</h2>\n");
+    let _ = writeln!(html, "<p>{READING}</p>\n<p>{CAMERA_YAW}</p>");
+    md.push_str("## Results\n\n");
+    html.push_str("<h2>Results</h2>\n");
+    write_results_table(&mut html, &mut md, page.entries);
+    html.push_str("<h2>Parameters</h2>\n<p>Every key of each run's config.toml; highlighted where the runs differ. Repeat a run with <code>floatsim run --config DIR/config.toml</code>.</p>\n");
+    md.push_str("## Parameters\n\n");
+    write_parameters_table(&mut html, &mut md, page.entries);
+
+    if !page.comparison.is_empty() {
+        html.push_str("<h2 id=\"comparison\">The runs on shared axes</h2>\n");
+        md.push_str("## The runs on shared axes\n\n");
+        for f in page.comparison {
+            write_figure(&mut html, &mut md, "", f);
+        }
     }
-    for e in entries {
-        let _ = writeln!(html, "<h2>{}</h2>", e.name);
+    for e in page.entries {
+        let _ = writeln!(html, "<h2 id=\"{0}\">{0}</h2>", html_text(e.name));
         let _ = writeln!(md, "## {}\n", e.name);
-        match e.summary {
-            Err(err) => {
-                let _ = writeln!(html, "<p><b>failed:</b> {}</p>", escape(err));
-                let _ = writeln!(md, "**failed:** {err}\n");
+        let o = match e.outcome {
+            Err(why) => {
+                let _ = writeln!(html, "<p class=\"warn\">failed: {}</p>", html_text(why));
+                let _ = writeln!(md, "**failed:** {why}\n");
+                continue;
             }
-            Ok(s) => {
-                if let Some(f) = e.realtime_factor {
-                    let _ = writeln!(html, "<p>{} s simulated, {:.1}× real time. Files: <a href=\"{n}/\">{n}/</a> (timeseries.csv, summary.json, config.toml).</p>", fmt(s.sim_time_s, 1), f, n = e.name);
-                    let _ = writeln!(
-                        md,
-                        "{} s simulated, {:.1}× real time. Files in `{}/`.\n",
-                        fmt(s.sim_time_s, 1),
-                        f,
-                        e.name
-                    );
-                }
-                html.push_str("<div class=\"figs\">");
-                let mut figures: Vec<(String, String)> = FIGURES
-                    .iter()
-                    .map(|(f, c)| (f.to_string(), c.to_string()))
-                    .collect();
-                for i in 0..4 {
-                    figures.push((
-                        format!("external_{i}.png"),
-                        format!("external view {i} (Fig. 7)"),
-                    ));
-                }
-                figures.push(("camera.gif".into(), "on-board camera over time".into()));
-                for (file, caption) in figures {
-                    if dir.join(e.name).join(&file).exists() {
-                        let _ = write!(
-                            html,
-                            "<figure><img src=\"{}/{file}\"><figcaption>{}</figcaption></figure>",
-                            e.name,
-                            escape(&caption)
-                        );
-                        let _ = writeln!(md, "![{caption}]({}/{file})", e.name);
-                    }
-                }
-                html.push_str("</div>\n");
-                md.push('\n');
+            Ok(o) => o,
+        };
+        let files = if e.dir.is_empty() {
+            "this directory".to_string()
+        } else {
+            format!("<a href=\"{0}\">{0}</a>", e.dir)
+        };
+        let _ = writeln!(
+            html,
+            "<p><code>{}</code> · files in {files}: timeseries.csv (columns in timeseries.md), summary.json, config.toml, timing.json.</p>",
+            html_text(&o.summary.stack)
+        );
+        if !o.snapshots.is_empty() {
+            html.push_str("<div class=\"snaps\">");
+            for s in &o.snapshots {
+                let _ = write!(
+                    html,
+                    "<figure><a href=\"{d}{f}\"><img src=\"{d}{f}\" alt=\"{c}\"></a><figcaption>{c}</figcaption></figure>",
+                    d = e.dir,
+                    f = s.file,
+                    c = html_text(&s.caption)
+                );
+                let _ = writeln!(md, "![{}]({}{})", md_cell(&s.caption), e.dir, s.file);
             }
+            html.push_str("</div>\n");
+            md.push('\n');
+        }
+        for f in &o.figures {
+            write_figure(&mut html, &mut md, e.dir, f);
         }
     }
     html.push_str("</body></html>\n");
-    crate::report::atomic::write_atomic(&dir.join("report.html"), html.as_bytes())?;
-    crate::report::atomic::write_atomic(&dir.join("report.md"), md.as_bytes())
+    write_atomic(&dir.join("report.html"), html.as_bytes())?;
+    write_atomic(&dir.join("report.md"), md.as_bytes())
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn code_spans_become_code_and_markup_is_escaped() {
+        assert_eq!(
+            html_text("run `floatsim run` <now> & then"),
+            "run <code>floatsim run</code> &lt;now&gt; &amp; then"
+        );
+        assert!(!html_text("a `b` c").contains('`'));
+    }
 }

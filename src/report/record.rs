@@ -54,10 +54,57 @@ pub struct Row<'a> {
     pub measured_joints: &'a [f64],
     /// Commanded joint positions [rad], in hinge order.
     pub commanded_joints: &'a [f64],
+    /// Measured camera pose: position [m], quaternion w x y z (MuJoCo's camera convention).
+    pub camera: [f64; 7],
+    /// Distance [mm] and angle [deg] of the camera from the goal pose.
+    pub camera_goal_error: [f64; 2],
+    /// Detected features u0 v0 … u3 v3 [px] (NaN while lost).
+    pub features_px: [f64; 8],
+    /// Desired features s_d, u0 v0 … u3 v3 [px].
+    pub desired_px: [f64; 8],
+    /// Per level, the task error at the command.
+    pub task_error: &'a [f64],
+    /// The physics state: qpos (nq).
+    pub qpos: &'a [f64],
+    /// qvel (nv).
+    pub qvel: &'a [f64],
+    /// The constraint solver's warm start (nv).
+    pub qacc_warmstart: &'a [f64],
 }
 
-/// The column names, for `hinges` joint names and `levels` stack levels, in [`Row`]'s order.
-pub fn header(hinges: &[String], levels: usize) -> Vec<String> {
+/// What the columns depend on: the robot's hinges, the stack's levels and the model's sizes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// The hinge names, in model order.
+    pub hinges: Vec<String>,
+    /// The stack's levels.
+    pub levels: usize,
+    /// The model's nq.
+    pub nq: usize,
+    /// The model's nv.
+    pub nv: usize,
+}
+
+impl Layout {
+    /// The layout of a set-up run.
+    pub fn of(setup: &crate::sim::setup::Setup) -> Self {
+        Layout {
+            hinges: setup.robot.hinges.iter().map(|h| h.name.clone()).collect(),
+            levels: setup.stack.levels.len(),
+            nq: setup.physics.model().nq(),
+            nv: setup.physics.model().nv(),
+        }
+    }
+
+    /// The column names.
+    pub fn header(&self) -> Vec<String> {
+        header(&self.hinges, self.levels, self.nq, self.nv)
+    }
+}
+
+/// The column names, for `hinges` joint names, `levels` stack levels and a model of `nq`
+/// coordinates and `nv` dofs, in [`Row`]'s order.
+fn header(hinges: &[String], levels: usize, nq: usize, nv: usize) -> Vec<String> {
     let mut h = vec!["time_s".to_string()];
     for prefix in ["commanded", "measured"] {
         for c in ["x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"] {
@@ -103,6 +150,25 @@ pub fn header(hinges: &[String], levels: usize) -> Vec<String> {
     for name in hinges {
         h.push(format!("commanded_{name}_rad"));
     }
+    for c in ["x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"] {
+        h.push(format!("measured_camera_{c}"));
+    }
+    h.push("camera_goal_distance_mm".into());
+    h.push("camera_goal_angle_deg".into());
+    for prefix in ["feature", "desired"] {
+        for k in 0..4 {
+            h.push(format!("{prefix}{k}_u_px"));
+            h.push(format!("{prefix}{k}_v_px"));
+        }
+    }
+    for l in 0..levels {
+        h.push(format!("task_error_level{l}"));
+    }
+    for (name, n) in [("qpos", nq), ("qvel", nv), ("qacc_warmstart", nv)] {
+        for i in 0..n {
+            h.push(format!("{name}_{i}"));
+        }
+    }
     h
 }
 
@@ -127,4 +193,9 @@ crate writes them); numbers in their shortest round-trip form (`1e-7`, `NaN`, `i
 - `feet_drift_mm`: largest displacement of a held foot from its initial position [mm] (NaN without foot restraint).\n\
 - `max_penetration_mm`: the deepest interpenetration of two links in the physics [mm] (MuJoCo's contact distance; 0 without contact).\n\
 - `measured_min_self_distance_mm`, `measured_nearest_pair`: distance of the nearest pair of link collision shapes in the physics [mm] (negative: interpenetration) and that pair `A|B`; `commanded_min_self_distance_mm`: the same in the controller's own model (what `SCA` sees). Exact distances between the spheres, capsules and boxes (see `robot/geometry.rs`).\n\
-- `measured_<joint>_rad`, `commanded_<joint>_rad`: joint positions, MuJoCo's and the controller's [rad].\n";
+- `measured_<joint>_rad`, `commanded_<joint>_rad`: joint positions, MuJoCo's and the controller's [rad]. The commanded ones of a row are the servo references (`ctrl`) that were applied up to that row's instant: the command computed at the previous control tick.\n\
+- `measured_camera_*`: the on-board camera's pose in the physics: position [m], quaternion w x y z, MuJoCo's camera convention (looks along −z, y up).\n\
+- `camera_goal_distance_mm`, `camera_goal_angle_deg`: how far that pose is from the goal pose the task asks for [mm, deg].\n\
+- `featureK_u_px`, `featureK_v_px`: the detected features s in pixels (u right, v down, the centre of the top-left pixel at (0, 0)); NaN while lost. `desiredK_u_px`, `desiredK_v_px`: the desired s_d.\n\
+- `task_error_levelL`: √(Σ ‖J q̇* − v_r‖²_W) over the active tasks of level L at the command q̇* (0 when the command does all the level asks; NaN when the level is empty or after a hold), in the weighted units of its tasks per second.\n\
+- `qpos_I`, `qvel_I`: MuJoCo's full state, in MuJoCo's order (`floatsim model --json` gives each joint's `qposadr` and `dofadr`); `qacc_warmstart_I`: the constraint solver's warm start. With `time_s`, these and the next row's commanded joint positions (the servo references applied until then) restart the physics bit for bit: log at the control rate (`--log-rate`) to replay every tick.\n";

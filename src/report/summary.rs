@@ -32,6 +32,24 @@ pub struct SelfDistances {
     pub pairs: std::collections::BTreeMap<String, f64>,
 }
 
+/// How far the camera ended from the goal pose the task asked for (ground truth).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraGoalError {
+    /// Distance of the camera's position from the goal's [mm].
+    pub position_mm: f64,
+    /// Angle of the rotation between the camera's orientation and the goal's [deg].
+    pub orientation_deg: f64,
+}
+
+impl Default for CameraGoalError {
+    fn default() -> Self {
+        CameraGoalError {
+            position_mm: f64::NAN,
+            orientation_deg: f64::NAN,
+        }
+    }
+}
+
 /// A QP failure or lost-features event, with its time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
@@ -65,6 +83,10 @@ pub struct Summary {
     pub final_base_yaw_measured_deg: f64,
     /// Final measured yaw of the camera relative to its initial heading [deg].
     pub final_camera_yaw_measured_deg: f64,
+    /// The camera's distance and angle from the goal pose at the end (ground truth): the image
+    /// error is what VS zeroes; a sideways shift and a yaw look alike in it, so these stay small
+    /// but not zero.
+    pub final_camera_goal_error: CameraGoalError,
     /// Largest distance of the measured CoM from its initial position [mm].
     pub com_drift_mm: f64,
     /// Largest distance of the controller's own CoM from its initial position [mm].
@@ -156,6 +178,7 @@ impl SummaryBuilder {
                 final_base_yaw_commanded_deg: 0.0,
                 final_base_yaw_measured_deg: 0.0,
                 final_camera_yaw_measured_deg: 0.0,
+                final_camera_goal_error: CameraGoalError::default(),
                 com_drift_mm: 0.0,
                 commanded_com_drift_mm: 0.0,
                 max_linear_momentum: 0.0,

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use crate::mujoco::{
-    BodyId, CameraId, JointId, JointType, KeyId, Model, MujocoError, ObjectKind, SiteId,
+    BodyId, CameraId, JointId, JointType, KeyId, Model, MujocoError, ObjectId, ObjectKind, SiteId,
 };
 
 /// The floating base body (pelvis) and its free joint.
@@ -38,6 +38,15 @@ pub struct Hinge {
     pub range: (f64, f64),
     /// The position actuator that drives it.
     pub actuator: usize,
+}
+
+/// The hinges of one limb (see [`Coman::limbs`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Limb {
+    /// The body the limb starts at.
+    pub root: String,
+    /// Indices into [`Coman::hinges`].
+    pub hinges: Vec<usize>,
 }
 
 impl Hinge {
@@ -124,6 +133,36 @@ impl Coman {
     /// The model.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
+    }
+
+    /// The hinges grouped by limb, in model order: a limb is the chain of bodies from a branch of
+    /// the tree (the base, or a body with several children) out to its tip, so a humanoid has two
+    /// legs, a torso and two arms. For plots with a panel per limb.
+    pub fn limbs(&self) -> Vec<Limb> {
+        let parents = self.model.body_parents();
+        let children = |b: usize| parents.iter().skip(1).filter(|&&p| p as usize == b).count();
+        let root_of = |mut b: usize| loop {
+            let p = parents[b] as usize;
+            if p == self.base.index() || p == 0 || children(p) > 1 {
+                return b;
+            }
+            b = p;
+        };
+        let mut limbs: Vec<(usize, Limb)> = Vec::new();
+        for (i, h) in self.hinges.iter().enumerate() {
+            let root = root_of(self.model.joint_body(h.joint).index());
+            match limbs.iter_mut().find(|(r, _)| *r == root) {
+                Some((_, limb)) => limb.hinges.push(i),
+                None => limbs.push((
+                    root,
+                    Limb {
+                        root: self.model.name_of(ObjectKind::Body, root),
+                        hinges: vec![i],
+                    },
+                )),
+            }
+        }
+        limbs.into_iter().map(|(_, l)| l).collect()
     }
 
     /// The hinge named `name`, or an error listing the hinges.

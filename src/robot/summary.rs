@@ -1,9 +1,13 @@
 //! ModelSummary: what `floatsim model` prints — sizes, mass, joints, bodies, cameras.
 
+use std::sync::Arc;
+
 use serde::Serialize;
 
+use crate::robot::frames::isometry_from_mujoco;
+
 use crate::mujoco::{
-    BodyId, CameraId, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind,
+    BodyId, CameraId, Data, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind,
 };
 
 /// One joint of the summary.
@@ -43,6 +47,24 @@ pub struct CameraSummary {
     pub fovy_deg: f64,
     /// Horizontal field of view [deg] at that resolution.
     pub fovx_deg: f64,
+    /// Pinhole intrinsics at that resolution [px]: focal length f (square pixels), principal
+    /// point (cx, cy) with pixel centres at integers from the top-left.
+    pub intrinsics: Intrinsics,
+    /// The camera's pose at the initial state (keyframe `initial`, else qpos0), in MuJoCo's
+    /// convention as `--goal-camera-pose` takes it: position [m] and quaternion w x y z, the
+    /// camera looking along its −z with y up.
+    pub initial_pose: [f64; 7],
+}
+
+/// Pinhole intrinsics [px].
+#[derive(Debug, Serialize)]
+pub struct Intrinsics {
+    /// Focal length [px].
+    pub f: f64,
+    /// Principal point u [px].
+    pub cx: f64,
+    /// Principal point v [px].
+    pub cy: f64,
 }
 
 /// The summary of a model.
@@ -74,7 +96,12 @@ pub struct ModelSummary {
 
 impl ModelSummary {
     /// Summarizes `model`.
-    pub fn new(model: &Model, source: &str) -> Result<Self, MujocoError> {
+    pub fn new(model: &Arc<Model>, source: &str) -> Result<Self, MujocoError> {
+        let mut data = Data::new(model.clone());
+        if let Ok(key) = model.key(crate::robot::coman::INITIAL_KEY) {
+            data.reset_to_key(key)?;
+        }
+        data.forward();
         let mut joints = Vec::new();
         for j in 0..model.njnt() {
             let id: JointId = model.checked(j)?;
@@ -114,12 +141,22 @@ impl ModelSummary {
                     .atan()
                     .to_degrees();
             let body: BodyId = model.camera_body(id);
+            let pinhole = crate::vision::camera::CameraModel::from_fovy(fovy, w, h);
+            let pose = isometry_from_mujoco(&data.cam_xpos()[3 * c..], &data.cam_xmat()[9 * c..]);
+            let q = pose.rotation;
+            let t = pose.translation.vector;
             cameras.push(CameraSummary {
                 name: model.name_of(ObjectKind::Camera, c),
                 body: model.name_of(ObjectKind::Body, body.index()),
                 resolution: (w, h),
                 fovy_deg: fovy,
                 fovx_deg: fovx,
+                intrinsics: Intrinsics {
+                    f: pinhole.fy,
+                    cx: pinhole.cx,
+                    cy: pinhole.cy,
+                },
+                initial_pose: [t.x, t.y, t.z, q.w, q.i, q.j, q.k],
             });
         }
         Ok(ModelSummary {
@@ -179,8 +216,10 @@ impl std::fmt::Display for ModelSummary {
         for c in &self.cameras {
             writeln!(
                 f,
-                "  {} on {}: {}×{} px, fovy {:.1}°, fovx {:.1}°",
-                c.name, c.body, c.resolution.0, c.resolution.1, c.fovy_deg, c.fovx_deg
+                "  {} on {}: {}×{} px, fovy {:.1}°, fovx {:.1}°, f = {:.2} px, (cx, cy) = ({}, {}) px\n    initial pose (pos [m], quat w x y z; looks along −z): {}",
+                c.name, c.body, c.resolution.0, c.resolution.1, c.fovy_deg, c.fovx_deg,
+                c.intrinsics.f, c.intrinsics.cx, c.intrinsics.cy,
+                c.initial_pose.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
             )?;
         }
         Ok(())

@@ -10,10 +10,41 @@ use crate::sim::goal::Goal;
 use crate::sim::timing::{Stage, StageTimes};
 use crate::vision::camera::CameraModel;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
+use crate::vision::overlay::draw_features;
 use crate::vision::pixel::PixelPoint;
 
 /// At most this many frames in the animation (a 60 s run at 10 Hz keeps every other one).
 const ANIMATION_FRAMES: usize = 600;
+
+/// Where the external views are taken from: an orbit about a point 0.1 m above the CoM.
+#[derive(Debug, Clone, Copy)]
+pub struct ExternalView {
+    /// Azimuth [deg] (MuJoCo's free camera convention).
+    pub azimuth: f64,
+    /// Elevation [deg], negative looking down.
+    pub elevation: f64,
+    /// Distance [m]; the cabin is 4 m across.
+    pub distance: f64,
+}
+
+/// The report's external viewpoint: front-left of the robot, slightly above it.
+pub const EXTERNAL_VIEW: ExternalView = ExternalView {
+    azimuth: 150.0,
+    elevation: -15.0,
+    distance: 1.9,
+};
+
+impl ExternalView {
+    /// How a caption names it.
+    pub fn describe(&self) -> String {
+        format!(
+            "free camera at azimuth {}°, elevation {}°, {} m from the CoM; shadows on",
+            self.azimuth,
+            self.elevation.to_string().replace('-', "−"),
+            self.distance
+        )
+    }
+}
 
 /// A camera frame kept for the report, with what was detected in it.
 #[derive(Debug, Clone)]
@@ -50,6 +81,8 @@ pub struct Seen {
     pub visual_error_px: f64,
     /// Whether the last frame lost the features.
     pub lost: bool,
+    /// The detected features [px], in feature order (None while lost).
+    pub detected_px: Option<[PixelPoint; 4]>,
 }
 
 /// Depth at a pixel of a frame [m] (nearest pixel, clamped to the image).
@@ -101,6 +134,7 @@ impl CameraStage {
                 feature_errors_px: [f64::NAN; 4],
                 visual_error_px: f64::NAN,
                 lost: false,
+                detected_px: None,
             },
             frames: Frames::default(),
             animation_stride: 2,
@@ -111,6 +145,11 @@ impl CameraStage {
     /// What the last frame showed.
     pub fn seen(&self) -> &Seen {
         &self.seen
+    }
+
+    /// The desired features `s_d` [px].
+    pub fn desired_px(&self) -> &[PixelPoint; 4] {
+        &self.desired_px
     }
 
     /// Renders and processes frame number `frame_index` at time `t` of the physics state.
@@ -147,6 +186,7 @@ impl CameraStage {
                     feature_errors_px: errors,
                     visual_error_px,
                     lost: false,
+                    detected_px: Some(px),
                 };
                 Some(px)
             }
@@ -166,6 +206,7 @@ impl CameraStage {
                     feature_errors_px: [f64::NAN; 4],
                     visual_error_px: f64::NAN,
                     lost: true,
+                    detected_px: None,
                 };
                 None
             }
@@ -182,8 +223,10 @@ impl CameraStage {
         self.frames.last = Some(snap());
         if self.images && frame_index.is_multiple_of(self.animation_stride) {
             let animation = &mut self.frames.animation;
+            // The animation shows what the controller saw: detected (green) and desired (red).
+            let overlaid = draw_features(&image, &self.desired_px, detected.as_ref());
             animation.push(image::imageops::thumbnail(
-                &image,
+                &overlaid,
                 w as u32 / 2,
                 h as u32 / 2,
             ));
@@ -212,12 +255,13 @@ impl CameraStage {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
         let view = View::Orbit {
             lookat: [com[0], com[1], com[2] + 0.1],
-            distance: 1.9,
-            azimuth: 150.0,
-            elevation: -15.0,
+            distance: EXTERNAL_VIEW.distance,
+            azimuth: EXTERNAL_VIEW.azimuth,
+            elevation: EXTERNAL_VIEW.elevation,
         };
         let started = std::time::Instant::now();
-        let frame = self.renderer.render(physics, view, false)?;
+        // With shadows: the robot's shadow on the floor, far below its feet, shows that it floats.
+        let frame = self.renderer.render_lit(physics, view, false, true)?;
         self.times.add(Stage::Render, started);
         self.frames.external.push((
             t,

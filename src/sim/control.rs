@@ -25,6 +25,7 @@ pub struct ControlStage {
     controller: Controller,
     hinges: Vec<Hinge>,
     status: Vec<&'static str>,
+    task_error: Vec<f64>,
     failing: bool,
     commanded_momentum: f64,
     ticks: DurationHistogram,
@@ -39,6 +40,7 @@ impl ControlStage {
             controller,
             hinges,
             status: vec!["-"; levels],
+            task_error: vec![f64::NAN; levels],
             failing: false,
             commanded_momentum: 0.0,
             ticks: DurationHistogram::default(),
@@ -54,6 +56,11 @@ impl ControlStage {
     /// How each level was solved at the last tick.
     pub fn status(&self) -> &[&'static str] {
         &self.status
+    }
+
+    /// Each level's task error at the last command (NaN for an empty level and after a hold).
+    pub fn task_error(&self) -> &[f64] {
+        &self.task_error
     }
 
     /// ‖A q̇*‖ of the last command (0 after a hold).
@@ -87,6 +94,7 @@ impl ControlStage {
                         .as_ref()
                         .map_or("-", |r| status_word(r.path, r.status));
                 }
+                self.task_error.copy_from_slice(&cmd.task_error);
                 if self.failing {
                     builder.event(t, "QP solved again: control resumes".into());
                     self.failing = false;
@@ -106,6 +114,7 @@ impl ControlStage {
                 }
                 self.failing = true;
                 self.status.fill("hold");
+                self.task_error.fill(f64::NAN);
                 self.commanded_momentum = 0.0;
             }
             Err(other) => return Err(other),

@@ -104,7 +104,7 @@ impl Cosim {
         } else {
             RenderQuality::Fast
         };
-        let truth = GroundTruth::new(&mut physics, &robot, &controller, feet_held)?;
+        let truth = GroundTruth::new(&mut physics, &robot, &controller, &goal, feet_held)?;
         let mut times = StageTimes::default();
         // The camera's GL context is made once per run: part of what the camera costs.
         let started = std::time::Instant::now();
@@ -314,6 +314,16 @@ impl Cosim {
             commanded_min_self_distance_mm: c.commanded_nearest.map_or(f64::NAN, |d| d * 1000.0),
             measured_joints: &self.measured_joints,
             commanded_joints: &self.commanded_joints,
+            camera: c.measured.camera_pose.unwrap_or([f64::NAN; 7]),
+            camera_goal_error: c
+                .camera_goal_error
+                .map_or([f64::NAN; 2], |(mm, deg)| [mm, deg]),
+            features_px: pixels(seen.detected_px.as_ref()),
+            desired_px: pixels(Some(self.camera.desired_px())),
+            task_error: self.control.task_error(),
+            qpos: self.physics.qpos(),
+            qvel: self.physics.qvel(),
+            qacc_warmstart: self.physics.qacc_warmstart(),
         };
         self.recorder.record(&row)?;
         self.times.add(Stage::Recording, logged);
@@ -337,6 +347,18 @@ impl Cosim {
             stages: self.times,
         })
     }
+}
+
+/// Four pixel points as u0 v0 … u3 v3 (NaN when there are none).
+fn pixels(points: Option<&[crate::vision::pixel::PixelPoint; 4]>) -> [f64; 8] {
+    let mut out = [f64::NAN; 8];
+    if let Some(p) = points {
+        for (k, q) in p.iter().enumerate() {
+            out[2 * k] = q.u;
+            out[2 * k + 1] = q.v;
+        }
+    }
+    out
 }
 
 /// Runs the experiment to its end, to an interruption, or to physics trouble.
@@ -370,7 +392,8 @@ mod tests {
         let hinges = setup.robot.hinges.clone();
         let levels = setup.stack.levels.len();
         let names: Vec<String> = hinges.iter().map(|h| h.name.clone()).collect();
-        let mut cosim = Cosim::new(setup, Recorder::discard(&names, levels)).unwrap();
+        let layout = crate::report::record::Layout::of(&setup);
+        let mut cosim = Cosim::new(setup, Recorder::discard(&layout)).unwrap();
         let mut changed = 0;
         for k in 0..40u64 {
             let before = cosim.physics().clone();

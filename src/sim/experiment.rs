@@ -4,12 +4,15 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use crate::report::animation::write_gif;
+use crate::report::caption::captioned;
+use crate::report::figures::{run_figures, JointGroup};
 use crate::report::image_io::write_png;
-use crate::report::plots::run_figures;
+use crate::report::plots::{write_manifest, FigureInfo};
 use crate::report::record::COLUMNS_DOC;
 use crate::report::run_dir::{RunDir, RunDirError};
 use crate::report::summary::Summary;
 use crate::report::trace::Trace;
+use crate::sim::camera::EXTERNAL_VIEW;
 use crate::sim::cosim::{run, Observer, RunError, RunResult};
 use crate::sim::recorder::Recorder;
 use crate::sim::scenario::Scenario;
@@ -48,6 +51,21 @@ pub struct Outcome {
     pub torso_limit: f64,
     /// `SCA`'s safety distance [mm], for those plots.
     pub safety_distance_mm: f64,
+    /// The figures drawn, for the page.
+    pub figures: Vec<crate::report::plots::FigureInfo>,
+    /// The snapshots written, for the page.
+    pub snapshots: Vec<SnapshotFile>,
+    /// The run's parameters as written to `config.toml`.
+    pub scenario: Scenario,
+}
+
+/// A snapshot written by a run: its file and what it shows.
+#[derive(Debug, Clone)]
+pub struct SnapshotFile {
+    /// File name in the run's directory.
+    pub file: String,
+    /// What it shows, with its time stamp and viewpoint (also burnt into the image).
+    pub caption: String,
 }
 
 /// Writes the periodic checkpoints (complete files) while the run goes.
@@ -114,10 +132,15 @@ fn run_claimed(
     dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
     let desired_px = setup.goal.desired_px;
     let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
+    let groups: Vec<JointGroup> = setup
+        .robot
+        .limbs()
+        .into_iter()
+        .map(|l| JointGroup::new(&l.root, &hinges, l.hinges))
+        .collect();
     let recorder = Recorder::to_file(
         &dir.file("timeseries.csv"),
-        &hinges,
-        setup.stack.levels.len(),
+        &crate::report::record::Layout::of(&setup),
     )?;
     let torso_limit = setup
         .robot
@@ -139,25 +162,45 @@ fn run_claimed(
         max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
         breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
     };
-    write_results(
+    let (figures, snapshots) = write_results(
         dir,
         &result,
         &desired_px,
         &stack,
         torso_limit,
+        &groups,
         scenario.images,
     )?;
     dir.write(
         "timing.json",
         (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes(),
     )?;
-    Ok(Outcome {
+    let outcome = Outcome {
         summary: result.summary,
         timing,
         trace: result.trace,
         torso_limit,
         safety_distance_mm: scenario.sca_safety_distance * 1000.0,
-    })
+        figures,
+        snapshots,
+        scenario,
+    };
+    let entries = [crate::report::page::Entry {
+        name: &outcome.summary.stack,
+        dir: "",
+        outcome: Ok(&outcome),
+    }];
+    crate::report::page::write(
+        dir.path(),
+        &crate::report::page::Page {
+            title: &format!("floatsim run: {}", outcome.summary.stack),
+            entries: &entries,
+            comparison: &[],
+            notes: &[],
+            provenance: &crate::report::provenance::Provenance::here(),
+        },
+    )?;
+    Ok(outcome)
 }
 
 fn write_results(
@@ -166,26 +209,44 @@ fn write_results(
     desired: &[PixelPoint; 4],
     stack: &str,
     torso_limit: f64,
+    groups: &[JointGroup],
     images: bool,
-) -> Result<(), ExperimentError> {
+) -> Result<(Vec<FigureInfo>, Vec<SnapshotFile>), ExperimentError> {
     dir.write("summary.json", summary_json(&r.summary).as_bytes())?;
-    run_figures(dir.path(), &r.trace, stack, torso_limit)?;
+    let figures = run_figures(dir.path(), &r.trace, stack, torso_limit, groups)?;
+    write_manifest(dir.path(), &figures)?;
+    let mut snapshots = Vec::new();
     if images {
+        let mut snapshot = |file: String, caption: String, img: &image::RgbImage| {
+            write_png(&dir.file(&file), &captioned(img, &caption))?;
+            snapshots.push(SnapshotFile { file, caption });
+            Ok::<_, ExperimentError>(())
+        };
         for (name, snap) in [
-            ("camera_start.png", &r.frames.first),
-            ("camera_end.png", &r.frames.last),
+            ("camera_start", &r.frames.first),
+            ("camera_end", &r.frames.last),
         ] {
             if let Some(s) = snap {
-                write_png(
-                    &dir.file(name),
+                snapshot(
+                    format!("{name}.png"),
+                    format!(
+                        "t = {:.2} s · on-board camera · green: detected, red: desired",
+                        s.time
+                    ),
                     &draw_features(&s.image, desired, s.detected.as_ref()),
                 )?;
+                // As rendered, for `floatsim features` and for re-rendering checks.
+                write_png(&dir.file(&format!("{name}_raw.png")), &s.image)?;
             }
         }
-        for (i, (_, img)) in r.frames.external.iter().enumerate() {
-            write_png(&dir.file(&format!("external_{i}.png")), img)?;
+        for (i, (t, img)) in r.frames.external.iter().enumerate() {
+            snapshot(
+                format!("external_{i}.png"),
+                format!("t = {t:.2} s · {}", EXTERNAL_VIEW.describe()),
+                img,
+            )?;
         }
         write_gif(&dir.file("camera.gif"), &r.frames.animation, 5.0)?;
     }
-    Ok(())
+    Ok((figures, snapshots))
 }

@@ -1,10 +1,10 @@
 //! GroundTruth: MuJoCo's measurements of the run, compared with what the controller commanded.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use crate::control::controller::Controller;
 use crate::mujoco::{take_warnings, BodyId, CameraId, Data, ObjectId};
-use crate::report::summary::SummaryBuilder;
+use crate::report::summary::{CameraGoalError, SummaryBuilder};
 use crate::robot::centroidal::subtree_momentum;
 use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
 use crate::robot::coman::{self, Coman, Hinge};
@@ -26,6 +26,9 @@ pub struct Measured {
     pub angular: f64,
     /// Heading of the camera's line of sight about world z [rad], when asked for.
     pub camera_heading: Option<f64>,
+    /// The camera's pose, position [m] and quaternion (w x y z) in MuJoCo's camera convention
+    /// (looks along −z, y up), when asked for.
+    pub camera_pose: Option<[f64; 7]>,
 }
 
 /// Commanded against measured, at one tick.
@@ -43,6 +46,9 @@ pub struct Comparison {
     pub orientation_error_deg: f64,
     /// Measured camera yaw from its initial heading, unwrapped [deg].
     pub camera_yaw_deg: f64,
+    /// Distance [mm] and angle [deg] of the measured camera pose from the goal, at rows that
+    /// measured the camera.
+    pub camera_goal_error: Option<(f64, f64)>,
     /// Largest drift of a held foot [mm] (NaN without held feet).
     pub feet_drift_mm: f64,
     /// The nearest pair of links in the physics: its distance [m] and name (None for a robot
@@ -95,6 +101,8 @@ pub struct GroundTruth {
     heading0: f64,
     /// The camera yaw at the last measurement that had it [deg].
     camera_yaw_deg: f64,
+    /// The goal camera pose, MuJoCo's camera convention.
+    camera_goal: Isometry3<f64>,
     /// The link pairs of the physics model and of the controller's model.
     physics_pairs: Option<CollisionPairs>,
     controller_pairs: Option<CollisionPairs>,
@@ -111,6 +119,7 @@ impl GroundTruth {
         physics: &mut Data,
         robot: &Coman,
         controller: &Controller,
+        goal: &crate::sim::goal::Goal,
         feet_held: bool,
     ) -> Result<Self, crate::mujoco::MujocoError> {
         let torso_yaw = robot.hinge(coman::TORSO_YAW)?.clone();
@@ -143,6 +152,8 @@ impl GroundTruth {
             camera_heading: Unwrap::new(0.0),
             heading0: 0.0,
             camera_yaw_deg: 0.0,
+            camera_goal: goal.world_from_optical_goal
+                * crate::vision::camera::mujoco_camera_from_optical().inverse(),
             // A robot with shapes the distances do not cover has no distances to report; SCA
             // refuses it with the reason when it is in the stack.
             physics_pairs: CollisionPairs::new(physics.model_arc(), robot.base).ok(),
@@ -174,12 +185,17 @@ impl GroundTruth {
         physics.com_pos();
         physics.com_vel();
         physics.subtree_vel();
-        let heading = with_camera.then(|| {
+        let camera = with_camera.then(|| {
             physics.camlight();
             let cam = self.camera.index();
             let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
+            let p = &physics.cam_xpos()[3 * cam..3 * cam + 3];
+            let r =
+                nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_row_slice(m));
+            let q = UnitQuaternion::from_rotation_matrix(&r);
             // Line of sight is the camera's −z axis (third column of the row-major matrix).
-            (-m[5]).atan2(-m[2])
+            let heading = (-m[5]).atan2(-m[2]);
+            (heading, [p[0], p[1], p[2], q.w, q.i, q.j, q.k])
         });
         let b = self.base.index();
         let q = physics.qpos();
@@ -192,7 +208,8 @@ impl GroundTruth {
             com: Vector3::new(c[0], c[1], c[2]),
             linear: h.fixed_rows::<3>(0).norm(),
             angular: h.fixed_rows::<3>(3).norm(),
-            camera_heading: heading,
+            camera_heading: camera.map(|c| c.0),
+            camera_pose: camera.map(|c| c.1),
         }
     }
 
@@ -248,6 +265,14 @@ impl GroundTruth {
                 (self.camera_heading.update(heading) - self.heading0).to_degrees();
         }
         let camera_yaw_deg = self.camera_yaw_deg;
+        let camera_goal_error = measured.camera_pose.map(|p| {
+            let pose = isometry_from_pos_quat(&p[..3], &p[3..]);
+            let d = self.camera_goal.inverse() * pose;
+            (
+                d.translation.vector.norm() * 1000.0,
+                d.rotation.angle().to_degrees(),
+            )
+        });
         let feet_drift_mm = self
             .feet
             .iter()
@@ -274,6 +299,7 @@ impl GroundTruth {
             measured_base_yaw_deg,
             orientation_error_deg,
             camera_yaw_deg,
+            camera_goal_error,
             feet_drift_mm,
             measured_nearest,
             commanded_nearest,
@@ -328,6 +354,12 @@ impl GroundTruth {
         s.final_base_yaw_commanded_deg = c.commanded_base_yaw_deg;
         s.final_base_yaw_measured_deg = c.measured_base_yaw_deg;
         s.final_camera_yaw_measured_deg = c.camera_yaw_deg;
+        if let Some((mm, deg)) = c.camera_goal_error {
+            s.final_camera_goal_error = CameraGoalError {
+                position_mm: mm,
+                orientation_deg: deg,
+            };
+        }
         SummaryBuilder::max(
             &mut s.com_drift_mm,
             (c.measured.com - self.com0).norm() * 1000.0,

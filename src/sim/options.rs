@@ -68,7 +68,7 @@ pub struct RunOptions {
     /// Simulated time [s].
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
-    /// Camera rotation about the world vertical that the task asks for [rad] (default 0.8);
+    /// Camera rotation about the world vertical that the task asks for [rad];
     /// replaces a goal_camera_pose of the config file.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "goal_camera_pose")]
     pub yaw_target: Option<f64>,
@@ -102,7 +102,7 @@ pub struct RunOptions {
     /// Physics MJCF instead of the built-in cabin (replaces a scene of the config file).
     #[arg(long)]
     pub mjcf: Option<PathBuf>,
-    /// Controller MJCF (model mismatch studies); default: the physics model.
+    /// Controller MJCF (model mismatch studies).
     #[arg(long)]
     pub controller_mjcf: Option<PathBuf>,
     /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
@@ -112,13 +112,13 @@ pub struct RunOptions {
     /// (reported, no force, as in the paper's Gazebo runs; reproduce's default for the paper's stacks).
     #[arg(long, value_enum)]
     pub self_collision: Option<SelfCollision>,
-    /// SCA's safety distance d_s [m] (default 0.02): no pair of links comes closer.
+    /// SCA's safety distance d_s [m]: no pair of links comes closer.
     #[arg(long, allow_hyphen_values = true)]
     pub sca_safety_distance: Option<f64>,
-    /// SCA's influence distance d_i [m] (default 0.06): pairs closer than this are constrained.
+    /// SCA's influence distance d_i [m]: pairs closer than this are constrained.
     #[arg(long, allow_hyphen_values = true)]
     pub sca_influence_distance: Option<f64>,
-    /// SCA's gain ξ [1/s] (default 2): how fast a pair may close in on d_s.
+    /// SCA's gain ξ [1/s]: how fast a pair may close in on d_s.
     #[arg(long, allow_hyphen_values = true)]
     pub sca_gain: Option<f64>,
     /// Render quality of the camera.
@@ -137,6 +137,31 @@ fn absolute(path: &Path) -> Result<PathBuf, OptionsError> {
     })
 }
 
+/// A config file as a scenario over the defaults (not yet checked), and the keys it sets; its
+/// paths are made relative to the file.
+pub fn read_config(p: &Path) -> Result<(Scenario, Vec<String>), OptionsError> {
+    let text = crate::input::read_text(p, "config file", crate::input::CONFIG_BYTES)?;
+    let mut s = Scenario::from_toml(&text).map_err(|message| OptionsError::Parse {
+        path: p.to_path_buf(),
+        message,
+    })?;
+    let keys: Vec<String> = toml::from_str::<toml::Table>(&text)
+        .map(|t| t.keys().cloned().collect())
+        .unwrap_or_default();
+    if let Some(message) = Scenario::conflict(&keys) {
+        return Err(OptionsError::Conflict {
+            path: p.to_path_buf(),
+            message,
+        });
+    }
+    // A config file's paths are relative to the file, as in Cargo.toml.
+    let base = p.parent().unwrap_or(Path::new(""));
+    for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
+        *path = absolute(&base.join(&*path))?;
+    }
+    Ok((s, keys))
+}
+
 impl RunOptions {
     /// The scenario: the defaults, then the config file, then the flags; checked.
     pub fn scenario(&self) -> Result<Scenario, OptionsError> {
@@ -146,31 +171,9 @@ impl RunOptions {
     /// [`scenario`](Self::scenario), and the keys the config file set (for commands that refuse
     /// some of them).
     pub fn scenario_and_file_keys(&self) -> Result<(Scenario, Vec<String>), OptionsError> {
-        let mut keys = Vec::new();
-        let mut s = match &self.config {
-            Some(p) => {
-                let text = crate::input::read_text(p, "config file", crate::input::CONFIG_BYTES)?;
-                let mut s = Scenario::from_toml(&text).map_err(|message| OptionsError::Parse {
-                    path: p.clone(),
-                    message,
-                })?;
-                keys = toml::from_str::<toml::Table>(&text)
-                    .map(|t| t.keys().cloned().collect())
-                    .unwrap_or_default();
-                if let Some(message) = Scenario::conflict(&keys) {
-                    return Err(OptionsError::Conflict {
-                        path: p.clone(),
-                        message,
-                    });
-                }
-                // A config file's paths are relative to the file, as in Cargo.toml.
-                let base = p.parent().unwrap_or(Path::new(""));
-                for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
-                    *path = absolute(&base.join(&*path))?;
-                }
-                s
-            }
-            None => Scenario::default(),
+        let (mut s, keys) = match &self.config {
+            Some(p) => read_config(p)?,
+            None => (Scenario::default(), Vec::new()),
         };
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = &self.$f { s.$f = v.clone(); } )* };
@@ -224,4 +227,47 @@ impl RunOptions {
         s.validate()?;
         Ok((s, keys))
     }
+}
+
+/// What each flag of [`RunOptions`] is when neither it nor the config file sets it, by the
+/// flag's id (its field name), from [`Scenario::default`] — for `--help`, so that the help
+/// cannot drift from the code. `run` is true for `floatsim run`, false for `reproduce`.
+pub fn flag_defaults(run: bool) -> Vec<(String, String)> {
+    let d = Scenario::default();
+    let mut out: Vec<(String, String)> = toml::Table::try_from(&d)
+        .expect("a Scenario always serializes")
+        .into_iter()
+        .map(|(k, v)| {
+            let shown = match v {
+                toml::Value::String(s) if s.contains(' ') => format!("\"{s}\""),
+                toml::Value::String(s) => s,
+                other => other.to_string(),
+            };
+            (k, shown)
+        })
+        .collect();
+    out.push(("log_rate".into(), "the camera rate".into()));
+    out.push((
+        "self_collision".into(),
+        if run {
+            "physical".into()
+        } else {
+            "detect for the paper's four stacks, physical for the two with SCA".into()
+        },
+    ));
+    out.push(("mjcf".into(), "the built-in cabin".into()));
+    out.push((
+        "render_quality".into(),
+        if d.render_quality_high {
+            "high"
+        } else {
+            "fast"
+        }
+        .into(),
+    ));
+    out.push(("controller_mjcf".into(), "the physics model".into()));
+    if !run {
+        out.retain(|(k, _)| k != "stack");
+    }
+    out
 }

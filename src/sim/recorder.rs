@@ -10,7 +10,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::report::atomic::WriteError;
-use crate::report::record::{header, Row};
+use crate::report::record::{Layout, Row};
 use crate::report::trace::Trace;
 
 /// Rows collected in memory before they go to disk anyway [bytes].
@@ -39,8 +39,8 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Creates `path` (it must not exist) and writes the header for `hinges` and `levels`.
-    pub fn to_file(path: &Path, hinges: &[String], levels: usize) -> Result<Self, WriteError> {
+    /// Creates `path` (it must not exist) and writes the header of `layout`.
+    pub fn to_file(path: &Path, layout: &Layout) -> Result<Self, WriteError> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -49,20 +49,20 @@ impl Recorder {
                 path: path.to_path_buf(),
                 source,
             })?;
-        Self::new(Sink::File(file, path.to_path_buf()), hinges, levels)
+        Self::new(Sink::File(file, path.to_path_buf()), layout)
     }
 
     /// A recorder that keeps only the trace.
-    pub fn discard(hinges: &[String], levels: usize) -> Self {
-        Self::new(Sink::Discard, hinges, levels).expect("nothing is written")
+    pub fn discard(layout: &Layout) -> Self {
+        Self::new(Sink::Discard, layout).expect("nothing is written")
     }
 
-    fn new(sink: Sink, hinges: &[String], levels: usize) -> Result<Self, WriteError> {
+    fn new(sink: Sink, layout: &Layout) -> Result<Self, WriteError> {
         let mut csv = memory_writer();
-        csv.write_record(header(hinges, levels))
+        csv.write_record(layout.header())
             .expect("writing to memory cannot fail");
         let mut recorder = Recorder {
-            trace: Trace::new(hinges.to_vec()),
+            trace: Trace::new(layout.hinges.clone()),
             sink,
             csv,
         };

@@ -20,6 +20,8 @@ pub struct StackSpec {
     pub stack: &'static str,
     /// Its self-collision mode unless the command line or config sets one.
     pub self_collision: SelfCollision,
+    /// What it adds, in a few words (the README's table).
+    pub meaning: &'static str,
 }
 
 /// The paper's stacks (Sect. IV–V), with self-contacts reported but not pushing as in the
@@ -29,31 +31,37 @@ pub const STACKS: [StackSpec; 6] = [
         name: "S_VS",
         stack: "VS << JOINTS",
         self_collision: SelfCollision::Detect,
+        meaning: "visual servo, joint limits",
     },
     StackSpec {
         name: "S_VS-CMC",
         stack: "VS << (CMC + JOINTS)",
         self_collision: SelfCollision::Detect,
+        meaning: "+ centroidal momentum conservation A(q) q̇ = 0",
     },
     StackSpec {
         name: "S_VS-P-CMC",
         stack: "(VS / P) << (CMC + JOINTS)",
         self_collision: SelfCollision::Detect,
+        meaning: "+ postural task in the null space",
     },
     StackSpec {
         name: "S_VS-CONT",
         stack: "VS << (CONT + JOINTS)",
         self_collision: SelfCollision::Detect,
+        meaning: "feet held by a foot restraint",
     },
     StackSpec {
         name: "S_VS-CMC-SCA",
         stack: "VS << (CMC + JOINTS + SCA)",
         self_collision: SelfCollision::Physical,
+        meaning: "+ self-collision avoidance, links that push",
     },
     StackSpec {
         name: "S_VS-P-CMC-SCA",
         stack: "(VS / P) << (CMC + JOINTS + SCA)",
         self_collision: SelfCollision::Physical,
+        meaning: "postural stack with SCA, links that push",
     },
 ];
 
@@ -80,8 +88,21 @@ pub fn scenarios(base: &Scenario) -> Vec<(&'static str, Scenario)> {
 pub struct StackRun {
     /// The paper's name, e.g. `S_VS-CMC`.
     pub name: String,
+    /// Its directory relative to the reproduction's, with a trailing slash.
+    pub dir: String,
     /// Its outcome, or why it failed.
     pub outcome: Result<Outcome, String>,
+}
+
+/// What `reproduce` says about each stack as it goes.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress {
+    /// A worker took it from the queue.
+    Started,
+    /// Simulated time reached [s].
+    At(f64),
+    /// Done (or failed), after this many seconds of its own wall time (queue time excluded).
+    Finished(f64),
 }
 
 /// Runs each `(name, scenario)` of `runs` into `dir/<name>`, on `threads` worker threads (each
@@ -91,7 +112,7 @@ pub fn reproduce(
     dir: &RunDir,
     threads: usize,
     interrupt: &AtomicBool,
-    progress: &(dyn Fn(&str, f64) + Sync),
+    progress: &(dyn Fn(&str, Progress) + Sync),
 ) -> Result<Vec<StackRun>, ExperimentError> {
     let mut dirs = Vec::new();
     for (name, _) in runs {
@@ -112,13 +133,18 @@ pub fn reproduce(
                     break;
                 }
                 let (name, scenario) = &runs[i];
-                let outcome =
-                    run_experiment(scenario.clone(), &dirs[i], interrupt, |t| progress(name, t))
-                        .map_err(|e| e.to_string());
+                progress(name, Progress::Started);
+                let started = std::time::Instant::now();
+                let outcome = run_experiment(scenario.clone(), &dirs[i], interrupt, |t| {
+                    progress(name, Progress::At(t))
+                })
+                .map_err(|e| e.to_string());
+                progress(name, Progress::Finished(started.elapsed().as_secs_f64()));
                 results.lock().unwrap_or_else(|p| p.into_inner()).insert(
                     i,
                     StackRun {
                         name: name.to_string(),
+                        dir: format!("{name}/"),
                         outcome,
                     },
                 );
@@ -159,85 +185,103 @@ pub fn write_report(
     wall_s: f64,
     threads: usize,
 ) -> Result<(), crate::report::atomic::WriteError> {
-    use crate::report::plots::{draw, palette, Figure, Series};
     let limit = runs
         .iter()
         .find_map(|r| r.outcome.as_ref().ok())
         .map_or(f64::NAN, |o| o.torso_limit);
-    let series: Vec<Series> = runs
-        .iter()
-        .filter_map(|r| r.outcome.as_ref().ok().map(|o| (&r.name, &o.trace)))
-        .enumerate()
-        .filter_map(|(i, (n, t))| {
-            let (measured, _) = t.joint(crate::robot::coman::TORSO_YAW)?;
-            Some(Series {
-                label: n.clone(),
-                x: &t.time,
-                y: measured.to_vec(),
-                color: palette(i),
-                dashed: false,
-            })
-        })
-        .collect();
-    draw(
-        &dir.file("torso_yaw_all.png"),
-        &Figure {
-            title: "torso yaw (WaistYaw, measured) of all stacks".into(),
-            x_label: "time [s]",
-            y_label: "[rad]".into(),
-            series,
-            hlines: vec![
-                (limit, format!("limit ±{limit} rad")),
-                (-limit, String::new()),
-            ],
-            log_y: false,
-        },
-    )?;
-    let distances: Vec<Series> = runs
-        .iter()
-        .filter_map(|r| r.outcome.as_ref().ok().map(|o| (&r.name, &o.trace)))
-        .enumerate()
-        .map(|(i, (n, t))| Series {
-            label: n.clone(),
-            x: &t.time,
-            y: t.measured_min_self_distance_mm.clone(),
-            color: palette(i),
-            dashed: false,
-        })
-        .collect();
     let safety = runs
         .iter()
         .find_map(|r| r.outcome.as_ref().ok())
         .map_or(f64::NAN, |o| o.safety_distance_mm);
-    draw(
-        &dir.file("self_distance_all.png"),
-        &Figure {
-            title: "nearest pair of links, in the physics (ground truth)".into(),
-            x_label: "time [s]",
-            y_label: "distance [mm]".into(),
-            series: distances,
-            hlines: vec![
-                (safety, format!("SCA safety distance {safety} mm")),
-                (0.0, "contact".into()),
-            ],
-            log_y: false,
-        },
-    )?;
+    let compared: Vec<(&str, &crate::report::trace::Trace)> = runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok().map(|o| (r.name.as_str(), &o.trace)))
+        .collect();
+    let figures = crate::report::figures::comparison_figures(dir.path(), &compared, limit, safety)?;
+    crate::report::plots::write_manifest(dir.path(), &figures)?;
     let entries: Vec<crate::report::page::Entry> = runs
         .iter()
         .map(|r| crate::report::page::Entry {
             name: &r.name,
-            summary: r
-                .outcome
-                .as_ref()
-                .map(|o| &o.summary)
-                .map_err(|e| e.as_str()),
-            realtime_factor: r.outcome.as_ref().ok().map(|o| o.timing.realtime_factor),
+            dir: &r.dir,
+            outcome: r.outcome.as_ref().map_err(|e| e.as_str()),
         })
         .collect();
     let notes = vec![format!(
-        "All {} runs took {wall_s:.1} s of wall time on {threads} threads. Each run's parameters are in its config.toml (repeat one with `floatsim run --config <dir>/config.toml`).",
+        "The paper's four stacks (self-contacts reported, as in its Gazebo runs) and its two CMC stacks with self-collision avoidance (SCA) and physical self-contacts. \
+         All {} runs took {wall_s:.1} s of wall time on {threads} threads.",
         runs.len()
     )];
-    crate::report::page::write(dir.path(), &entries, &notes)
+    dir.write("results.md", results_table(runs).as_bytes())?;
+    crate::report::page::write(
+        dir.path(),
+        &crate::report::page::Page {
+            title: "floatsim: reproduction of Mingo Hoffman & Paolillo (ICRA 2021)",
+            entries: &entries,
+            comparison: &figures,
+            notes: &notes,
+            provenance: &crate::report::provenance::Provenance::here(),
+        },
+    )
+}
+
+/// The README's results table ("What you get"), from a reproduction's summaries: physics
+/// figures only, which are the same on every machine (speed is in `floatsim bench`).
+pub fn results_table(runs: &[StackRun]) -> String {
+    let mut out = String::from("| stack | meaning | outcome on the defaults |\n|---|---|---|\n");
+    for r in runs {
+        let spec = STACKS.iter().find(|s| s.name == r.name);
+        let (stack, meaning) = spec.map_or(("?", ""), |s| (s.stack, s.meaning));
+        let outcome = match &r.outcome {
+            Err(e) => format!("failed: {e}"),
+            Ok(o) => {
+                let s = &o.summary;
+                let mut parts = vec![match s.converged_at_s {
+                    Some(t) => format!(
+                        "error {:.1} → {:.2} px, below 2 px from {t:.1} s",
+                        s.initial_visual_error_px, s.final_visual_error_px
+                    ),
+                    None => format!(
+                        "error {:.1} → {:.1} px, never below 2 px",
+                        s.initial_visual_error_px, s.final_visual_error_px
+                    ),
+                }];
+                parts.push(format!(
+                    "base yaw commanded {:.1}° / measured {:.1}°",
+                    s.final_base_yaw_commanded_deg, s.final_base_yaw_measured_deg
+                ));
+                parts.push(format!(
+                    "camera {:.1}° from its goal orientation",
+                    s.final_camera_goal_error.orientation_deg
+                ));
+                parts.push(format!(
+                    "torso yaw up to {:.1} % of its limit",
+                    100.0 * s.max_torso_yaw_ratio
+                ));
+                let c = &s.self_collisions;
+                parts.push(if c.ticks == 0 {
+                    format!(
+                        "no self-contact, nearest links {:.1} mm apart",
+                        s.min_self_distance_mm.measured.unwrap_or(f64::NAN)
+                    )
+                } else {
+                    format!(
+                        "self-contact for {:.1} s, links up to {:.0} mm into each other ({})",
+                        c.ticks as f64 / o.scenario.control_rate,
+                        c.max_penetration_mm,
+                        c.mode
+                    )
+                });
+                if let Some(d) = s.feet_drift_mm {
+                    parts.push(format!("feet drift {d:.3} mm"));
+                }
+                parts.join("; ")
+            }
+        };
+        out.push_str(&format!(
+            "| `{} = {}` | {} | {} |\n",
+            r.name, stack, meaning, outcome
+        ));
+    }
+    out
 }

@@ -202,6 +202,20 @@ impl Scenario {
         }
     }
 
+    /// The physics scene: the MJCF if one is given, else the built-in cabin chosen, else the
+    /// cabin with the feet held when `stack` holds them (`CONT`).
+    pub fn scene_source(&self, stack: &crate::control::stack::Stack) -> crate::scene::SceneSource {
+        use crate::scene::SceneSource;
+        let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
+        match (&self.mjcf, &self.scene) {
+            (Some(p), _) => SceneSource::File(p.clone()),
+            (None, Some(SceneChoice::Cabin)) => SceneSource::Cabin,
+            (None, Some(SceneChoice::CabinFeetHeld)) => SceneSource::CabinFeetHeld,
+            (None, None) if uses_contact => SceneSource::CabinFeetHeld,
+            (None, None) => SceneSource::Cabin,
+        }
+    }
+
     /// The self-collision mode of the physics (physical unless set).
     pub fn self_collision_mode(&self) -> crate::scene::SelfCollision {
         self.self_collision

@@ -13,7 +13,7 @@ use crate::scene::SceneSource;
 use crate::sim::clock::Clock;
 use crate::sim::contact_probe::ContactProbe;
 use crate::sim::goal::{goal, Goal, GoalSpec};
-use crate::sim::scenario::{Scenario, SceneChoice};
+use crate::sim::scenario::Scenario;
 use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, IMAGE_SIZE};
 
 /// What can go wrong before a run starts.
@@ -80,16 +80,7 @@ impl Setup {
         scenario.validate()?;
         let stack = Stack::parse(&scenario.stack, &vocabulary())?;
         let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
-        let scene_choice = scenario.scene.clone().unwrap_or(if uses_contact {
-            SceneChoice::CabinFeetHeld
-        } else {
-            SceneChoice::Cabin
-        });
-        let source = match (&scenario.mjcf, &scene_choice) {
-            (Some(p), _) => SceneSource::File(p.clone()),
-            (None, SceneChoice::Cabin) => SceneSource::Cabin,
-            (None, SceneChoice::CabinFeetHeld) => SceneSource::CabinFeetHeld,
-        };
+        let source = scenario.scene_source(&stack);
         let mut physics_owned = source.load_owned(Some(scenario.self_collision_mode()))?;
         // Contacts that can only be reported need not slow every RK4 stage: the physics runs
         // without collision detection and a probe model detects them once per control tick.

@@ -1,11 +1,14 @@
 //! View: a picture of a scene at its initial state from one of its cameras, with the task's
-//! desired and detected features drawn over it on request (the paper's Fig. 3).
+//! desired and detected features drawn over it on request (the paper's Fig. 3); and pictures of
+//! a logged run's instants from any camera or an orbit around the robot.
 
 use std::sync::Arc;
 
 use image::RgbImage;
 
-use crate::mujoco::{Data, Frame, Model, MujocoError, OffscreenRenderer, RenderQuality, View};
+use crate::mujoco::{
+    Data, Frame, Model, MujocoError, ObjectId, OffscreenRenderer, RenderQuality, View,
+};
 use crate::report::image_io::frame_rgb;
 use crate::robot::coman::{self, Coman};
 use crate::sim::goal::{goal, GoalSpec};
@@ -26,6 +29,150 @@ pub enum ViewError {
     /// Anything else about the request.
     #[error("{0}")]
     Request(String),
+    /// The logged run.
+    #[error(transparent)]
+    Replay(#[from] crate::sim::replay::ReplayError),
+    /// Its scene.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+}
+
+/// Where a logged instant is seen from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Viewpoint {
+    /// A camera of the model, by name.
+    Camera(String),
+    /// A free camera `distance` [m] from the robot's CoM, at `azimuth` and `elevation` [deg]
+    /// (MuJoCo's convention: azimuth about world z, elevation negative when looking down).
+    Orbit {
+        /// [deg]
+        azimuth: f64,
+        /// [deg]
+        elevation: f64,
+        /// [m]
+        distance: f64,
+    },
+}
+
+impl std::fmt::Display for Viewpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Viewpoint::Camera(name) => write!(f, "camera {name}"),
+            Viewpoint::Orbit {
+                azimuth,
+                elevation,
+                distance,
+            } => write!(
+                f,
+                "orbit camera at azimuth {azimuth}°, elevation {elevation}°, {distance} m from the CoM"
+            ),
+        }
+    }
+}
+
+/// Renders a logged run's instants: its scene, a state to restore rows into, a renderer.
+pub struct LoggedRenderer {
+    data: Data,
+    renderer: OffscreenRenderer,
+    view: Resolved,
+    base: crate::mujoco::BodyId,
+}
+
+/// A viewpoint with its camera looked up.
+enum Resolved {
+    Camera(crate::mujoco::CameraId),
+    /// Azimuth, elevation [deg], distance [m].
+    Orbit(f64, f64, f64),
+}
+
+impl LoggedRenderer {
+    /// For `run`, seen from `view`, `width × height` px at `quality`.
+    pub fn new(
+        run: &crate::sim::replay::LoggedRun,
+        view: Viewpoint,
+        width: usize,
+        height: usize,
+        quality: RenderQuality,
+    ) -> Result<Self, ViewError> {
+        let stack = crate::control::stack::Stack::parse(
+            &run.scenario.stack,
+            &crate::control::controller::vocabulary(),
+        )
+        .map_err(|e| ViewError::Request(e.to_string()))?;
+        let scale = if quality == RenderQuality::High { 2 } else { 1 };
+        let model = Arc::new(run.scenario.scene_source(&stack).load_sized(
+            Some(run.scenario.self_collision_mode()),
+            (width * scale, height * scale),
+        )?);
+        let resolved = match view {
+            Viewpoint::Camera(name) => {
+                let cam = model.camera(&name)?;
+                model.pinhole_fovy_deg(cam)?;
+                Resolved::Camera(cam)
+            }
+            Viewpoint::Orbit {
+                azimuth,
+                elevation,
+                distance,
+            } => {
+                if !(distance.is_finite()
+                    && distance > 0.0
+                    && azimuth.is_finite()
+                    && elevation.is_finite())
+                {
+                    return Err(ViewError::Request(format!(
+                        "an orbit needs a finite azimuth and elevation [deg] and a distance > 0 [m], got {azimuth}, {elevation}, {distance}"
+                    )));
+                }
+                Resolved::Orbit(azimuth, elevation, distance)
+            }
+        };
+        let base = model.body(coman::BASE)?;
+        let renderer = OffscreenRenderer::new(model.clone(), width, height, quality)?;
+        Ok(LoggedRenderer {
+            data: Data::new(model),
+            renderer,
+            view: resolved,
+            base,
+        })
+    }
+
+    /// Puts `state` into the renderer's physics state, without rendering.
+    pub fn restore(&mut self, state: &crate::sim::replay::LoggedState) {
+        state.restore(&mut self.data);
+    }
+
+    /// The physics state last restored (body poses, camera poses).
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+
+    /// The picture of `state`.
+    pub fn render(
+        &mut self,
+        state: &crate::sim::replay::LoggedState,
+        with_depth: bool,
+    ) -> Result<Frame, ViewError> {
+        state.restore(&mut self.data);
+        // External views with shadows (the robot's on the floor shows that it floats); a
+        // model camera as the run rendered it.
+        let shadows = matches!(self.view, Resolved::Orbit(..));
+        let view = match self.view {
+            Resolved::Camera(cam) => View::Camera(cam),
+            Resolved::Orbit(azimuth, elevation, distance) => {
+                let c = &self.data.subtree_com()[3 * self.base.index()..];
+                View::Orbit {
+                    lookat: [c[0], c[1], c[2]],
+                    distance,
+                    azimuth,
+                    elevation,
+                }
+            }
+        };
+        Ok(self
+            .renderer
+            .render_lit(&mut self.data, view, with_depth, shadows)?)
+    }
 }
 
 /// A state at the initial posture: keyframe `initial` if the model has it, else qpos0; after mj_forward.
