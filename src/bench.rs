@@ -55,6 +55,7 @@ impl Workloads {
                 points: points.map(|p| p.0),
                 depths: points.map(|p| p.1),
             }),
+            ..Default::default()
         };
         let level0 = setup
             .controller

@@ -148,7 +148,9 @@ fn an_mjcf_without_the_camera_names_it_and_lists_the_cameras() {
 }
 
 #[test]
-fn an_mjcf_without_the_torso_body_names_it_and_lists_the_bodies() {
+fn an_mjcf_with_the_torso_body_renamed_still_runs() {
+    // The robot is found by its base, camera and joints: the body the camera rides on may have
+    // any name (issue 15: a renamed body used to stop the run).
     let tmp = common::tempdir();
     let mjcf = edited_scene(
         tmp.path(),
@@ -160,14 +162,7 @@ fn an_mjcf_without_the_torso_body_names_it_and_lists_the_bodies() {
     );
     let out = tmp.path().join("run");
     let o = run(&["--mjcf", mjcf.to_str().unwrap()], &out);
-    assert_refused(
-        &o,
-        &out,
-        "floatsim: error: body 'DWYTorso' not found in the model; bodies: [world, Waist, RHipMot, \
-         RThighUpLeg, RThighLowLeg, RLowLeg, RFootmot, RFoot, LHipMot, LThighUpLeg, LThighLowLeg, \
-         LLowLeg, LFootmot, LFoot, DWL, DWS, Chest, RShp, RShr, RShy, RElb, RForearm, RWrMot2, \
-         RWrMot3, LShp, LShr, LShy, LElb, LForearm, LWrMot2, LWrMot3, pattern]\n",
-    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
 }
 
 #[test]
@@ -356,7 +351,7 @@ fn an_unknown_task_is_shown_with_a_caret_under_it_and_the_valid_names() {
         &out,
         "floatsim: error: unknown task 'PP' at position 6 in stack expression:\n  \
          (VS / PP) << CMC\n        ^^\n\
-         valid tasks: VS, P; valid constraints: CMC, JOINTS, CONT, SCA\n",
+         valid tasks: VS, P, ATT; valid constraints: CMC, JOINTS, CONT, SCA\n",
     );
 }
 

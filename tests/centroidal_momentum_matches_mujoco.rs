@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 
 fn random_state(
     rng: &mut impl Rng,
-    robot: &floatsim::robot::coman::Coman,
+    robot: &floatsim::robot::parts::Robot,
     nq: usize,
     nv: usize,
 ) -> (Vec<f64>, DVector<f64>) {

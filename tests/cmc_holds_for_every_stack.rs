@@ -22,6 +22,7 @@ fn observation_at_start(setup: &Setup) -> Observation {
             points: points.map(|p| p.0),
             depths: points.map(|p| p.1),
         }),
+        ..Default::default()
     }
 }
 

@@ -6,7 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use floatsim::scene::SelfCollision;
-use floatsim::sim::scenario::{Scenario, SceneChoice, Solver};
+use floatsim::sim::scenario::{GroupScale, ReorientSettings, Scenario, SceneChoice, Solver};
 use floatsim::vision::interaction::DepthChoice;
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -137,6 +137,34 @@ fn every_parameter_changed() -> Scenario {
         scene: None,
         mjcf: Some(scene.clone()),
         controller_mjcf: Some(scene),
+        // Alternatives to mjcf and controller_mjcf: see a_robot_profile_comes_from_the_file.
+        robot: None,
+        controller_robot: None,
+        seed: 7,
+        camera_noise_sigma: 2.0,
+        camera_salt_pepper: 0.001,
+        camera_blur: 0.5,
+        camera_latency: 0.004,
+        camera_drop_probability: 0.1,
+        initial_base_twist: [0.0, 0.0, 0.0, 0.0, 0.0, 0.01],
+        controller_mass_scale: GroupScale {
+            arms: 1.1,
+            legs: 0.9,
+            torso: 1.05,
+        },
+        controller_inertia_scale: GroupScale {
+            arms: 1.2,
+            legs: 0.8,
+            torso: 1.0,
+        },
+        attitude_target: Some([0.9238795, 0.0, 0.0, 0.3826834]),
+        attitude_gain: 0.7,
+        reorient: Some(ReorientSettings {
+            max_amplitude: 0.3,
+            speed_fraction: 0.5,
+            settle_below_deg: 3.0,
+            correct_off_axis: true,
+        }),
         self_collision: Some(SelfCollision::Detect),
         solver: Solver::Clarabel,
         render_quality_high: true,
@@ -147,6 +175,36 @@ fn every_parameter_changed() -> Scenario {
 /// Keys that are one of two alternatives (`scene` or `mjcf`, `yaw_target` or
 /// `goal_camera_pose`): the scenario above sets the other one.
 const ALTERNATIVES: [&str; 2] = ["scene", "yaw_target"];
+
+/// Alternatives to `mjcf` and `controller_mjcf`, set by their own test.
+const ROBOT_KEYS: [&str; 2] = ["robot", "controller_robot"];
+
+#[test]
+fn a_robot_profile_comes_from_the_file() {
+    let tmp = common::tempdir();
+    let profile = common::repo("tests/robots/minibot.toml");
+    let cfg = write(
+        tmp.path(),
+        "robot.toml",
+        &format!(
+            "robot = \"{}\"\ncontroller_robot = \"{}\"\nduration = 0.05\nimages = false\n",
+            profile.display(),
+            profile.display()
+        ),
+    );
+    let out = tmp.path().join("run");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let got = config_of(&out);
+    assert_eq!(got.robot.as_deref(), Some(profile.as_path()));
+    assert_eq!(got.controller_robot.as_deref(), Some(profile.as_path()));
+}
 
 #[test]
 fn the_alternatives_come_from_the_file_too() {
@@ -188,7 +246,7 @@ fn every_parameter_comes_from_the_file_into_the_runs_config() {
         serde_json::to_value(Scenario::default()).unwrap(),
     );
     for (key, value) in a.as_object().unwrap() {
-        if ALTERNATIVES.contains(&key.as_str()) {
+        if ALTERNATIVES.contains(&key.as_str()) || ROBOT_KEYS.contains(&key.as_str()) {
             continue;
         }
         assert_ne!(Some(value), b.get(key), "'{key}' is set to its default");

@@ -60,6 +60,7 @@ fn observation(setup: &Setup, tick: usize) -> Observation {
             }),
             depths: points.map(|p| p.1),
         }),
+        ..Default::default()
     }
 }
 

@@ -38,6 +38,7 @@ fn fast_paths_reach_clarabels_optimum_on_the_experiments_qps() {
                 points: p.map(|x| x.0),
                 depths: p.map(|x| x.1),
             }),
+            ..Default::default()
         };
         let mut warm: Vec<ActiveSet> = Vec::new();
         let mut paths = std::collections::BTreeMap::new();

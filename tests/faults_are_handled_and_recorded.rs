@@ -204,6 +204,7 @@ fn the_controller_reports_the_level_that_failed_and_does_not_move() {
     let mut setup = Setup::new(infeasible_scenario()).unwrap();
     let obs = Observation {
         features: Some(setup.goal.desired),
+        ..Default::default()
     };
     let c = &mut setup.controller;
     let before = c.configuration().qpos().to_vec();

@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use floatsim::mujoco::{Data, Model, ObjectId};
 use floatsim::robot::centroidal::subtree_momentum;
-use floatsim::robot::coman::Coman;
 use floatsim::robot::frames::isometry_from_pos_quat;
+use floatsim::robot::parts::Robot;
 use floatsim::scene;
 use nalgebra::Vector3;
 
@@ -29,7 +29,7 @@ fn phase(name: &str) -> f64 {
 }
 
 fn sine_test(model: Arc<Model>, seconds: f64) -> Drift {
-    let robot = Coman::new(model.clone()).unwrap();
+    let robot = Robot::coman(model.clone()).unwrap();
     let mut d = Data::new(model.clone());
     d.reset_to_key(robot.initial_key).unwrap();
     d.forward();

@@ -8,7 +8,6 @@ mod common;
 use floatsim::control::controller::vocabulary;
 use floatsim::control::stack::{parse, StackError};
 use floatsim::vision::features::{extract_full_frame, FeatureExtractor, FeatureSettings};
-use image::{Rgb, RgbImage};
 use proptest::prelude::*;
 
 const PAPER: [&str; 4] = [

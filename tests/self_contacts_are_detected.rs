@@ -85,7 +85,7 @@ fn no_cabin_or_pattern_geom_can_collide() {
 fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() {
     use floatsim::scene::{SceneSource, SelfCollision};
     let fold = |model: &std::sync::Arc<floatsim::mujoco::Model>| {
-        let robot = floatsim::robot::coman::Coman::new(model.clone()).unwrap();
+        let robot = floatsim::robot::parts::Robot::coman(model.clone()).unwrap();
         let mut d = common::initial_state(model, &robot);
         for (name, value) in FOLDED_RIGHT_ARM {
             d.qpos_mut()[robot.hinge(name).unwrap().qpos] = value;

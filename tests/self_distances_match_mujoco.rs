@@ -142,7 +142,7 @@ fn comans_pairs_near_the_initial_posture_match_mujocos_contact_distances() {
         r#"condim="3" margin="0.06" gap="0""#,
     );
     let model = Arc::new(Model::from_xml_file(&scene).unwrap());
-    let robot = floatsim::robot::coman::Coman::new(model.clone()).unwrap();
+    let robot = floatsim::robot::parts::Robot::coman(model.clone()).unwrap();
     let pairs = CollisionPairs::new(&model, robot.base).unwrap();
     let mut data = Data::new(model.clone());
     data.reset_to_key(robot.initial_key).unwrap();

@@ -15,12 +15,16 @@ pub struct Args {
     /// An MJCF scene on disk instead of the built-in cabin.
     #[arg(long)]
     mjcf: Option<PathBuf>,
+    /// A robot profile (TOML), in the cabin floatsim builds around it.
+    #[arg(long, conflicts_with = "mjcf")]
+    robot: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let model = SceneSource::from_option(a.mjcf.as_deref()).load()?;
+    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
+    let model = source.load()?;
     let state = State::from_file(&a.state, &model)?;
-    let report = MomentumReport::new(&model, &state)?;
+    let report = MomentumReport::new(&model, &source.robot_names(), &state)?;
     super::outln!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
 }

@@ -7,9 +7,11 @@ mod export;
 mod features;
 mod model;
 mod render;
+mod reorient;
 mod replay;
 mod reproduce;
 mod run;
+mod sweep;
 
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
@@ -37,11 +39,17 @@ enum Command {
     /// Export a run to one MCAP file for Foxglove: time series, body poses, the robot's shapes,
     /// the on-board camera re-rendered from the logged states, its calibration and the features.
     Export(export::Args),
+    /// Turn the floating robot to a target attitude (default: 180° yaw) by cyclic joint motions,
+    /// then settle with ATT; a run directory with the cycles and the primitive table.
+    Reorient(reorient::Args),
     /// Run one stack in the cabin and write its results into a new directory.
     Run(run::Args),
     /// Run the paper's four stacks and the two with self-collision avoidance (in parallel), and
     /// write one report comparing them.
     Reproduce(reproduce::Args),
+    /// Many runs from one spec (axes over any run parameter, grid or random, seeds), on a local
+    /// pool or as a Slurm job array; resumable; merged into sweep.csv, sweep.json, sweep.html.
+    Sweep(sweep::Args),
     /// Find the four green dots in an image: pixels (u right, v down, top-left pixel centre at 0,0).
     /// Exit status 0 with four points, 3 when the features are lost, 2 when the file is not a readable image.
     Features(features::Args),
@@ -85,8 +93,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => render::run(a),
         Command::Replay(a) => replay::run(a),
         Command::Export(a) => export::run(a),
+        Command::Reorient(a) => reorient::run(a),
         Command::Run(a) => run::run(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::Features(a) => features::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Cmm(a) => cmm::run(a),
@@ -191,6 +201,33 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
     );
     bar.set_prefix(label.to_string());
     bar
+}
+
+/// Runs `setup` into `dir` with a progress bar labelled `label` (percent, simulated time, ETA).
+fn run_with_bar(
+    setup: floatsim::sim::setup::Setup,
+    dir: &floatsim::report::run_dir::RunDir,
+    label: &str,
+) -> Result<floatsim::sim::experiment::Outcome> {
+    let duration = setup.scenario.duration;
+    let bar = progress_bar(duration, label);
+    let outcome = floatsim::sim::experiment::run_setup(setup, dir, &INTERRUPT, |t| {
+        bar.set_position((t * 10.0).round() as u64);
+        bar.set_message(format!("{t:.0}/{duration:.0} sim s"));
+    })?;
+    bar.finish_and_clear();
+    Ok(outcome)
+}
+
+/// Exit status of an interrupted sweep, after saying how to resume it.
+fn interrupted_sweep(dir: &std::path::Path) -> Result<()> {
+    let signal = SIGNAL.load(Ordering::SeqCst);
+    warn(format_args!(
+        "floatsim: sweep interrupted by {}; complete runs are kept: run the same command again to resume ({})",
+        signal_name(signal),
+        dir.display()
+    ));
+    Err(ExitCode(signal_status(signal)).into())
 }
 
 /// Exit status of an interrupted run (128 + the signal, as shells report it), after saying so.

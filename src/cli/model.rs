@@ -12,15 +12,18 @@ pub struct Args {
     /// An MJCF scene on disk instead of the built-in cabin.
     #[arg(long)]
     mjcf: Option<PathBuf>,
+    /// A robot profile (TOML): what it resolves to, in the cabin floatsim builds around it.
+    #[arg(long, conflicts_with = "mjcf")]
+    robot: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let source = SceneSource::from_option(a.mjcf.as_deref());
+    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
     let model = source.load()?;
-    let summary = ModelSummary::new(&model, &source.describe())?;
+    let summary = ModelSummary::new(&model, &source.describe(), &source.robot_names())?;
     if a.json {
         super::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

@@ -7,7 +7,6 @@ use anyhow::Result;
 
 use floatsim::mujoco::{RenderQuality, MAX_PIXELS};
 use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
-use floatsim::robot::coman;
 use floatsim::scene::SceneSource;
 use floatsim::sim::replay::LoggedRun;
 use floatsim::sim::view::render_initial;
@@ -19,15 +18,18 @@ pub struct Args {
     /// An MJCF scene on disk instead of the built-in cabin.
     #[arg(long, conflicts_with = "run")]
     mjcf: Option<PathBuf>,
+    /// A robot profile (TOML): its robot in the cabin floatsim builds around it.
+    #[arg(long, conflicts_with_all = ["run", "mjcf"])]
+    robot: Option<PathBuf>,
     /// A run directory: render its state at --time instead of a scene's initial state.
     #[arg(long, requires = "time")]
     run: Option<PathBuf>,
     /// With --run: the logged instant to render [s] (a row of its timeseries.csv).
     #[arg(long, requires = "run")]
     time: Option<f64>,
-    /// Camera name (default: the robot's camera, `xtion`).
-    #[arg(long, default_value = coman::CAMERA)]
-    camera: String,
+    /// Camera name (default: the robot's on-board camera; COMAN's is `xtion`).
+    #[arg(long)]
+    camera: Option<String>,
     /// With --run: a free camera looking at the robot's CoM instead of a model camera:
     /// azimuth [deg], elevation [deg] (negative looks down), distance [m].
     #[arg(long, num_args = 3, value_names = ["AZIMUTH", "ELEVATION", "DISTANCE"], allow_negative_numbers = true, requires = "run", conflicts_with = "camera")]
@@ -88,25 +90,18 @@ pub fn run(a: Args) -> Result<()> {
     if let (Some(dir), Some(time)) = (&a.run, a.time) {
         let run = LoggedRun::open(dir)?;
         let state = run.state_at(time)?;
-        let view = match &a.orbit {
-            Some(o) => Viewpoint::Orbit {
-                azimuth: o[0],
-                elevation: o[1],
-                distance: o[2],
-            },
-            None => Viewpoint::Camera(a.camera.clone()),
-        };
+        let view = Viewpoint::from_args(a.orbit.as_deref(), a.camera.clone());
         let mut renderer = LoggedRenderer::new(&run, view, a.width, a.height, a.render_quality)?;
         let frame = renderer.render(&state, a.depth.is_some())?;
         return write(&a, &frame_rgb(&frame), &frame);
     }
     let offscreen = (a.width * scale as usize, a.height * scale as usize);
-    let model = std::sync::Arc::new(
-        SceneSource::from_option(a.mjcf.as_deref()).load_sized(None, offscreen)?,
-    );
+    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
+    let model = std::sync::Arc::new(source.load_sized(None, offscreen)?);
     let rendered = render_initial(
         &model,
-        &a.camera,
+        &source.robot_names(),
+        a.camera.as_deref(),
         a.width,
         a.height,
         a.render_quality,

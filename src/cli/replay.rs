@@ -9,7 +9,6 @@ use floatsim::mujoco::RenderQuality;
 use floatsim::report::animation::GifWriter;
 use floatsim::report::image_io::{frame_rgb, write_png};
 use floatsim::report::run_dir::RunDir;
-use floatsim::robot::coman;
 use floatsim::sim::replay::LoggedRun;
 use floatsim::sim::view::{LoggedRenderer, Viewpoint};
 
@@ -17,9 +16,9 @@ use floatsim::sim::view::{LoggedRenderer, Viewpoint};
 pub struct Args {
     /// The run directory.
     run: PathBuf,
-    /// Camera name (default: the robot's camera, `xtion`).
-    #[arg(long, default_value = coman::CAMERA)]
-    camera: String,
+    /// Camera name (default: the robot's on-board camera; COMAN's is `xtion`).
+    #[arg(long)]
+    camera: Option<String>,
     /// A free camera following the robot's CoM instead of a model camera: azimuth [deg],
     /// elevation [deg] (negative looks down), distance [m].
     #[arg(long, num_args = 3, value_names = ["AZIMUTH", "ELEVATION", "DISTANCE"], allow_negative_numbers = true, conflicts_with = "camera")]
@@ -67,14 +66,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     let run = LoggedRun::open(&a.run)?;
-    let view = match &a.orbit {
-        Some(o) => Viewpoint::Orbit {
-            azimuth: o[0],
-            elevation: o[1],
-            distance: o[2],
-        },
-        None => Viewpoint::Camera(a.camera.clone()),
-    };
+    let view = Viewpoint::from_args(a.orbit.as_deref(), a.camera.clone());
     let mut renderer = LoggedRenderer::new(&run, view, a.width, a.height, a.render_quality)?;
     let frames = if gif {
         None

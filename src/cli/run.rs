@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 
 use floatsim::report::run_dir::{slug, RunDir};
-use floatsim::sim::experiment::run_setup;
 use floatsim::sim::options::RunOptions;
 use floatsim::sim::setup::Setup;
 
@@ -28,12 +27,7 @@ pub fn run(a: Args) -> Result<()> {
         None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
     };
     super::install_interrupt();
-    let bar = super::progress_bar(scenario.duration, "run");
-    let outcome = run_setup(setup, &dir, &super::INTERRUPT, |t| {
-        bar.set_position((t * 10.0).round() as u64);
-        bar.set_message(format!("{t:.0}/{:.0} sim s", scenario.duration));
-    })?;
-    bar.finish_and_clear();
+    let outcome = super::run_with_bar(setup, &dir, "run")?;
     let s = &outcome.summary;
     super::outln!("{}", dir.path().display());
     super::outln!(

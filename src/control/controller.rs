@@ -19,8 +19,8 @@ use crate::control::tasks;
 use crate::control::tasks::visual_servo::VisualServoTask;
 use crate::mujoco::Model;
 use crate::robot::centroidal::CentroidalMomentum;
-use crate::robot::coman::Coman;
 use crate::robot::configuration::{Configuration, FrameRef};
+use crate::robot::parts::Robot;
 
 /// The vocabulary of floatsim's stacks: the registered tasks and constraints.
 pub fn vocabulary() -> Vocabulary {
@@ -58,6 +58,15 @@ pub struct ControllerSettings {
     pub self_collision: SelfCollisionSettings,
     /// How each level's QP is solved (fast paths on by default).
     pub qp: QpOptions,
+    /// The names of the robot's parts in the controller's model.
+    pub robot: crate::robot::parts::RobotNames,
+    /// The base attitude `ATT` tracks (w x y z), if a stack names it.
+    pub attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
+    /// `ATT`'s gain [1/s].
+    pub attitude_gain: f64,
+    /// The centroidal momentum `CMC` keeps, h₀ (linear, angular about the CoM): the measured
+    /// momentum at t = 0, zero from rest.
+    pub initial_momentum: [f64; 6],
 }
 
 /// The result of one tick.
@@ -84,8 +93,9 @@ struct ResolvedTask {
 /// The whole-body velocity controller of the paper.
 pub struct Controller {
     stack: Stack,
+    attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
     cfg: Configuration,
-    robot: Coman,
+    robot: Robot,
     dt: f64,
     /// The stack's levels, resolved once: tasks by level, and each level's term buffers.
     tasks: Vec<Vec<ResolvedTask>>,
@@ -110,7 +120,7 @@ impl Controller {
         qpos: &[f64],
         settings: ControllerSettings,
     ) -> Result<Self, ControlError> {
-        let robot = Coman::new(model.clone())?;
+        let robot = Robot::new(model.clone(), &settings.robot)?;
         if !(settings.epsilon.is_finite() && settings.epsilon >= 0.0) {
             return Err(ParameterError::Invalid {
                 task: "stack",
@@ -157,6 +167,7 @@ impl Controller {
         }
         let cfg = Configuration::new(model, qpos)?;
         Ok(Controller {
+            attitude_target: settings.attitude_target,
             a: DMatrix::zeros(6, nv),
             cmm: CentroidalMomentum::new(robot.base),
             solver: Ihqp {
@@ -181,7 +192,17 @@ impl Controller {
         })
     }
 
-    /// The stack being solved.
+    /// The controller's own model.
+    pub fn model(&self) -> &Arc<Model> {
+        self.robot.model()
+    }
+
+    /// The attitude `ATT` tracks, if one was set.
+    pub fn attitude_target(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
+        self.attitude_target
+    }
+
+    /// The stack, resolved.
     pub fn stack(&self) -> &Stack {
         &self.stack
     }
@@ -192,7 +213,7 @@ impl Controller {
     }
 
     /// The robot's parts.
-    pub fn robot(&self) -> &Coman {
+    pub fn robot(&self) -> &Robot {
         &self.robot
     }
 

@@ -172,53 +172,52 @@ impl Model {
         Self::load(&cmain, Some(&vfs), main)
     }
 
-    /// A URDF file as MJCF text, through MuJoCo's own URDF import (`mj_loadXML`, then
-    /// `mj_saveLastXML` of what it parsed): what a user's URDF robot becomes before floatsim
-    /// builds a scene around it.
-    pub fn urdf_to_mjcf(path: &Path) -> Result<String, MujocoError> {
+    /// URDF text as MJCF text, through MuJoCo's own URDF import (`mj_loadXML` from the VFS,
+    /// then `mj_saveLastXML` of what it parsed); `shown` names the file in errors.
+    pub fn urdf_to_mjcf(urdf: &str, shown: &str) -> Result<String, MujocoError> {
         init()?;
         let io = |source| MujocoError::Io {
-            path: path.to_path_buf(),
+            path: shown.into(),
             source,
         };
         let dir = tempfile::tempdir().map_err(io)?;
         let out = dir.path().join("robot.xml");
-        let cpath =
-            CString::new(path.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
-                file: path.display().to_string(),
-                message: "path contains a NUL byte".into(),
-            })?;
         let cout =
             CString::new(out.to_string_lossy().as_bytes()).map_err(|_| MujocoError::Load {
                 file: out.display().to_string(),
                 message: "path contains a NUL byte".into(),
             })?;
+        let mut vfs = Vfs::new();
+        vfs.add("robot.urdf", urdf.as_bytes())?;
+        let name = CString::new("robot.urdf").expect("no NUL");
         let mut error = vec![0 as c_char; 1024];
+        let message = |error: &[c_char]| {
+            // SAFETY: MuJoCo leaves a NUL-terminated message in the zeroed buffer.
+            unsafe { CStr::from_ptr(error.as_ptr()) }
+                .to_string_lossy()
+                .trim()
+                .to_string()
+        };
         // mj_saveLastXML writes what the last mj_loadXML of the process parsed: both under the
         // load lock, so no other load comes between.
         let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
-        // SAFETY: both paths are NUL-terminated, error has the length we pass; the model is
-        // deleted below before the lock is released.
+        // SAFETY: the name is NUL-terminated and in the live VFS; error has the length we pass.
         let raw = unsafe {
             sys::mj_loadXML(
-                cpath.as_ptr(),
-                std::ptr::null(),
+                name.as_ptr(),
+                vfs.0.as_ref() as *const sys::mjVFS,
                 error.as_mut_ptr(),
                 error.len() as c_int,
             )
         };
         let Some(raw) = NonNull::new(raw) else {
-            // SAFETY: MuJoCo leaves a NUL-terminated message in the zeroed buffer.
-            let message = unsafe { CStr::from_ptr(error.as_ptr()) }
-                .to_string_lossy()
-                .trim()
-                .to_string();
             return Err(MujocoError::Load {
-                file: path.display().to_string(),
-                message,
+                file: shown.into(),
+                message: message(&error),
             });
         };
-        // SAFETY: raw is the model just loaded; out is a path in our temporary directory.
+        // SAFETY: raw is the model just loaded, deleted right after; out is a path in our
+        // temporary directory.
         let saved = unsafe {
             let ok = sys::mj_saveLastXML(
                 cout.as_ptr(),
@@ -230,14 +229,9 @@ impl Model {
             ok
         };
         if saved == 0 {
-            // SAFETY: as above.
-            let message = unsafe { CStr::from_ptr(error.as_ptr()) }
-                .to_string_lossy()
-                .trim()
-                .to_string();
             return Err(MujocoError::Load {
-                file: path.display().to_string(),
-                message,
+                file: shown.into(),
+                message: message(&error),
             });
         }
         std::fs::read_to_string(&out).map_err(io)
@@ -528,6 +522,11 @@ impl Model {
         let r = self.array(self.raw().actuator_ctrlrange, 2 * self.nu());
         limited.then(|| (r[2 * actuator], r[2 * actuator + 1]))
     }
+    /// The velocity gain of an affine-bias servo, `−biasprm[2]` (kv) [N·m·s/rad].
+    pub fn actuator_velocity_gain(&self, actuator: usize) -> f64 {
+        -self.array(self.raw().actuator_biasprm, 10 * self.nu())[10 * actuator + 2]
+    }
+
     /// The actuator's gain parameters (`gainprm[0]` is kp for a position servo).
     pub fn actuator_gain(&self, actuator: usize) -> f64 {
         self.array(self.raw().actuator_gainprm, 10 * self.nu())[10 * actuator]
@@ -627,6 +626,45 @@ impl Model {
         };
         Ok(())
     }
+    /// Scales the mass of `body` by `mass` and its principal inertia by `inertia` (a model error
+    /// of the controller's model), and updates the subtree masses; only while not shared.
+    pub fn scale_body(&mut self, body: BodyId, mass: f64, inertia: f64) -> Result<(), MujocoError> {
+        let body = self.checked::<BodyId>(body.index())?;
+        for (what, v) in [("mass", mass), ("inertia", inertia)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(MujocoError::Value {
+                    what: format!(
+                        "{what} scale of body '{}'",
+                        self.name_of(ObjectKind::Body, body.index())
+                    ),
+                    value: v.to_string(),
+                    valid: "a finite factor > 0",
+                });
+            }
+        }
+        let nbody = self.nbody();
+        let parents = self.body_parents().to_vec();
+        // SAFETY: &mut self is the only handle to this model; body_mass and body_subtreemass
+        // have nbody entries, body_inertia 3·nbody; the index was checked above.
+        unsafe {
+            let raw = self.raw.as_mut();
+            std::slice::from_raw_parts_mut(raw.body_mass, nbody)[body.index()] *= mass;
+            for v in &mut std::slice::from_raw_parts_mut(raw.body_inertia, 3 * nbody)
+                [3 * body.index()..3 * body.index() + 3]
+            {
+                *v *= inertia;
+            }
+            let masses = std::slice::from_raw_parts(raw.body_mass, nbody).to_vec();
+            let subtree = std::slice::from_raw_parts_mut(raw.body_subtreemass, nbody);
+            subtree.copy_from_slice(&masses);
+            // Children come after their parents in MuJoCo's body order.
+            for b in (1..nbody).rev() {
+                subtree[parents[b] as usize] += subtree[b];
+            }
+        }
+        Ok(())
+    }
+
     /// Whether collision detection runs (`mjDSBL_CONTACT` clear).
     pub fn contacts_enabled(&self) -> bool {
         self.raw().opt.disableflags & CONTACT_DISABLE_BIT == 0

@@ -56,8 +56,10 @@ pub fn run_figures(
     dir: &Path,
     trace: &Trace,
     title: &str,
+    reported: Option<&str>,
     torso_limit: f64,
     groups: &[JointGroup],
+    attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
 ) -> Result<Vec<FigureInfo>, WriteError> {
     let t = &trace.time;
     let mut figures = Vec::new();
@@ -65,6 +67,89 @@ pub fn run_figures(
         figures.push(draw(dir, stem, &fig)?);
         Ok(())
     };
+    if let Some(target) = attitude_target {
+        let quats = |q: &[Vec<f64>; 4]| -> Vec<nalgebra::UnitQuaternion<f64>> {
+            (0..q[0].len())
+                .map(|i| {
+                    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        q[0][i], q[1][i], q[2][i], q[3][i],
+                    ))
+                })
+                .collect()
+        };
+        let (measured, commanded) = (
+            quats(&trace.measured_base_quat),
+            quats(&trace.commanded_base_quat),
+        );
+        let error = |qs: &[nalgebra::UnitQuaternion<f64>]| -> Vec<f64> {
+            qs.iter().map(|q| target.angle_to(q).to_degrees()).collect()
+        };
+        put(
+            "attitude_error",
+            Figure::single(
+                format!("{title}: base attitude error to the target"),
+                "time [s]",
+                "error [deg]",
+                vec![
+                    Series {
+                        label: "measured (MuJoCo)".into(),
+                        x: t,
+                        y: error(&measured),
+                        stroke: Stroke::measured(0),
+                    },
+                    Series {
+                        label: "commanded".into(),
+                        x: t,
+                        y: error(&commanded),
+                        stroke: Stroke::commanded(1),
+                    },
+                ],
+                vec![HLine::new(2.0, "2°")],
+                false,
+            ),
+        )?;
+        // Roll, pitch, yaw (fixed axes x, y, z), a panel each.
+        let angles = |qs: &[nalgebra::UnitQuaternion<f64>], k: usize| -> Vec<f64> {
+            qs.iter()
+                .map(|q| {
+                    let (r, p, y) = q.euler_angles();
+                    [r, p, y][k].to_degrees()
+                })
+                .collect()
+        };
+        let panels = ["roll", "pitch", "yaw"]
+            .iter()
+            .enumerate()
+            .map(|(k, name)| Panel {
+                title: Some(format!("{name} (about world {})", ["x", "y", "z"][k])),
+                y_label: "[deg]".into(),
+                series: vec![
+                    Series {
+                        label: "measured (MuJoCo)".into(),
+                        x: t,
+                        y: angles(&measured, k),
+                        stroke: Stroke::measured(0),
+                    },
+                    Series {
+                        label: "commanded".into(),
+                        x: t,
+                        y: angles(&commanded, k),
+                        stroke: Stroke::commanded(1),
+                    },
+                ],
+                hlines: vec![],
+                log_y: false,
+            })
+            .collect();
+        put(
+            "base_attitude",
+            Figure {
+                title: format!("{title}: base attitude, commanded vs ground truth"),
+                x_label: "time [s]".into(),
+                panels,
+            },
+        )?;
+    }
 
     // Fig. 4a/5a bottom: the joints, a panel per limb.
     let panels = groups
@@ -248,11 +333,13 @@ pub fn run_figures(
         ),
     )?;
 
-    if let Some((measured, commanded)) = trace.joint(crate::robot::coman::TORSO_YAW) {
+    if let Some((name, (measured, commanded))) =
+        reported.and_then(|name| Some((name, trace.joint(name)?)))
+    {
         put(
             "torso_yaw",
             Figure::single(
-                format!("{title}: torso yaw (WaistYaw)"),
+                format!("{title}: {name}, the reported joint"),
                 "time [s]",
                 "[rad]",
                 vec![
@@ -287,6 +374,7 @@ pub type Compared<'a> = (&'a str, &'a Trace);
 pub fn comparison_figures(
     dir: &Path,
     runs: &[Compared],
+    reported: Option<&str>,
     torso_limit: f64,
     safety_distance_mm: f64,
 ) -> Result<Vec<FigureInfo>, WriteError> {
@@ -347,24 +435,23 @@ pub fn comparison_figures(
             false,
         ),
     )?);
-    figures.push(draw(
-        dir,
-        "torso_yaw_all",
-        &Figure::single(
-            "torso yaw (WaistYaw, measured) of all stacks (Fig. 6)",
-            "time [s]",
-            "[rad]",
-            lines(&|t| {
-                t.joint(crate::robot::coman::TORSO_YAW)
-                    .map(|(m, _)| m.to_vec())
-            }),
-            vec![
-                HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),
-                HLine::new(-torso_limit, ""),
-            ],
-            false,
-        ),
-    )?);
+    if let Some(name) = reported {
+        figures.push(draw(
+            dir,
+            "torso_yaw_all",
+            &Figure::single(
+                format!("{name} (the reported joint; COMAN's torso yaw), measured, of all stacks (Fig. 6)"),
+                "time [s]",
+                "[rad]",
+                lines(&|t| t.joint(name).map(|(m, _)| m.to_vec())),
+                vec![
+                    HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),
+                    HLine::new(-torso_limit, ""),
+                ],
+                false,
+            ),
+        )?);
+    }
     figures.push(draw(
         dir,
         "self_distance_all",

@@ -267,9 +267,14 @@ With CMC the CoM cannot move, so the camera can barely translate and must turn: 
 target, the rest made up by a small shift. Without CMC (S_VS) the commanded base rotation never happens in the physics, \
 the camera turns only as far as the joints reach it, and the error is not zeroed.";
 
-fn write_results_table(html: &mut String, md: &mut String, entries: &[Entry]) {
-    html.push_str("<table id=\"results\"><tr><th></th>");
-    md.push_str("| |");
+/// A table's opening and header row: `corner`, then a column per entry.
+fn table_head(html: &mut String, md: &mut String, id: &str, corner: &str, entries: &[Entry]) {
+    let _ = write!(
+        html,
+        "<table id=\"{id}\"><tr><th>{}</th>",
+        html_text(corner)
+    );
+    let _ = write!(md, "| {} |", md_cell(corner));
     for e in entries {
         let _ = write!(html, "<th>{}</th>", html_text(e.name));
         let _ = write!(md, " {} |", md_cell(e.name));
@@ -278,6 +283,10 @@ fn write_results_table(html: &mut String, md: &mut String, entries: &[Entry]) {
     md.push('\n');
     md.push_str(&"|---".repeat(entries.len() + 1));
     md.push_str("|\n");
+}
+
+fn write_results_table(html: &mut String, md: &mut String, entries: &[Entry]) {
+    table_head(html, md, "results", "", entries);
     let columns: Vec<Option<Vec<(&str, Cell)>>> = entries
         .iter()
         .map(|e| e.outcome.ok().map(result_rows))
@@ -326,16 +335,7 @@ fn write_parameters_table(html: &mut String, md: &mut String, entries: &[Entry])
             keys.push(k.clone());
         }
     }
-    html.push_str("<table id=\"parameters\"><tr><th>key of config.toml</th>");
-    md.push_str("| key of config.toml |");
-    for e in entries {
-        let _ = write!(html, "<th>{}</th>", html_text(e.name));
-        let _ = write!(md, " {} |", md_cell(e.name));
-    }
-    html.push_str("</tr>\n");
-    md.push('\n');
-    md.push_str(&"|---".repeat(entries.len() + 1));
-    md.push_str("|\n");
+    table_head(html, md, "parameters", "key of config.toml", entries);
     for k in &keys {
         let values: Vec<String> = columns
             .iter()

@@ -50,6 +50,25 @@ impl Default for CameraGoalError {
     }
 }
 
+/// The attitude figures of a run with an attitude target.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct AttitudeFigures {
+    /// The target (w x y z).
+    pub target: [f64; 4],
+    /// The base's attitude error at the start, ground truth [deg].
+    pub initial_error_deg: f64,
+    /// At the end, ground truth [deg].
+    pub final_error_deg: f64,
+    /// At the end, the controller's model [deg].
+    pub final_error_commanded_deg: f64,
+    /// When the ground-truth error first fell below 2° [s].
+    pub reached_at_s: Option<f64>,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
 /// A QP failure or lost-features event, with its time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
@@ -114,6 +133,12 @@ pub struct Summary {
     pub qp_failures: u64,
     /// Control ticks without the four features (VS dropped).
     pub features_lost_ticks: u64,
+    /// Camera frames lost to `camera_drop_probability` (left out of summary.json when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub camera_frames_dropped: u64,
+    /// With an attitude target: how far the base's attitude is from it (left out without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude: Option<AttitudeFigures>,
     /// Largest drift of a held foot [mm] (null without foot restraint).
     pub feet_drift_mm: Option<f64>,
     /// True if the run was interrupted (Ctrl-C) before its duration.
@@ -192,6 +217,8 @@ impl SummaryBuilder {
                 control_ticks: 0,
                 qp_failures: 0,
                 features_lost_ticks: 0,
+                camera_frames_dropped: 0,
+                attitude: None,
                 feet_drift_mm: None,
                 interrupted: false,
                 stopped_early: None,

@@ -26,6 +26,10 @@ pub struct Trace {
     pub measured_base_position: [Vec<f64>; 3],
     /// Measured CoM x, y, z [m].
     pub measured_com: [Vec<f64>; 3],
+    /// Commanded base orientation (w x y z).
+    pub commanded_base_quat: [Vec<f64>; 4],
+    /// Measured base orientation (w x y z).
+    pub measured_base_quat: [Vec<f64>; 4],
     /// Measured ‖linear momentum‖ [kg·m/s].
     pub measured_linear_momentum: Vec<f64>,
     /// Measured ‖angular momentum‖ about the CoM [kg·m²/s].
@@ -90,6 +94,10 @@ impl Trace {
             self.measured_base_position[a].push(row.measured_base[a]);
             self.measured_com[a].push(row.measured_com[a]);
         }
+        for k in 0..4 {
+            self.commanded_base_quat[k].push(row.commanded_base[3 + k]);
+            self.measured_base_quat[k].push(row.measured_base[3 + k]);
+        }
         self.measured_linear_momentum
             .push(row.measured_linear_momentum);
         self.measured_angular_momentum
@@ -127,6 +135,10 @@ impl Trace {
             thin(&mut self.commanded_base_position[a]);
             thin(&mut self.measured_base_position[a]);
             thin(&mut self.measured_com[a]);
+        }
+        for k in 0..4 {
+            thin(&mut self.commanded_base_quat[k]);
+            thin(&mut self.measured_base_quat[k]);
         }
         thin(&mut self.measured_linear_momentum);
         thin(&mut self.measured_angular_momentum);

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::mujoco::{JointId, JointType, Model, MujocoError, ObjectKind};
 use crate::robot::centroidal::CentroidalMomentum;
-use crate::robot::coman::Coman;
 use crate::robot::configuration::Configuration;
+use crate::robot::parts::Robot;
 
 /// Why a state file cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -140,9 +140,13 @@ pub struct Units {
 }
 
 impl MomentumReport {
-    /// `A(q)` and `h` of `state` on `model`.
-    pub fn new(model: &Arc<Model>, state: &State) -> Result<Self, StateError> {
-        let robot = Coman::new(model.clone())?;
+    /// `A(q)` and `h` of `state` on `model`, whose robot has the parts `names`.
+    pub fn new(
+        model: &Arc<Model>,
+        names: &crate::robot::parts::RobotNames,
+        state: &State,
+    ) -> Result<Self, StateError> {
+        let robot = Robot::new(model.clone(), names)?;
         let cfg = Configuration::new(model.clone(), &state.qpos)?;
         let map = CentroidalMomentum::new(robot.base).compute(&cfg);
         let h = map.momentum(&nalgebra::DVector::from_column_slice(&state.qvel));

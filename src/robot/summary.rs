@@ -67,6 +67,28 @@ pub struct Intrinsics {
     pub cy: f64,
 }
 
+/// A controlled joint and its servo.
+#[derive(Debug, Serialize)]
+pub struct ServoSummary {
+    /// The joint.
+    pub joint: String,
+    /// Stiffness [N·m/rad].
+    pub kp: f64,
+    /// Damping [N·m·s/rad].
+    pub kv: f64,
+}
+
+/// What the robot resolved to.
+#[derive(Debug, Serialize)]
+pub struct RobotSummary {
+    /// Its names (base, camera, initial keyframe, feet, reported joint).
+    pub names: crate::robot::parts::RobotNames,
+    /// The controlled joints, in model order, with their servos.
+    pub servos: Vec<ServoSummary>,
+    /// The pairs of collision shapes monitored for self-collision (bodies a|b).
+    pub self_collision_pairs: Vec<String>,
+}
+
 /// The summary of a model.
 #[derive(Debug, Serialize)]
 pub struct ModelSummary {
@@ -92,13 +114,36 @@ pub struct ModelSummary {
     pub bodies: Vec<BodySummary>,
     /// Cameras.
     pub cameras: Vec<CameraSummary>,
+    /// The robot's parts.
+    pub robot: RobotSummary,
 }
 
 impl ModelSummary {
     /// Summarizes `model`.
-    pub fn new(model: &Arc<Model>, source: &str) -> Result<Self, MujocoError> {
+    pub fn new(
+        model: &Arc<Model>,
+        source: &str,
+        names: &crate::robot::parts::RobotNames,
+    ) -> Result<Self, MujocoError> {
+        let robot = crate::robot::parts::Robot::new(model.clone(), names)?;
+        let pairs = crate::robot::collision_pairs::CollisionPairs::new(model, robot.base)?;
+        let robot_summary = RobotSummary {
+            names: names.clone(),
+            servos: robot
+                .hinges
+                .iter()
+                .map(|h| ServoSummary {
+                    joint: h.name.clone(),
+                    kp: model.actuator_gain(h.actuator),
+                    kv: model.actuator_velocity_gain(h.actuator),
+                })
+                .collect(),
+            self_collision_pairs: (0..pairs.len())
+                .map(|k| pairs.name(k).to_string())
+                .collect(),
+        };
         let mut data = Data::new(model.clone());
-        if let Ok(key) = model.key(crate::robot::coman::INITIAL_KEY) {
+        if let Ok(key) = model.key(&names.initial_key) {
             data.reset_to_key(key)?;
         }
         data.forward();
@@ -171,6 +216,7 @@ impl ModelSummary {
             joints,
             bodies,
             cameras,
+            robot: robot_summary,
         })
     }
 }
@@ -222,6 +268,29 @@ impl std::fmt::Display for ModelSummary {
                 c.initial_pose.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(" ")
             )?;
         }
+        let r = &self.robot;
+        writeln!(
+            f,
+            "\nrobot: base {}, camera {}, initial posture '{}', feet [{}], reported joint {}",
+            r.names.base,
+            r.names.camera,
+            r.names.initial_key,
+            r.names.feet.join(", "),
+            r.names.reported_joint.as_deref().unwrap_or("none")
+        )?;
+        writeln!(f, "servos ({}):", r.servos.len())?;
+        for s in &r.servos {
+            writeln!(
+                f,
+                "  {}: kp {} N·m/rad, kv {} N·m·s/rad",
+                s.joint, s.kp, s.kv
+            )?;
+        }
+        writeln!(
+            f,
+            "self-collision pairs monitored: {}",
+            r.self_collision_pairs.len()
+        )?;
         Ok(())
     }
 }

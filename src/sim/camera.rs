@@ -9,6 +9,7 @@ use crate::report::summary::SummaryBuilder;
 use crate::sim::goal::Goal;
 use crate::sim::timing::{Stage, StageTimes};
 use crate::vision::camera::CameraModel;
+use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::overlay::draw_features;
 use crate::vision::pixel::PixelPoint;
@@ -98,6 +99,7 @@ pub struct CameraStage {
     intrinsics: CameraModel,
     desired_px: [PixelPoint; 4],
     images: bool,
+    disturbance: CameraDisturbance,
     seen: Seen,
     frames: Frames,
     animation_stride: u64,
@@ -113,6 +115,7 @@ impl CameraStage {
         goal: &Goal,
         quality: RenderQuality,
         images: bool,
+        disturbance: CameraDisturbance,
     ) -> Result<Self, crate::sim::cosim::RunError> {
         let renderer = OffscreenRenderer::new(
             physics.model_arc().clone(),
@@ -129,6 +132,7 @@ impl CameraStage {
             intrinsics,
             desired_px: goal.desired_px,
             images,
+            disturbance,
             seen: Seen {
                 features: None,
                 feature_errors_px: [f64::NAN; 4],
@@ -161,12 +165,18 @@ impl CameraStage {
         builder: &mut SummaryBuilder,
     ) -> Result<(), crate::sim::cosim::RunError> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
+        // A lost frame is never seen: the controller keeps the features it had.
+        if self.disturbance.dropped(frame_index) {
+            builder.summary.camera_frames_dropped += 1;
+            return Ok(());
+        }
         let started = std::time::Instant::now();
         let frame = self
             .renderer
             .render(physics, View::Camera(self.camera), true)?;
-        let image =
+        let mut image =
             RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
+        self.disturbance.apply(&mut image, frame_index);
         let rendered = self.times.add(Stage::Render, started);
         let extracted = self.extractor.extract(&image);
         self.times.add(Stage::Features, rendered);

@@ -7,7 +7,7 @@ use crate::control::error::ControlError;
 use crate::control::qp::{QpStatus, SolvePath};
 use crate::mujoco::Data;
 use crate::report::summary::SummaryBuilder;
-use crate::robot::coman::Hinge;
+use crate::robot::parts::Hinge;
 use crate::sim::timing::DurationHistogram;
 
 /// How a level's last solve is named in `timeseries.csv`.

@@ -23,6 +23,7 @@ use crate::sim::ground_truth::GroundTruth;
 use crate::sim::recorder::Recorder;
 use crate::sim::setup::Setup;
 use crate::sim::timing::{DurationHistogram, Stage, StageTimes};
+use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::features::VisionError;
 
 /// What a run produced (the files are written by `sim::experiment`).
@@ -62,6 +63,15 @@ pub trait Observer {
     /// Called every `checkpoint` of simulated time with the summary so far, after the time
     /// series has been flushed to disk.
     fn checkpoint(&mut self, _summary: &Summary) {}
+    /// Called before each control tick with the controller's configuration: a guide (the
+    /// cyclic motions of a reorientation) may set this tick's posture reference and ATT.
+    fn before_control(
+        &mut self,
+        _t: f64,
+        _cfg: &crate::robot::configuration::Configuration,
+        _observation: &mut Observation,
+    ) {
+    }
 }
 
 /// A run in progress: the stages, the physics state and the tick count.
@@ -81,6 +91,13 @@ pub struct Cosim {
     commanded_joints: Vec<f64>,
     tick: u64,
     times: StageTimes,
+    /// Camera latency in physics ticks, and the features on their way to the controller (tick
+    /// at which each arrives).
+    latency_ticks: u64,
+    in_flight: std::collections::VecDeque<(
+        u64,
+        Option<crate::control::tasks::visual_servo::FeatureMeasurement>,
+    )>,
 }
 
 impl Cosim {
@@ -115,9 +132,20 @@ impl Cosim {
             &goal,
             quality,
             scenario.images,
+            CameraDisturbance {
+                seed: scenario.seed,
+                noise_sigma: scenario.camera_noise_sigma,
+                salt_pepper: scenario.camera_salt_pepper,
+                blur: scenario.camera_blur,
+                drop_probability: scenario.camera_drop_probability,
+            },
         )?;
         times.add(Stage::Render, started);
         let total_ticks = clock.ticks(scenario.duration);
+        let latency_ticks = clock.ticks(scenario.camera_latency);
+        let in_flight = std::collections::VecDeque::with_capacity(
+            (latency_ticks / clock.camera_every.max(1)) as usize + 2,
+        );
         let n = robot.hinges.len();
         let mut builder = SummaryBuilder::new(stack.to_string());
         builder.summary.self_collisions.mode = scenario.self_collision_mode().name().to_string();
@@ -136,6 +164,8 @@ impl Cosim {
             truth,
             physics,
             tick: 0,
+            latency_ticks,
+            in_flight,
             times,
         })
     }
@@ -188,7 +218,13 @@ impl Cosim {
                 tick / clock.camera_every,
                 &mut self.builder,
             )?;
-            self.observation.features = self.camera.seen().features;
+            // Features reach the controller `latency` ticks after their frame.
+            self.in_flight
+                .push_back((tick + self.latency_ticks, self.camera.seen().features));
+        }
+        while self.in_flight.front().is_some_and(|(due, _)| *due <= tick) {
+            let (_, features) = self.in_flight.pop_front().expect("checked");
+            self.observation.features = features;
         }
         let external_every = self.total_ticks / 3;
         if self.images
@@ -220,6 +256,11 @@ impl Cosim {
 
         // Control: solve on the controller's own configuration, integrate, send joint references.
         if control_tick {
+            observer.before_control(
+                t,
+                self.control.controller().configuration(),
+                &mut self.observation,
+            );
             if self.camera.seen().lost {
                 self.builder.summary.features_lost_ticks += 1;
             }
@@ -390,8 +431,6 @@ mod tests {
         })
         .unwrap();
         let hinges = setup.robot.hinges.clone();
-        let levels = setup.stack.levels.len();
-        let names: Vec<String> = hinges.iter().map(|h| h.name.clone()).collect();
         let layout = crate::report::record::Layout::of(&setup);
         let mut cosim = Cosim::new(setup, Recorder::discard(&layout)).unwrap();
         let mut changed = 0;

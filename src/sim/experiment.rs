@@ -47,7 +47,9 @@ pub struct Outcome {
     pub timing: Timing,
     /// The time series (bounded in length) for plots that compare runs.
     pub trace: Trace,
-    /// The torso yaw joint's limit [rad], for those plots.
+    /// The reported joint (COMAN: the torso yaw), for those plots.
+    pub reported_joint: Option<String>,
+    /// Its limit [rad].
     pub torso_limit: f64,
     /// `SCA`'s safety distance [mm], for those plots.
     pub safety_distance_mm: f64,
@@ -72,11 +74,23 @@ pub struct SnapshotFile {
 struct Checkpoints<'a, P: FnMut(f64)> {
     dir: &'a RunDir,
     progress: P,
+    /// The cyclic motions of a reorientation, if the run is one.
+    guide: Option<crate::reorient::guide::Guide>,
 }
 
 impl<P: FnMut(f64)> Observer for Checkpoints<'_, P> {
     fn progress(&mut self, t: f64) {
         (self.progress)(t);
+    }
+    fn before_control(
+        &mut self,
+        t: f64,
+        cfg: &crate::robot::configuration::Configuration,
+        observation: &mut crate::control::context::Observation,
+    ) {
+        if let Some(g) = &mut self.guide {
+            g.guide(t, cfg, observation);
+        }
     }
     fn checkpoint(&mut self, summary: &Summary) {
         // Replaces the previous checkpoint atomically: a kill leaves a complete file.
@@ -142,18 +156,29 @@ fn run_claimed(
         &dir.file("timeseries.csv"),
         &crate::report::record::Layout::of(&setup),
     )?;
-    let torso_limit = setup
-        .robot
-        .hinge(crate::robot::coman::TORSO_YAW)
-        .map_or(f64::NAN, |h| h.limit());
+    let reported = setup.robot.reported_joint().cloned();
+    let torso_limit = reported.as_ref().map_or(f64::NAN, |h| h.limit());
     let stack = setup.stack.to_string();
+    let guide = match scenario.reorient {
+        Some(settings) => Some(
+            crate::reorient::guide::Guide::new(&setup, settings)
+                .map_err(|e| crate::sim::setup::SetupError::from(e))?,
+        ),
+        None => None,
+    };
     let start = Instant::now();
-    let result = run(
-        setup,
-        recorder,
-        interrupt,
-        &mut Checkpoints { dir, progress },
-    )?;
+    let mut observer = Checkpoints {
+        dir,
+        progress,
+        guide,
+    };
+    let result = run(setup, recorder, interrupt, &mut observer)?;
+    if let Some(g) = &observer.guide {
+        dir.write(
+            "reorient.json",
+            (serde_json::to_string_pretty(g.record()).expect("serializes") + "\n").as_bytes(),
+        )?;
+    }
     let wall = start.elapsed().as_secs_f64();
     let timing = Timing {
         wall_time_s: wall,
@@ -167,9 +192,15 @@ fn run_claimed(
         &result,
         &desired_px,
         &stack,
+        reported.as_ref().map(|h| h.name.as_str()),
         torso_limit,
         &groups,
         scenario.images,
+        scenario.attitude_target.map(|q| {
+            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[0], q[1], q[2], q[3],
+            ))
+        }),
     )?;
     dir.write(
         "timing.json",
@@ -179,6 +210,7 @@ fn run_claimed(
         summary: result.summary,
         timing,
         trace: result.trace,
+        reported_joint: reported.map(|h| h.name),
         torso_limit,
         safety_distance_mm: scenario.sca_safety_distance * 1000.0,
         figures,
@@ -208,12 +240,22 @@ fn write_results(
     r: &RunResult,
     desired: &[PixelPoint; 4],
     stack: &str,
+    reported: Option<&str>,
     torso_limit: f64,
     groups: &[JointGroup],
     images: bool,
+    attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
 ) -> Result<(Vec<FigureInfo>, Vec<SnapshotFile>), ExperimentError> {
     dir.write("summary.json", summary_json(&r.summary).as_bytes())?;
-    let figures = run_figures(dir.path(), &r.trace, stack, torso_limit, groups)?;
+    let figures = run_figures(
+        dir.path(),
+        &r.trace,
+        stack,
+        reported,
+        torso_limit,
+        groups,
+        attitude_target,
+    )?;
     write_manifest(dir.path(), &figures)?;
     let mut snapshots = Vec::new();
     if images {

@@ -16,7 +16,6 @@ use serde_json::{json, Value};
 
 use crate::mujoco::{Data, GeomId, GeomType, Model, ObjectId, ObjectKind, RenderQuality};
 use crate::report::atomic::WriteError;
-use crate::robot::coman;
 use crate::robot::frames::isometry_from_mujoco;
 use crate::sim::replay::{LoggedRun, ReplayError};
 use crate::sim::view::{LoggedRenderer, ViewError, Viewpoint};
@@ -289,12 +288,12 @@ fn write_mcap<W: Write + std::io::Seek>(
         RenderQuality::Fast
     };
     let (w, h) = crate::vision::camera::IMAGE_SIZE;
-    let mut renderer =
-        LoggedRenderer::new(run, Viewpoint::Camera(coman::CAMERA.into()), w, h, quality)?;
+    let mut renderer = LoggedRenderer::new(run, Viewpoint::Camera(None), w, h, quality)?;
     let model = renderer.data().model_arc().clone();
-    let base = model.body(coman::BASE).map_err(ViewError::from)?;
+    let names = renderer.names().clone();
+    let base = model.body(&names.base).map_err(ViewError::from)?;
     let root = model.body_root(base).index();
-    let camera = model.camera(coman::CAMERA).map_err(ViewError::from)?;
+    let camera = model.camera(&names.camera).map_err(ViewError::from)?;
     let pinhole = CameraModel::from_fovy(
         model.pinhole_fovy_deg(camera).map_err(ViewError::from)?,
         w,
@@ -335,7 +334,7 @@ fn write_mcap<W: Write + std::io::Seek>(
             ),
         ]),
     })?;
-    let frame_id = coman::CAMERA;
+    let frame_id = names.camera.as_str();
     let mut first = true;
     for row in run.rows()? {
         let row = row?;

@@ -4,8 +4,9 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{Data, ObjectId};
-use crate::robot::coman::{self, Coman};
+use crate::robot::coman;
 use crate::robot::frames::isometry_from_mujoco;
+use crate::robot::parts::Robot;
 use crate::sim::setup::SetupError;
 use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, ImagePoint};
 use crate::vision::features::angle_order;
@@ -60,7 +61,7 @@ pub fn camera_optical_pose(data: &Data, camera: usize) -> Isometry3<f64> {
 /// The goal camera pose and the desired features, from the physics state at t = 0.
 pub fn goal(
     physics: &Data,
-    robot: &Coman,
+    robot: &Robot,
     camera: &CameraModel,
     spec: GoalSpec,
 ) -> Result<Goal, SetupError> {

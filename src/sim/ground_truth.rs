@@ -7,8 +7,8 @@ use crate::mujoco::{take_warnings, BodyId, CameraId, Data, ObjectId};
 use crate::report::summary::{CameraGoalError, SummaryBuilder};
 use crate::robot::centroidal::subtree_momentum;
 use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
-use crate::robot::coman::{self, Coman, Hinge};
 use crate::robot::frames::{isometry_from_pos_quat, yaw};
+use crate::robot::parts::{Hinge, Robot};
 
 /// A joint faster than this [rad/s] means the physics has run away.
 const RUNAWAY_SPEED: f64 = 100.0;
@@ -89,7 +89,7 @@ pub struct GroundTruth {
     base_qpos: usize,
     camera: CameraId,
     hinges: Vec<Hinge>,
-    torso_yaw: Hinge,
+    torso_yaw: Option<Hinge>,
     torso_limit: f64,
     feet: Vec<usize>,
     feet0: Vec<Vector3<f64>>,
@@ -117,18 +117,14 @@ impl GroundTruth {
     /// tracked if `feet_held`.
     pub fn new(
         physics: &mut Data,
-        robot: &Coman,
+        robot: &Robot,
         controller: &Controller,
         goal: &crate::sim::goal::Goal,
         feet_held: bool,
     ) -> Result<Self, crate::mujoco::MujocoError> {
-        let torso_yaw = robot.hinge(coman::TORSO_YAW)?.clone();
+        let torso_yaw = robot.reported_joint().cloned();
         let feet: Vec<usize> = if feet_held {
-            coman::FEET
-                .iter()
-                .filter_map(|f| physics.model().body(f).ok())
-                .map(|b| b.index())
-                .collect()
+            robot.feet.iter().map(|b| b.index()).collect()
         } else {
             Vec::new()
         };
@@ -141,7 +137,7 @@ impl GroundTruth {
             base_qpos: robot.base_qpos,
             camera: robot.camera,
             hinges: robot.hinges.clone(),
-            torso_limit: torso_yaw.limit(),
+            torso_limit: torso_yaw.as_ref().map_or(f64::NAN, Hinge::limit),
             torso_yaw,
             feet,
             feet0,
@@ -351,6 +347,25 @@ impl GroundTruth {
             &mut s.max_base_orientation_error_deg,
             c.orientation_error_deg,
         );
+        if let Some(target) = controller.attitude_target() {
+            let quat = |b: &[f64; 7]| {
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b[3], b[4], b[5], b[6]))
+            };
+            let measured = target.angle_to(&quat(&c.measured.base)).to_degrees();
+            let commanded = target.angle_to(&quat(&c.commanded_base)).to_degrees();
+            let a = s
+                .attitude
+                .get_or_insert(crate::report::summary::AttitudeFigures {
+                    target: [target.w, target.i, target.j, target.k],
+                    initial_error_deg: measured,
+                    ..Default::default()
+                });
+            a.final_error_deg = measured;
+            a.final_error_commanded_deg = commanded;
+            if measured < 2.0 && a.reached_at_s.is_none() {
+                a.reached_at_s = Some(t);
+            }
+        }
         s.final_base_yaw_commanded_deg = c.commanded_base_yaw_deg;
         s.final_base_yaw_measured_deg = c.measured_base_yaw_deg;
         s.final_camera_yaw_measured_deg = c.camera_yaw_deg;
@@ -375,9 +390,11 @@ impl GroundTruth {
             let excess = (h.range.0 - q[h.qpos]).max(q[h.qpos] - h.range.1).max(0.0);
             SummaryBuilder::max(&mut s.max_joint_limit_excess_rad, excess);
         }
-        let torso = physics.qpos()[self.torso_yaw.qpos];
-        SummaryBuilder::max(&mut s.max_torso_yaw_rad, torso.abs());
-        s.max_torso_yaw_ratio = s.max_torso_yaw_rad / self.torso_limit;
+        if let Some(h) = &self.torso_yaw {
+            let torso = physics.qpos()[h.qpos];
+            SummaryBuilder::max(&mut s.max_torso_yaw_rad, torso.abs());
+            s.max_torso_yaw_ratio = s.max_torso_yaw_rad / self.torso_limit;
+        }
         if !self.feet.is_empty() {
             let f = s.feet_drift_mm.get_or_insert(0.0);
             SummaryBuilder::max(f, c.feet_drift_mm);

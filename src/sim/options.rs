@@ -103,8 +103,15 @@ pub struct RunOptions {
     #[arg(long)]
     pub mjcf: Option<PathBuf>,
     /// Controller MJCF (model mismatch studies).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "controller_robot")]
     pub controller_mjcf: Option<PathBuf>,
+    /// A robot profile (TOML), or `coman` for the built-in robot; floatsim builds the cabin
+    /// around it (replaces a scene or mjcf of the config file).
+    #[arg(long, conflicts_with = "mjcf")]
+    pub robot: Option<PathBuf>,
+    /// A robot profile for the controller's own model (model-mismatch studies).
+    #[arg(long)]
+    pub controller_robot: Option<PathBuf>,
     /// QP solver: auto (exact fast paths, clarabel when needed) or clarabel (every level).
     #[arg(long, value_enum)]
     pub solver: Option<Solver>,
@@ -121,6 +128,33 @@ pub struct RunOptions {
     /// SCA's gain ξ [1/s]: how fast a pair may close in on d_s.
     #[arg(long, allow_hyphen_values = true)]
     pub sca_gain: Option<f64>,
+    /// Seed of the run's random disturbances (camera noise, frame drops).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Gaussian pixel noise of the camera, σ in intensity levels (0–255).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_noise_sigma: Option<f64>,
+    /// Fraction of camera pixels turned black or white (salt and pepper).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_salt_pepper: Option<f64>,
+    /// Gaussian blur of the camera image, σ [px].
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_blur: Option<f64>,
+    /// Time from a frame to its features reaching the controller [s] (whole control periods).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_latency: Option<f64>,
+    /// Probability that a camera frame is lost.
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_drop_probability: Option<f64>,
+    /// The base's twist at t = 0: vx vy vz [m/s, world] wx wy wz [rad/s, base frame].
+    #[arg(long, num_args = 6, value_names = ["VX", "VY", "VZ", "WX", "WY", "WZ"], allow_negative_numbers = true)]
+    pub initial_base_twist: Option<Vec<f64>>,
+    /// Controller-model error: link masses of the arms, legs and torso scaled by these.
+    #[arg(long, num_args = 3, value_names = ["ARMS", "LEGS", "TORSO"], allow_negative_numbers = true)]
+    pub controller_mass_scale: Option<Vec<f64>>,
+    /// Controller-model error: link inertias of the arms, legs and torso scaled by these.
+    #[arg(long, num_args = 3, value_names = ["ARMS", "LEGS", "TORSO"], allow_negative_numbers = true)]
+    pub controller_inertia_scale: Option<Vec<f64>>,
     /// Render quality of the camera.
     #[arg(long, value_enum)]
     pub render_quality: Option<RenderQuality>,
@@ -155,11 +189,40 @@ pub fn read_config(p: &Path) -> Result<(Scenario, Vec<String>), OptionsError> {
         });
     }
     // A config file's paths are relative to the file, as in Cargo.toml.
-    let base = p.parent().unwrap_or(Path::new(""));
-    for path in [&mut s.mjcf, &mut s.controller_mjcf].into_iter().flatten() {
-        *path = absolute(&base.join(&*path))?;
-    }
+    resolve_paths(&mut s, p.parent().unwrap_or(Path::new("")))?;
     Ok((s, keys))
+}
+
+/// Makes a scenario's file paths absolute, relative to `base` (the directory of the file that
+/// gave them), so that its config.toml repeats the run from anywhere; `coman` stays the
+/// built-in robot.
+pub fn resolve_paths(s: &mut Scenario, base: &Path) -> Result<(), OptionsError> {
+    for path in [
+        &mut s.mjcf,
+        &mut s.controller_mjcf,
+        &mut s.robot,
+        &mut s.controller_robot,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        if path.as_os_str() != crate::robot::profile::BUILTIN_COMAN {
+            *path = absolute(&base.join(&*path))?;
+        }
+    }
+    normalize_robot(s);
+    Ok(())
+}
+
+/// `coman` names the built-in robot, which is what no profile means.
+fn normalize_robot(s: &mut Scenario) {
+    for p in [&mut s.robot, &mut s.controller_robot] {
+        if p.as_ref()
+            .is_some_and(|p| p.as_os_str() == crate::robot::profile::BUILTIN_COMAN)
+        {
+            *p = None;
+        }
+    }
 }
 
 impl RunOptions {
@@ -192,8 +255,39 @@ impl RunOptions {
             solver,
             sca_safety_distance,
             sca_influence_distance,
-            sca_gain
+            sca_gain,
+            seed,
+            camera_noise_sigma,
+            camera_salt_pepper,
+            camera_blur,
+            camera_latency,
+            camera_drop_probability
         );
+        if let Some(v) = &self.initial_base_twist {
+            s.initial_base_twist = v
+                .as_slice()
+                .try_into()
+                .map_err(|_| OptionsError::Flag("--initial-base-twist takes 6 numbers".into()))?;
+        }
+        for (flag, given, field) in [
+            (
+                "--controller-mass-scale",
+                &self.controller_mass_scale,
+                &mut s.controller_mass_scale,
+            ),
+            (
+                "--controller-inertia-scale",
+                &self.controller_inertia_scale,
+                &mut s.controller_inertia_scale,
+            ),
+        ] {
+            if let Some(v) = given {
+                let [arms, legs, torso]: [f64; 3] = v.as_slice().try_into().map_err(|_| {
+                    OptionsError::Flag(format!("{flag} takes 3 numbers: arms legs torso"))
+                })?;
+                *field = crate::sim::scenario::GroupScale { arms, legs, torso };
+            }
+        }
         if let Some(p) = &self.goal_camera_pose {
             s.goal_camera_pose =
                 Some(p.as_slice().try_into().map_err(|_| {
@@ -214,7 +308,30 @@ impl RunOptions {
         }
         if let Some(p) = &self.controller_mjcf {
             s.controller_mjcf = Some(absolute(p)?);
+            s.controller_robot = None;
         }
+        if let Some(p) = &self.robot {
+            s.robot = Some(if p.as_os_str() == crate::robot::profile::BUILTIN_COMAN {
+                p.clone()
+            } else {
+                absolute(p)?
+            });
+            // The command line's robot replaces the file's scene (its alternatives).
+            s.mjcf = None;
+            s.scene = None;
+        }
+        if self.mjcf.is_some() {
+            s.robot = None;
+        }
+        if let Some(p) = &self.controller_robot {
+            s.controller_robot = Some(if p.as_os_str() == crate::robot::profile::BUILTIN_COMAN {
+                p.clone()
+            } else {
+                absolute(p)?
+            });
+            s.controller_mjcf = None;
+        }
+        normalize_robot(&mut s);
         if self.self_collision.is_some() {
             s.self_collision = self.self_collision;
         }
@@ -266,6 +383,8 @@ pub fn flag_defaults(run: bool) -> Vec<(String, String)> {
         .into(),
     ));
     out.push(("controller_mjcf".into(), "the physics model".into()));
+    out.push(("robot".into(), "coman (built in)".into()));
+    out.push(("controller_robot".into(), "the physics robot".into()));
     if !run {
         out.retain(|(k, _)| k != "stack");
     }

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::mujoco::Data;
-use crate::robot::coman::Hinge;
+use crate::robot::parts::Hinge;
 use crate::sim::options::{read_config, OptionsError};
 use crate::sim::scenario::Scenario;
 use crate::sim::setup::{Setup, SetupError};

@@ -197,7 +197,17 @@ pub fn write_report(
         .iter()
         .filter_map(|r| r.outcome.as_ref().ok().map(|o| (r.name.as_str(), &o.trace)))
         .collect();
-    let figures = crate::report::figures::comparison_figures(dir.path(), &compared, limit, safety)?;
+    let reported = runs
+        .iter()
+        .find_map(|r| r.outcome.as_ref().ok())
+        .and_then(|o| o.reported_joint.clone());
+    let figures = crate::report::figures::comparison_figures(
+        dir.path(),
+        &compared,
+        reported.as_deref(),
+        limit,
+        safety,
+    )?;
     crate::report::plots::write_manifest(dir.path(), &figures)?;
     let entries: Vec<crate::report::page::Entry> = runs
         .iter()

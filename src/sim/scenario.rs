@@ -17,6 +17,8 @@ pub enum SceneChoice {
     Cabin,
     /// Built-in cabin, feet held by the foot restraint.
     CabinFeetHeld,
+    /// Built-in cabin with the pattern on the wall behind the robot (a 180° turn ends with VS).
+    CabinPatternBehind,
 }
 
 /// All the parameters of one run; `floatsim run` writes it as `config.toml` into the run
@@ -72,6 +74,10 @@ pub struct Scenario {
     pub mjcf: Option<PathBuf>,
     /// An MJCF file for the controller's own model (model-mismatch studies); default: the physics model.
     pub controller_mjcf: Option<PathBuf>,
+    /// A robot profile (TOML) instead of the built-in COMAN: floatsim builds the cabin around it.
+    pub robot: Option<PathBuf>,
+    /// A robot profile for the controller's own model (model-mismatch studies); default: `robot`.
+    pub controller_robot: Option<PathBuf>,
     /// How the robot's links collide with each other: "physical" (they push each other) or
     /// "detect" (reported, no force: the paper's Gazebo runs); None: physical for `run`, and for
     /// `reproduce` detect on the paper's four stacks and physical on the SCA stacks.
@@ -83,6 +89,91 @@ pub struct Scenario {
     pub render_quality_high: bool,
     /// Write the image files (frames, animation, external views).
     pub images: bool,
+    /// Seed of every random disturbance of the run (camera noise, frame drops): the same seed
+    /// gives the same run, bit for bit.
+    pub seed: u64,
+    /// Gaussian noise added to every camera pixel, σ in intensity levels (0–255).
+    pub camera_noise_sigma: f64,
+    /// Fraction of camera pixels turned black or white (salt and pepper), 0–1.
+    pub camera_salt_pepper: f64,
+    /// Gaussian blur of the camera image, σ [px] (0: none).
+    pub camera_blur: f64,
+    /// Time from a frame to its features reaching the controller [s], a whole number of
+    /// control periods.
+    pub camera_latency: f64,
+    /// Probability that a camera frame is lost (the controller keeps the last features).
+    pub camera_drop_probability: f64,
+    /// The base's twist at t = 0 [m/s, rad/s] as MuJoCo's free joint takes it (linear in the
+    /// world frame, angular in the base frame); with CMC the controller keeps the measured
+    /// initial momentum h₀ = A(q₀) q̇₀ instead of 0.
+    pub initial_base_twist: [f64; 6],
+    /// Model error of the controller: link masses of the arms, legs and torso scaled by these.
+    pub controller_mass_scale: GroupScale,
+    /// Model error of the controller: link inertias of the arms, legs and torso scaled by these.
+    pub controller_inertia_scale: GroupScale,
+    /// The base attitude `ATT` tracks (w x y z, world frame); None: no target.
+    pub attitude_target: Option<[f64; 4]>,
+    /// `ATT`'s gain [1/s].
+    pub attitude_gain: f64,
+    /// Turn toward `attitude_target` with cyclic joint motions first (None: no cycles).
+    pub reorient: Option<ReorientSettings>,
+}
+
+/// How a reorientation cycles (see `floatsim reorient`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReorientSettings {
+    /// The largest amplitude of a loop [rad].
+    pub max_amplitude: f64,
+    /// Fraction of the joint velocity limit a loop may reach at its peak.
+    pub speed_fraction: f64,
+    /// Below this attitude error [deg] the cycles stop and `ATT` (or `VS`, the pattern in view)
+    /// settles the rest reactively.
+    pub settle_below_deg: f64,
+    /// Cycle away the rotation off the turn's axis too, with the best loops about the base's
+    /// axes (slower; for a turn that ends with VS, whose camera must face the pattern), instead
+    /// of leaving it to `ATT`, which bends the torso to take it.
+    pub correct_off_axis: bool,
+}
+
+impl Default for ReorientSettings {
+    fn default() -> Self {
+        ReorientSettings {
+            max_amplitude: 0.5,
+            speed_fraction: 0.8,
+            settle_below_deg: 2.0,
+            correct_off_axis: false,
+        }
+    }
+}
+
+/// A factor per link group of a humanoid (for model errors of the controller).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroupScale {
+    /// Links of the limbs without a foot that hang off the torso.
+    pub arms: f64,
+    /// Links of the limbs that end in a foot.
+    pub legs: f64,
+    /// The base and the links between it and the arms.
+    pub torso: f64,
+}
+
+impl Default for GroupScale {
+    fn default() -> Self {
+        GroupScale {
+            arms: 1.0,
+            legs: 1.0,
+            torso: 1.0,
+        }
+    }
+}
+
+impl GroupScale {
+    /// Whether every factor is 1.
+    pub fn is_identity(&self) -> bool {
+        self.arms == 1.0 && self.legs == 1.0 && self.torso == 1.0
+    }
 }
 
 impl Default for Scenario {
@@ -111,6 +202,20 @@ impl Default for Scenario {
             scene: None,
             mjcf: None,
             controller_mjcf: None,
+            robot: None,
+            controller_robot: None,
+            seed: 0,
+            camera_noise_sigma: 0.0,
+            camera_salt_pepper: 0.0,
+            camera_blur: 0.0,
+            camera_latency: 0.0,
+            camera_drop_probability: 0.0,
+            initial_base_twist: [0.0; 6],
+            controller_mass_scale: GroupScale::default(),
+            controller_inertia_scale: GroupScale::default(),
+            attitude_target: None,
+            attitude_gain: 0.5,
+            reorient: None,
             self_collision: None,
             solver: Solver::Auto,
             render_quality_high: false,
@@ -143,6 +248,10 @@ fn seven_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 
     })
     .transpose()
 }
+
+/// The physics step of a scene floatsim builds around a profile's robot [s] (the built-in
+/// scenes' too).
+pub const PHYSICS_STEP: f64 = 0.001;
 
 /// The largest weight of a task or of ε (beyond it the level's cost loses the other tasks).
 pub const MAX_WEIGHT: f64 = 1e6;
@@ -187,10 +296,16 @@ impl Scenario {
     /// scene and an MJCF; the first found, as a message naming both keys.
     pub fn conflict(keys: &[String]) -> Option<String> {
         let has = |k: &str| keys.iter().any(|x| x == k);
-        [("yaw_target", "goal_camera_pose"), ("scene", "mjcf")]
-            .iter()
-            .find(|(a, b)| has(a) && has(b))
-            .map(|(a, b)| format!("'{a}' and '{b}' are alternatives: set one of them"))
+        [
+            ("yaw_target", "goal_camera_pose"),
+            ("scene", "mjcf"),
+            ("robot", "mjcf"),
+            ("robot", "scene"),
+            ("controller_robot", "controller_mjcf"),
+        ]
+        .iter()
+        .find(|(a, b)| has(a) && has(b))
+        .map(|(a, b)| format!("'{a}' and '{b}' are alternatives: set one of them"))
     }
 
     /// `SCA`'s distances and gain.
@@ -204,16 +319,46 @@ impl Scenario {
 
     /// The physics scene: the MJCF if one is given, else the built-in cabin chosen, else the
     /// cabin with the feet held when `stack` holds them (`CONT`).
-    pub fn scene_source(&self, stack: &crate::control::stack::Stack) -> crate::scene::SceneSource {
+    pub fn scene_source(
+        &self,
+        stack: &crate::control::stack::Stack,
+    ) -> Result<crate::scene::SceneSource, crate::scene::compose::ComposeError> {
         use crate::scene::SceneSource;
         let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
-        match (&self.mjcf, &self.scene) {
+        if let Some(profile) = &self.robot {
+            return Self::composed(profile, uses_contact);
+        }
+        Ok(match (&self.mjcf, &self.scene) {
             (Some(p), _) => SceneSource::File(p.clone()),
             (None, Some(SceneChoice::Cabin)) => SceneSource::Cabin,
             (None, Some(SceneChoice::CabinFeetHeld)) => SceneSource::CabinFeetHeld,
+            (None, Some(SceneChoice::CabinPatternBehind)) => SceneSource::CabinPatternBehind,
             (None, None) if uses_contact => SceneSource::CabinFeetHeld,
             (None, None) => SceneSource::Cabin,
-        }
+        })
+    }
+
+    /// The scene of the controller's own model, if it is not the physics model.
+    pub fn controller_scene_source(
+        &self,
+        stack: &crate::control::stack::Stack,
+    ) -> Result<Option<crate::scene::SceneSource>, crate::scene::compose::ComposeError> {
+        let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
+        Ok(match (&self.controller_robot, &self.controller_mjcf) {
+            (Some(p), _) => Some(Self::composed(p, uses_contact)?),
+            (None, Some(p)) => Some(crate::scene::SceneSource::File(p.clone())),
+            (None, None) => None,
+        })
+    }
+
+    fn composed(
+        profile: &std::path::Path,
+        feet_held: bool,
+    ) -> Result<crate::scene::SceneSource, crate::scene::compose::ComposeError> {
+        let p = crate::robot::profile::Profile::read(profile)?;
+        Ok(crate::scene::SceneSource::Composed(std::sync::Arc::new(
+            crate::scene::compose::compose(&p, feet_held, PHYSICS_STEP)?,
+        )))
     }
 
     /// The self-collision mode of the physics (physical unless set).
@@ -377,7 +522,114 @@ impl Scenario {
                 message: format!("SCA: {message}"),
             });
         }
+        within(
+            "camera_noise_sigma",
+            self.camera_noise_sigma,
+            0.0,
+            255.0,
+            false,
+            " intensity levels",
+        )?;
+        within(
+            "camera_salt_pepper",
+            self.camera_salt_pepper,
+            0.0,
+            1.0,
+            false,
+            "",
+        )?;
+        within("camera_blur", self.camera_blur, 0.0, 20.0, false, " px")?;
+        within(
+            "camera_drop_probability",
+            self.camera_drop_probability,
+            0.0,
+            1.0,
+            false,
+            "",
+        )?;
+        within("camera_latency", self.camera_latency, 0.0, 1.0, false, " s")?;
+        let periods = self.camera_latency * self.control_rate;
+        if (periods - periods.round()).abs() > 1e-9 * periods.max(1.0) {
+            return Err(ScenarioError {
+                key: "camera_latency",
+                message: format!(
+                    "{} s is not a whole number of control periods ({} s): features reach the controller at its ticks",
+                    self.camera_latency,
+                    1.0 / self.control_rate
+                ),
+            });
+        }
+        for (i, v) in self.initial_base_twist.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= 10.0) {
+                return Err(ScenarioError {
+                    key: "initial_base_twist",
+                    message: format!(
+                        "component {} is {}: valid within ±10 m/s or rad/s",
+                        i + 1,
+                        shown(*v)
+                    ),
+                });
+            }
+        }
+        for (key, g) in [
+            ("controller_mass_scale", self.controller_mass_scale),
+            ("controller_inertia_scale", self.controller_inertia_scale),
+        ] {
+            for v in [g.arms, g.legs, g.torso] {
+                within(key, v, 0.1, 10.0, false, " (arms, legs and torso factors)")?;
+            }
+        }
+        if let Some(q) = self.attitude_target {
+            gain("attitude_gain", self.attitude_gain)?;
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(n.is_finite() && n > 1e-6) {
+                return Err(ScenarioError {
+                    key: "attitude_target",
+                    message: "a quaternion w x y z that is finite and not zero".into(),
+                });
+            }
+        }
+        if let Some(r) = &self.reorient {
+            if self.attitude_target.is_none() {
+                return Err(ScenarioError {
+                    key: "reorient",
+                    message: "cycles turn toward an attitude: set attitude_target too".into(),
+                });
+            }
+            within(
+                "reorient.max_amplitude",
+                r.max_amplitude,
+                0.05,
+                1.5,
+                false,
+                " rad",
+            )?;
+            within(
+                "reorient.speed_fraction",
+                r.speed_fraction,
+                0.05,
+                1.0,
+                false,
+                "",
+            )?;
+            within(
+                "reorient.settle_below_deg",
+                r.settle_below_deg,
+                0.1,
+                45.0,
+                false,
+                " deg",
+            )?;
+        }
         Ok(())
+    }
+
+    /// Whether the run has any camera disturbance.
+    pub fn camera_disturbed(&self) -> bool {
+        self.camera_noise_sigma > 0.0
+            || self.camera_salt_pepper > 0.0
+            || self.camera_blur > 0.0
+            || self.camera_drop_probability > 0.0
     }
 }
 

@@ -6,10 +6,9 @@ use crate::control::controller::{vocabulary, Controller, ControllerSettings};
 use crate::control::stack::Stack;
 use crate::control::tasks::visual_servo::VisualServoTask;
 use crate::mujoco::{Data, Model, MujocoError, ObjectId};
-use crate::robot::coman::{self, Coman};
 use crate::robot::configuration::FrameRef;
 use crate::robot::frames::isometry_from_pos_quat;
-use crate::scene::SceneSource;
+use crate::robot::parts::Robot;
 use crate::sim::clock::Clock;
 use crate::sim::contact_probe::ContactProbe;
 use crate::sim::goal::{goal, Goal, GoalSpec};
@@ -40,6 +39,9 @@ pub enum SetupError {
     /// A scene file.
     #[error(transparent)]
     SceneFile(#[from] crate::scene::SceneError),
+    /// The scene around a profile's robot.
+    #[error(transparent)]
+    Compose(#[from] crate::scene::compose::ComposeError),
     /// A controller model that does not match the physics model.
     #[error("the controller model does not match the physics model: {0}")]
     Mismatch(String),
@@ -59,7 +61,7 @@ pub struct Setup {
     /// The physics state at t = 0 (initial keyframe, at rest, after mj_forward).
     pub physics: Data,
     /// The robot in the physics model.
-    pub robot: Coman,
+    pub robot: Robot,
     /// Tick arithmetic.
     pub clock: Clock,
     /// The on-board camera's intrinsics.
@@ -80,7 +82,8 @@ impl Setup {
         scenario.validate()?;
         let stack = Stack::parse(&scenario.stack, &vocabulary())?;
         let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
-        let source = scenario.scene_source(&stack);
+        let source = scenario.scene_source(&stack)?;
+        let names = source.robot_names();
         let mut physics_owned = source.load_owned(Some(scenario.self_collision_mode()))?;
         // Contacts that can only be reported need not slow every RK4 stage: the physics runs
         // without collision detection and a probe model detects them once per control tick.
@@ -94,12 +97,28 @@ impl Setup {
             probe
         };
         let physics_model = Arc::new(physics_owned);
-        let robot = Coman::new(physics_model.clone())?;
-        let controller_model = match &scenario.controller_mjcf {
-            Some(p) => SceneSource::File(p.clone()).load()?,
-            None => physics_model.clone(),
+        let robot = Robot::new(physics_model.clone(), &names)?;
+        let (controller_model, controller_names) = match scenario.controller_scene_source(&stack)? {
+            Some(source) => (source.load()?, source.robot_names()),
+            None => (physics_model.clone(), names.clone()),
         };
-        check_same_robot(&robot, &Coman::new(controller_model.clone())?)?;
+        // A model error of the controller: its own copy with scaled links.
+        let controller_model = if scenario.controller_mass_scale.is_identity()
+            && scenario.controller_inertia_scale.is_identity()
+        {
+            controller_model
+        } else {
+            let source = scenario
+                .controller_scene_source(&stack)?
+                .unwrap_or_else(|| source.clone());
+            let mut owned = source.load_owned(None)?;
+            scale_links(&mut owned, &controller_model, &controller_names, &scenario)?;
+            Arc::new(owned)
+        };
+        check_same_robot(
+            &robot,
+            &Robot::new(controller_model.clone(), &controller_names)?,
+        )?;
         let clock = Clock::new(
             physics_model.timestep(),
             scenario.control_rate,
@@ -109,7 +128,12 @@ impl Setup {
 
         let mut physics = Data::new(physics_model.clone());
         physics.reset_to_key(robot.initial_key)?;
+        // A start with the base moving: the controller learns h₀ from this measured state.
+        physics.qvel_mut()[robot.base_dof..robot.base_dof + 6]
+            .copy_from_slice(&scenario.initial_base_twist);
         physics.forward();
+        physics.subtree_vel();
+        let h0 = crate::robot::centroidal::subtree_momentum(&physics, robot.base);
         let feet_held = physics_model.neq() > 0
             && physics_model
                 .id::<crate::mujoco::EqualityId>("foot_restraint_left")
@@ -150,9 +174,19 @@ impl Setup {
         for w in &mut posture_weights[robot.base_dof..robot.base_dof + 6] {
             *w = scenario.posture_weight_base;
         }
-        posture_weights[robot.hinge(coman::TORSO_YAW)?.dof] = scenario.posture_weight_torso_yaw;
+        // The torso yaw's weight goes to the reported joint (COMAN: the torso yaw).
+        if let Some(h) = robot.reported_joint() {
+            posture_weights[h.dof] = scenario.posture_weight_torso_yaw;
+        }
         let contact_frames = if uses_contact {
-            coman::FEET
+            if controller_names.feet.is_empty() {
+                return Err(SetupError::Scene(
+                    "CONT holds the feet, and the robot names none (feet = [...] in its profile)"
+                        .into(),
+                ));
+            }
+            controller_names
+                .feet
                 .iter()
                 .map(|f| controller_model.body(f).map(FrameRef::Body))
                 .collect::<Result<Vec<_>, _>>()?
@@ -176,6 +210,14 @@ impl Setup {
                 active_set: scenario.solver == crate::sim::scenario::Solver::Auto,
                 ..Default::default()
             },
+            robot: controller_names.clone(),
+            initial_momentum: std::array::from_fn(|i| h0[i]),
+            attitude_target: scenario.attitude_target.map(|q| {
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[0], q[1], q[2], q[3],
+                ))
+            }),
+            attitude_gain: scenario.attitude_gain,
         };
         let controller = Controller::new(stack.clone(), controller_model, &initial, settings)?;
         Ok(Setup {
@@ -194,9 +236,67 @@ impl Setup {
     }
 }
 
+/// Scales the controller model's links by group: legs (limbs that end in a foot), arms (the
+/// other limbs that do not start at the base) and torso (the rest: the base and the chain to the
+/// arms). The groups are found on `reference`, a copy of the same model.
+fn scale_links(
+    model: &mut Model,
+    reference: &Arc<Model>,
+    names: &crate::robot::parts::RobotNames,
+    s: &Scenario,
+) -> Result<(), SetupError> {
+    let robot = Robot::new(reference.clone(), names)?;
+    let parents = reference.body_parents();
+    let in_subtree = |mut b: usize, root: usize| loop {
+        if b == root {
+            return true;
+        }
+        if b == 0 {
+            return false;
+        }
+        b = parents[b] as usize;
+    };
+    let (mut legs, mut arms) = (Vec::new(), Vec::new());
+    for limb in robot.limbs() {
+        let root = reference.body(&limb.root)?.index();
+        let bodies: Vec<usize> = (1..reference.nbody())
+            .filter(|&b| in_subtree(b, root))
+            .collect();
+        if robot.feet.iter().any(|f| bodies.contains(&f.index())) {
+            legs.extend(bodies);
+        } else if parents[root] as usize != robot.base.index() {
+            arms.extend(bodies);
+        }
+    }
+    for b in 1..model.nbody() {
+        let body: crate::mujoco::BodyId = model.checked(b)?;
+        if model.body_root(body) != robot.base {
+            continue;
+        }
+        let (m, i) = if legs.contains(&b) {
+            (
+                s.controller_mass_scale.legs,
+                s.controller_inertia_scale.legs,
+            )
+        } else if arms.contains(&b) {
+            (
+                s.controller_mass_scale.arms,
+                s.controller_inertia_scale.arms,
+            )
+        } else {
+            (
+                s.controller_mass_scale.torso,
+                s.controller_inertia_scale.torso,
+            )
+        };
+        model.scale_body(body, m, i)?;
+    }
+    Ok(())
+}
+
 /// The on-board camera must ride on the robot (a camera on the world body does not move with
 /// anything the controller commands) and see through a field of view a pinhole can have.
-fn check_camera(model: &Model, robot: &Coman) -> Result<(), SetupError> {
+fn check_camera(model: &Model, robot: &Robot) -> Result<(), SetupError> {
     let cam = robot.camera;
     let name = model.name_of(crate::mujoco::ObjectKind::Camera, cam.index());
     let body = model.camera_body(cam);
@@ -212,7 +312,7 @@ fn check_camera(model: &Model, robot: &Coman) -> Result<(), SetupError> {
 }
 
 /// The joints of both models must be the same, in the same order.
-fn check_same_robot(physics: &Coman, controller: &Coman) -> Result<(), SetupError> {
+fn check_same_robot(physics: &Robot, controller: &Robot) -> Result<(), SetupError> {
     let a: Vec<&str> = physics.hinges.iter().map(|h| h.name.as_str()).collect();
     let b: Vec<&str> = controller.hinges.iter().map(|h| h.name.as_str()).collect();
     if a != b {

@@ -10,7 +10,8 @@ use crate::mujoco::{
     Data, Frame, Model, MujocoError, ObjectId, OffscreenRenderer, RenderQuality, View,
 };
 use crate::report::image_io::frame_rgb;
-use crate::robot::coman::{self, Coman};
+use crate::robot::coman;
+use crate::robot::parts::Robot;
 use crate::sim::goal::{goal, GoalSpec};
 use crate::sim::setup::SetupError;
 use crate::vision::camera::CameraModel;
@@ -35,13 +36,16 @@ pub enum ViewError {
     /// Its scene.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// The scene around its robot.
+    #[error(transparent)]
+    Compose(#[from] crate::scene::compose::ComposeError),
 }
 
 /// Where a logged instant is seen from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Viewpoint {
-    /// A camera of the model, by name.
-    Camera(String),
+    /// A camera of the model, by name (None: the robot's on-board camera).
+    Camera(Option<String>),
     /// A free camera `distance` [m] from the robot's CoM, at `azimuth` and `elevation` [deg]
     /// (MuJoCo's convention: azimuth about world z, elevation negative when looking down).
     Orbit {
@@ -54,10 +58,25 @@ pub enum Viewpoint {
     },
 }
 
+impl Viewpoint {
+    /// From a command line: `--orbit AZ EL DIST` if given, else the camera (None: the robot's).
+    pub fn from_args(orbit: Option<&[f64]>, camera: Option<String>) -> Self {
+        match orbit {
+            Some([azimuth, elevation, distance]) => Viewpoint::Orbit {
+                azimuth: *azimuth,
+                elevation: *elevation,
+                distance: *distance,
+            },
+            _ => Viewpoint::Camera(camera),
+        }
+    }
+}
+
 impl std::fmt::Display for Viewpoint {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Viewpoint::Camera(name) => write!(f, "camera {name}"),
+            Viewpoint::Camera(Some(name)) => write!(f, "camera {name}"),
+            Viewpoint::Camera(None) => write!(f, "the robot's camera"),
             Viewpoint::Orbit {
                 azimuth,
                 elevation,
@@ -72,6 +91,7 @@ impl std::fmt::Display for Viewpoint {
 
 /// Renders a logged run's instants: its scene, a state to restore rows into, a renderer.
 pub struct LoggedRenderer {
+    names: crate::robot::parts::RobotNames,
     data: Data,
     renderer: OffscreenRenderer,
     view: Resolved,
@@ -100,13 +120,15 @@ impl LoggedRenderer {
         )
         .map_err(|e| ViewError::Request(e.to_string()))?;
         let scale = if quality == RenderQuality::High { 2 } else { 1 };
-        let model = Arc::new(run.scenario.scene_source(&stack).load_sized(
+        let source = run.scenario.scene_source(&stack)?;
+        let names = source.robot_names();
+        let model = Arc::new(source.load_sized(
             Some(run.scenario.self_collision_mode()),
             (width * scale, height * scale),
         )?);
         let resolved = match view {
             Viewpoint::Camera(name) => {
-                let cam = model.camera(&name)?;
+                let cam = model.camera(name.as_deref().unwrap_or(&names.camera))?;
                 model.pinhole_fovy_deg(cam)?;
                 Resolved::Camera(cam)
             }
@@ -127,14 +149,20 @@ impl LoggedRenderer {
                 Resolved::Orbit(azimuth, elevation, distance)
             }
         };
-        let base = model.body(coman::BASE)?;
+        let base = model.body(&names.base)?;
         let renderer = OffscreenRenderer::new(model.clone(), width, height, quality)?;
         Ok(LoggedRenderer {
+            names,
             data: Data::new(model),
             renderer,
             view: resolved,
             base,
         })
+    }
+
+    /// The names of the run's robot.
+    pub fn names(&self) -> &crate::robot::parts::RobotNames {
+        &self.names
     }
 
     /// Puts `state` into the renderer's physics state, without rendering.
@@ -199,25 +227,26 @@ pub struct Rendered {
 /// ones (green), paired as the servo pairs them.
 pub fn render_initial(
     model: &Arc<Model>,
-    camera: &str,
+    names: &crate::robot::parts::RobotNames,
+    camera: Option<&str>,
     width: usize,
     height: usize,
     quality: RenderQuality,
     with_depth: bool,
     overlay_yaw_target: Option<f64>,
 ) -> Result<Rendered, ViewError> {
-    let cam = model.camera(camera)?;
+    let cam = model.camera(camera.unwrap_or(&names.camera))?;
     model.pinhole_fovy_deg(cam)?;
     let mut data = initial_data(model);
     let mut renderer = OffscreenRenderer::new(model.clone(), width, height, quality)?;
     let frame = renderer.render(&mut data, View::Camera(cam), with_depth)?;
     let mut image = frame_rgb(&frame);
     if let Some(yaw_target) = overlay_yaw_target {
-        let robot = Coman::new(model.clone())?;
+        let robot = Robot::new(model.clone(), names)?;
         if cam != robot.camera {
             return Err(ViewError::Request(format!(
                 "--overlay draws the on-board camera's features: use --camera {}",
-                coman::CAMERA
+                names.camera
             )));
         }
         if !yaw_target.is_finite() {

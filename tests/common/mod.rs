@@ -6,18 +6,18 @@ use std::process::{Command, Output};
 use std::sync::Arc;
 
 use floatsim::mujoco::{Data, Model};
-use floatsim::robot::coman::Coman;
+use floatsim::robot::parts::Robot;
 use floatsim::scene::SceneSource;
 
 /// The built-in cabin scene.
-pub fn cabin() -> (Arc<Model>, Coman) {
+pub fn cabin() -> (Arc<Model>, Robot) {
     let model = SceneSource::Cabin.load().expect("the built-in scene loads");
-    let robot = Coman::new(model.clone()).expect("the built-in scene has COMAN");
+    let robot = Robot::coman(model.clone()).expect("the built-in scene has COMAN");
     (model, robot)
 }
 
 /// A physics state at the initial keyframe, after mj_forward.
-pub fn initial_state(model: &Arc<Model>, robot: &Coman) -> Data {
+pub fn initial_state(model: &Arc<Model>, robot: &Robot) -> Data {
     let mut d = Data::new(model.clone());
     d.reset_to_key(robot.initial_key).unwrap();
     d.forward();

@@ -12,9 +12,12 @@ pub struct CentroidalMomentumConstraint {
     momentum: DVector<f64>,
 }
 
-/// `CMC` as the stack language builds it: the momentum of a start at rest, `h₀ = 0`.
-pub fn build(_ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
-    Ok(Box::new(CentroidalMomentumConstraint::new([0.0; 6])))
+/// `CMC` as the stack language builds it: h₀ is the momentum measured at t = 0 (zero from rest,
+/// as in the paper).
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
+    Ok(Box::new(CentroidalMomentumConstraint::new(
+        ctx.settings.initial_momentum,
+    )))
 }
 
 impl CentroidalMomentumConstraint {

@@ -4,7 +4,7 @@ use crate::control::constraint::{Constraint, LinearConstraint};
 use crate::control::context::{BuildContext, TickContext};
 use crate::control::error::ControlError;
 use crate::control::parameter::ParameterError;
-use crate::robot::coman::Hinge;
+use crate::robot::parts::Hinge;
 
 /// `max(−q̇_max, (q_lo + m − q)/dt) ≤ q̇ ≤ min(q̇_max, (q_hi − m − q)/dt)` on every hinge.
 #[derive(Debug, Clone)]

@@ -174,7 +174,7 @@ mod tests {
     #[test]
     fn each_row_is_the_rate_of_its_distance_to_one_part_in_a_million() {
         let model = crate::scene::SceneSource::Cabin.load().unwrap();
-        let robot = crate::robot::coman::Coman::new(model.clone()).unwrap();
+        let robot = crate::robot::parts::Robot::coman(model.clone()).unwrap();
         let pairs = CollisionPairs::new(&model, robot.base).unwrap();
         let mut sca = SelfCollisionAvoidance::new(
             pairs.clone(),

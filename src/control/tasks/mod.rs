@@ -1,8 +1,9 @@
-//! The tasks of the stack language (`VS`, `P`) and a Cartesian frame task for library users.
+//! The tasks of the stack language (`VS`, `P`, `ATT`) and a Cartesian frame task for library users.
 //!
 //! A new task is one file here implementing [`Task`](crate::control::task::Task) and one line in
 //! [`REGISTRY`].
 
+pub mod attitude;
 pub mod frame;
 pub mod posture;
 pub mod visual_servo;
@@ -28,5 +29,9 @@ pub const REGISTRY: &[TaskEntry] = &[
     TaskEntry {
         name: "P",
         build: posture::build,
+    },
+    TaskEntry {
+        name: "ATT",
+        build: attitude::build,
     },
 ];

@@ -74,8 +74,12 @@ impl PostureTask {
     }
 
     fn fill(&self, cfg: &Configuration, term: &mut TaskTerm) {
+        self.fill_toward(cfg, &self.target, term);
+    }
+
+    fn fill_toward(&self, cfg: &Configuration, target: &[f64], term: &mut TaskTerm) {
         cfg.model()
-            .differentiate_pos(term.reference.as_mut_slice(), 1.0, cfg.qpos(), &self.target)
+            .differentiate_pos(term.reference.as_mut_slice(), 1.0, cfg.qpos(), target)
             .expect("target and q have the model's sizes (checked in new)");
         term.reference *= self.gain;
         term.weight.copy_from(&self.weights);
@@ -98,7 +102,12 @@ impl Task for PostureTask {
         ctx: &mut TickContext,
         term: &mut TaskTerm,
     ) -> Result<bool, ControlError> {
-        self.fill(ctx.cfg, term);
+        let reference = &ctx.observation.posture_reference;
+        if reference.len() == self.target.len() {
+            self.fill_toward(ctx.cfg, reference, term);
+        } else {
+            self.fill(ctx.cfg, term);
+        }
         Ok(true)
     }
 }

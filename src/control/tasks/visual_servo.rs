@@ -183,6 +183,9 @@ impl Task for VisualServoTask {
         ctx: &mut TickContext,
         term: &mut TaskTerm,
     ) -> Result<bool, ControlError> {
+        if ctx.observation.visual_inactive {
+            return Ok(false);
+        }
         match ctx.observation.features {
             Some(s) => {
                 self.fill(ctx.cfg, &s, term)?;

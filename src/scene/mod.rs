@@ -5,27 +5,33 @@ use std::sync::Arc;
 
 use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
+pub mod compose;
+pub mod xml;
+
 /// The built-in files, by the names their `<include>`s use.
 const BUILTIN: &[(&str, &str)] = &[
     (
         "space_vehicle.xml",
-        include_str!("../mjcf/space_vehicle.xml"),
+        include_str!("../../mjcf/space_vehicle.xml"),
     ),
     (
         "space_vehicle_feet_held.xml",
-        include_str!("../mjcf/space_vehicle_feet_held.xml"),
+        include_str!("../../mjcf/space_vehicle_feet_held.xml"),
     ),
-    ("coman.xml", include_str!("../mjcf/coman.xml")),
-    ("coman_servos.xml", include_str!("../mjcf/coman_servos.xml")),
+    ("coman.xml", include_str!("../../mjcf/coman.xml")),
+    (
+        "coman_servos.xml",
+        include_str!("../../mjcf/coman_servos.xml"),
+    ),
     (
         "coman_servos_feet_held.xml",
-        include_str!("../mjcf/coman_servos_feet_held.xml"),
+        include_str!("../../mjcf/coman_servos_feet_held.xml"),
     ),
     (
         "initial_posture.xml",
-        include_str!("../mjcf/initial_posture.xml"),
+        include_str!("../../mjcf/initial_posture.xml"),
     ),
-    ("cabin.xml", include_str!("../mjcf/cabin.xml")),
+    ("cabin.xml", include_str!("../../mjcf/cabin.xml")),
 ];
 
 /// The built-in MJCF files (name, contents), e.g. to load a variant of them from memory.
@@ -92,21 +98,44 @@ pub enum SceneError {
 const DETECT_ONLY_GAP: f64 = 10.0;
 
 /// Which scene to load.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum SceneSource {
     /// The built-in cabin with the robot floating free.
     #[default]
     Cabin,
     /// The built-in cabin with the feet held by a foot restraint (for `S_VS-CONT`).
     CabinFeetHeld,
+    /// The built-in cabin with the pattern turned to the wall behind the robot.
+    CabinPatternBehind,
     /// An MJCF file on disk.
     File(PathBuf),
+    /// A scene floatsim built around a profile's robot.
+    Composed(Arc<compose::ComposedScene>),
 }
 
 impl SceneSource {
     /// `--mjcf PATH` if given, else the built-in cabin.
     pub fn from_option(path: Option<&Path>) -> Self {
         path.map_or(SceneSource::Cabin, |p| SceneSource::File(p.to_path_buf()))
+    }
+
+    /// A command's scene: `--robot` (a profile, or `coman`), else `--mjcf`, else the built-in
+    /// cabin.
+    pub fn from_options(
+        mjcf: Option<&Path>,
+        robot: Option<&Path>,
+    ) -> Result<Self, compose::ComposeError> {
+        match robot {
+            Some(p) if p.as_os_str() != crate::robot::profile::BUILTIN_COMAN => {
+                let profile = crate::robot::profile::Profile::read(p)?;
+                Ok(SceneSource::Composed(Arc::new(compose::compose(
+                    &profile,
+                    false,
+                    crate::sim::scenario::PHYSICS_STEP,
+                )?)))
+            }
+            _ => Ok(Self::from_option(mjcf)),
+        }
     }
 
     /// Loads the model.
@@ -143,10 +172,25 @@ impl SceneSource {
             SceneSource::CabinFeetHeld => {
                 Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?
             }
+            SceneSource::CabinPatternBehind => {
+                let cabin = pattern_behind();
+                let files: Vec<(&str, &str)> = BUILTIN
+                    .iter()
+                    .map(|&(n, t)| {
+                        if n == "cabin.xml" {
+                            (n, cabin.as_str())
+                        } else {
+                            (n, t)
+                        }
+                    })
+                    .collect();
+                Model::from_memory("space_vehicle.xml", &files)?
+            }
             SceneSource::File(p) => {
                 crate::input::mjcf::check(p)?;
                 Model::from_xml_file(p)?
             }
+            SceneSource::Composed(scene) => scene.load()?,
         };
         // A warning while loading is a defect of the file (MuJoCo goes on regardless).
         if let Some(warning) = crate::mujoco::take_warnings().into_iter().next() {
@@ -168,7 +212,7 @@ impl SceneSource {
             } else {
                 DETECT_ONLY_GAP
             };
-            let base: BodyId = model.body(crate::robot::coman::BASE)?;
+            let base: BodyId = model.body(&self.base())?;
             for g in 0..model.ngeom() {
                 let geom: GeomId = model.checked(g)?;
                 // Only the robot's own geoms: the cabin is never touched.
@@ -180,14 +224,80 @@ impl SceneSource {
         Ok(model)
     }
 
+    /// The robot's floating base body.
+    pub fn base(&self) -> String {
+        match self {
+            SceneSource::Composed(scene) => scene.names.base.clone(),
+            _ => crate::robot::coman::BASE.into(),
+        }
+    }
+
+    /// The names of the robot's parts in it.
+    pub fn robot_names(&self) -> crate::robot::parts::RobotNames {
+        match self {
+            SceneSource::Composed(scene) => scene.names.clone(),
+            _ => crate::robot::coman::names(),
+        }
+    }
+
     /// How a user would name it.
     pub fn describe(&self) -> String {
         match self {
+            SceneSource::Composed(scene) => format!(
+                "the scene floatsim built around the robot of '{}'",
+                scene.profile.display()
+            ),
             SceneSource::Cabin => "built-in mjcf/space_vehicle.xml".into(),
             SceneSource::CabinFeetHeld => "built-in mjcf/space_vehicle_feet_held.xml".into(),
+            SceneSource::CabinPatternBehind => {
+                "built-in mjcf/space_vehicle.xml, the pattern on the wall behind the robot".into()
+            }
             SceneSource::File(p) => p.display().to_string(),
         }
     }
+}
+
+/// The half-way line of sight the built-in pattern is centred on: the 0.8 rad task's, 0.4 rad.
+const PATTERN_TURN: f64 = 0.4;
+
+/// `cabin.xml` with the pattern turned about the vertical through the cabin's centre (where the
+/// CoM starts) from the 0.4 rad line of sight to the 180° one, 1.85 m away: it faces the camera
+/// after a half turn.
+fn pattern_behind() -> String {
+    let text = include_str!("../../mjcf/cabin.xml");
+    let key = "<body name=\"pattern\" childclass=\"pattern\" pos=\"";
+    let start = text.find(key).expect("the cabin has the pattern") + key.len();
+    let end = start + text[start..].find('>').expect("closed");
+    let attrs = &text[start..end];
+    let numbers = |s: &str| -> Vec<f64> {
+        s.split_whitespace()
+            .filter_map(|v| v.parse().ok())
+            .collect()
+    };
+    let pos = numbers(attrs.split('"').next().expect("pos"));
+    let axes = numbers(
+        attrs
+            .split("xyaxes=\"")
+            .nth(1)
+            .expect("xyaxes")
+            .split('"')
+            .next()
+            .expect("closed"),
+    );
+    let (s, c) = (std::f64::consts::PI - PATTERN_TURN).sin_cos();
+    let turn = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+    // 2 m from the camera along the diagonal of the front fits; straight back it would be in the
+    // back wall (x = −2 m): 1.85 m from the centre, as far as the front pattern is in x.
+    let (px, py) = turn(pos[0], pos[1]);
+    let shrink = 1.85 / (px * px + py * py).sqrt();
+    let (px, py) = (px * shrink, py * shrink);
+    let (ax, ay) = turn(axes[0], axes[1]);
+    let (bx, by) = turn(axes[3], axes[4]);
+    let replaced = format!(
+        "{px:.6} {py:.6} {}\" xyaxes=\"{ax:.6} {ay:.6} {} {bx:.6} {by:.6} {}\"",
+        pos[2], axes[2], axes[5]
+    );
+    format!("{}{}{}", &text[..start], replaced, &text[end..])
 }
 
 /// Whether any of the model's contacts can exert force: false when every colliding geom's gap is

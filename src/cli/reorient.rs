@@ -1,0 +1,151 @@
+//! `floatsim reorient`: turn the floating robot from rest to a target attitude by cyclic joint
+//! motions (the geometric phase of `A(q) q̇ = 0`), then settle with `ATT`; a run directory with
+//! the run's files, `reorient.json` (the cycles) and `reorient_primitives.csv`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use nalgebra::{UnitQuaternion, Vector3};
+
+use floatsim::reorient::table;
+use floatsim::report::run_dir::RunDir;
+use floatsim::scene::SelfCollision;
+use floatsim::sim::scenario::{ReorientSettings, Scenario};
+use floatsim::sim::setup::Setup;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Turn about the world vertical [deg] (default 180 when no other turn is given).
+    #[arg(long, allow_negative_numbers = true)]
+    yaw: Option<f64>,
+    /// Turn about the world y axis [deg].
+    #[arg(long, allow_negative_numbers = true)]
+    pitch: Option<f64>,
+    /// Turn about the world x axis [deg].
+    #[arg(long, allow_negative_numbers = true)]
+    roll: Option<f64>,
+    /// The target attitude of the base as a quaternion w x y z (world frame) instead.
+    #[arg(long, num_args = 4, value_names = ["W", "X", "Y", "Z"], allow_negative_numbers = true, conflicts_with_all = ["yaw", "pitch", "roll"])]
+    quat: Option<Vec<f64>>,
+    /// Simulated time [s] (the half turn ends with VS at about 143 s).
+    #[arg(long, default_value_t = 150.0)]
+    duration: f64,
+    /// The largest loop amplitude [rad].
+    #[arg(long, default_value_t = ReorientSettings::default().max_amplitude)]
+    max_amplitude: f64,
+    /// Self-collisions: physical (the default) or detect.
+    #[arg(long, value_enum, default_value_t = SelfCollision::Physical)]
+    self_collision: SelfCollision,
+    /// A robot profile instead of the built-in COMAN.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Skip the image files.
+    #[arg(long)]
+    no_images: bool,
+    /// Output directory (new or empty); default: runs/reorient-NNN.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let turn = match &a.quat {
+        Some(q) => {
+            let q = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+            if !(q.norm().is_finite() && q.norm() > 1e-6) {
+                bail!("--quat: a finite, non-zero quaternion w x y z");
+            }
+            UnitQuaternion::from_quaternion(q)
+        }
+        None => {
+            let none = a.yaw.is_none() && a.pitch.is_none() && a.roll.is_none();
+            let deg = |v: Option<f64>| v.unwrap_or(0.0).to_radians();
+            let yaw = if none {
+                std::f64::consts::PI
+            } else {
+                deg(a.yaw)
+            };
+            for (flag, v) in [("--yaw", a.yaw), ("--pitch", a.pitch), ("--roll", a.roll)] {
+                if v.is_some_and(|v| !(v.is_finite() && v.abs() <= 360.0)) {
+                    bail!("{flag} {}: an angle within ±360 degrees", v.unwrap_or(0.0));
+                }
+            }
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+                * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), deg(a.pitch))
+                * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg(a.roll))
+        }
+    };
+    // A half turn about the vertical ends with VS on the pattern behind the robot (built-in cabin).
+    let (turn_axis, turn_angle) = turn
+        .axis_angle()
+        .map_or((Vector3::z(), 0.0), |(a, t)| (a.into_inner(), t));
+    let half_turn = a.robot.is_none()
+        && turn_axis.z.abs() > 1.0 - 1e-9
+        && (turn_angle - std::f64::consts::PI).abs() < 10f64.to_radians();
+    let mut scenario = Scenario {
+        stack: if half_turn {
+            "(VS / ATT / P) << (CMC + JOINTS + SCA)".into()
+        } else {
+            "(ATT / P) << (CMC + JOINTS + SCA)".into()
+        },
+        scene: half_turn.then_some(floatsim::sim::scenario::SceneChoice::CabinPatternBehind),
+        yaw_target: if half_turn {
+            turn_angle * turn_axis.z.signum()
+        } else {
+            Scenario::default().yaw_target
+        },
+        duration: a.duration,
+        posture_gain: 10.0,
+        self_collision: Some(a.self_collision),
+        images: !a.no_images,
+        robot: a.robot.as_ref().map(std::path::absolute).transpose()?,
+        reorient: Some(ReorientSettings {
+            max_amplitude: a.max_amplitude,
+            correct_off_axis: half_turn,
+            ..ReorientSettings::default()
+        }),
+        // A placeholder until the initial attitude is known (below).
+        attitude_target: Some([1.0, 0.0, 0.0, 0.0]),
+        ..Scenario::default()
+    };
+    // The target is the turn applied to the base's initial attitude, in the world frame.
+    let probe = Setup::new(scenario.clone())?;
+    let q = &probe.physics.qpos()[probe.robot.base_qpos + 3..probe.robot.base_qpos + 7];
+    let r0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    let target = turn * r0;
+    scenario.attitude_target = Some([target.w, target.i, target.j, target.k]);
+    let setup = Setup::new(scenario.clone())?;
+    let dir = match &a.out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), "reorient")?,
+    };
+    super::install_interrupt();
+    // The primitive table: the two best loops about the turn's axis at three amplitudes.
+    let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
+    let rows = table::table(&setup, 2, a.max_amplitude, speed)?;
+    table::write(dir.path(), &rows)?;
+    let outcome = super::run_with_bar(setup, &dir, "reorient")?;
+    let s = &outcome.summary;
+    let att = s.attitude.unwrap_or_default();
+    super::outln!("{}", dir.path().display());
+    super::outln!(
+        "attitude error {:.1}° → {:.2}° (ground truth; controller's model {:.2}°){}, max commanded−measured base orientation {:.2}°, max ‖A q̇*‖ {:.1e}, self-contact ticks {}, visual error {:.1} px",
+        att.initial_error_deg,
+        att.final_error_deg,
+        att.final_error_commanded_deg,
+        att.reached_at_s.map_or(String::from(", never below 2°"), |t| format!(", below 2° from {t:.1} s")),
+        s.max_base_orientation_error_deg,
+        s.max_commanded_momentum,
+        s.self_collisions.ticks,
+        s.final_visual_error_px
+    );
+    for r in &rows {
+        super::outln!(
+            "  {}: amplitude {:.2} rad, {:.2}° per cycle predicted, {:.2}° measured, {:.1} s, peak {:.2} rad/s",
+            r.primitive, r.amplitude_rad, r.predicted_deg, r.measured_deg, r.period_s, r.peak_joint_speed
+        );
+    }
+    if s.interrupted {
+        return super::interrupted(s.sim_time_s, dir.path());
+    }
+    Ok(())
+}

@@ -1,0 +1,286 @@
+//! The guide of a reorientation: cycles of the best loop primitive, each cycle's amplitude and
+//! direction chosen from the remaining attitude error (the controller's model as feedback),
+//! tracked as the posture reference of `(ATT / P) << (CMC + JOINTS + SCA)`; then `ATT` settles
+//! what is left (it sits out while the cycles run).
+
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::control::context::Observation;
+use crate::mujoco::{BodyId, MujocoError};
+use crate::reorient::primitive::{rank, Scored};
+use crate::robot::configuration::{Configuration, FrameRef};
+use crate::sim::scenario::ReorientSettings;
+use crate::sim::setup::Setup;
+
+/// One finished cycle.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cycle {
+    /// When it started [s].
+    pub start_s: f64,
+    /// The loop.
+    pub primitive: String,
+    /// Its amplitude [rad].
+    pub amplitude: f64,
+    /// Its direction (±1).
+    pub direction: f64,
+    /// The rotation the model predicted for it [deg].
+    pub predicted_deg: f64,
+    /// The attitude error after it (controller's model) [deg].
+    pub error_after_deg: f64,
+}
+
+/// What the guide did.
+#[derive(Debug, Clone, Serialize)]
+pub struct Record {
+    /// The primitive about the turn's axis.
+    pub primitive: String,
+    /// Every loop the cycles may use: that one, then the best about world x, y and z.
+    pub loops: Vec<String>,
+    /// Its largest amplitude [rad].
+    pub max_amplitude: f64,
+    /// Its predicted rotation per cycle at that amplitude [deg].
+    pub rotation_per_cycle_deg: f64,
+    /// A full-amplitude cycle's duration [s].
+    pub period_s: f64,
+    /// The cycles run.
+    pub cycles: Vec<Cycle>,
+    /// When `ATT` took over [s] (None: the cycles never ended).
+    pub settling_from_s: Option<f64>,
+    /// When `VS` took over, the pattern in view [s] (None: never, or no VS in the stack).
+    pub visual_from_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Phase {
+    Cycle {
+        start: f64,
+        loop_index: usize,
+        amplitude: f64,
+        direction: f64,
+    },
+    Settle,
+}
+
+/// The guide.
+pub struct Guide {
+    /// The best loop about the turn's axis first, then the best about each world axis (for
+    /// what the first leaves off its axis).
+    loops: Vec<Scored>,
+    q0: Vec<f64>,
+    target: UnitQuaternion<f64>,
+    base: BodyId,
+    speed: f64,
+    settings: ReorientSettings,
+    phase: Phase,
+    reference: Vec<f64>,
+    record: Record,
+}
+
+/// A cycle of `l` that turns along its axis by the error's component at most: (amplitude,
+/// direction, the error left after it).
+fn cycle_for(l: &Scored, e: &Vector3<f64>) -> (f64, f64, Vector3<f64>) {
+    let r_max = l.rotation.norm();
+    let u = l.rotation / r_max;
+    let needed = e.dot(&u);
+    // The rotation of a loop grows with the area it encloses, about a².
+    let f = (needed.abs() / r_max).min(1.0);
+    (
+        l.amplitude * f.sqrt(),
+        needed.signum(),
+        e - needed.signum() * f * r_max * u,
+    )
+}
+
+/// The loop and cycle that leave the smallest error: (loop, amplitude, direction, error left).
+fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
+    loops
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let (a, d, left) = cycle_for(l, e);
+            (i, a, d, left)
+        })
+        .min_by(|x, y| x.3.norm().total_cmp(&y.3.norm()))
+        .expect("at least one loop")
+}
+
+impl Guide {
+    /// For `setup` (its controller's model, initial posture and attitude target).
+    pub fn new(setup: &Setup, settings: ReorientSettings) -> Result<Self, MujocoError> {
+        let cfg = setup.controller.configuration();
+        let model = setup.controller.model().clone();
+        let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+        let q0 = cfg.qpos().to_vec();
+        let target = setup
+            .controller
+            .attitude_target()
+            .expect("a reorientation has an attitude target (checked in Scenario::validate)");
+        let r0 = cfg.pose(FrameRef::Body(robot.base)).rotation;
+        let e0 = (target * r0.inverse()).scaled_axis();
+        let axis = if e0.norm() > 1e-9 {
+            e0.normalize()
+        } else {
+            Vector3::z()
+        };
+        let none = || MujocoError::Value {
+            what: "reorientation".into(),
+            value: "no loop primitive fits the joint ranges".into(),
+            valid: "a robot with two joints that can circle 0.1 rad around the posture",
+        };
+        let best = rank(&model, &robot, &q0, &axis, settings.max_amplitude)?
+            .into_iter()
+            .next()
+            .ok_or_else(none)?;
+        let mut loops = vec![best.clone()];
+        let axes = if settings.correct_off_axis {
+            vec![Vector3::x(), Vector3::y(), Vector3::z()]
+        } else {
+            Vec::new()
+        };
+        for world in axes {
+            if let Some(l) = rank(&model, &robot, &q0, &world, settings.max_amplitude)?
+                .into_iter()
+                .next()
+            {
+                if loops.iter().all(|k| k.primitive != l.primitive) {
+                    loops.push(l);
+                }
+            }
+        }
+        // A loop turns the base the same way in the base's own frame whatever its attitude:
+        // the rotations and errors are compared there.
+        for l in &mut loops {
+            l.rotation = r0.inverse() * l.rotation;
+        }
+        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
+        let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
+        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &(r0.inverse() * e0));
+        let record = Record {
+            primitive: best.primitive.name.clone(),
+            loops: loops.iter().map(|l| l.primitive.name.clone()).collect(),
+            max_amplitude: best.amplitude,
+            rotation_per_cycle_deg: best.rotation.norm().to_degrees(),
+            period_s: period,
+            cycles: Vec::new(),
+            settling_from_s: None,
+            visual_from_s: None,
+        };
+        Ok(Guide {
+            reference: q0.clone(),
+            loops,
+            q0,
+            target,
+            base: robot.base,
+            speed,
+            settings,
+            phase: Phase::Cycle {
+                start: 0.0,
+                loop_index,
+                amplitude,
+                direction,
+            },
+            record,
+        })
+    }
+
+    /// What it did so far.
+    pub fn record(&self) -> &Record {
+        &self.record
+    }
+
+    /// A cycle's duration: its peak joint speed at the allowed fraction of the limit.
+    fn period_of(&self, loop_index: usize, amplitude: f64) -> f64 {
+        (self.loops[loop_index].primitive.peak_speed(amplitude, 1.0) / self.speed).max(1.0)
+    }
+
+    fn error(&self, cfg: &Configuration) -> Vector3<f64> {
+        (self.target * cfg.pose(FrameRef::Body(self.base)).rotation.inverse()).scaled_axis()
+    }
+
+    /// The error in the base's frame, where the loops' rotations are.
+    fn error_in_base(&self, cfg: &Configuration) -> Vector3<f64> {
+        cfg.pose(FrameRef::Body(self.base)).rotation.inverse() * self.error(cfg)
+    }
+
+    /// Sets this tick's posture reference and whether `ATT` and `VS` act.
+    pub fn guide(&mut self, t: f64, cfg: &Configuration, obs: &mut Observation) {
+        if let Phase::Cycle {
+            start,
+            loop_index,
+            amplitude,
+            direction,
+        } = self.phase
+        {
+            if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 {
+                let l = &self.loops[loop_index];
+                let e = self.error(cfg);
+                self.record.cycles.push(Cycle {
+                    start_s: start,
+                    primitive: l.primitive.name.clone(),
+                    amplitude,
+                    direction,
+                    predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2))
+                        .to_degrees(),
+                    error_after_deg: e.norm().to_degrees(),
+                });
+                let (next, a, d, left) = best_cycle(&self.loops, &self.error_in_base(cfg));
+                // Stop when little is left, when no cycle would take a tenth of it off, or when
+                // the last cycle made it grow (the loops' a² law is least exact at small
+                // amplitudes).
+                let before = self
+                    .record
+                    .cycles
+                    .iter()
+                    .rev()
+                    .nth(1)
+                    .map(|c| c.error_after_deg.to_radians());
+                self.phase = if e.norm().to_degrees() < self.settings.settle_below_deg
+                    || left.norm() > 0.9 * e.norm()
+                    || a < 0.05
+                    || before.is_some_and(|b| e.norm() > b)
+                {
+                    self.record.settling_from_s = Some(t);
+                    Phase::Settle
+                } else {
+                    Phase::Cycle {
+                        start: t,
+                        loop_index: next,
+                        amplitude: a,
+                        direction: d,
+                    }
+                };
+            }
+        }
+        match self.phase {
+            Phase::Cycle {
+                start,
+                loop_index,
+                amplitude,
+                direction,
+            } => {
+                let tau = (t - start) / self.period_of(loop_index, amplitude);
+                self.loops[loop_index].primitive.posture(
+                    &self.q0,
+                    amplitude,
+                    direction,
+                    tau,
+                    &mut self.reference,
+                );
+                obs.posture_reference.clone_from(&self.reference);
+                obs.attitude_inactive = true;
+                obs.visual_inactive = true;
+            }
+            Phase::Settle => {
+                obs.posture_reference.clear();
+                // Hand over to VS once the pattern is in view; ATT until then.
+                let seen = obs.features.is_some();
+                if seen && self.record.visual_from_s.is_none() {
+                    self.record.visual_from_s = Some(t);
+                }
+                obs.attitude_inactive = seen;
+                obs.visual_inactive = !seen;
+            }
+        }
+    }
+}

@@ -1,0 +1,284 @@
+//! Loop primitives: closed paths in joint space whose net base rotation (the geometric phase of
+//! `A(q) q̇ = 0`) turns a floating robot with zero angular momentum throughout.
+//!
+//! A primitive moves two joints (and, on a humanoid, their mirror images on the other side) on
+//! an ellipse `q = q₀ + a (1 − cos φ) e₁ + s a sin φ e₂` that starts and ends at the posture
+//! `q₀`; `φ(τ) = 2π (τ − sin(2πτ)/2π)` over a cycle `τ ∈ [0, 1]` starts and stops at rest. The
+//! net rotation per cycle depends only on the path (not on the timing) and changes sign with
+//! its direction `s`. It is predicted by integrating the base twist `v_b = −A_b⁻¹ A_j q̇_j` along
+//! the path on the controller's model, and measured by driving the path into the physics'
+//! servos.
+
+use std::sync::Arc;
+
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+
+use crate::mujoco::{Data, Model, MujocoError};
+use crate::robot::centroidal::CentroidalMomentum;
+use crate::robot::configuration::{Configuration, FrameRef};
+use crate::robot::parts::Robot;
+
+/// Steps per cycle of the prediction.
+const STEPS: usize = 400;
+
+/// A loop in joint space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Primitive {
+    /// A name from its joints, e.g. `RShSag+RShLat (mirrored)`.
+    pub name: String,
+    /// (qpos index, coefficient) of the first direction `e₁`.
+    pub first: Vec<(usize, f64)>,
+    /// (qpos index, coefficient) of the second direction `e₂`.
+    pub second: Vec<(usize, f64)>,
+}
+
+/// The phase of the loop at `tau ∈ [0, 1]`, and its rate dφ/dτ.
+pub fn phase(tau: f64) -> (f64, f64) {
+    let t = std::f64::consts::TAU;
+    (t * (tau - (t * tau).sin() / t), t * (1.0 - (t * tau).cos()))
+}
+
+impl Primitive {
+    /// The joint positions at `tau` of a cycle of amplitude `a` [rad] and direction `s` (±1),
+    /// written over `q0` into `q`.
+    pub fn posture(&self, q0: &[f64], a: f64, s: f64, tau: f64, q: &mut [f64]) {
+        q.copy_from_slice(q0);
+        let (phi, _) = phase(tau.clamp(0.0, 1.0));
+        for &(i, c) in &self.first {
+            q[i] += a * c * (1.0 - phi.cos());
+        }
+        for &(i, c) in &self.second {
+            q[i] += s * a * c * phi.sin();
+        }
+    }
+
+    /// The largest joint speed of a cycle of amplitude `a` lasting `period` [s] [rad/s]:
+    /// |dq/dt| ≤ a · dφ/dτ / T, and dφ/dτ peaks at 4π.
+    pub fn peak_speed(&self, a: f64, period: f64) -> f64 {
+        let c = self
+            .first
+            .iter()
+            .chain(&self.second)
+            .map(|(_, c)| c.abs())
+            .fold(0.0, f64::max);
+        a * c * 2.0 * std::f64::consts::TAU / period
+    }
+
+    /// Whether the loop of amplitude `a` stays `margin` inside every joint's range.
+    pub fn fits(&self, robot: &Robot, q0: &[f64], a: f64, margin: f64) -> bool {
+        let mut q = q0.to_vec();
+        (0..=64).all(|k| {
+            self.posture(q0, a, 1.0, k as f64 / 64.0, &mut q);
+            robot.hinges.iter().all(|h| {
+                let v = q[h.qpos];
+                v >= h.range.0 + margin && v <= h.range.1 - margin
+            })
+        })
+    }
+
+    /// The base's net rotation over one cycle (world frame, axis × angle [rad]) predicted on
+    /// `model` from the posture `q0` at rest, with `A(q) q̇ = 0`.
+    pub fn predict(
+        &self,
+        model: &Arc<Model>,
+        robot: &Robot,
+        q0: &[f64],
+        a: f64,
+        s: f64,
+    ) -> Result<Vector3<f64>, MujocoError> {
+        let mut cfg = Configuration::new(model.clone(), q0)?;
+        let mut cmm = CentroidalMomentum::new(robot.base);
+        let r0 = cfg.pose(FrameRef::Body(robot.base)).rotation;
+        let nv = model.nv();
+        let (mut qa, mut qb) = (q0.to_vec(), q0.to_vec());
+        let mut qdot = DVector::zeros(nv);
+        let dt = 1.0 / STEPS as f64;
+        let b = robot.base_dof;
+        for k in 0..STEPS {
+            // Joint velocities by central differences of the path (its own joints, the base
+            // coordinates of q0 unchanged), the base twist from CMC.
+            let tau = (k as f64 + 0.5) * dt;
+            self.posture(q0, a, s, tau - 0.5 * dt, &mut qa);
+            self.posture(q0, a, s, tau + 0.5 * dt, &mut qb);
+            qdot.fill(0.0);
+            for h in &robot.hinges {
+                qdot[h.dof] = (qb[h.qpos] - qa[h.qpos]) / dt;
+            }
+            let map = cmm.compute(&cfg);
+            let a_mat = &map.matrix;
+            let a_b = a_mat.columns(b, 6).into_owned();
+            let h_j = a_mat * &qdot;
+            let v_b = a_b.lu().solve(&(-h_j)).ok_or(MujocoError::Value {
+                what: "the base block of A(q)".into(),
+                value: "singular".into(),
+                valid: "an invertible 6 × 6 block (a floating base)",
+            })?;
+            qdot.rows_mut(b, 6).copy_from(&v_b);
+            cfg.integrate(qdot.as_slice(), dt)?;
+            // Keep the joints exactly on the path (the integration only moves the base).
+            let mut q = cfg.qpos().to_vec();
+            self.posture(q0, a, s, tau + 0.5 * dt, &mut qb);
+            for h in &robot.hinges {
+                q[h.qpos] = qb[h.qpos];
+            }
+            cfg.set_qpos(&q)?;
+        }
+        let r1 = cfg.pose(FrameRef::Body(robot.base)).rotation;
+        Ok((r1 * r0.inverse()).scaled_axis())
+    }
+
+    /// The base's net rotation over one cycle of `period` [s] in the physics: the path driven
+    /// into the servos from the state `start` (at rest in the posture `q0`).
+    pub fn measure(
+        &self,
+        start: &Data,
+        robot: &Robot,
+        q0: &[f64],
+        a: f64,
+        s: f64,
+        period: f64,
+    ) -> Vector3<f64> {
+        let mut data = start.clone();
+        let r0 = base_rotation(&data, robot);
+        let dt = data.model().timestep();
+        let steps = (period / dt).round() as usize;
+        let mut q = q0.to_vec();
+        for k in 0..steps {
+            self.posture(q0, a, s, (k + 1) as f64 / steps as f64, &mut q);
+            for h in &robot.hinges {
+                data.ctrl_mut()[h.actuator] = q[h.qpos];
+            }
+            data.step();
+        }
+        // The servos lag: let them settle on q0 for a tenth of a cycle.
+        for _ in 0..steps / 10 {
+            data.step();
+        }
+        (base_rotation(&data, robot) * r0.inverse()).scaled_axis()
+    }
+}
+
+fn base_rotation(data: &Data, robot: &Robot) -> UnitQuaternion<f64> {
+    let q = &data.qpos()[robot.base_qpos + 3..robot.base_qpos + 7];
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+/// The hinge named like `name` on the other side (`R…`/`L…`, `…_r`/`…_l`, `right`/`left`).
+fn mirror(name: &str) -> Option<String> {
+    let swaps = [("R", "L"), ("L", "R")];
+    for (a, b) in swaps {
+        if let Some(rest) = name.strip_prefix(a) {
+            if rest.chars().next().is_some_and(|c| c.is_uppercase()) {
+                return Some(format!("{b}{rest}"));
+            }
+        }
+    }
+    for (a, b) in [
+        ("_r", "_l"),
+        ("_l", "_r"),
+        ("right", "left"),
+        ("left", "right"),
+    ] {
+        if let Some(rest) = name.strip_suffix(a) {
+            return Some(format!("{rest}{b}"));
+        }
+    }
+    None
+}
+
+/// The candidate primitives of `robot`: every pair of hinges, mirrored onto the other side where
+/// the names have a mirror (the mirror's lateral and yaw joints in opposite sense, for a motion
+/// symmetric about the sagittal plane, with `antisymmetric` the other way).
+pub fn candidates(model: &Model, robot: &Robot) -> Vec<Primitive> {
+    let names: Vec<&str> = robot.hinges.iter().map(|h| h.name.as_str()).collect();
+    let qpos = |n: &str| robot.hinges.iter().find(|h| h.name == n).map(|h| h.qpos);
+    let _ = model;
+    let lateral = |n: &str| {
+        let l = n.to_lowercase();
+        l.contains("lat")
+            || l.contains("roll")
+            || l.contains("yaw")
+            || l.contains("plate")
+            || l.contains("wrj1")
+    };
+    let mut out = Vec::new();
+    for (i, a) in names.iter().enumerate() {
+        for b in names.iter().skip(i + 1) {
+            let (Some(ia), Some(ib)) = (qpos(a), qpos(b)) else {
+                continue;
+            };
+            out.push(Primitive {
+                name: format!("{a}+{b}"),
+                first: vec![(ia, 1.0)],
+                second: vec![(ib, 1.0)],
+            });
+            let (Some(ma), Some(mb)) = (mirror(a), mirror(b)) else {
+                continue;
+            };
+            if a.starts_with('L') || a.ends_with("_l") || ma == *b || mb == *a {
+                continue;
+            }
+            let (Some(ja), Some(jb)) = (qpos(&ma), qpos(&mb)) else {
+                continue;
+            };
+            for (suffix, flip) in [("mirrored", 1.0), ("antisymmetric", -1.0)] {
+                let sa = if lateral(a) { -flip } else { flip };
+                let sb = if lateral(b) { -flip } else { flip };
+                out.push(Primitive {
+                    name: format!("{a}+{b} ({suffix})"),
+                    first: vec![(ia, 1.0), (ja, sa)],
+                    second: vec![(ib, 1.0), (jb, sb)],
+                });
+            }
+        }
+    }
+    out
+}
+
+/// A primitive scored for turning about `axis`.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// The loop.
+    pub primitive: Primitive,
+    /// Its amplitude [rad] (the largest that fits, capped).
+    pub amplitude: f64,
+    /// Predicted rotation per cycle at that amplitude (world, axis × angle [rad]).
+    pub rotation: Vector3<f64>,
+}
+
+impl Scored {
+    /// The rotation about `axis` per cycle, less half the rotation off it [rad].
+    pub fn score(&self, axis: &Vector3<f64>) -> f64 {
+        let along = self.rotation.dot(axis);
+        along.abs() - 0.5 * (self.rotation - along * axis).norm()
+    }
+}
+
+/// The candidates that fit, scored for `axis` (unit, world frame), best first.
+pub fn rank(
+    model: &Arc<Model>,
+    robot: &Robot,
+    q0: &[f64],
+    axis: &Vector3<f64>,
+    max_amplitude: f64,
+) -> Result<Vec<Scored>, MujocoError> {
+    let mut scored = Vec::new();
+    for p in candidates(model, robot) {
+        // The largest amplitude in steps of 0.05 rad that stays 0.05 rad inside the ranges.
+        let mut a = max_amplitude;
+        while a > 0.05 && !p.fits(robot, q0, a, 0.05) {
+            a -= 0.05;
+        }
+        if a <= 0.05 {
+            continue;
+        }
+        let rotation = p.predict(model, robot, q0, a, 1.0)?;
+        scored.push(Scored {
+            primitive: p,
+            amplitude: a,
+            rotation,
+        });
+    }
+    scored.sort_by(|x, y| y.score(axis).total_cmp(&x.score(axis)));
+    Ok(scored)
+}

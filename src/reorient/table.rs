@@ -1,0 +1,138 @@
+//! The primitive table of a reorientation: for the best loop primitives about the turn's axis,
+//! at three amplitudes, the base rotation per cycle predicted on the controller's model and
+//! measured in the physics, the cycle period and the peak joint speed
+//! (`reorient_primitives.csv`, and a plot of rotation per cycle against amplitude).
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::reorient::primitive::rank;
+use crate::report::atomic::{write_atomic_with, WriteError};
+use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
+use crate::robot::configuration::FrameRef;
+use crate::sim::setup::Setup;
+
+/// One row.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    /// The primitive.
+    pub primitive: String,
+    /// Amplitude [rad].
+    pub amplitude_rad: f64,
+    /// Predicted rotation about the turn's axis per cycle (controller's model) [deg].
+    pub predicted_deg: f64,
+    /// Measured rotation about it per cycle (physics) [deg].
+    pub measured_deg: f64,
+    /// Cycle period [s].
+    pub period_s: f64,
+    /// Peak joint speed [rad/s].
+    pub peak_joint_speed: f64,
+}
+
+/// The table for `setup` (at rest in its initial posture), the `primitives` best loops about
+/// the turn's axis, each at its largest amplitude and at ½ and ¾ of it, cycles at
+/// `speed` [rad/s] peak.
+pub fn table(
+    setup: &Setup,
+    primitives: usize,
+    max_amplitude: f64,
+    speed: f64,
+) -> Result<Vec<Row>, crate::mujoco::MujocoError> {
+    let model = setup.controller.model().clone();
+    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    let target = setup
+        .controller
+        .attitude_target()
+        .unwrap_or_else(nalgebra::UnitQuaternion::identity);
+    let r0 = setup
+        .controller
+        .configuration()
+        .pose(FrameRef::Body(robot.base))
+        .rotation;
+    let e0 = (target * r0.inverse()).scaled_axis();
+    let axis = if e0.norm() > 1e-9 {
+        e0.normalize()
+    } else {
+        Vector3::z()
+    };
+    let mut rows = Vec::new();
+    for best in rank(&model, &robot, &q0, &axis, max_amplitude)?
+        .into_iter()
+        .take(primitives)
+    {
+        for f in [0.5, 0.75, 1.0] {
+            let a = best.amplitude * f;
+            let period = (best.primitive.peak_speed(a, 1.0) / speed).max(1.0);
+            let predicted = best.primitive.predict(&model, &robot, &q0, a, 1.0)?;
+            let measured =
+                best.primitive
+                    .measure(&setup.physics, &setup.robot, &q0, a, 1.0, period);
+            rows.push(Row {
+                primitive: best.primitive.name.clone(),
+                amplitude_rad: a,
+                predicted_deg: predicted.dot(&axis).to_degrees(),
+                measured_deg: measured.dot(&axis).to_degrees(),
+                period_s: period,
+                peak_joint_speed: best.primitive.peak_speed(a, period),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// Writes `reorient_primitives.csv` and its plot into `dir`.
+pub fn write(dir: &Path, rows: &[Row]) -> Result<FigureInfo, WriteError> {
+    write_atomic_with(&dir.join("reorient_primitives.csv"), |buf| {
+        let mut w = csv::Writer::from_writer(buf);
+        for r in rows {
+            w.serialize(r).map_err(std::io::Error::other)?;
+        }
+        w.flush()
+    })?;
+    let mut names: Vec<&str> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.primitive.as_str()) {
+            names.push(&r.primitive);
+        }
+    }
+    let columns: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = names
+        .iter()
+        .map(|n| {
+            let mine: Vec<&Row> = rows.iter().filter(|r| r.primitive == *n).collect();
+            (
+                mine.iter().map(|r| r.amplitude_rad).collect(),
+                mine.iter().map(|r| r.predicted_deg).collect(),
+                mine.iter().map(|r| r.measured_deg).collect(),
+            )
+        })
+        .collect();
+    let mut series = Vec::new();
+    for (i, (n, (x, p, m))) in names.iter().zip(&columns).enumerate() {
+        series.push(Series {
+            label: format!("{n}: measured"),
+            x,
+            y: m.clone(),
+            stroke: Stroke::measured(i),
+        });
+        series.push(Series {
+            label: format!("{n}: predicted"),
+            x,
+            y: p.clone(),
+            stroke: Stroke::commanded(i),
+        });
+    }
+    draw(
+        dir,
+        "reorient_primitives",
+        &Figure::single(
+            "rotation per cycle about the turn's axis against amplitude",
+            "amplitude [rad]",
+            "rotation per cycle [deg]",
+            series,
+            vec![],
+            false,
+        ),
+    )
+}

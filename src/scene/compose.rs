@@ -1,0 +1,717 @@
+//! The scene floatsim builds around a user's robot, in MuJoCo's virtual file system (the robot's
+//! file is never edited on disk): zero gravity and RK4 at the run's step; the robot's own world
+//! geoms, lights, actuators, sensors, options and keyframes kept out; a free joint on the base;
+//! position servos on every hinge; the initial posture with the CoM at the cabin's centre; the
+//! cabin, with the four-dot pattern facing the camera; and, for `CONT`, welds on the feet.
+//!
+//! What floatsim cannot model is refused by name: ball and slide joints, a second free joint,
+//! equality constraints (they couple joints the controller treats as free), `<include>`.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+
+use crate::mujoco::{Data, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind};
+use crate::robot::frames::isometry_from_mujoco;
+use crate::robot::parts::RobotNames;
+use crate::robot::profile::{CameraSpec, PostureSpec, Profile};
+use crate::scene::xml::{Element, Node};
+use crate::vision::camera::mujoco_camera_from_optical;
+
+/// The camera floatsim mounts when a profile gives a `[camera]` table.
+pub const MOUNTED_CAMERA: &str = "floatsim_camera";
+/// The scene's main file in the VFS.
+const MAIN: &str = "floatsim_scene.xml";
+/// The cabin's file in the VFS.
+const CABIN: &str = "cabin.xml";
+/// COMAN's pattern: a 0.3 m square 2 m away, seen with a 45° vertical field of view.
+const COMAN_PATTERN: (f64, f64, f64) = (0.3, 2.0, 45.0);
+/// Half the default yaw target: the pattern is centred on the half-way line of sight, as for COMAN.
+const HALF_TURN: f64 = 0.4;
+
+/// Why a scene cannot be built around a robot.
+#[derive(Debug, thiserror::Error)]
+pub enum ComposeError {
+    /// The profile.
+    #[error(transparent)]
+    Profile(#[from] crate::robot::profile::ProfileError),
+    /// Reading the robot's file.
+    #[error(transparent)]
+    Input(#[from] crate::input::InputError),
+    /// Its size budget.
+    #[error(transparent)]
+    Budget(#[from] crate::input::mjcf::BudgetError),
+    /// MuJoCo, on the robot alone or on the scene.
+    #[error(transparent)]
+    Model(#[from] MujocoError),
+    /// Something floatsim cannot handle, or a name the profile gives that the model lacks.
+    #[error("robot '{file}': {message}")]
+    Unsupported {
+        /// The robot's file.
+        file: String,
+        /// What, where (element, line), and what to do.
+        message: String,
+    },
+}
+
+/// A scene built around a profile's robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComposedScene {
+    /// The VFS files: the main one first.
+    pub files: Vec<(String, String)>,
+    /// The robot's parts in it.
+    pub names: RobotNames,
+    /// The profile it came from.
+    pub profile: std::path::PathBuf,
+    /// What floatsim kept out of the physics (the file's own world geoms, lights, actuators…).
+    pub notes: Vec<String>,
+    /// Whether the feet are welded to the cabin.
+    pub feet_held: bool,
+}
+
+impl ComposedScene {
+    /// Loads it.
+    pub fn load(&self) -> Result<Model, MujocoError> {
+        let files: Vec<(&str, &str)> = self
+            .files
+            .iter()
+            .map(|(n, t)| (n.as_str(), t.as_str()))
+            .collect();
+        Model::from_memory(MAIN, &files)
+    }
+}
+
+struct Composer<'a> {
+    profile: &'a Profile,
+    file: String,
+}
+
+impl Composer<'_> {
+    fn fail(&self, message: String) -> ComposeError {
+        ComposeError::Unsupported {
+            file: self.file.clone(),
+            message,
+        }
+    }
+}
+
+fn num(v: f64) -> String {
+    format!("{v:.9}")
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .to_string()
+}
+
+fn nums(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" ")
+}
+
+/// Builds the scene around `profile`'s robot, with the feet welded if `feet_held`, at the
+/// physics step `timestep` [s].
+pub fn compose(
+    profile: &Profile,
+    feet_held: bool,
+    timestep: f64,
+) -> Result<ComposedScene, ComposeError> {
+    let path = profile.model_path();
+    let c = Composer {
+        profile,
+        file: path.display().to_string(),
+    };
+    let mut notes = Vec::new();
+    let text = if profile.is_urdf() {
+        urdf_text(&c, &path, &mut notes)?
+    } else {
+        crate::input::mjcf::check(&path)?;
+        crate::input::read_text(&path, "robot MJCF", crate::input::MODEL_BYTES)?
+    };
+    let original = Element::parse(&text).map_err(|e| c.fail(format!("not XML: {e}")))?;
+    if original.name != "mujoco" {
+        return Err(c.fail(format!(
+            "the root element is <{}>: a profile's model is MJCF (<mujoco>) or URDF (.urdf)",
+            original.name
+        )));
+    }
+    if let Some(inc) = original
+        .descendants()
+        .into_iter()
+        .find(|e| e.name == "include")
+    {
+        return Err(c.fail(format!(
+            "<include> at line {}: a profile's model must be one file (merge the included files into it)",
+            inc.line
+        )));
+    }
+    // The posture of a keyframe, by joint name, read from the file as the user wrote it.
+    let posture = posture_angles(&c, &text)?;
+    let robot_dir = path
+        .parent()
+        .unwrap_or(std::path::Path::new("."))
+        .to_path_buf();
+
+    let mut root = original.clone();
+    for tag in ["actuator", "keyframe", "sensor", "option"] {
+        for e in root.remove_children(|e| e.name == tag) {
+            if tag != "option" || !e.attributes.is_empty() || !e.children.is_empty() {
+                notes.push(format!(
+                    "<{tag}> at line {} (floatsim sets its own)",
+                    e.line
+                ));
+            }
+        }
+    }
+    if let Some(eq) = root
+        .elements()
+        .filter(|e| e.name == "equality")
+        .flat_map(|e| e.elements())
+        .next()
+    {
+        return Err(c.fail(format!(
+            "equality constraint <{}{}> at line {}: floatsim's controller treats every joint as free, so constraints that couple joints or bodies are not supported; remove it",
+            eq.name,
+            eq.attr("name").map(|n| format!(" name=\"{n}\"")).unwrap_or_default(),
+            eq.line
+        )));
+    }
+    root.remove_children(|e| e.name == "equality");
+    // Assets on disk stay where the file says: relative to the robot's own directory.
+    {
+        let compiler = root.child_or_insert("compiler");
+        for key in ["meshdir", "texturedir"] {
+            let dir = match compiler.attr(key).or(compiler.attr("assetdir")) {
+                Some(d) if std::path::Path::new(d).is_absolute() => d.to_string(),
+                Some(d) => robot_dir.join(d).display().to_string(),
+                None => robot_dir.display().to_string(),
+            };
+            compiler.attributes.retain(|(k, _)| k != key);
+            compiler.attributes.push((key.into(), dir));
+        }
+        compiler.attributes.retain(|(k, _)| k != "assetdir");
+    }
+    {
+        let world = root.child_or_insert("worldbody");
+        for e in world
+            .remove_children(|e| matches!(e.name.as_str(), "geom" | "light" | "site" | "camera"))
+        {
+            notes.push(format!(
+                "world {} {}at line {} (kept out of the physics: floatsim's cabin replaces it)",
+                e.name,
+                e.attr("name")
+                    .map(|n| format!("'{n}' "))
+                    .unwrap_or_default(),
+                e.line
+            ));
+        }
+        let bodies: Vec<(String, u32)> = world
+            .elements()
+            .filter(|e| e.name == "body")
+            .map(|e| (e.attr("name").unwrap_or("").to_string(), e.line))
+            .collect();
+        if !bodies.iter().any(|(n, _)| *n == profile.base_body) {
+            return Err(c.fail(format!(
+                "base_body '{}' is not a body at the world level (<worldbody><body name=\"{0}\">); the world-level bodies are: {}",
+                profile.base_body,
+                bodies.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        if let Some((other, line)) = bodies.iter().find(|(n, _)| *n != profile.base_body) {
+            return Err(c.fail(format!(
+                "body '{other}' at line {line} is a second body at the world level: the robot must be one tree under base_body '{}'",
+                profile.base_body
+            )));
+        }
+        let base = world
+            .elements_mut()
+            .find(|e| e.name == "body")
+            .expect("the base body was found above");
+        let has_free = base.elements().any(|e| {
+            e.name == "freejoint" || (e.name == "joint" && e.attr("type") == Some("free"))
+        });
+        if !has_free {
+            base.children.insert(
+                0,
+                Node::Element(Element::new(
+                    "freejoint",
+                    &[("name", profile.base_body.clone())],
+                )),
+            );
+        }
+    }
+    let camera = match &profile.camera {
+        CameraSpec::Named(n) => n.clone(),
+        CameraSpec::Mounted {
+            body,
+            pos,
+            quat,
+            fovy,
+        } => {
+            let b = root.find_mut("body", body).ok_or_else(|| {
+                c.fail(format!("[camera] body '{body}' is not a body of the model"))
+            })?;
+            b.children.push(Node::Element(Element::new(
+                "camera",
+                &[
+                    ("name", MOUNTED_CAMERA.into()),
+                    ("pos", nums(pos)),
+                    ("quat", nums(quat)),
+                    ("fovy", num(*fovy)),
+                ],
+            )));
+            MOUNTED_CAMERA.into()
+        }
+    };
+    root.children.push(Node::Element(Element::new(
+        "option",
+        &[
+            ("gravity", "0 0 0".into()),
+            ("integrator", "RK4".into()),
+            ("timestep", num(timestep)),
+        ],
+    )));
+    root.child_or_insert("visual")
+        .child_or_insert("quality")
+        .attributes
+        .push(("offsamples".into(), "0".into()));
+
+    // Pass 1: the robot alone, to check its joints and find where things are at the posture.
+    let alone = Arc::new(Model::from_memory(MAIN, &[(MAIN, &root.write())])?);
+    let hinges = check_joints(&c, &alone)?;
+    let names = RobotNames {
+        base: profile.base_body.clone(),
+        camera: camera.clone(),
+        initial_key: crate::robot::coman::INITIAL_KEY.into(),
+        feet: profile.feet.clone(),
+        reported_joint: profile.reported_joint.clone(),
+    };
+    check_names(&c, &alone, &names, &hinges)?;
+    let mut data = Data::new(alone.clone());
+    let angles: Vec<(String, f64)> = match &profile.posture {
+        PostureSpec::Key(_) => posture.angles,
+        PostureSpec::Angles(a) => a.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+    };
+    for (joint, angle) in &angles {
+        let id = alone
+            .joint(joint)
+            .ok()
+            .filter(|_| hinges.contains(joint))
+            .ok_or_else(|| {
+                c.fail(format!(
+                    "[posture] joint '{joint}' is not a hinge of the model (hinges: {})",
+                    hinges.join(", ")
+                ))
+            })?;
+        data.qpos_mut()[alone.joint_qposadr(id)] = *angle;
+    }
+    data.forward();
+    let base = alone.body(&profile.base_body)?;
+    let base_joint = (0..alone.njnt())
+        .map(|j| alone.checked::<JointId>(j).expect("index below njnt"))
+        .find(|&j| alone.joint_body(j) == base)
+        .expect("a free joint was checked above");
+    let adr = alone.joint_qposadr(base_joint);
+    if let Some(pose) = posture.base {
+        data.qpos_mut()[adr..adr + 7].copy_from_slice(&pose);
+        data.forward();
+    }
+    // The CoM at the cabin's centre (a keyframe that already has it there within 1 mm is kept
+    // as it is).
+    let com =
+        Vector3::from_column_slice(&data.subtree_com()[3 * base.index()..3 * base.index() + 3]);
+    if com.norm() > 1e-3 {
+        for k in 0..3 {
+            data.qpos_mut()[adr + k] -= com[k];
+        }
+        data.forward();
+    }
+    let qpos = data.qpos().to_vec();
+
+    let cam = alone.camera(&camera)?;
+    let optical = isometry_from_mujoco(
+        &data.cam_xpos()[3 * cam.index()..],
+        &data.cam_xmat()[9 * cam.index()..],
+    ) * mujoco_camera_from_optical();
+    let pattern = place_pattern(&c, &optical, alone.camera_fovy_deg(cam))?;
+    let cabin = cabin_text(&pattern, &profile.base_body);
+
+    // Pass 2: the scene.
+    let mut scene = root;
+    scene.children.push(Node::Element(Element::new(
+        "include",
+        &[("file", CABIN.into())],
+    )));
+    let mut actuator = Element::new("actuator", &[]);
+    for h in &hinges {
+        let g = profile.servo.gains(h);
+        actuator.children.push(Node::Element(Element::new(
+            "general",
+            &[
+                ("name", h.clone()),
+                ("joint", h.clone()),
+                ("gainprm", num(g.kp)),
+                ("biastype", "affine".into()),
+                ("biasprm", format!("0 {} {}", num(-g.kp), num(-g.kv))),
+            ],
+        )));
+    }
+    scene.children.push(Node::Element(actuator));
+    let ctrl: Vec<f64> = hinges
+        .iter()
+        .map(|h| qpos[alone.joint_qposadr(alone.joint(h).expect("checked"))])
+        .collect();
+    let mut keyframe = Element::new("keyframe", &[]);
+    keyframe.children.push(Node::Element(Element::new(
+        "key",
+        &[
+            ("name", names.initial_key.clone()),
+            ("qpos", nums(&qpos)),
+            ("ctrl", nums(&ctrl)),
+        ],
+    )));
+    scene.children.push(Node::Element(keyframe));
+    if feet_held {
+        if profile.feet.is_empty() {
+            return Err(c.fail(
+                "CONT holds the feet, and the profile names none: add feet = [\"…\", \"…\"]".into(),
+            ));
+        }
+        let mut equality = Element::new("equality", &[]);
+        for (i, foot) in profile.feet.iter().enumerate() {
+            let b = alone.body(foot)?;
+            let p = &data.xpos()[3 * b.index()..3 * b.index() + 3];
+            let q = UnitQuaternion::from_matrix(&nalgebra::Matrix3::from_row_slice(
+                &data.xmat()[9 * b.index()..9 * b.index() + 9],
+            ));
+            let name = if i == 0 {
+                "foot_restraint_left".to_string()
+            } else if i == 1 {
+                "foot_restraint_right".to_string()
+            } else {
+                format!("foot_restraint_{i}")
+            };
+            equality.children.push(Node::Element(Element::new(
+                "weld",
+                &[
+                    ("name", name),
+                    ("body1", "world".into()),
+                    ("body2", foot.clone()),
+                    (
+                        "relpose",
+                        format!("{} {}", nums(p), nums(&[q.w, q.i, q.j, q.k])),
+                    ),
+                ],
+            )));
+        }
+        scene.children.push(Node::Element(equality));
+    }
+    Ok(ComposedScene {
+        files: vec![(MAIN.into(), scene.write()), (CABIN.into(), cabin)],
+        names,
+        profile: profile.path.clone(),
+        notes,
+        feet_held,
+    })
+}
+
+/// A URDF as MJCF, through MuJoCo's import. MuJoCo refuses inertias that break the triangle
+/// inequality (as one link of the public COMAN URDF does); then its `balanceinertia` is asked
+/// for, in memory, and the note says so.
+fn urdf_text(
+    c: &Composer,
+    path: &std::path::Path,
+    notes: &mut Vec<String>,
+) -> Result<String, ComposeError> {
+    let urdf = crate::input::read_text(path, "robot URDF", crate::input::MODEL_BYTES)?;
+    // MuJoCo's import welds the root link to the world and fuses fixed links into it; floatsim
+    // needs the root as a body of its own, for the free joint: fusestatic off, in memory.
+    let with = |compiler: &str| -> Result<String, ComposeError> {
+        let at = urdf
+            .find("<robot")
+            .and_then(|i| urdf[i..].find('>').map(|j| i + j + 1))
+            .ok_or_else(|| c.fail("no <robot> element: not a URDF".into()))?;
+        if urdf[at..].contains("<mujoco") {
+            return Err(c.fail(
+                "the URDF has a <mujoco> element of its own: floatsim sets MuJoCo's URDF options itself; remove it".into(),
+            ));
+        }
+        let patched = format!(
+            "{}<mujoco><compiler {compiler}/></mujoco>{}",
+            &urdf[..at],
+            &urdf[at..]
+        );
+        Ok(Model::urdf_to_mjcf(&patched, &c.file)?)
+    };
+    match with("fusestatic=\"false\"") {
+        Err(ComposeError::Model(MujocoError::Load { message, .. }))
+            if message.contains("balanceinertia") =>
+        {
+            notes.push(format!(
+                "MuJoCo's balanceinertia adjusted an inertia that breaks the triangle inequality ({})",
+                message.replace('\n', " ")
+            ));
+            with("fusestatic=\"false\" balanceinertia=\"true\"")
+        }
+        other => other,
+    }
+}
+
+/// The angles of the profile's posture keyframe, by joint name (empty for a table of angles),
+/// read from the robot's file loaded as it is.
+fn posture_angles(c: &Composer, text: &str) -> Result<Posture, ComposeError> {
+    let PostureSpec::Key(key) = &c.profile.posture else {
+        return Ok(Posture::default());
+    };
+    let model = Model::from_memory(MAIN, &[(MAIN, text)])?;
+    let id = model.key(key).map_err(|_| {
+        c.fail(format!(
+            "[posture] keyframe '{key}' is not in the model (keyframes: {})",
+            model.names(ObjectKind::Key).join(", ")
+        ))
+    })?;
+    let q = model.key_qpos(id);
+    let mut out = Posture::default();
+    for j in 0..model.njnt() {
+        let joint: JointId = model.checked(j)?;
+        let adr = model.joint_qposadr(joint);
+        match model.joint_type(joint)? {
+            JointType::Hinge => out
+                .angles
+                .push((model.name_of(ObjectKind::Joint, j), q[adr])),
+            JointType::Free
+                if model.name_of(ObjectKind::Body, model.joint_body(joint).index())
+                    == c.profile.base_body =>
+            {
+                out.base = Some(
+                    q[adr..adr + 7]
+                        .try_into()
+                        .expect("a free joint has 7 coordinates"),
+                );
+            }
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// A keyframe's hinge angles, and its base pose if the file's base has a free joint.
+#[derive(Default)]
+struct Posture {
+    angles: Vec<(String, f64)>,
+    base: Option<[f64; 7]>,
+}
+
+/// Every joint is the base's free joint or a hinge; the hinges' names, in model order.
+fn check_joints(c: &Composer, model: &Model) -> Result<Vec<String>, ComposeError> {
+    let base = model.body(&c.profile.base_body)?;
+    let mut hinges = Vec::new();
+    for j in 0..model.njnt() {
+        let joint: JointId = model.checked(j)?;
+        let name = model.name_of(ObjectKind::Joint, j);
+        let body = model.name_of(ObjectKind::Body, model.joint_body(joint).index());
+        match model.joint_type(joint)? {
+            JointType::Hinge if name.is_empty() => {
+                return Err(c.fail(format!("a hinge of body '{body}' has no name: floatsim names servos, columns and postures by joint")));
+            }
+            JointType::Hinge => hinges.push(name),
+            JointType::Free if model.joint_body(joint) == base => {}
+            JointType::Free => {
+                return Err(c.fail(format!(
+                    "joint '{name}' of body '{body}' is a second free joint: the robot must be one tree with one floating base ('{}')",
+                    c.profile.base_body
+                )));
+            }
+            kind => {
+                return Err(c.fail(format!(
+                    "joint '{name}' of body '{body}' is a {} joint: floatsim's controller handles hinges only",
+                    format!("{kind:?}").to_lowercase()
+                )));
+            }
+        }
+    }
+    if let Some(listed) = &c.profile.joints {
+        if listed != &hinges {
+            return Err(c.fail(format!(
+                "joints = {listed:?}: floatsim controls every hinge, in model order ({}); leave joints out or list exactly those",
+                hinges.join(", ")
+            )));
+        }
+    }
+    Ok(hinges)
+}
+
+/// The profile's names exist and are what they should be.
+fn check_names(
+    c: &Composer,
+    model: &Model,
+    names: &RobotNames,
+    hinges: &[String],
+) -> Result<(), ComposeError> {
+    let cam = model.camera(&names.camera).map_err(|_| {
+        c.fail(format!(
+            "camera '{}' is not in the model (cameras: {})",
+            names.camera,
+            model.names(ObjectKind::Camera).join(", ")
+        ))
+    })?;
+    let base = model.body(&names.base)?;
+    if model.body_root(model.camera_body(cam)) != base {
+        return Err(c.fail(format!(
+            "camera '{}' does not ride on the robot",
+            names.camera
+        )));
+    }
+    for f in &names.feet {
+        model
+            .body(f)
+            .map_err(|_| c.fail(format!("foot '{f}' is not a body of the model")))?;
+    }
+    if let Some(j) = &names.reported_joint {
+        if !hinges.contains(j) {
+            return Err(c.fail(format!(
+                "reported_joint '{j}' is not a hinge (hinges: {})",
+                hinges.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The pattern's pose (local x right and y up as the camera sees it, z towards the camera) and
+/// its square's side [m].
+struct Pattern {
+    pose: Isometry3<f64>,
+    side: f64,
+    /// A placement given in the profile, written as given.
+    explicit: Option<([f64; 3], [f64; 6])>,
+}
+
+fn place_pattern(
+    c: &Composer,
+    optical: &Isometry3<f64>,
+    fovy_deg: f64,
+) -> Result<Pattern, ComposeError> {
+    let (side0, distance0, fovy0) = COMAN_PATTERN;
+    let side_at = |distance: f64| {
+        c.profile.pattern.size.unwrap_or(
+            side0 * (distance / distance0) * (fovy_deg.to_radians() / 2.0).tan()
+                / (fovy0.to_radians() / 2.0).tan(),
+        )
+    };
+    if let (Some(pos), Some(axes)) = (c.profile.pattern.pos, c.profile.pattern.xyaxes) {
+        let distance = c.profile.pattern.distance.unwrap_or(distance0);
+        return Ok(Pattern {
+            pose: Isometry3::identity(),
+            side: side_at(distance),
+            explicit: Some((pos, axes)),
+        });
+    }
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), HALF_TURN);
+    let camera = Isometry3::from_parts(
+        (turn * optical.translation.vector).into(),
+        turn * optical.rotation,
+    );
+    let forward = camera.rotation * Vector3::z();
+    // Optical x right, y down: the panel's x is the camera's x, its y the camera's −y.
+    let rotation =
+        camera.rotation * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let at = |distance: f64| {
+        Isometry3::from_parts(
+            (camera.translation.vector + distance * forward).into(),
+            rotation,
+        )
+    };
+    // COMAN's 2 m unless it does not fit: then nearer, by 5 cm steps down to 1 m, with the
+    // pattern scaled to cover the same share of the image.
+    let tries: Vec<f64> = match c.profile.pattern.distance {
+        Some(d) => vec![d],
+        None => (0..=20).map(|k| distance0 - 0.05 * k as f64).collect(),
+    };
+    let mut last = None;
+    for d in tries {
+        match check_fits(c, &at(d), side_at(d), d) {
+            Ok(()) => {
+                return Ok(Pattern {
+                    pose: at(d),
+                    side: side_at(d),
+                    explicit: None,
+                })
+            }
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.expect("at least one distance was tried"))
+}
+
+fn check_fits(
+    c: &Composer,
+    pose: &Isometry3<f64>,
+    side: f64,
+    distance: f64,
+) -> Result<(), ComposeError> {
+    let half = 0.25 / 0.3 * side;
+    for (x, y) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
+        let p = pose * Point3::new(x, y, 0.0);
+        if p.x.abs() > 1.97 || p.y.abs() > 1.97 || p.z.abs() > 1.47 {
+            return Err(c.fail(format!(
+                "the pattern, {distance} m in front of the camera, does not fit in the 4 × 4 × 3 m cabin (a corner at {:.2} {:.2} {:.2} m): set a smaller [pattern] distance",
+                p.x, p.y, p.z
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The built-in cabin with the pattern at `pattern` and the external views aimed at `base`.
+fn cabin_text(pattern: &Pattern, base: &str) -> String {
+    let text = include_str!("../../mjcf/cabin.xml");
+    let start = text
+        .find("    <body name=\"pattern\"")
+        .expect("the cabin has the pattern");
+    let end = text[start..].find("</body>").expect("closed") + start + "</body>".len();
+    let r = pattern.pose.rotation.to_rotation_matrix();
+    let (x, y) = (r.matrix().column(0), r.matrix().column(1));
+    let h = pattern.side / 2.0;
+    let scale = pattern.side / 0.3;
+    let t = pattern.pose.translation.vector;
+    let (pos, xyaxes) = match pattern.explicit {
+        Some((p, a)) => (nums(&p), nums(&a)),
+        None => (
+            nums(t.as_slice()),
+            format!("{} {}", nums(x.as_slice()), nums(y.as_slice())),
+        ),
+    };
+    let mut body = format!(
+        "    <body name=\"pattern\" childclass=\"floatsim_pattern\" pos=\"{pos}\" xyaxes=\"{xyaxes}\">\n      <inertial pos=\"0 0 0\" mass=\"1e-9\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n      <geom name=\"pattern_panel\" type=\"box\" pos=\"0 0 -0.005\" size=\"{} {} 0.005\" material=\"pattern_panel\" rgba=\"0.97 0.97 0.97 1\"/>\n",
+        num(0.25 * scale),
+        num(0.25 * scale)
+    );
+    let corners = [(-h, h), (h, h), (h, -h), (-h, -h)];
+    for (i, (u, v)) in corners.iter().enumerate() {
+        body.push_str(&format!(
+            "      <geom name=\"dot{i}\" type=\"cylinder\" pos=\"{} {} 0.002\" size=\"{} 0.002\" material=\"pattern_dot\" rgba=\"0.1 0.8 0.1 1\"/>\n",
+            num(*u),
+            num(*v),
+            num(0.0225 * scale)
+        ));
+    }
+    for (i, (u, v)) in corners.iter().enumerate() {
+        body.push_str(&format!(
+            "      <site name=\"dot{i}\" pos=\"{} {} 0.002\"/>\n",
+            num(*u),
+            num(*v)
+        ));
+    }
+    body.push_str("    </body>");
+    let mut out = String::new();
+    out.push_str(&text[..start]);
+    out.push_str(&body);
+    out.push_str(&text[end..]);
+    // Class names of floatsim's own, so that a robot's defaults never clash with them.
+    // Explicit colours: a robot file's default geom rgba would otherwise override the materials.
+    out.replace(
+        "<geom type=\"box\" contype=\"0\" conaffinity=\"0\" material=\"cabin_wall\"/>",
+        "<geom type=\"box\" contype=\"0\" conaffinity=\"0\" material=\"cabin_wall\" rgba=\"0.86 0.86 0.88 1\"/>",
+    )
+    .replace("class=\"cabin\"", "class=\"floatsim_cabin\"")
+        .replace("class=\"pattern\"", "class=\"floatsim_pattern\"")
+        .replace("target=\"Waist\"", &format!("target=\"{base}\""))
+}

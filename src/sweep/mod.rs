@@ -1,0 +1,7 @@
+//! Sweeps: many runs from one spec, on this machine (a pool of workers) or on a Slurm cluster
+//! (a job array), resumable, merged into one tidy table with plots.
+
+pub mod engine;
+pub mod merge;
+pub mod slurm;
+pub mod spec;

@@ -1,0 +1,79 @@
+//! The Slurm engine: one job array, each task running a chunk of the plan with
+//! `floatsim sweep run-one DIR --index $SLURM_ARRAY_TASK_ID`; nothing but the binary and a
+//! shared directory is needed on the nodes.
+
+use std::path::Path;
+
+use crate::sweep::engine::Plan;
+
+/// Options of the submission.
+#[derive(Debug, Clone, Default)]
+pub struct SlurmOptions {
+    /// `--partition`.
+    pub partition: Option<String>,
+    /// `--time` (Slurm's format, e.g. `00:30:00`).
+    pub time: Option<String>,
+}
+
+fn quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// The sbatch script for the sweep in `dir` (absolute), run by the binary `exe`.
+pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
+    let mut s = String::from("#!/bin/bash\n");
+    s.push_str("#SBATCH --job-name=floatsim-sweep\n");
+    s.push_str(&format!(
+        "#SBATCH --array=0-{}\n",
+        plan.chunks().saturating_sub(1)
+    ));
+    s.push_str("#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n");
+    s.push_str(&format!(
+        "#SBATCH --output={}/slurm/%A_%a.out\n",
+        dir.display()
+    ));
+    if let Some(p) = &o.partition {
+        s.push_str(&format!("#SBATCH --partition={p}\n"));
+    }
+    if let Some(t) = &o.time {
+        s.push_str(&format!("#SBATCH --time={t}\n"));
+    }
+    s.push_str(&format!(
+        "# {} runs, {} per array task; a task skips the runs that are already complete.\n",
+        plan.runs.len(),
+        plan.chunk
+    ));
+    s.push_str(&format!(
+        "exec {} sweep run-one {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+        quote(&exe.display().to_string()),
+        quote(&dir.display().to_string())
+    ));
+    s
+}
+
+/// Options as given on the command line, checked: Slurm would take anything and fail later.
+pub fn check(o: &SlurmOptions) -> Result<(), String> {
+    if let Some(p) = &o.partition {
+        if p.is_empty()
+            || !p
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+        {
+            return Err(format!(
+                "--partition '{p}': letters, digits, '_', '-' and '.' only"
+            ));
+        }
+    }
+    if let Some(t) = &o.time {
+        if t.is_empty()
+            || !t
+                .chars()
+                .all(|c| c.is_ascii_digit() || c == ':' || c == '-')
+        {
+            return Err(format!(
+                "--time '{t}': Slurm's time format, e.g. 30, 00:30:00 or 1-00:00:00"
+            ));
+        }
+    }
+    Ok(())
+}
