@@ -77,7 +77,14 @@ fn the_builtin_profile_is_todays_coman_byte_for_byte() {
 
 /// The profile of the public COMAN URDF: no collision geometry; the camera on DWYTorso.
 fn urdf_profile(dir: &Path) -> std::path::PathBuf {
-    let urdf = common::repo("../shared/reference/coman.urdf");
+    // The public COMAN URDF beside the checkout (never copied into the project).
+    let urdf = [
+        common::repo("../shared/reference/coman.urdf"),
+        "/work/shared/reference/coman.urdf".into(),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+    .expect("../shared/reference/coman.urdf beside the checkout (the public COMAN URDF)");
     let profile = format!(
         r#"model = "{}"
 base_body = "base_link"
