@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use nalgebra::{UnitQuaternion, Vector3};
 
+use floatsim::robot::frames::quat_wxyz;
+
 use floatsim::reorient::table;
 use floatsim::report::run_dir::RunDir;
 use floatsim::scene::SelfCollision;
@@ -50,11 +52,11 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let turn = match &a.quat {
         Some(q) => {
-            let q = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-            if !(q.norm().is_finite() && q.norm() > 1e-6) {
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(n.is_finite() && n > 1e-6) {
                 bail!("--quat: a finite, non-zero quaternion w x y z");
             }
-            UnitQuaternion::from_quaternion(q)
+            quat_wxyz(q)
         }
         None => {
             let none = a.yaw.is_none() && a.pitch.is_none() && a.roll.is_none();
@@ -107,11 +109,17 @@ pub fn run(a: Args) -> Result<()> {
         attitude_target: Some([1.0, 0.0, 0.0, 0.0]),
         ..Scenario::default()
     };
-    // The target is the turn applied to the base's initial attitude, in the world frame.
-    let probe = Setup::new(scenario.clone())?;
-    let q = &probe.physics.qpos()[probe.robot.base_qpos + 3..probe.robot.base_qpos + 7];
-    let r0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
-    let target = turn * r0;
+    // The target is the turn applied to the base's initial attitude, in the world frame: the
+    // scene's initial state is enough to know it (no controller yet).
+    let stack = floatsim::control::stack::Stack::parse(
+        &scenario.stack,
+        &floatsim::control::controller::vocabulary(),
+    )?;
+    let source = scenario.scene_source(&stack)?;
+    let model = source.load()?;
+    let base = floatsim::robot::parts::Robot::new(model.clone(), &source.robot_names())?.base_qpos;
+    let initial = floatsim::sim::view::initial_data(&model);
+    let target = turn * quat_wxyz(&initial.qpos()[base + 3..base + 7]);
     scenario.attitude_target = Some([target.w, target.i, target.j, target.k]);
     let setup = Setup::new(scenario.clone())?;
     let dir = match &a.out {

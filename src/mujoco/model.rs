@@ -41,6 +41,16 @@ pub const MAX_MASS_KG: f64 = 1e6;
 /// The largest inertia or armature [kg·m²].
 pub const MAX_INERTIA: f64 = 1e9;
 
+/// The message MuJoCo wrote into a zeroed error buffer of a load or a save.
+fn error_text(error: &[c_char]) -> String {
+    // SAFETY: the buffer was zeroed and MuJoCo writes at most its length − 1 characters, so it
+    // is NUL-terminated whether MuJoCo wrote a message or not.
+    unsafe { CStr::from_ptr(error.as_ptr()) }
+        .to_string_lossy()
+        .trim()
+        .to_string()
+}
+
 /// The shape of a geom (`mjtGeom`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GeomType {
@@ -191,13 +201,7 @@ impl Model {
         vfs.add("robot.urdf", urdf.as_bytes())?;
         let name = CString::new("robot.urdf").expect("no NUL");
         let mut error = vec![0 as c_char; 1024];
-        let message = |error: &[c_char]| {
-            // SAFETY: MuJoCo leaves a NUL-terminated message in the zeroed buffer.
-            unsafe { CStr::from_ptr(error.as_ptr()) }
-                .to_string_lossy()
-                .trim()
-                .to_string()
-        };
+
         // mj_saveLastXML writes what the last mj_loadXML of the process parsed: both under the
         // load lock, so no other load comes between.
         let _guard = LOAD_LOCK.lock().unwrap_or_else(|p| p.into_inner());
@@ -213,7 +217,7 @@ impl Model {
         let Some(raw) = NonNull::new(raw) else {
             return Err(MujocoError::Load {
                 file: shown.into(),
-                message: message(&error),
+                message: error_text(&error),
             });
         };
         // SAFETY: raw is the model just loaded, deleted right after; out is a path in our
@@ -231,7 +235,7 @@ impl Model {
         if saved == 0 {
             return Err(MujocoError::Load {
                 file: shown.into(),
-                message: message(&error),
+                message: error_text(&error),
             });
         }
         std::fs::read_to_string(&out).map_err(io)
@@ -261,18 +265,10 @@ impl Model {
         };
         match NonNull::new(raw) {
             Some(raw) => Ok(Model { raw }),
-            None => {
-                // SAFETY: MuJoCo writes a NUL-terminated message into the buffer on failure
-                // (it was zeroed, so it is terminated even if MuJoCo wrote nothing).
-                let message = unsafe { CStr::from_ptr(error.as_ptr()) }
-                    .to_string_lossy()
-                    .trim()
-                    .to_string();
-                Err(MujocoError::Load {
-                    file: shown.to_string(),
-                    message,
-                })
-            }
+            None => Err(MujocoError::Load {
+                file: shown.to_string(),
+                message: error_text(&error),
+            }),
         }
     }
 

@@ -159,8 +159,7 @@ impl Primitive {
 }
 
 fn base_rotation(data: &Data, robot: &Robot) -> UnitQuaternion<f64> {
-    let q = &data.qpos()[robot.base_qpos + 3..robot.base_qpos + 7];
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+    crate::robot::frames::quat_wxyz(&data.qpos()[robot.base_qpos + 3..robot.base_qpos + 7])
 }
 
 /// The hinge named like `name` on the other side (`R…`/`L…`, `…_r`/`…_l`, `right`/`left`).

@@ -70,11 +70,7 @@ pub fn run_figures(
     if let Some(target) = attitude_target {
         let quats = |q: &[Vec<f64>; 4]| -> Vec<nalgebra::UnitQuaternion<f64>> {
             (0..q[0].len())
-                .map(|i| {
-                    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                        q[0][i], q[1][i], q[2][i], q[3][i],
-                    ))
-                })
+                .map(|i| crate::robot::frames::quat_wxyz(&[q[0][i], q[1][i], q[2][i], q[3][i]]))
                 .collect()
         };
         let (measured, commanded) = (

@@ -23,12 +23,14 @@ pub fn isometry_from_mujoco(pos: &[f64], mat: &[f64]) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::new(pos[0], pos[1], pos[2]), rotation)
 }
 
+/// A rotation from MuJoCo's quaternion (w, x, y, z), normalised.
+pub fn quat_wxyz(q: &[f64]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
 /// An isometry from MuJoCo's position and quaternion (w, x, y, z).
 pub fn isometry_from_pos_quat(pos: &[f64], quat: &[f64]) -> Isometry3<f64> {
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        quat[0], quat[1], quat[2], quat[3],
-    ));
-    Isometry3::from_parts(Translation3::new(pos[0], pos[1], pos[2]), q)
+    Isometry3::from_parts(Translation3::new(pos[0], pos[1], pos[2]), quat_wxyz(quat))
 }
 
 /// Yaw (rotation about world z) of an orientation [rad], in (−π, π].

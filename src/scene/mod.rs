@@ -212,7 +212,7 @@ impl SceneSource {
             } else {
                 DETECT_ONLY_GAP
             };
-            let base: BodyId = model.body(&self.base())?;
+            let base: BodyId = model.body(&self.robot_names().base)?;
             for g in 0..model.ngeom() {
                 let geom: GeomId = model.checked(g)?;
                 // Only the robot's own geoms: the cabin is never touched.
@@ -222,14 +222,6 @@ impl SceneSource {
             }
         }
         Ok(model)
-    }
-
-    /// The robot's floating base body.
-    pub fn base(&self) -> String {
-        match self {
-            SceneSource::Composed(scene) => scene.names.base.clone(),
-            _ => crate::robot::coman::BASE.into(),
-        }
     }
 
     /// The names of the robot's parts in it.

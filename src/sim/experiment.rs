@@ -196,11 +196,7 @@ fn run_claimed(
         torso_limit,
         &groups,
         scenario.images,
-        scenario.attitude_target.map(|q| {
-            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                q[0], q[1], q[2], q[3],
-            ))
-        }),
+        scenario.attitude_target_rotation(),
     )?;
     dir.write(
         "timing.json",

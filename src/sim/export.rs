@@ -68,7 +68,7 @@ pub struct ExportCounts {
 }
 
 fn stamp(t: f64) -> Value {
-    let ns = (t * 1e9).round().max(0.0) as u64;
+    let ns = nanos(t);
     json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
 }
 

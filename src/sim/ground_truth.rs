@@ -348,9 +348,6 @@ impl GroundTruth {
             c.orientation_error_deg,
         );
         if let Some(target) = controller.attitude_target() {
-            let quat = |b: &[f64; 7]| {
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(b[3], b[4], b[5], b[6]))
-            };
             let measured = target.angle_to(&quat(&c.measured.base)).to_degrees();
             let commanded = target.angle_to(&quat(&c.commanded_base)).to_degrees();
             let a = s

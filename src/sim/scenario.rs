@@ -624,12 +624,10 @@ impl Scenario {
         Ok(())
     }
 
-    /// Whether the run has any camera disturbance.
-    pub fn camera_disturbed(&self) -> bool {
-        self.camera_noise_sigma > 0.0
-            || self.camera_salt_pepper > 0.0
-            || self.camera_blur > 0.0
-            || self.camera_drop_probability > 0.0
+    /// `attitude_target` as a rotation.
+    pub fn attitude_target_rotation(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
+        self.attitude_target
+            .map(|q| crate::robot::frames::quat_wxyz(&q))
     }
 }
 

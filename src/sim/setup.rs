@@ -9,6 +9,7 @@ use crate::mujoco::{Data, Model, MujocoError, ObjectId};
 use crate::robot::configuration::FrameRef;
 use crate::robot::frames::isometry_from_pos_quat;
 use crate::robot::parts::Robot;
+use crate::scene::SceneSource;
 use crate::sim::clock::Clock;
 use crate::sim::contact_probe::ContactProbe;
 use crate::sim::goal::{goal, Goal, GoalSpec};
@@ -98,22 +99,24 @@ impl Setup {
         };
         let physics_model = Arc::new(physics_owned);
         let robot = Robot::new(physics_model.clone(), &names)?;
-        let (controller_model, controller_names) = match scenario.controller_scene_source(&stack)? {
-            Some(source) => (source.load()?, source.robot_names()),
-            None => (physics_model.clone(), names.clone()),
-        };
-        // A model error of the controller: its own copy with scaled links.
-        let controller_model = if scenario.controller_mass_scale.is_identity()
-            && scenario.controller_inertia_scale.is_identity()
-        {
-            controller_model
-        } else {
-            let source = scenario
-                .controller_scene_source(&stack)?
-                .unwrap_or_else(|| source.clone());
-            let mut owned = source.load_owned(None)?;
-            scale_links(&mut owned, &controller_model, &controller_names, &scenario)?;
-            Arc::new(owned)
+        // The controller's own scene, composed once: another model for a mismatch study, or a
+        // copy of the physics' with scaled links for a model error, or the physics model itself.
+        let controller_source = scenario.controller_scene_source(&stack)?;
+        let controller_names = controller_source
+            .as_ref()
+            .map_or_else(|| names.clone(), SceneSource::robot_names);
+        let scaled = !(scenario.controller_mass_scale.is_identity()
+            && scenario.controller_inertia_scale.is_identity());
+        let controller_model = match (&controller_source, scaled) {
+            (None, false) => physics_model.clone(),
+            (Some(c), false) => c.load()?,
+            (c, true) => {
+                let c = c.as_ref().unwrap_or(&source);
+                let reference = c.load()?;
+                let mut owned = c.load_owned(None)?;
+                scale_links(&mut owned, &reference, &controller_names, &scenario)?;
+                Arc::new(owned)
+            }
         };
         check_same_robot(
             &robot,
@@ -212,11 +215,7 @@ impl Setup {
             },
             robot: controller_names.clone(),
             initial_momentum: std::array::from_fn(|i| h0[i]),
-            attitude_target: scenario.attitude_target.map(|q| {
-                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                    q[0], q[1], q[2], q[3],
-                ))
-            }),
+            attitude_target: scenario.attitude_target_rotation(),
             attitude_gain: scenario.attitude_gain,
         };
         let controller = Controller::new(stack.clone(), controller_model, &initial, settings)?;

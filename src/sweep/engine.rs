@@ -178,16 +178,23 @@ fn plan_json(plan: &Plan) -> String {
     serde_json::to_string_pretty(plan).expect("serializes") + "\n"
 }
 
+/// The summary text of run `e` of the sweep in `dir` if the run is complete: its summary is
+/// complete and its config has the planned hash.
+pub fn complete_summary(dir: &Path, e: &PlanEntry) -> Option<String> {
+    let run = dir.join("runs").join(&e.name);
+    let text = std::fs::read_to_string(run.join("summary.json")).ok()?;
+    let summary: crate::report::summary::Summary = serde_json::from_str(&text).ok()?;
+    let config = std::fs::read_to_string(run.join("config.toml")).ok()?;
+    (!summary.interrupted
+        && summary.stopped_early.is_none()
+        && config_hash(&config) == e.hash
+        && run.join("timing.json").exists())
+    .then_some(text)
+}
+
 /// Whether run `e` of the sweep in `dir` is complete.
 pub fn is_complete(dir: &Path, e: &PlanEntry) -> bool {
-    let run = dir.join("runs").join(&e.name);
-    let summary = std::fs::read_to_string(run.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<crate::report::summary::Summary>(&t).ok());
-    let config = std::fs::read_to_string(run.join("config.toml")).unwrap_or_default();
-    summary.is_some_and(|s| !s.interrupted && s.stopped_early.is_none())
-        && config_hash(&config) == e.hash
-        && run.join("timing.json").exists()
+    complete_summary(dir, e).is_some()
 }
 
 /// Counts what `dir` holds.

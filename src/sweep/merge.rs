@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use serde_json::Value;
 
 use crate::report::atomic::{write_atomic, write_atomic_with, WriteError};
-use crate::sweep::engine::{is_complete, Plan, SweepError};
+use crate::sweep::engine::{complete_summary, Plan, SweepError};
 
 /// The summary figures of a row: column name and where it is in `summary.json`.
 pub const FIGURES: &[(&str, &str)] = &[
@@ -105,7 +105,9 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 ("index".to_string(), Value::from(e.index)),
                 ("run".to_string(), Value::from(e.name.clone())),
             ];
-            let complete = is_complete(dir, e);
+            let summary: Option<Value> =
+                complete_summary(dir, e).and_then(|t| serde_json::from_str(&t).ok());
+            let complete = summary.is_some();
             let failed =
                 std::fs::read_to_string(dir.join("failed").join(format!("{}.txt", e.index))).ok();
             let status = match (complete, &failed) {
@@ -117,14 +119,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
             for a in &plan.axes {
                 cells.push((a.clone(), e.params.get(a).cloned().unwrap_or(Value::Null)));
             }
-            let summary: Value = if complete {
-                std::fs::read_to_string(dir.join("runs").join(&e.name).join("summary.json"))
-                    .ok()
-                    .and_then(|t| serde_json::from_str(&t).ok())
-                    .unwrap_or(Value::Null)
-            } else {
-                Value::Null
-            };
+            let summary = summary.unwrap_or(Value::Null);
             for (column, pointer) in FIGURES {
                 let v = summary.pointer(pointer).cloned().unwrap_or(
                     if complete && *column == "camera_frames_dropped" {
