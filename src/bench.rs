@@ -75,7 +75,8 @@ impl Workloads {
         let mut q = setup.robot.initial_qpos();
         for (i, hinge) in setup.robot.hinges.iter().enumerate() {
             let t = ((i * 7919) % 101) as f64 / 100.0;
-            q[hinge.qpos] = hinge.range.0 + t * (hinge.range.1 - hinge.range.0);
+            let (lo, hi) = hinge.span();
+            q[hinge.qpos] = lo + t * (hi - lo);
         }
         let cfg = Configuration::new(model.clone(), &q)?;
         let cmm = CentroidalMomentum::new(setup.robot.base);

@@ -518,6 +518,28 @@ impl Model {
         let r = self.array(self.raw().actuator_ctrlrange, 2 * self.nu());
         limited.then(|| (r[2 * actuator], r[2 * actuator + 1]))
     }
+    /// The actuator's gear ratio for its joint, `gear[0]` (ctrl and force are scaled by it).
+    pub fn actuator_gear(&self, actuator: usize) -> f64 {
+        self.array(self.raw().actuator_gear, 6 * self.nu())[6 * actuator]
+    }
+    /// The actuator's force range [N·m], `None` if unlimited.
+    pub fn actuator_forcerange(&self, actuator: usize) -> Option<(f64, f64)> {
+        let limited = self.array(self.raw().actuator_forcelimited, self.nu())[actuator] != 0;
+        let r = self.array(self.raw().actuator_forcerange, 2 * self.nu());
+        limited.then(|| (r[2 * actuator], r[2 * actuator + 1]))
+    }
+    /// Whether the actuator is a plain position servo: no activation dynamics, a fixed gain and
+    /// an affine bias `−kp q − kv q̇` with the gain's kp, so that its force is
+    /// `gear · (kp (ctrl − gear·q) …)`; see [`Model::actuator_gear`].
+    pub fn actuator_is_position_servo(&self, actuator: usize) -> bool {
+        let nu = self.nu();
+        let dyn_none = self.array(self.raw().actuator_dyntype, nu)[actuator] == 0;
+        let gain_fixed = self.array(self.raw().actuator_gaintype, nu)[actuator] == 0;
+        let bias_affine = self.array(self.raw().actuator_biastype, nu)[actuator] == 1;
+        let bias = &self.array(self.raw().actuator_biasprm, 10 * nu)[10 * actuator..];
+        let kp = self.actuator_gain(actuator);
+        dyn_none && gain_fixed && bias_affine && bias[0] == 0.0 && bias[1] == -kp
+    }
     /// The velocity gain of an affine-bias servo, `−biasprm[2]` (kv) [N·m·s/rad].
     pub fn actuator_velocity_gain(&self, actuator: usize) -> f64 {
         -self.array(self.raw().actuator_biasprm, 10 * self.nu())[10 * actuator + 2]

@@ -52,10 +52,66 @@ pub struct Limb {
 
 impl Hinge {
     /// The largest angle the joint may reach either way, `max(|q_lo|, |q_hi|)` [rad]: what
-    /// `|q| / limit` ratios (the torso yaw's saturation) divide by.
+    /// `|q| / limit` ratios (the torso yaw's saturation) divide by; `+∞` for a continuous hinge.
     pub fn limit(&self) -> f64 {
         self.range.0.abs().max(self.range.1.abs())
     }
+
+    /// Whether the hinge has position limits (a continuous hinge has none).
+    pub fn is_limited(&self) -> bool {
+        self.range.0.is_finite() && self.range.1.is_finite()
+    }
+
+    /// A finite interval to sample the joint in: its range, or one turn (±π) for a continuous
+    /// hinge.
+    pub fn span(&self) -> (f64, f64) {
+        if self.is_limited() {
+            self.range
+        } else {
+            (-std::f64::consts::PI, std::f64::consts::PI)
+        }
+    }
+}
+
+/// The hinge's actuator is what floatsim's command assumes: a position servo (`ctrl` is the
+/// joint angle the servo holds) of gear 1, whose control range does not cut the joint's range.
+/// Anything else would make the joint settle away from the command, and the gap would be read
+/// as the controller's.
+fn check_servo(
+    model: &Model,
+    actuator: usize,
+    joint: &str,
+    range: (f64, f64),
+) -> Result<(), MujocoError> {
+    let name = model.name_of(ObjectKind::Actuator, actuator);
+    let what = |field: &str| format!("{field} of actuator '{name}' (joint '{joint}')");
+    let gear = model.actuator_gear(actuator);
+    if gear != 1.0 {
+        return Err(MujocoError::Value {
+            what: what("gear"),
+            value: crate::input::shown(gear),
+            valid: "1: floatsim's command is the joint angle itself (ctrl = q_ref)",
+        });
+    }
+    if !model.actuator_is_position_servo(actuator) {
+        return Err(MujocoError::Value {
+            what: what("type"),
+            value: "not a position servo".into(),
+            valid: "a position servo: dyntype none, gaintype fixed, biastype affine, biasprm = \"0 −kp −kv\" with gainprm = kp",
+        });
+    }
+    // MuJoCo clamps ctrl to ctrlrange: a range inside the joint's would cut the references.
+    const SLACK: f64 = 1e-3;
+    if let Some((lo, hi)) = model.actuator_ctrlrange(actuator) {
+        if lo > range.0 + SLACK || hi < range.1 - SLACK {
+            return Err(MujocoError::Value {
+                what: what("ctrlrange"),
+                value: format!("{} {}", crate::input::shown(lo), crate::input::shown(hi)),
+                valid: "a range that covers the joint's range (or ctrllimited=\"false\"): MuJoCo clamps the command to it",
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The robot inside a loaded model: checked names and indices, or an error naming what is missing.
@@ -117,7 +173,8 @@ impl Robot {
                 })?;
             let range = model
                 .joint_range(joint)
-                .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI));
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            check_servo(&model, actuator, &name, range)?;
             hinges.push(Hinge {
                 qpos: model.joint_qposadr(joint),
                 dof: model.joint_dofadr(joint),

@@ -76,6 +76,12 @@ pub struct ServoSummary {
     pub kp: f64,
     /// Damping [N·m·s/rad].
     pub kv: f64,
+    /// Gear ratio (1: `ctrl` is the joint angle).
+    pub gear: f64,
+    /// Control range [rad] (`None`: unlimited).
+    pub ctrlrange: Option<(f64, f64)>,
+    /// Force range [N·m] (`None`: unlimited).
+    pub forcerange: Option<(f64, f64)>,
 }
 
 /// What the robot resolved to.
@@ -136,6 +142,9 @@ impl ModelSummary {
                     joint: h.name.clone(),
                     kp: model.actuator_gain(h.actuator),
                     kv: model.actuator_velocity_gain(h.actuator),
+                    gear: model.actuator_gear(h.actuator),
+                    ctrlrange: model.actuator_ctrlrange(h.actuator),
+                    forcerange: model.actuator_forcerange(h.actuator),
                 })
                 .collect(),
             self_collision_pairs: (0..pairs.len())

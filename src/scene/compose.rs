@@ -342,16 +342,13 @@ pub fn compose(
     let mut actuator = Element::new("actuator", &[]);
     for h in &hinges {
         let g = profile.servo.gains(h);
-        actuator.children.push(Node::Element(Element::new(
-            "general",
-            &[
-                ("name", h.clone()),
-                ("joint", h.clone()),
-                ("gainprm", num(g.kp)),
-                ("biastype", "affine".into()),
-                ("biasprm", format!("0 {} {}", num(-g.kp), num(-g.kv))),
-            ],
-        )));
+        let range = alone
+            .joint(h)
+            .ok()
+            .and_then(|j| alone.joint_range(j));
+        actuator
+            .children
+            .push(Node::Element(servo(h, g.kp, g.kv, range)));
     }
     scene.children.push(Node::Element(actuator));
     let ctrl: Vec<f64> = hinges
@@ -410,6 +407,39 @@ pub fn compose(
         notes,
         feet_held,
     })
+}
+
+/// The position servo `ctrl = q_ref` on hinge `joint`: torque `kp (q_ref − q) − kv q̇`. Every
+/// attribute is written out, so that none comes from the robot file's `<default>` (a default
+/// `gear`, `ctrlrange` or `forcerange` would make the joint settle elsewhere than the reference,
+/// and the controller would be blamed for the gap); the control range is the joint's own.
+fn servo(joint: &str, kp: f64, kv: f64, range: Option<(f64, f64)>) -> Element {
+    let (limited, ctrlrange) = match range {
+        Some((lo, hi)) => ("true", format!("{} {}", num(lo), num(hi))),
+        None => ("false", "0 0".to_string()),
+    };
+    Element::new(
+        "general",
+        &[
+            ("name", joint.to_string()),
+            ("joint", joint.to_string()),
+            ("group", "0".into()),
+            ("gear", "1 0 0 0 0 0".into()),
+            ("ctrllimited", limited.into()),
+            ("ctrlrange", ctrlrange),
+            ("forcelimited", "false".into()),
+            ("forcerange", "0 0".into()),
+            ("actlimited", "false".into()),
+            ("actrange", "0 0".into()),
+            ("lengthrange", "0 0".into()),
+            ("dyntype", "none".into()),
+            ("dynprm", "1 0 0".into()),
+            ("gaintype", "fixed".into()),
+            ("gainprm", num(kp)),
+            ("biastype", "affine".into()),
+            ("biasprm", format!("0 {} {}", num(-kp), num(-kv))),
+        ],
+    )
 }
 
 /// A URDF as MJCF, through MuJoCo's import. MuJoCo refuses inertias that break the triangle

@@ -157,7 +157,10 @@ fn run_claimed(
         &crate::report::record::Layout::of(&setup),
     )?;
     let reported = setup.robot.reported_joint().cloned();
-    let torso_limit = reported.as_ref().map_or(f64::NAN, |h| h.limit());
+    let torso_limit = reported
+        .as_ref()
+        .filter(|h| h.is_limited())
+        .map_or(f64::NAN, |h| h.limit());
     let stack = setup.stack.to_string();
     let guide = match scenario.reorient {
         Some(settings) => Some(

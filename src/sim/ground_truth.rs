@@ -137,7 +137,11 @@ impl GroundTruth {
             base_qpos: robot.base_qpos,
             camera: robot.camera,
             hinges: robot.hinges.clone(),
-            torso_limit: torso_yaw.as_ref().map_or(f64::NAN, Hinge::limit),
+            // A continuous hinge has no limit to saturate: its ratio is undefined (NaN), not 0.
+            torso_limit: torso_yaw
+                .as_ref()
+                .filter(|h| h.is_limited())
+                .map_or(f64::NAN, Hinge::limit),
             torso_yaw,
             feet,
             feet0,

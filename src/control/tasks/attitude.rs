@@ -109,7 +109,7 @@ mod tests {
         let tilt = UnitQuaternion::from_euler_angles(0.3, -0.2, 0.9);
         q[3..7].copy_from_slice(&[tilt.w, tilt.i, tilt.j, tilt.k]);
         for h in &robot.hinges {
-            q[h.qpos] = 0.5 * (h.range.0 + h.range.1) + 0.1;
+            q[h.qpos] = 0.5 * (h.span().0 + h.span().1) + 0.1;
         }
         let mut cfg = Configuration::new(model.clone(), &q).unwrap();
         let task = AttitudeTask::new(
