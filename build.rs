@@ -11,6 +11,7 @@ const HEADERS: &[(&str, &str)] = &[
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     git_commit();
+    source_hash();
     let include_dirs = ["/usr/include", "/usr/local/include"];
     for (header, package) in HEADERS {
         if !include_dirs
@@ -74,4 +75,39 @@ fn git_commit() {
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "unknown".into());
     println!("cargo:rustc-env=FLOATSIM_GIT_COMMIT={commit}");
+}
+
+/// `FLOATSIM_SOURCE_HASH`: FNV-1a over every file the binary is built from (src/, mjcf/,
+/// Cargo.lock, build.rs), so that two builds of one commit with edits in between differ: a
+/// sweep resumed by another build would mix two programs' results in one table.
+fn source_hash() {
+    fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                files(&p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    let mut all = vec![PathBuf::from("Cargo.lock"), PathBuf::from("build.rs")];
+    for dir in ["src", "mjcf"] {
+        println!("cargo:rerun-if-changed={dir}");
+        files(Path::new(dir), &mut all);
+    }
+    println!("cargo:rerun-if-changed=Cargo.lock");
+    all.sort();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in &all {
+        let bytes = std::fs::read(p).unwrap_or_default();
+        for b in p.to_string_lossy().bytes().chain([0u8]).chain(bytes) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    println!("cargo:rustc-env=FLOATSIM_SOURCE_HASH={h:016x}");
 }

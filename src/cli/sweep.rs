@@ -133,7 +133,6 @@ fn start_sweep(a: Start) -> Result<()> {
         .jobs
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
-    let before = engine::status(&out)?;
     let bar = indicatif::ProgressBar::new(plan.runs.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -155,7 +154,10 @@ fn start_sweep(a: Start) -> Result<()> {
         "{} runs: {} done ({} were complete already), {} failed, {} missing; {wall:.1} s on {jobs} workers; results: {}",
         status.total,
         status.done,
-        before.done,
+        outcomes
+            .iter()
+            .filter(|(_, o)| *o == RunOutcome::Skipped)
+            .count(),
         status.failed,
         status.missing,
         out.join("sweep.html").display()

@@ -9,6 +9,8 @@ pub struct Provenance {
     pub floatsim: String,
     /// The git commit it was built from ("unknown" outside a checkout).
     pub commit: String,
+    /// The build: version, commit and a hash of the sources ([`build_id`]).
+    pub build: String,
     /// MuJoCo's version.
     pub mujoco: String,
     /// CPU model, from /proc/cpuinfo.
@@ -26,6 +28,17 @@ fn first_value(text: &str, key: &str, sep: char) -> Option<String> {
     })
 }
 
+/// This binary's build, `floatsim VERSION (COMMIT, sources HASH)`: two binaries with the same
+/// build compute the same results from the same inputs.
+pub fn build_id() -> String {
+    format!(
+        "floatsim {} ({}, sources {})",
+        env!("CARGO_PKG_VERSION"),
+        env!("FLOATSIM_GIT_COMMIT"),
+        env!("FLOATSIM_SOURCE_HASH")
+    )
+}
+
 impl Provenance {
     /// This process's.
     pub fn here() -> Self {
@@ -38,6 +51,7 @@ impl Provenance {
         Provenance {
             floatsim: env!("CARGO_PKG_VERSION").to_string(),
             commit: env!("FLOATSIM_GIT_COMMIT").to_string(),
+            build: build_id(),
             mujoco: crate::mujoco::version(),
             cpu,
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),

@@ -10,7 +10,9 @@ use std::sync::Mutex;
 use serde::{Deserialize, Serialize};
 
 use crate::report::atomic::write_atomic;
+use crate::report::provenance::build_id;
 use crate::report::run_dir::RunDir;
+use crate::report::summary::Summary;
 use crate::sim::experiment::run_experiment;
 use crate::sim::scenario::Scenario;
 use crate::sweep::spec::{config_hash, Sweep};
@@ -55,6 +57,9 @@ pub struct PlanEntry {
 /// `plan.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
+    /// The floatsim build that planned it ([`build_id`]); every run of the sweep is made by it.
+    #[serde(default)]
+    pub build: String,
     /// The swept keys, in order.
     pub axes: Vec<String>,
     /// Runs per Slurm array task.
@@ -101,6 +106,7 @@ impl Plan {
             axes.push("seed".into());
         }
         Plan {
+            build: build_id(),
             axes,
             chunk: chunk.max(1),
             runs: sweep
@@ -134,6 +140,32 @@ impl Plan {
         serde_json::from_str(&text).map_err(|e| dir_error(&path, e.to_string()))
     }
 
+    /// Reads `dir/plan.json` to run more of it: refused if another build planned it, since its
+    /// table would then mix two programs' results.
+    pub fn read_to_run(dir: &Path) -> Result<Self, SweepError> {
+        let plan = Self::read(dir)?;
+        plan.check_build(dir)?;
+        Ok(plan)
+    }
+
+    fn check_build(&self, dir: &Path) -> Result<(), SweepError> {
+        let here = build_id();
+        if self.build != here {
+            let was = if self.build.is_empty() {
+                "an older floatsim that did not record its build".to_string()
+            } else {
+                self.build.clone()
+            };
+            return Err(dir_error(
+                &dir.join("plan.json"),
+                format!(
+                    "planned by {was}, and this is {here}: its runs would mix the results of two builds in one table; finish the sweep with the build that planned it, or sweep into a new --out"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The number of Slurm array tasks.
     pub fn chunks(&self) -> usize {
         self.runs.len().div_ceil(self.chunk)
@@ -149,7 +181,7 @@ pub fn prepare(
 ) -> Result<Plan, SweepError> {
     let plan = Plan::of(sweep, chunk);
     if out.join("plan.json").exists() {
-        let old = Plan::read(out)?;
+        let old = Plan::read_to_run(out)?;
         if old.runs != plan.runs {
             return Err(dir_error(
                 out,
@@ -178,23 +210,69 @@ fn plan_json(plan: &Plan) -> String {
     serde_json::to_string_pretty(plan).expect("serializes") + "\n"
 }
 
-/// The summary text of run `e` of the sweep in `dir` if the run is complete: its summary is
-/// complete and its config has the planned hash.
-pub fn complete_summary(dir: &Path, e: &PlanEntry) -> Option<String> {
+/// Where run `e` of a sweep stands, from its files alone.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunState {
+    /// Complete and successful: its summary.
+    Done(Box<Summary>),
+    /// Complete (every file written, the planned config) but failed, such as a QP that failed
+    /// at every tick: its summary and why. Runs are deterministic, so it is not run again.
+    FailedComplete(Box<Summary>, String),
+    /// Ended with an error before its files were complete (`failed/<index>.txt` says why):
+    /// run again on resume.
+    Failed(String),
+    /// Not run, or not finished.
+    Missing,
+}
+
+impl RunState {
+    /// Its status word in `sweep.csv`: done, failed or missing.
+    pub fn word(&self) -> &'static str {
+        match self {
+            RunState::Done(_) => "done",
+            RunState::FailedComplete(..) | RunState::Failed(_) => "failed",
+            RunState::Missing => "missing",
+        }
+    }
+
+    /// Whether the run needs no other attempt (done, or failed with complete files).
+    pub fn is_complete(&self) -> bool {
+        matches!(self, RunState::Done(_) | RunState::FailedComplete(..))
+    }
+}
+
+/// The summary of run `e` of the sweep in `dir` if its files are complete: its summary is
+/// complete (not interrupted, not stopped early), its config has the planned hash and its
+/// timing is written.
+fn complete_summary(dir: &Path, e: &PlanEntry) -> Option<Summary> {
     let run = dir.join("runs").join(&e.name);
     let text = std::fs::read_to_string(run.join("summary.json")).ok()?;
-    let summary: crate::report::summary::Summary = serde_json::from_str(&text).ok()?;
+    let summary: Summary = serde_json::from_str(&text).ok()?;
     let config = std::fs::read_to_string(run.join("config.toml")).ok()?;
     (!summary.interrupted
         && summary.stopped_early.is_none()
         && config_hash(&config) == e.hash
         && run.join("timing.json").exists())
-    .then_some(text)
+    .then_some(summary)
 }
 
-/// Whether run `e` of the sweep in `dir` is complete.
+/// Where run `e` of the sweep in `dir` stands.
+pub fn run_state(dir: &Path, e: &PlanEntry) -> RunState {
+    if let Some(summary) = complete_summary(dir, e) {
+        return match summary.failure() {
+            Some(why) => RunState::FailedComplete(Box::new(summary), why),
+            None => RunState::Done(Box::new(summary)),
+        };
+    }
+    match std::fs::read_to_string(dir.join("failed").join(format!("{}.txt", e.index))) {
+        Ok(why) => RunState::Failed(why.trim().to_string()),
+        Err(_) => RunState::Missing,
+    }
+}
+
+/// Whether run `e` of the sweep in `dir` needs no other attempt.
 pub fn is_complete(dir: &Path, e: &PlanEntry) -> bool {
-    complete_summary(dir, e).is_some()
+    run_state(dir, e).is_complete()
 }
 
 /// Counts what `dir` holds.
@@ -205,12 +283,10 @@ pub fn status(dir: &Path) -> Result<Status, SweepError> {
         ..Status::default()
     };
     for e in &plan.runs {
-        if is_complete(dir, e) {
-            s.done += 1;
-        } else if dir.join("failed").join(format!("{}.txt", e.index)).exists() {
-            s.failed += 1;
-        } else {
-            s.missing += 1;
+        match run_state(dir, e) {
+            RunState::Done(_) => s.done += 1,
+            RunState::FailedComplete(..) | RunState::Failed(_) => s.failed += 1,
+            RunState::Missing => s.missing += 1,
         }
     }
     Ok(s)
@@ -276,7 +352,7 @@ pub fn run_task(
     task: usize,
     interrupt: &AtomicBool,
 ) -> Result<Vec<(usize, RunOutcome)>, SweepError> {
-    let plan = Plan::read(dir)?;
+    let plan = Plan::read_to_run(dir)?;
     if task >= plan.chunks() {
         return Err(dir_error(
             &dir.join("plan.json"),

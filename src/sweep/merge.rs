@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use serde_json::Value;
 
 use crate::report::atomic::{write_atomic, write_atomic_with, WriteError};
-use crate::sweep::engine::{complete_summary, Plan, SweepError};
+use crate::sweep::engine::{run_state, Plan, RunState, SweepError};
 
 /// The summary figures of a row: column name and where it is in `summary.json`.
 pub const FIGURES: &[(&str, &str)] = &[
@@ -105,16 +105,17 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 ("index".to_string(), Value::from(e.index)),
                 ("run".to_string(), Value::from(e.name.clone())),
             ];
-            let summary: Option<Value> =
-                complete_summary(dir, e).and_then(|t| serde_json::from_str(&t).ok());
-            let complete = summary.is_some();
-            let failed =
-                std::fs::read_to_string(dir.join("failed").join(format!("{}.txt", e.index))).ok();
-            let status = match (complete, &failed) {
-                (true, _) => "done",
-                (false, Some(_)) => "failed",
-                _ => "missing",
+            let state = run_state(dir, e);
+            let status = state.word();
+            let (summary, why) = match state {
+                RunState::Done(s) => (Some(s), None),
+                RunState::FailedComplete(s, why) => (Some(s), Some(why)),
+                RunState::Failed(why) => (None, Some(why)),
+                RunState::Missing => (None, None),
             };
+            let complete = summary.is_some();
+            let summary: Option<Value> =
+                summary.map(|s| serde_json::to_value(&*s).expect("a summary serializes"));
             cells.push(("status".into(), Value::from(status)));
             for a in &plan.axes {
                 cells.push((a.clone(), e.params.get(a).cloned().unwrap_or(Value::Null)));
@@ -130,12 +131,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 );
                 cells.push((column.to_string(), v));
             }
-            cells.push((
-                "error".into(),
-                failed
-                    .map(|f| Value::from(f.trim().to_string()))
-                    .unwrap_or(Value::Null),
-            ));
+            cells.push(("error".into(), why.map(Value::from).unwrap_or(Value::Null)));
             Row { cells }
         })
         .collect()

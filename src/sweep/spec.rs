@@ -1,5 +1,12 @@
 //! A sweep spec (TOML): a base run config, axes over any run parameter (lists or ranges), as a
 //! grid or as seeded random samples, and repeats with different seeds; expanded into runs.
+//!
+//! The seed rule: repeat r of every point runs with seed `s₀ + r` (`s₀` the base's `seed`, 0 if
+//! unset). The points share their seeds — common random numbers, so that a difference between
+//! two points is not a difference of noise draws — and the repeats of one point are independent
+//! draws. No two runs of a sweep have the same effective config: a spec that would make two
+//! (a list with a value twice, `seed` as an axis with `repeats` > 1, an axis that another key
+//! overrides) is refused, naming the runs; random sampling draws distinct points.
 
 use std::path::{Path, PathBuf};
 
@@ -206,6 +213,12 @@ impl Sweep {
             }
             axes.push(axis(key, v).map_err(|m| invalid(format!("[axes] {key}: {m}")))?);
         }
+        if spec.repeats > 1 && axes.iter().any(|a| a.key == "seed") {
+            return Err(invalid(format!(
+                "[axes] seed with repeats = {}: repeat r runs with seed + r, so the seeds of neighbouring points would overlap (0, 1 and 1, 2) and one config would count as two samples; sweep seed as an axis with repeats = 1, or use repeats alone",
+                spec.repeats
+            )));
+        }
         if spec.repeats == 0 || spec.repeats > 1000 {
             return Err(invalid(format!(
                 "repeats = {}: between 1 and 1000",
@@ -240,17 +253,7 @@ impl Sweep {
                         spec.sampling.samples
                     )));
                 }
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.sampling.seed);
-                (0..spec.sampling.samples)
-                    .map(|_| {
-                        axes.iter()
-                            .map(|a| match a.range {
-                                Some((lo, hi)) => toml::Value::Float(rng.gen_range(lo..=hi)),
-                                None => a.values[rng.gen_range(0..a.values.len())].clone(),
-                            })
-                            .collect()
-                    })
-                    .collect()
+                random_points(&axes, spec.sampling).map_err(invalid)?
             }
         };
         if points.len() as u64 * spec.repeats > MAX_RUNS as u64 {
@@ -300,12 +303,76 @@ impl Sweep {
                 });
             }
         }
+        refuse_duplicates(&runs).map_err(invalid)?;
         Ok(Sweep {
             axes,
             repeats: spec.repeats,
             runs,
         })
     }
+}
+
+/// `sampling.samples` distinct points drawn with `sampling.seed`: a range uniformly, a list's
+/// values uniformly; a point drawn twice is drawn again (two equal points would be one config
+/// counted as two samples).
+fn random_points(axes: &[Axis], sampling: Sampling) -> Result<Vec<Vec<toml::Value>>, String> {
+    // Only list axes can repeat a point: their combinations bound how many distinct ones exist.
+    let combinations = axes
+        .iter()
+        .filter(|a| a.range.is_none())
+        .try_fold(1usize, |n, a| n.checked_mul(a.values.len()));
+    let all_lists = axes.iter().all(|a| a.range.is_none());
+    if let (true, Some(n)) = (all_lists, combinations) {
+        if sampling.samples > n {
+            return Err(format!(
+                "[sampling] samples = {}: the list axes have only {n} distinct combinations; draw at most {n}, or use mode = \"grid\" for all of them",
+                sampling.samples
+            ));
+        }
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(sampling.seed);
+    let mut points: Vec<Vec<toml::Value>> = Vec::with_capacity(sampling.samples);
+    let mut seen = std::collections::HashSet::new();
+    let mut draws = 0usize;
+    while points.len() < sampling.samples {
+        draws += 1;
+        if draws > 1000 * sampling.samples.max(1) {
+            return Err(format!(
+                "[sampling] samples = {}: only {} distinct points found in {} draws",
+                sampling.samples,
+                points.len(),
+                draws - 1
+            ));
+        }
+        let point: Vec<toml::Value> = axes
+            .iter()
+            .map(|a| match a.range {
+                Some((lo, hi)) => toml::Value::Float(rng.gen_range(lo..=hi)),
+                None => a.values[rng.gen_range(0..a.values.len())].clone(),
+            })
+            .collect();
+        if seen.insert(toml::Value::Array(point.clone()).to_string()) {
+            points.push(point);
+        }
+    }
+    Ok(points)
+}
+
+/// The first two runs with the same effective config, named.
+fn refuse_duplicates(runs: &[PlannedRun]) -> Result<(), String> {
+    let mut first: std::collections::HashMap<&str, &PlannedRun> = std::collections::HashMap::new();
+    for r in runs {
+        if let Some(earlier) = first.insert(&r.hash, r) {
+            return Err(format!(
+                "runs {} ({}) and {} ({}) have the same effective config, so they would count as two samples of one run: remove the repeated value (a list with a value twice, or an axis that another key of the config overrides)",
+                earlier.index,
+                describe(&earlier.params),
+                r.index,
+                describe(&r.params)
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn describe(params: &[(String, toml::Value)]) -> String {
