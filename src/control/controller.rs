@@ -65,7 +65,7 @@ pub struct ControllerSettings {
     /// `ATT`'s gain [1/s].
     pub attitude_gain: f64,
     /// The centroidal momentum `CMC` keeps, h₀ (linear, angular about the CoM): the measured
-    /// momentum at t = 0, zero from rest.
+    /// state at t = 0 through the controller's own `A(q₀)`, `h₀ = A(q₀) q̇₀` (zero from rest).
     pub initial_momentum: [f64; 6],
 }
 
@@ -79,9 +79,21 @@ pub struct Command {
     pub levels: Vec<Option<LevelReport>>,
     /// `h = A q̇*` (6) on the controller's model at the solved configuration: linear, angular.
     pub momentum: DVector<f64>,
+    /// `‖A q̇* − h₀‖`: how far the command is from the momentum `CMC` keeps (its residual when
+    /// `CMC` is in the stack; ‖A q̇*‖ from rest).
+    pub momentum_residual: f64,
     /// Per level, `√(Σ ‖J q̇* − v_r‖²_W)` of its active tasks at the command `q̇*`: how far the
     /// command is from what the level asks (NaN for an empty level).
     pub task_error: Vec<f64>,
+}
+
+/// `‖h − h₀‖` of two 6-vectors, without allocating.
+fn residual(h: &DVector<f64>, h0: &[f64; 6]) -> f64 {
+    h.iter()
+        .zip(h0)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// A task of the stack, resolved: the task and its soft-priority weight.
@@ -109,6 +121,8 @@ pub struct Controller {
     solver: Ihqp,
     workspace: CascadeWorkspace,
     command: Command,
+    /// h₀, the momentum `CMC` keeps.
+    initial_momentum: [f64; 6],
 }
 
 impl Controller {
@@ -179,8 +193,10 @@ impl Controller {
                 qdot: DVector::zeros(nv),
                 levels: vec![None; stack.levels.len()],
                 momentum: DVector::zeros(6),
+                momentum_residual: 0.0,
                 task_error: vec![f64::NAN; stack.levels.len()],
             },
+            initial_momentum: settings.initial_momentum,
             dt: settings.dt,
             stack,
             cfg,
@@ -190,6 +206,16 @@ impl Controller {
             constraints: resolved_constraints,
             constraint_rows,
         })
+    }
+
+    /// h₀, the momentum `CMC` keeps (linear, angular about the CoM).
+    pub fn initial_momentum(&self) -> [f64; 6] {
+        self.initial_momentum
+    }
+
+    /// ‖h₀‖.
+    pub fn initial_momentum_norm(&self) -> f64 {
+        self.initial_momentum.iter().map(|x| x * x).sum::<f64>().sqrt()
     }
 
     /// The controller's own model.
@@ -268,6 +294,7 @@ impl Controller {
             c.qdot.fill(0.0);
             c.levels.iter_mut().for_each(|l| *l = None);
             c.momentum.fill(0.0);
+            c.momentum_residual = residual(&c.momentum, &self.initial_momentum);
             c.task_error.fill(f64::NAN);
             return Ok(&self.command);
         }
@@ -283,6 +310,7 @@ impl Controller {
         c.qdot.copy_from(self.workspace.qdot());
         c.levels.clone_from_slice(self.workspace.reports());
         self.a.mul_to(&c.qdot, &mut c.momentum);
+        c.momentum_residual = residual(&c.momentum, &self.initial_momentum);
         for (error, level) in c.task_error.iter_mut().zip(&self.levels) {
             let mut terms = level.active_terms().peekable();
             *error = if terms.peek().is_none() {

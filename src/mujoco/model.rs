@@ -609,6 +609,19 @@ impl Model {
             .iter()
             .any(|&s| s == ((a + 1) << 16) + b + 1 || s == ((b + 1) << 16) + a + 1)
     }
+    /// The model's explicit geom pairs (`<contact><pair>`), which MuJoCo checks whatever the
+    /// geoms' `contype`/`conaffinity` and the parent filter say.
+    pub fn explicit_pairs(&self) -> Vec<(GeomId, GeomId)> {
+        let n = self.raw().npair as usize;
+        let (g1, g2) = (
+            self.array(self.raw().pair_geom1, n),
+            self.array(self.raw().pair_geom2, n),
+        );
+        g1.iter()
+            .zip(g2)
+            .map(|(&a, &b)| (GeomId::from_index(a as usize), GeomId::from_index(b as usize)))
+            .collect()
+    }
     /// Whether MuJoCo leaves out contacts between a body and its parent (`mjDSBL_FILTERPARENT` clear).
     pub fn filters_parent(&self) -> bool {
         self.raw().opt.disableflags & FILTERPARENT_DISABLE_BIT == 0

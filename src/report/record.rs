@@ -28,6 +28,12 @@ pub struct Row<'a> {
     pub measured_angular_momentum: f64,
     /// ‖A q̇*‖ of the last command on the controller's model (linear and angular parts together).
     pub commanded_momentum: f64,
+    /// Measured ‖h_lin − h₀_lin‖ [kg·m/s].
+    pub measured_linear_momentum_drift: f64,
+    /// Measured ‖h_ang − h₀_ang‖ about the CoM [kg·m²/s].
+    pub measured_angular_momentum_drift: f64,
+    /// ‖A q̇* − h₀‖ of the last command on the controller's model.
+    pub commanded_momentum_residual: f64,
     /// Mean distance per point between s and s_d [px] (NaN while features are lost).
     pub visual_error_px: f64,
     /// Distance of each feature to its desired position [px].
@@ -121,6 +127,9 @@ fn header(hinges: &[String], levels: usize, nq: usize, nv: usize) -> Vec<String>
         "measured_linear_momentum_kgm_s",
         "measured_angular_momentum_kgm2_s",
         "commanded_momentum_norm",
+        "measured_linear_momentum_drift_kgm_s",
+        "measured_angular_momentum_drift_kgm2_s",
+        "commanded_momentum_residual",
         "visual_error_px",
         "feature0_error_px",
         "feature1_error_px",
@@ -184,7 +193,9 @@ crate writes them); numbers in their shortest round-trip form (`1e-7`, `NaN`, `i
 - `measured_com_*`: CoM from MuJoCo's subtree CoM at the root [m].\n\
 - `measured_linear_momentum_kgm_s`: ‖m · subtree_linvel(root)‖ [kg·m/s].\n\
 - `measured_angular_momentum_kgm2_s`: ‖subtree_angmom(root)‖, about the CoM [kg·m²/s].\n\
-- `commanded_momentum_norm`: ‖A q̇*‖ of the last command on the controller's model (6-vector norm; the CMC residual when CMC is in the stack).\n\
+- `commanded_momentum_norm`: ‖A q̇*‖ of the last command on the controller's model (6-vector norm; the CMC residual from rest; with an initial twist it is ≈ ‖h₀‖).\n\
+- `measured_linear_momentum_drift_kgm_s`, `measured_angular_momentum_drift_kgm2_s`: ‖h − h₀‖ of MuJoCo's momentum against its value at t = 0, linear [kg·m/s] and angular about the CoM [kg·m²/s]: the conservation error, with or without an initial twist.\n\
+- `commanded_momentum_residual`: ‖A q̇* − h₀‖ of the last command on the controller's model, h₀ = A(q₀) q̇₀ there (the CMC residual).\n\
 - `visual_error_px`: mean distance per point between the detected features s and the desired s_d [px] (NaN while lost).\n\
 - `featureK_error_px`: distance of feature K to its desired position [px].\n\
 - `features_lost`: 1 if the last camera frame did not show exactly four dots (VS dropped).\n\
@@ -192,7 +203,7 @@ crate writes them); numbers in their shortest round-trip form (`1e-7`, `NaN`, `i
 - `contacts`, `contact_pairs`: number of robot self-contacts and the body pairs `A|B` separated by `;`.\n\
 - `feet_drift_mm`: largest displacement of a held foot from its initial position [mm] (NaN without foot restraint).\n\
 - `max_penetration_mm`: the deepest interpenetration of two links in the physics [mm] (MuJoCo's contact distance; 0 without contact).\n\
-- `measured_min_self_distance_mm`, `measured_nearest_pair`: distance of the nearest pair of link collision shapes in the physics [mm] (negative: interpenetration) and that pair `A|B`; `commanded_min_self_distance_mm`: the same in the controller's own model (what `SCA` sees). Exact distances between the spheres, capsules and boxes (see `robot/geometry.rs`).\n\
+- `measured_min_self_distance_mm`, `measured_nearest_pair`: distance of the nearest pair of link collision shapes in the physics [mm] (negative: interpenetration) and that pair `A|B`; `commanded_min_self_distance_mm`: the same in the controller's own model (what `SCA` sees). Exact distances between spheres, capsules and boxes; a cylinder is measured as the capsule that holds it and an ellipsoid as its bounding sphere, so their distances are lower bounds, never larger than the true ones (see `robot/geometry.rs`).\n\
 - `measured_<joint>_rad`, `commanded_<joint>_rad`: joint positions, MuJoCo's and the controller's [rad]. The commanded ones of a row are the servo references (`ctrl`) that were applied up to that row's instant: the command computed at the previous control tick.\n\
 - `measured_camera_*`: the on-board camera's pose in the physics: position [m], quaternion w x y z, MuJoCo's camera convention (looks along −z, y up).\n\
 - `camera_goal_distance_mm`, `camera_goal_angle_deg`: how far that pose is from the goal pose the task asks for [mm, deg].\n\

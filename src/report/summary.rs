@@ -114,8 +114,19 @@ pub struct Summary {
     pub max_linear_momentum: f64,
     /// Largest measured ‖angular momentum about the CoM‖ [kg·m²/s].
     pub max_angular_momentum: f64,
-    /// Largest ‖A q̇*‖ of the commands on the controller's model.
+    /// Largest ‖A q̇*‖ of the commands on the controller's model (≈ ‖h₀‖ with an initial twist:
+    /// see `max_commanded_momentum_residual` for how well `CMC` held).
     pub max_commanded_momentum: f64,
+    /// The momentum at t = 0, h₀ (linear [kg·m/s], angular about the CoM [kg·m²/s], world axes).
+    pub initial_momentum: InitialMomentum,
+    /// Largest measured ‖h_lin − h₀_lin‖ [kg·m/s]: how far MuJoCo's linear momentum drifted
+    /// from its value at t = 0 (conservation holds when this is small).
+    pub max_linear_momentum_drift: f64,
+    /// Largest measured ‖h_ang − h₀_ang‖ about the CoM [kg·m²/s].
+    pub max_angular_momentum_drift: f64,
+    /// Largest ‖A q̇* − h₀‖ of the commands on the controller's model: `CMC`'s residual when it
+    /// is in the stack.
+    pub max_commanded_momentum_residual: f64,
     /// max |WaistYaw| / its limit (measured).
     pub max_torso_yaw_ratio: f64,
     /// max |WaistYaw| [rad] (measured).
@@ -147,6 +158,18 @@ pub struct Summary {
     pub stopped_early: Option<String>,
     /// The first QP failures and feature losses, with their times.
     pub events: Vec<Event>,
+}
+
+/// h₀ as the physics and as the controller know it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct InitialMomentum {
+    /// MuJoCo's, from the bodies at t = 0 (`subtree_linvel`·m, `subtree_angmom`).
+    pub measured: [f64; 6],
+    /// The controller's, `A(q₀) q̇₀` on its own model from the measured state: what `CMC`
+    /// keeps. It differs from the measured one when the controller's model is wrong (a mass
+    /// scale): then the measured initial velocity satisfies the controller's `CMC` from the
+    /// first tick, instead of `CMC` commanding a jump in velocity that no motor can make.
+    pub controller: [f64; 6],
 }
 
 impl Summary {
@@ -209,6 +232,10 @@ impl SummaryBuilder {
                 max_linear_momentum: 0.0,
                 max_angular_momentum: 0.0,
                 max_commanded_momentum: 0.0,
+                initial_momentum: InitialMomentum::default(),
+                max_linear_momentum_drift: 0.0,
+                max_angular_momentum_drift: 0.0,
+                max_commanded_momentum_residual: 0.0,
                 max_torso_yaw_ratio: 0.0,
                 max_torso_yaw_rad: 0.0,
                 max_joint_limit_excess_rad: 0.0,

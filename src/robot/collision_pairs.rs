@@ -53,13 +53,27 @@ fn primitive(model: &Model, id: GeomId) -> Result<Primitive, MujocoError> {
     })
 }
 
+impl Primitive {
+    /// The radius of the sphere about the geom's centre that holds the primitive [m]: for a
+    /// cylinder's capsule `r + h`, more than MuJoCo's cylinder bound `√(r² + h²)`, which would
+    /// prune a pair whose capsules already overlap.
+    fn reach(&self) -> f64 {
+        match *self {
+            Primitive::Sphere(r) => r,
+            Primitive::Capsule(r, h) => r + h,
+            Primitive::Box(h) => (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt(),
+        }
+    }
+}
+
 /// One robot collision geom.
 #[derive(Debug, Clone)]
 struct Geom {
     id: GeomId,
     body: BodyId,
     primitive: Primitive,
-    rbound: f64,
+    /// The primitive's bounding radius about the geom's centre [m].
+    reach: f64,
 }
 
 /// The distance of one pair at a configuration.
@@ -81,31 +95,65 @@ pub struct CollisionPairs {
     last_nearest: usize,
     /// The smallest distance of the pairs left out as rigid (their distance never changes) [m].
     rigid_distance: f64,
+    /// The pairs left out because they overlap in every posture.
+    left_out: Vec<LeftOut>,
+}
+
+/// A pair that overlaps at every one of [`RIGID_SAMPLES`] postures drawn within the joint
+/// ranges (such as hip links whose shapes a URDF draws inside each other): no motion separates
+/// it, so `SCA` would be infeasible at every tick. It is left out of `SCA` and of the reported
+/// self-distance; MuJoCo's contacts between its links are internal forces all the same.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LeftOut {
+    /// The bodies `A|B`.
+    pub pair: String,
+    /// Its largest distance over the sampled postures [mm] (negative: it always overlaps).
+    pub largest_distance_mm: f64,
+}
+
+/// What [`CollisionPairs::sample`] finds per pair.
+struct Samples {
+    moving: Vec<bool>,
+    deepest_separation: Vec<f64>,
+    rigid_distance: f64,
+}
+
+/// Robot geom `id` with the bounding sphere of the primitive its distance uses.
+fn geom(model: &Model, id: GeomId) -> Result<Geom, MujocoError> {
+    let primitive = primitive(model, id)?;
+    Ok(Geom {
+        id,
+        body: model.geom_body(id),
+        primitive,
+        reach: primitive.reach(),
+    })
 }
 
 impl CollisionPairs {
     /// The pairs of the robot rooted at `root`; a collision geom of a shape the distances do not
     /// cover (plane, height field, mesh) is an error naming it.
     pub fn new(model: &Arc<Model>, root: BodyId) -> Result<Self, MujocoError> {
+        let on_robot = |id: GeomId| model.body_root(model.geom_body(id)) == root;
+        // The file's explicit pairs, checked by MuJoCo whatever the filter says.
+        let explicit: Vec<(GeomId, GeomId)> = model
+            .explicit_pairs()
+            .into_iter()
+            .filter(|&(a, b)| on_robot(a) && on_robot(b))
+            .collect();
         let mut geoms = Vec::new();
         for g in 0..model.ngeom() {
             let id: GeomId = model.checked(g)?;
-            let body = model.geom_body(id);
-            if !model.geom_collides(id) || model.body_root(body) != root {
+            let in_pair = explicit.iter().any(|&(a, b)| a == id || b == id);
+            if !(model.geom_collides(id) || in_pair) || !on_robot(id) {
                 continue;
             }
-            geoms.push(Geom {
-                id,
-                body,
-                primitive: primitive(model, id)?,
-                rbound: model.geom_rbound(id),
-            });
+            geoms.push(geom(model, id)?);
         }
+        let index = |id: GeomId| geoms.iter().position(|g| g.id == id);
         let weld = model.body_weld();
         let parents = model.body_parents();
         let weld_parent = |b: usize| weld[parents[weld[b] as usize] as usize];
         let mut pairs = Vec::new();
-        let mut names = Vec::new();
         for i in 0..geoms.len() {
             for j in i + 1..geoms.len() {
                 let (a, b) = (&geoms[i], &geoms[j]);
@@ -129,49 +177,78 @@ impl CollisionPairs {
                 if model.is_excluded(a.body, b.body) {
                     continue;
                 }
-                let (na, nb) = (
-                    model.name_of(ObjectKind::Body, ba),
-                    model.name_of(ObjectKind::Body, bb),
-                );
-                names.push(if na <= nb {
-                    format!("{na}|{nb}")
-                } else {
-                    format!("{nb}|{na}")
-                });
                 pairs.push((i, j));
             }
         }
+        for &(a, b) in &explicit {
+            let (i, j) = (
+                index(a).expect("explicit pairs' geoms are listed"),
+                index(b).expect("explicit pairs' geoms are listed"),
+            );
+            let (i, j) = (i.min(j), i.max(j));
+            if i != j && !pairs.contains(&(i, j)) {
+                pairs.push((i, j));
+            }
+        }
+        let names = pairs
+            .iter()
+            .map(|&(i, j)| {
+                let (na, nb) = (
+                    model.name_of(ObjectKind::Body, geoms[i].body.index()),
+                    model.name_of(ObjectKind::Body, geoms[j].body.index()),
+                );
+                if na <= nb {
+                    format!("{na}|{nb}")
+                } else {
+                    format!("{nb}|{na}")
+                }
+            })
+            .collect();
         let mut all = CollisionPairs {
             geoms,
             pairs,
             names,
             last_nearest: 0,
             rigid_distance: f64::INFINITY,
+            left_out: Vec::new(),
         };
-        let (moving, rigid_distance) = all.movable(model)?;
-        all.rigid_distance = rigid_distance;
+        let sampled = all.sample(model)?;
+        all.rigid_distance = sampled.rigid_distance;
+        let keep: Vec<bool> = (0..all.pairs.len())
+            .map(|k| sampled.moving[k] && sampled.deepest_separation[k] >= 0.0)
+            .collect();
+        for k in 0..all.pairs.len() {
+            if sampled.moving[k] && sampled.deepest_separation[k] < 0.0 {
+                all.left_out.push(LeftOut {
+                    pair: all.names[k].clone(),
+                    largest_distance_mm: sampled.deepest_separation[k] * 1000.0,
+                });
+            }
+        }
         let mut k = 0;
         all.pairs.retain(|_| {
             k += 1;
-            moving[k - 1]
+            keep[k - 1]
         });
         let mut k = 0;
         all.names.retain(|_| {
             k += 1;
-            moving[k - 1]
+            keep[k - 1]
         });
         Ok(all)
     }
 
-    /// Whether each pair's distance changes with some joint: its gradient `nᵀ(J_p₂ − J_p₁)` is
-    /// not zero at one of [`RIGID_SAMPLES`] postures drawn (seeded) within the joint ranges; and
-    /// the smallest distance of the others (rigid pairs keep theirs).
-    fn movable(&self, model: &Arc<Model>) -> Result<(Vec<bool>, f64), MujocoError> {
+    /// Each pair's distance gradient `nᵀ(J_p₂ − J_p₁)` and distance at [`RIGID_SAMPLES`]
+    /// postures drawn (seeded) within the joint ranges: a pair whose gradient is zero at every
+    /// one is rigid (no joint moves it), and one that overlaps at every one cannot be separated
+    /// by any posture the controller could reach.
+    fn sample(&self, model: &Arc<Model>) -> Result<Samples, MujocoError> {
         use rand::{Rng, SeedableRng};
         let mut data = Data::new(model.clone());
         let nv = model.nv();
         let (mut j1, mut j2, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
         let mut moving = vec![false; self.pairs.len()];
+        let mut deepest_separation = vec![f64::NEG_INFINITY; self.pairs.len()];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5CA);
         for _ in 0..RIGID_SAMPLES {
             data.reset();
@@ -188,10 +265,11 @@ impl CollisionPairs {
             data.kinematics();
             data.com_pos();
             for (k, m) in moving.iter_mut().enumerate() {
+                let d = self.distance(&data, k).closest;
+                deepest_separation[k] = deepest_separation[k].max(d.distance);
                 if *m {
                     continue;
                 }
-                let d = self.distance(&data, k).closest;
                 let (b1, b2) = self.bodies(k);
                 data.jac_point([d.p1.x, d.p1.y, d.p1.z], b1, &mut j1, &mut jr)?;
                 data.jac_point([d.p2.x, d.p2.y, d.p2.z], b2, &mut j2, &mut jr)?;
@@ -207,11 +285,20 @@ impl CollisionPairs {
                 *m = gradient > 1e-9;
             }
         }
-        let rigid = (0..self.pairs.len())
+        let rigid_distance = (0..self.pairs.len())
             .filter(|&k| !moving[k])
             .map(|k| self.distance(&data, k).closest.distance)
             .fold(f64::INFINITY, f64::min);
-        Ok((moving, rigid))
+        Ok(Samples {
+            moving,
+            deepest_separation,
+            rigid_distance,
+        })
+    }
+
+    /// The pairs left out because they overlap at every sampled posture, by name.
+    pub fn left_out(&self) -> &[LeftOut] {
+        &self.left_out
     }
 
     /// The smallest distance of the pairs left out because no joint moves them apart [m]
@@ -278,7 +365,7 @@ impl CollisionPairs {
         let x = data.geom_xpos();
         let (ia, ib) = (3 * a.id.index(), 3 * b.id.index());
         let d2 = (0..3).map(|c| (x[ia + c] - x[ib + c]).powi(2)).sum::<f64>();
-        d2.sqrt() - a.rbound - b.rbound
+        d2.sqrt() - a.reach - b.reach
     }
 
     /// The exact distance of pair `k` at `data`.
@@ -333,21 +420,13 @@ pub fn distance_between_geoms(
     g1: usize,
     g2: usize,
 ) -> Result<Closest, MujocoError> {
-    let geom = |g: usize| -> Result<Geom, MujocoError> {
-        let id: GeomId = model.checked(g)?;
-        Ok(Geom {
-            id,
-            body: model.geom_body(id),
-            primitive: primitive(model, id)?,
-            rbound: model.geom_rbound(id),
-        })
-    };
     let pairs = CollisionPairs {
-        geoms: vec![geom(g1)?, geom(g2)?],
+        geoms: vec![geom(model, model.checked(g1)?)?, geom(model, model.checked(g2)?)?],
         pairs: vec![(0, 1)],
         names: vec![String::new()],
         last_nearest: 0,
         rigid_distance: f64::INFINITY,
+        left_out: Vec::new(),
     };
     Ok(pairs.distance(data, 0).closest)
 }

@@ -28,6 +28,7 @@ pub struct ControlStage {
     task_error: Vec<f64>,
     failing: bool,
     commanded_momentum: f64,
+    momentum_residual: f64,
     ticks: DurationHistogram,
     slowest_after_1s_us: f64,
 }
@@ -43,6 +44,7 @@ impl ControlStage {
             task_error: vec![f64::NAN; levels],
             failing: false,
             commanded_momentum: 0.0,
+            momentum_residual: 0.0,
             ticks: DurationHistogram::default(),
             slowest_after_1s_us: 0.0,
         }
@@ -66,6 +68,11 @@ impl ControlStage {
     /// ‖A q̇*‖ of the last command (0 after a hold).
     pub fn commanded_momentum(&self) -> f64 {
         self.commanded_momentum
+    }
+
+    /// ‖A q̇* − h₀‖ of the last command (‖h₀‖ after a hold: holding still drops h₀).
+    pub fn momentum_residual(&self) -> f64 {
+        self.momentum_residual
     }
 
     /// One tick at time `t`: solve and integrate, or hold on a QP failure (the commanded
@@ -100,9 +107,14 @@ impl ControlStage {
                     self.failing = false;
                 }
                 self.commanded_momentum = cmd.momentum.norm();
+                self.momentum_residual = cmd.momentum_residual;
                 SummaryBuilder::max(
                     &mut builder.summary.max_commanded_momentum,
                     self.commanded_momentum,
+                );
+                SummaryBuilder::max(
+                    &mut builder.summary.max_commanded_momentum_residual,
+                    self.momentum_residual,
                 );
             }
             Err(ControlError::Qp { level, source }) => {
@@ -116,6 +128,7 @@ impl ControlStage {
                 self.status.fill("hold");
                 self.task_error.fill(f64::NAN);
                 self.commanded_momentum = 0.0;
+                self.momentum_residual = self.controller.initial_momentum_norm();
             }
             Err(other) => return Err(other),
         }

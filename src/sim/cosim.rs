@@ -148,6 +148,10 @@ impl Cosim {
         );
         let n = robot.hinges.len();
         let mut builder = SummaryBuilder::new(stack.to_string());
+        builder.summary.initial_momentum = crate::report::summary::InitialMomentum {
+            measured: truth.initial_momentum(),
+            controller: controller.initial_momentum(),
+        };
         builder.summary.self_collisions.mode = scenario.self_collision_mode().name().to_string();
         Ok(Cosim {
             clock,
@@ -342,6 +346,9 @@ impl Cosim {
             measured_linear_momentum: c.measured.linear,
             measured_angular_momentum: c.measured.angular,
             commanded_momentum: self.control.commanded_momentum(),
+            measured_linear_momentum_drift: c.measured.linear_drift,
+            measured_angular_momentum_drift: c.measured.angular_drift,
+            commanded_momentum_residual: self.control.momentum_residual(),
             visual_error_px: seen.visual_error_px,
             feature_errors_px: seen.feature_errors_px,
             features_lost: seen.lost as u8,

@@ -24,6 +24,10 @@ pub struct Measured {
     pub linear: f64,
     /// ‖angular momentum about the CoM‖ [kg·m²/s].
     pub angular: f64,
+    /// ‖h_lin − h₀_lin‖ [kg·m/s], h₀ MuJoCo's momentum at t = 0.
+    pub linear_drift: f64,
+    /// ‖h_ang − h₀_ang‖ about the CoM [kg·m²/s].
+    pub angular_drift: f64,
     /// Heading of the camera's line of sight about world z [rad], when asked for.
     pub camera_heading: Option<f64>,
     /// The camera's pose, position [m] and quaternion (w x y z) in MuJoCo's camera convention
@@ -107,6 +111,8 @@ pub struct GroundTruth {
     physics_pairs: Option<CollisionPairs>,
     controller_pairs: Option<CollisionPairs>,
     near: Vec<PairDistance>,
+    /// MuJoCo's momentum at t = 0 (linear, angular about the CoM).
+    h0: nalgebra::Vector6<f64>,
 }
 
 /// Pairs within this distance [m] at a logged row count in the per-pair minima of the summary.
@@ -163,8 +169,10 @@ impl GroundTruth {
             )
             .ok(),
             near: Vec::new(),
+            h0: nalgebra::Vector6::zeros(),
         };
         let m0 = truth.measure(physics, true);
+        truth.h0 = subtree_momentum(physics, robot.base);
         let yaw0 = yaw(&quat(&m0.base));
         truth.com0 = m0.com;
         truth.commanded_yaw = Unwrap::new(yaw0);
@@ -173,6 +181,11 @@ impl GroundTruth {
         truth.camera_heading = Unwrap::new(heading0);
         truth.heading0 = heading0;
         Ok(truth)
+    }
+
+    /// MuJoCo's momentum at t = 0: linear [kg·m/s], angular about the CoM [kg·m²/s].
+    pub fn initial_momentum(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.h0[i])
     }
 
     /// Reads MuJoCo's state after `mj_step`: recomputes just what the ground truth reads, the
@@ -202,12 +215,15 @@ impl GroundTruth {
         let base: [f64; 7] = std::array::from_fn(|i| q[self.base_qpos + i]);
         let c = &physics.subtree_com()[3 * b..3 * b + 3];
         let h = subtree_momentum(physics, self.base);
+        let drift = h - self.h0;
 
         Measured {
             base,
             com: Vector3::new(c[0], c[1], c[2]),
             linear: h.fixed_rows::<3>(0).norm(),
             angular: h.fixed_rows::<3>(3).norm(),
+            linear_drift: drift.fixed_rows::<3>(0).norm(),
+            angular_drift: drift.fixed_rows::<3>(3).norm(),
             camera_heading: camera.map(|c| c.0),
             camera_pose: camera.map(|c| c.1),
         }
@@ -386,6 +402,8 @@ impl GroundTruth {
         );
         SummaryBuilder::max(&mut s.max_linear_momentum, c.measured.linear);
         SummaryBuilder::max(&mut s.max_angular_momentum, c.measured.angular);
+        SummaryBuilder::max(&mut s.max_linear_momentum_drift, c.measured.linear_drift);
+        SummaryBuilder::max(&mut s.max_angular_momentum_drift, c.measured.angular_drift);
         let q = physics.qpos();
         for h in &self.hinges {
             let excess = (h.range.0 - q[h.qpos]).max(q[h.qpos] - h.range.1).max(0.0);

@@ -118,10 +118,8 @@ impl Setup {
                 Arc::new(owned)
             }
         };
-        check_same_robot(
-            &robot,
-            &Robot::new(controller_model.clone(), &controller_names)?,
-        )?;
+        let controller_robot = Robot::new(controller_model.clone(), &controller_names)?;
+        check_same_robot(&robot, &controller_robot)?;
         let clock = Clock::new(
             physics_model.timestep(),
             scenario.control_rate,
@@ -131,12 +129,22 @@ impl Setup {
 
         let mut physics = Data::new(physics_model.clone());
         physics.reset_to_key(robot.initial_key)?;
-        // A start with the base moving: the controller learns h₀ from this measured state.
+        // A start with the base moving (at rest without a twist).
         physics.qvel_mut()[robot.base_dof..robot.base_dof + 6]
             .copy_from_slice(&scenario.initial_base_twist);
         physics.forward();
-        physics.subtree_vel();
-        let h0 = crate::robot::centroidal::subtree_momentum(&physics, robot.base);
+        // h₀ for CMC: the measured state through the controller's own A(q₀), so that the
+        // measured initial velocity satisfies A q̇ = h₀ on the model the controller solves on
+        // (MuJoCo's momentum of the same state differs when that model is wrong).
+        let h0 = {
+            let cfg = crate::robot::configuration::Configuration::new(
+                controller_model.clone(),
+                physics.qpos(),
+            )?;
+            let a = crate::robot::centroidal::CentroidalMomentum::new(controller_robot.base)
+                .compute(&cfg);
+            a.momentum(&nalgebra::DVector::from_column_slice(physics.qvel()))
+        };
         let feet_held = physics_model.neq() > 0
             && physics_model
                 .id::<crate::mujoco::EqualityId>("foot_restraint_left")
