@@ -18,6 +18,10 @@ pub struct SelfCollisions {
     pub pairs: Vec<String>,
     /// The deepest interpenetration of two links [mm] (MuJoCo's contact distance).
     pub max_penetration_mm: f64,
+    /// Pairs left out of `SCA` and of the self-distances because they overlap in every posture
+    /// (`A|B`; absent when none): MuJoCo's contacts between them count all the same.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<String>,
 }
 
 /// The smallest distances between the robot's links during a run [mm].

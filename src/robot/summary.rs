@@ -93,6 +93,9 @@ pub struct RobotSummary {
     pub servos: Vec<ServoSummary>,
     /// The pairs of collision shapes monitored for self-collision (bodies a|b).
     pub self_collision_pairs: Vec<String>,
+    /// The pairs left out because they overlap in every sampled posture, with their largest
+    /// distance [mm].
+    pub self_collision_pairs_left_out: Vec<crate::robot::collision_pairs::LeftOut>,
 }
 
 /// The summary of a model.
@@ -150,6 +153,7 @@ impl ModelSummary {
             self_collision_pairs: (0..pairs.len())
                 .map(|k| pairs.name(k).to_string())
                 .collect(),
+            self_collision_pairs_left_out: pairs.left_out().to_vec(),
         };
         let mut data = Data::new(model.clone());
         if let Ok(key) = model.key(&names.initial_key) {
@@ -300,6 +304,13 @@ impl std::fmt::Display for ModelSummary {
             "self-collision pairs monitored: {}",
             r.self_collision_pairs.len()
         )?;
+        for l in &r.self_collision_pairs_left_out {
+            writeln!(
+                f,
+                "  left out: {} overlaps in every posture sampled (at most {:.1} mm apart): SCA could never hold it",
+                l.pair, l.largest_distance_mm
+            )?;
+        }
         Ok(())
     }
 }

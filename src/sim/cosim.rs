@@ -148,6 +148,7 @@ impl Cosim {
         );
         let n = robot.hinges.len();
         let mut builder = SummaryBuilder::new(stack.to_string());
+        builder.summary.self_collisions.left_out = truth.pairs_left_out();
         builder.summary.initial_momentum = crate::report::summary::InitialMomentum {
             measured: truth.initial_momentum(),
             controller: controller.initial_momentum(),

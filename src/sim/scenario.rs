@@ -361,6 +361,28 @@ impl Scenario {
         )))
     }
 
+    /// This scenario with every default that depends on others written out: the self-collision
+    /// mode, the log rate and, for the built-in scenes, the scene the stack implies. Its
+    /// `config.toml` then says which physics ran, and repeats the run whatever later defaults.
+    pub fn effective(&self) -> Scenario {
+        let mut s = self.clone();
+        s.self_collision = Some(self.self_collision_mode());
+        s.log_rate = Some(self.log_rate.unwrap_or(self.camera_rate));
+        if s.scene.is_none() && s.mjcf.is_none() && s.robot.is_none() {
+            let holds_feet = crate::control::stack::Stack::parse(
+                &s.stack,
+                &crate::control::controller::vocabulary(),
+            )
+            .is_ok_and(|stack| stack.constraints.iter().any(|c| c == "CONT"));
+            s.scene = Some(if holds_feet {
+                SceneChoice::CabinFeetHeld
+            } else {
+                SceneChoice::Cabin
+            });
+        }
+        s
+    }
+
     /// The self-collision mode of the physics (physical unless set).
     pub fn self_collision_mode(&self) -> crate::scene::SelfCollision {
         self.self_collision

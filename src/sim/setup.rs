@@ -81,6 +81,7 @@ impl Setup {
     /// Builds and checks everything; the first problem found is returned.
     pub fn new(scenario: Scenario) -> Result<Self, SetupError> {
         scenario.validate()?;
+        let scenario = scenario.effective();
         let stack = Stack::parse(&scenario.stack, &vocabulary())?;
         let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
         let source = scenario.scene_source(&stack)?;

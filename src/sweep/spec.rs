@@ -284,6 +284,8 @@ impl Sweep {
                 scenario
                     .validate()
                     .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
+                // The config its run writes, so that the planned hash is the run's.
+                let scenario = scenario.effective();
                 let mut name = format!("{index:04}");
                 for (k, v) in &params {
                     name.push_str(&format!(
