@@ -65,13 +65,21 @@ fn the_drift_from_h0_with_a_twist_is_at_the_level_of_a_start_from_rest() {
     // ...the drifts are, and they are at the level of a start from rest.
     for key in ["max_linear_momentum_drift", "max_angular_momentum_drift"] {
         let (d, d_rest) = (f(&moving[key]), f(&rest[key]));
-        assert!(d < 10.0 * d_rest.max(1e-6), "{key}: {d} with a twist, {d_rest} from rest");
+        assert!(
+            d < 10.0 * d_rest.max(1e-6),
+            "{key}: {d} with a twist, {d_rest} from rest"
+        );
     }
     assert!(f(&moving["max_commanded_momentum_residual"]) < 1e-9);
     // The same in every row of the time series.
     let mut csv = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
     let header = csv.headers().unwrap().clone();
-    let col = |n: &str| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("{n}"));
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
     let (lin, residual) = (
         col("measured_linear_momentum_drift_kgm_s"),
         col("commanded_momentum_residual"),
@@ -103,7 +111,10 @@ fn h0_comes_from_the_controllers_own_model_so_a_mass_error_does_not_part_the_bas
     );
     // Same velocity, heavier legs in the controller's model: its h₀ is larger by the legs' extra mass.
     let (m_lin, c_lin) = (f(&measured[0]), f(&controller[0]));
-    assert!(c_lin > 1.05 * m_lin && c_lin < 1.3 * m_lin, "{m_lin} {c_lin}");
+    assert!(
+        c_lin > 1.05 * m_lin && c_lin < 1.3 * m_lin,
+        "{m_lin} {c_lin}"
+    );
     assert!(f(&s["max_commanded_momentum_residual"]) < 1e-9);
     // With that h₀ the commanded base moves as the measured one does: the posture holds, so
     // the command is the measured twist. (MuJoCo's h₀ through the heavier model would command

@@ -37,7 +37,11 @@ fn coaxial_cylinders_are_monitored_before_their_capsules_touch() {
         data.forward();
         let mut near = Vec::new();
         pairs.within(&data, 0.06, &mut near);
-        assert_eq!(near.len(), 1, "gap {gap}: the pair is within 6 cm and must be monitored");
+        assert_eq!(
+            near.len(),
+            1,
+            "gap {gap}: the pair is within 6 cm and must be monitored"
+        );
         let d = near[0].closest.distance;
         assert!((d - (gap - 0.38)).abs() < 1e-9, "gap {gap}: distance {d}");
     }
@@ -73,7 +77,10 @@ fn a_pair_that_overlaps_in_every_posture_is_left_out_by_name() {
     let pairs = CollisionPairs::new(&model, model.body("pelvis").unwrap()).unwrap();
     let names: Vec<&str> = (0..pairs.len()).map(|k| pairs.name(k)).collect();
     assert!(!names.contains(&"hip_l|hip_r"), "{names:?}");
-    assert!(names.contains(&"arm|hip_l") && names.contains(&"arm|hip_r"), "{names:?}");
+    assert!(
+        names.contains(&"arm|hip_l") && names.contains(&"arm|hip_r"),
+        "{names:?}"
+    );
     let left = pairs.left_out();
     assert_eq!(left.len(), 1);
     assert_eq!(left[0].pair, "hip_l|hip_r");

@@ -58,7 +58,10 @@ fn servos_track_a_posture_at_one_and_a_half_radians_despite_the_files_motor_defa
     assert!(o.status.success(), "{}", common::stderr(&o));
     let (header, row) = last_row(&out.join("timeseries.csv"));
     let value = |name: &str| -> f64 {
-        let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("{name}"));
+        let i = header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("{name}"));
         row[i].parse().unwrap()
     };
     for (joint, posture) in [
@@ -101,8 +104,14 @@ fn model_lists_each_servos_gear_control_range_and_force_range() {
     let shoulder = servos.iter().find(|s| s["joint"] == "shoulder_l").unwrap();
     let r = shoulder["ctrlrange"].as_array().unwrap();
     let want = range([-90.0, 90.0]);
-    assert!((r[0].as_f64().unwrap() - want[0]).abs() < 1e-6, "{shoulder}");
-    assert!((r[1].as_f64().unwrap() - want[1]).abs() < 1e-6, "{shoulder}");
+    assert!(
+        (r[0].as_f64().unwrap() - want[0]).abs() < 1e-6,
+        "{shoulder}"
+    );
+    assert!(
+        (r[1].as_f64().unwrap() - want[1]).abs() < 1e-6,
+        "{shoulder}"
+    );
 }
 
 #[test]
@@ -145,5 +154,8 @@ fn an_mjcf_scene_whose_servo_is_geared_is_refused_by_actuator_and_field() {
         err.contains("gear of actuator 'RHipYaw' (joint 'RHipYaw')") && err.contains("10"),
         "{err}"
     );
-    assert!(!dir.join("run").exists(), "no run directory for a refused setup");
+    assert!(
+        !dir.join("run").exists(),
+        "no run directory for a refused setup"
+    );
 }

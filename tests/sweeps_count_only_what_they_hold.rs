@@ -32,7 +32,8 @@ fn a_run_whose_qp_failed_at_every_tick_is_failed_with_its_reason_and_the_sweep_e
     let o = common::floatsim(&args);
     assert_eq!(common::exit_code(&o), 1, "{}", common::stderr(&o));
     assert!(
-        common::stdout(&o).contains("\n2 runs: 1 done (0 were complete already), 1 failed, 0 missing"),
+        common::stdout(&o)
+            .contains("\n2 runs: 1 done (0 were complete already), 1 failed, 0 missing"),
         "{}",
         common::stdout(&o)
     );
@@ -59,7 +60,10 @@ fn a_run_whose_qp_failed_at_every_tick_is_failed_with_its_reason_and_the_sweep_e
     // Its complete files keep their figures in the row, for a reader to see what it did.
     assert_eq!(&rows[1][col("qp_failures")], "300");
     let status = common::floatsim(&["sweep", "status", out.to_str().unwrap()]);
-    assert_eq!(common::stdout(&status), "2 runs: 1 done, 1 failed, 0 missing\n");
+    assert_eq!(
+        common::stdout(&status),
+        "2 runs: 1 done, 1 failed, 0 missing\n"
+    );
     // Runs are deterministic: resuming does not run the failed one again, and still exits 1.
     let again = common::floatsim(&args);
     assert_eq!(common::exit_code(&again), 1);
@@ -74,11 +78,15 @@ fn refused(spec_text: &str) -> String {
     let tmp = common::tempdir();
     let spec = write(tmp.path(), "spec.toml", spec_text);
     let out = tmp.path().join("sweep");
-    let o = common::floatsim(&["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = common::floatsim(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(common::exit_code(&o), 1, "{}", common::stderr(&o));
     assert!(!out.exists(), "nothing is written for a refused spec");
-    common::stderr(&o)
-        .replace(&spec.display().to_string(), "SPEC")
+    common::stderr(&o).replace(&spec.display().to_string(), "SPEC")
 }
 
 #[test]
@@ -97,7 +105,12 @@ fn two_runs_with_one_effective_config_are_refused_by_name() {
     );
     // A goal camera pose replaces the yaw target: sweeping the yaw then changes nothing.
     let e = refused("[base]\nduration = 0.1\ngoal_camera_pose = [0, 0, 0.5, 1, 0, 0, 0]\n[axes]\nyaw_target = [0.6, 0.8]\n");
-    assert!(e.contains("runs 0 (yaw_target = 0.6) and 1 (yaw_target = 0.8) have the same effective config"), "{e}");
+    assert!(
+        e.contains(
+            "runs 0 (yaw_target = 0.6) and 1 (yaw_target = 0.8) have the same effective config"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -132,7 +145,12 @@ fn a_sweep_planned_by_another_build_is_refused_on_resume_and_by_run_one() {
         "[base]\nduration = 0.1\nimages = false\n[axes]\nyaw_target = [0.6]\n",
     );
     let out = tmp.path().join("sweep");
-    let args = ["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let args = [
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
     assert!(common::floatsim(&args).status.success());
     let plan_path = out.join("plan.json");
     let plan = std::fs::read_to_string(&plan_path).unwrap();

@@ -215,7 +215,11 @@ impl Controller {
 
     /// ‖h₀‖.
     pub fn initial_momentum_norm(&self) -> f64 {
-        self.initial_momentum.iter().map(|x| x * x).sum::<f64>().sqrt()
+        self.initial_momentum
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
     }
 
     /// The controller's own model.

@@ -619,7 +619,12 @@ impl Model {
         );
         g1.iter()
             .zip(g2)
-            .map(|(&a, &b)| (GeomId::from_index(a as usize), GeomId::from_index(b as usize)))
+            .map(|(&a, &b)| {
+                (
+                    GeomId::from_index(a as usize),
+                    GeomId::from_index(b as usize),
+                )
+            })
             .collect()
     }
     /// Whether MuJoCo leaves out contacts between a body and its parent (`mjDSBL_FILTERPARENT` clear).

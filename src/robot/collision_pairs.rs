@@ -421,7 +421,10 @@ pub fn distance_between_geoms(
     g2: usize,
 ) -> Result<Closest, MujocoError> {
     let pairs = CollisionPairs {
-        geoms: vec![geom(model, model.checked(g1)?)?, geom(model, model.checked(g2)?)?],
+        geoms: vec![
+            geom(model, model.checked(g1)?)?,
+            geom(model, model.checked(g2)?)?,
+        ],
         pairs: vec![(0, 1)],
         names: vec![String::new()],
         last_nearest: 0,

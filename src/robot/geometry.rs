@@ -8,8 +8,9 @@
 //! clamping; segment–box by minimising the piecewise quadratic squared distance along the segment;
 //! box–box from the edges of one against the other box and the vertices of the other against the
 //! first (the closest pair of two convex polytopes lies on a vertex–face or an edge–edge pair).
-//! Then `d = ‖x₂ − x₁‖ − r₁ − r₂`, exact also when the sphere-swept parts overlap; only cores that
-//! intersect (a box inside another, a segment through a box) give an approximate depth.
+//! Then `d = ‖x₂ − x₁‖ − r₁ − r₂`, exact also when the sphere-swept parts overlap. Cores that
+//! intersect (a box inside another, a segment through a box) are not measured: their distance is
+//! `−r₁ − r₂` whatever the depth (0 for two boxes), which says "overlapping", not how deep.
 //!
 //! Why not MuJoCo's own collision functions with a margin: they are built for contacts, return
 //! several points for parallel capsules and faces, and cost a `mj_collision` per query; these

@@ -55,7 +55,8 @@ fn default_fovy() -> f64 {
     45.0
 }
 
-/// The initial posture: a keyframe of the model, or joint angles (missing joints are 0).
+/// The initial posture: a keyframe of the model, or joint angles (missing joints stay at the
+/// model's `qpos0`, each hinge's `ref`, 0 unless the file sets one).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum PostureSpec {

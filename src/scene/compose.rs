@@ -142,14 +142,28 @@ pub fn compose(
             inc.line
         )));
     }
-    // The posture of a keyframe, by joint name, read from the file as the user wrote it.
-    let posture = posture_angles(&c, &text)?;
     let robot_dir = path
         .parent()
         .unwrap_or(std::path::Path::new("."))
         .to_path_buf();
-
     let mut root = original.clone();
+    // Assets on disk stay where the file says: relative to the robot's own directory.
+    {
+        let compiler = root.child_or_insert("compiler");
+        for key in ["meshdir", "texturedir"] {
+            let dir = match compiler.attr(key).or(compiler.attr("assetdir")) {
+                Some(d) if std::path::Path::new(d).is_absolute() => d.to_string(),
+                Some(d) => robot_dir.join(d).display().to_string(),
+                None => robot_dir.display().to_string(),
+            };
+            compiler.attributes.retain(|(k, _)| k != key);
+            compiler.attributes.push((key.into(), dir));
+        }
+        compiler.attributes.retain(|(k, _)| k != "assetdir");
+    }
+    // The posture of a keyframe, by joint name, read from the file as the user wrote it, with
+    // its asset paths resolved (its meshes must load to read the keyframe).
+    let posture = posture_angles(&c, &root.write())?;
     for tag in ["actuator", "keyframe", "sensor", "option"] {
         for e in root.remove_children(|e| e.name == tag) {
             if tag != "option" || !e.attributes.is_empty() || !e.children.is_empty() {
@@ -174,20 +188,6 @@ pub fn compose(
         )));
     }
     root.remove_children(|e| e.name == "equality");
-    // Assets on disk stay where the file says: relative to the robot's own directory.
-    {
-        let compiler = root.child_or_insert("compiler");
-        for key in ["meshdir", "texturedir"] {
-            let dir = match compiler.attr(key).or(compiler.attr("assetdir")) {
-                Some(d) if std::path::Path::new(d).is_absolute() => d.to_string(),
-                Some(d) => robot_dir.join(d).display().to_string(),
-                None => robot_dir.display().to_string(),
-            };
-            compiler.attributes.retain(|(k, _)| k != key);
-            compiler.attributes.push((key.into(), dir));
-        }
-        compiler.attributes.retain(|(k, _)| k != "assetdir");
-    }
     {
         let world = root.child_or_insert("worldbody");
         for e in world
@@ -342,10 +342,7 @@ pub fn compose(
     let mut actuator = Element::new("actuator", &[]);
     for h in &hinges {
         let g = profile.servo.gains(h);
-        let range = alone
-            .joint(h)
-            .ok()
-            .and_then(|j| alone.joint_range(j));
+        let range = alone.joint(h).ok().and_then(|j| alone.joint_range(j));
         actuator
             .children
             .push(Node::Element(servo(h, g.kp, g.kv, range)));

@@ -185,9 +185,9 @@ impl GroundTruth {
 
     /// The physics' pairs left out because they overlap in every posture (`A|B`).
     pub fn pairs_left_out(&self) -> Vec<String> {
-        self.physics_pairs
-            .as_ref()
-            .map_or_else(Vec::new, |p| p.left_out().iter().map(|l| l.pair.clone()).collect())
+        self.physics_pairs.as_ref().map_or_else(Vec::new, |p| {
+            p.left_out().iter().map(|l| l.pair.clone()).collect()
+        })
     }
 
     /// MuJoCo's momentum at t = 0: linear [kg·m/s], angular about the CoM [kg·m²/s].

@@ -151,11 +151,13 @@ impl Default for ReorientSettings {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroupScale {
-    /// Links of the limbs without a foot that hang off the torso.
+    /// Links of the limbs without a foot that hang off the torso (not the one that carries the
+    /// camera: a head is the torso's).
     pub arms: f64,
-    /// Links of the limbs that end in a foot.
+    /// Links of the limbs that end in a foot (for a robot that names no feet: the limbs that
+    /// hang off the base, except the one that carries the camera).
     pub legs: f64,
-    /// The base and the links between it and the arms.
+    /// The base, the links between it and the arms, and the chain that carries the camera.
     pub torso: f64,
 }
 

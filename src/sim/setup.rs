@@ -59,7 +59,8 @@ pub struct Setup {
     pub stack: Stack,
     /// The physics model.
     pub physics_model: Arc<Model>,
-    /// The physics state at t = 0 (initial keyframe, at rest, after mj_forward).
+    /// The physics state at t = 0 (initial keyframe, with the scenario's initial base twist —
+    /// at rest without one — after mj_forward).
     pub physics: Data,
     /// The robot in the physics model.
     pub robot: Robot,
@@ -164,15 +165,18 @@ impl Setup {
         };
         let goal = goal(&physics, &robot, &camera, spec)?;
 
+        // VS runs on the controller's own model: its camera, by that model's id and mounting
+        // (a --controller-robot may number its cameras otherwise).
+        let ctrl_cam = controller_robot.camera;
         let body_from_camera = isometry_from_pos_quat(
-            &physics_model.camera_pos(cam),
-            &physics_model.camera_quat(cam),
+            &controller_model.camera_pos(ctrl_cam),
+            &controller_model.camera_quat(ctrl_cam),
         );
         let optical_from_body = (body_from_camera * mujoco_camera_from_optical()).inverse();
         let uses_vs = stack.tasks().any(|t| t.name == "VS");
         let visual_servo = if uses_vs {
             Some(VisualServoTask::new(
-                controller_model.camera_body(cam),
+                controller_model.camera_body(ctrl_cam),
                 optical_from_body,
                 goal.desired,
                 scenario.vs_gain,
@@ -270,9 +274,16 @@ fn scale_links(
         let bodies: Vec<usize> = (1..reference.nbody())
             .filter(|&b| in_subtree(b, root))
             .collect();
-        if robot.feet.iter().any(|f| bodies.contains(&f.index())) {
+        let off_base = parents[root] as usize == robot.base.index();
+        let has_foot = robot.feet.iter().any(|f| bodies.contains(&f.index()));
+        // The chain that carries the camera (a head) is the torso's, never an arm.
+        if bodies.contains(&robot.torso.index()) {
+            continue;
+        }
+        // Legs end in a named foot; a robot that names no feet has its legs off the base.
+        if has_foot || (robot.feet.is_empty() && off_base) {
             legs.extend(bodies);
-        } else if parents[root] as usize != robot.base.index() {
+        } else if !off_base {
             arms.extend(bodies);
         }
     }
