@@ -110,18 +110,18 @@ pub fn write(dir: &Path, rows: &[Row]) -> Result<FigureInfo, WriteError> {
         .collect();
     let mut series = Vec::new();
     for (i, (n, (x, p, m))) in names.iter().zip(&columns).enumerate() {
-        series.push(Series {
-            label: format!("{n}: measured"),
+        series.push(Series::line(
+            format!("{n}: measured"),
             x,
-            y: m.clone(),
-            stroke: Stroke::measured(i),
-        });
-        series.push(Series {
-            label: format!("{n}: predicted"),
+            m.clone(),
+            Stroke::measured(i),
+        ));
+        series.push(Series::line(
+            format!("{n}: predicted"),
             x,
-            y: p.clone(),
-            stroke: Stroke::commanded(i),
-        });
+            p.clone(),
+            Stroke::commanded(i),
+        ));
     }
     draw(
         dir,

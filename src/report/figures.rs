@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::report::angles::{continuous_euler, rotation_from_start};
 use crate::report::atomic::WriteError;
 use crate::report::plots::{draw, Dash, Figure, FigureInfo, HLine, Panel, Series, Stroke};
 use crate::report::trace::Trace;
@@ -87,51 +88,51 @@ pub fn run_figures(
                 "time [s]",
                 "error [deg]",
                 vec![
-                    Series {
-                        label: "measured (MuJoCo)".into(),
-                        x: t,
-                        y: error(&measured),
-                        stroke: Stroke::measured(0),
-                    },
-                    Series {
-                        label: "commanded".into(),
-                        x: t,
-                        y: error(&commanded),
-                        stroke: Stroke::commanded(1),
-                    },
+                    Series::line(
+                        "measured (MuJoCo)",
+                        t,
+                        error(&measured),
+                        Stroke::measured(0),
+                    ),
+                    Series::line(
+                        "commanded",
+                        t,
+                        error(&commanded),
+                        Stroke::commanded(1),
+                    ),
                 ],
                 vec![HLine::new(2.0, "2°")],
                 false,
             ),
         )?;
-        // Roll, pitch, yaw (fixed axes x, y, z), a panel each.
-        let angles = |qs: &[nalgebra::UnitQuaternion<f64>], k: usize| -> Vec<f64> {
-            qs.iter()
-                .map(|q| {
-                    let (r, p, y) = q.euler_angles();
-                    [r, p, y][k].to_degrees()
-                })
-                .collect()
-        };
+        // Roll, pitch, yaw (fixed axes x, y, z), a panel each, continuous through ±180°.
+        let degrees = |a: [Vec<f64>; 3]| a.map(|v| v.iter().map(|r| r.to_degrees()).collect());
+        let (euler_measured, euler_commanded): ([Vec<f64>; 3], [Vec<f64>; 3]) = (
+            degrees(continuous_euler(&measured)),
+            degrees(continuous_euler(&commanded)),
+        );
         let panels = ["roll", "pitch", "yaw"]
             .iter()
             .enumerate()
             .map(|(k, name)| Panel {
-                title: Some(format!("{name} (about world {})", ["x", "y", "z"][k])),
+                title: Some(format!(
+                    "{name} (about world {}, unwrapped)",
+                    ["x", "y", "z"][k]
+                )),
                 y_label: "[deg]".into(),
                 series: vec![
-                    Series {
-                        label: "measured (MuJoCo)".into(),
-                        x: t,
-                        y: angles(&measured, k),
-                        stroke: Stroke::measured(0),
-                    },
-                    Series {
-                        label: "commanded".into(),
-                        x: t,
-                        y: angles(&commanded, k),
-                        stroke: Stroke::commanded(1),
-                    },
+                    Series::line(
+                        "measured (MuJoCo)",
+                        t,
+                        euler_measured[k].clone(),
+                        Stroke::measured(0),
+                    ),
+                    Series::line(
+                        "commanded",
+                        t,
+                        euler_commanded[k].clone(),
+                        Stroke::commanded(1),
+                    ),
                 ],
                 hlines: vec![],
                 log_y: false,
@@ -139,11 +140,74 @@ pub fn run_figures(
             .collect();
         put(
             "base_attitude",
-            Figure {
-                title: format!("{title}: base attitude, commanded vs ground truth"),
-                x_label: "time [s]".into(),
+            Figure::new(
+                format!("{title}: base attitude, commanded vs ground truth"),
+                "time [s]",
                 panels,
-            },
+            ),
+        )?;
+        // The same turn free of any angle convention: the rotation from the start as an axis
+        // and an angle (its vector θ n, in world axes).
+        let (from_measured, from_commanded) = (
+            rotation_from_start(&measured),
+            rotation_from_start(&commanded),
+        );
+        let angle = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
+            v.iter().map(|r| r.norm().to_degrees()).collect()
+        };
+        let mut components = Vec::new();
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let part = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
+                v.iter().map(|r| r[k].to_degrees()).collect()
+            };
+            components.push(Series::line(
+                format!("θ n{axis} measured"),
+                t,
+                part(&from_measured),
+                Stroke::measured(k),
+            ));
+            components.push(Series::line(
+                format!("θ n{axis} commanded"),
+                t,
+                part(&from_commanded),
+                Stroke::commanded(k),
+            ));
+        }
+        put(
+            "attitude_from_start",
+            Figure::new(
+                format!("{title}: base rotation from the start, as axis and angle"),
+                "time [s]",
+                vec![
+                    Panel {
+                        title: Some("rotation angle θ from the start".into()),
+                        y_label: "θ [deg]".into(),
+                        series: vec![
+                            Series::line(
+                                "measured (MuJoCo)",
+                                t,
+                                angle(&from_measured),
+                                Stroke::measured(0),
+                            ),
+                            Series::line(
+                                "commanded",
+                                t,
+                                angle(&from_commanded),
+                                Stroke::commanded(1),
+                            ),
+                        ],
+                        hlines: vec![],
+                        log_y: false,
+                    },
+                    Panel {
+                        title: Some("rotation vector θ n (world axes)".into()),
+                        y_label: "[deg]".into(),
+                        series: components,
+                        hlines: vec![],
+                        log_y: false,
+                    },
+                ],
+            ),
         )?;
     }
 
@@ -157,11 +221,13 @@ pub fn run_figures(
                 .hinges
                 .iter()
                 .enumerate()
-                .map(|(k, &j)| Series {
-                    label: trace.hinges[j].clone(),
-                    x: t,
-                    y: trace.measured_joints[j].clone(),
-                    stroke: Stroke::nth(k),
+                .map(|(k, &j)| {
+                    Series::line(
+                        trace.hinges[j].clone(),
+                        t,
+                        trace.measured_joints[j].clone(),
+                        Stroke::nth(k),
+                    )
                 })
                 .collect(),
             hlines: vec![],
@@ -170,11 +236,11 @@ pub fn run_figures(
         .collect();
     put(
         "joints",
-        Figure {
-            title: format!("{title}: joint positions (measured), by limb"),
-            x_label: "time [s]".into(),
+        Figure::new(
+            format!("{title}: joint positions (measured), by limb"),
+            "time [s]",
             panels,
-        },
+        ),
     )?;
 
     // Fig. 4a/5a top: commanded vs ground-truth base orientation and position.
@@ -185,18 +251,18 @@ pub fn run_figures(
             "time [s]",
             "yaw [deg]",
             vec![
-                Series {
-                    label: "measured (MuJoCo)".into(),
-                    x: t,
-                    y: trace.measured_base_yaw_deg.clone(),
-                    stroke: Stroke::measured(0),
-                },
-                Series {
-                    label: "commanded".into(),
-                    x: t,
-                    y: trace.commanded_base_yaw_deg.clone(),
-                    stroke: Stroke::commanded(1),
-                },
+                Series::line(
+                    "measured (MuJoCo)",
+                    t,
+                    trace.measured_base_yaw_deg.clone(),
+                    Stroke::measured(0),
+                ),
+                Series::line(
+                    "commanded",
+                    t,
+                    trace.commanded_base_yaw_deg.clone(),
+                    Stroke::commanded(1),
+                ),
             ],
             vec![],
             false,
@@ -204,18 +270,18 @@ pub fn run_figures(
     )?;
     let mut position = Vec::new();
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-        position.push(Series {
-            label: format!("{axis} measured"),
-            x: t,
-            y: trace.measured_base_position[i].clone(),
-            stroke: Stroke::measured(i),
-        });
-        position.push(Series {
-            label: format!("{axis} commanded"),
-            x: t,
-            y: trace.commanded_base_position[i].clone(),
-            stroke: Stroke::commanded(i),
-        });
+        position.push(Series::line(
+            format!("{axis} measured"),
+            t,
+            trace.measured_base_position[i].clone(),
+            Stroke::measured(i),
+        ));
+        position.push(Series::line(
+            format!("{axis} commanded"),
+            t,
+            trace.commanded_base_position[i].clone(),
+            Stroke::commanded(i),
+        ));
     }
     put(
         "base_position",
@@ -236,12 +302,12 @@ pub fn run_figures(
             format!("{title}: visual error (mean per point)"),
             "time [s]",
             "|s − s_d| [px]",
-            vec![Series {
-                label: "|s − s_d|".into(),
-                x: t,
-                y: trace.visual_error_px.clone(),
-                stroke: Stroke::measured(0),
-            }],
+            vec![Series::line(
+                "|s − s_d|",
+                t,
+                trace.visual_error_px.clone(),
+                Stroke::measured(0),
+            )],
             vec![HLine::new(2.0, "2 px (converged)")],
             true,
         ),
@@ -255,24 +321,24 @@ pub fn run_figures(
             "time [s]",
             "norm",
             vec![
-                Series {
-                    label: "‖p‖ measured [kg·m/s]".into(),
-                    x: t,
-                    y: trace.measured_linear_momentum.clone(),
-                    stroke: Stroke::measured(0),
-                },
-                Series {
-                    label: "‖L‖ measured [kg·m²/s]".into(),
-                    x: t,
-                    y: trace.measured_angular_momentum.clone(),
-                    stroke: Stroke::measured(1),
-                },
-                Series {
-                    label: "‖A q̇*‖ commanded".into(),
-                    x: t,
-                    y: trace.commanded_momentum.clone(),
-                    stroke: Stroke::commanded(2),
-                },
+                Series::line(
+                    "‖p‖ measured [kg·m/s]",
+                    t,
+                    trace.measured_linear_momentum.clone(),
+                    Stroke::measured(0),
+                ),
+                Series::line(
+                    "‖L‖ measured [kg·m²/s]",
+                    t,
+                    trace.measured_angular_momentum.clone(),
+                    Stroke::measured(1),
+                ),
+                Series::line(
+                    "‖A q̇*‖ commanded",
+                    t,
+                    trace.commanded_momentum.clone(),
+                    Stroke::commanded(2),
+                ),
             ],
             vec![],
             true,
@@ -284,12 +350,12 @@ pub fn run_figures(
         .map(|(i, a)| {
             let column = &trace.measured_com[i];
             let c0 = column.first().copied().unwrap_or(0.0);
-            Series {
-                label: format!("CoM {a} − initial"),
-                x: t,
-                y: column.iter().map(|v| (v - c0) * 1000.0).collect(),
-                stroke: Stroke::nth(i),
-            }
+            Series::line(
+                format!("CoM {a} − initial"),
+                t,
+                column.iter().map(|v| (v - c0) * 1000.0).collect(),
+                Stroke::nth(i),
+            )
         })
         .collect();
     put(
@@ -311,18 +377,18 @@ pub fn run_figures(
             "time [s]",
             "distance [mm]",
             vec![
-                Series {
-                    label: "measured (MuJoCo)".into(),
-                    x: t,
-                    y: trace.measured_min_self_distance_mm.clone(),
-                    stroke: Stroke::measured(0),
-                },
-                Series {
-                    label: "controller model".into(),
-                    x: t,
-                    y: trace.commanded_min_self_distance_mm.clone(),
-                    stroke: Stroke::commanded(1),
-                },
+                Series::line(
+                    "measured (MuJoCo)",
+                    t,
+                    trace.measured_min_self_distance_mm.clone(),
+                    Stroke::measured(0),
+                ),
+                Series::line(
+                    "controller model",
+                    t,
+                    trace.commanded_min_self_distance_mm.clone(),
+                    Stroke::commanded(1),
+                ),
             ],
             vec![HLine::new(0.0, "contact")],
             false,
@@ -339,18 +405,13 @@ pub fn run_figures(
                 "time [s]",
                 "[rad]",
                 vec![
-                    Series {
-                        label: "measured".into(),
-                        x: t,
-                        y: measured.to_vec(),
-                        stroke: Stroke::measured(0),
-                    },
-                    Series {
-                        label: "commanded".into(),
-                        x: t,
-                        y: commanded.to_vec(),
-                        stroke: Stroke::commanded(1),
-                    },
+                    Series::line("measured", t, measured.to_vec(), Stroke::measured(0)),
+                    Series::line(
+                        "commanded",
+                        t,
+                        commanded.to_vec(),
+                        Stroke::commanded(1),
+                    ),
                 ],
                 vec![
                     HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),
@@ -379,12 +440,12 @@ pub fn comparison_figures(
         runs.iter()
             .enumerate()
             .filter_map(|(i, (name, t))| {
-                Some(Series {
-                    label: name.to_string(),
-                    x: &t.time,
-                    y: column(t)?,
-                    stroke: comparison_stroke(i),
-                })
+                Some(Series::line(
+                    name.to_string(),
+                    &t.time,
+                    column(t)?,
+                    comparison_stroke(i),
+                ))
             })
             .collect()
     };
@@ -402,22 +463,22 @@ pub fn comparison_figures(
     )?);
     let mut yaw = Vec::new();
     for (i, (name, t)) in runs.iter().enumerate() {
-        yaw.push(Series {
-            label: format!("{name} measured"),
-            x: &t.time,
-            y: t.measured_base_yaw_deg.clone(),
-            stroke: comparison_stroke(i),
-        });
-        yaw.push(Series {
-            label: format!("{name} commanded"),
-            x: &t.time,
-            y: t.commanded_base_yaw_deg.clone(),
-            stroke: Stroke {
+        yaw.push(Series::line(
+            format!("{name} measured"),
+            &t.time,
+            t.measured_base_yaw_deg.clone(),
+            comparison_stroke(i),
+        ));
+        yaw.push(Series::line(
+            format!("{name} commanded"),
+            &t.time,
+            t.commanded_base_yaw_deg.clone(),
+            Stroke {
                 dash: Dash::Dotted,
                 width: 2,
                 ..Stroke::nth(i)
             },
-        });
+        ));
     }
     figures.push(draw(
         dir,

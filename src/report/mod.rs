@@ -1,5 +1,6 @@
 //! What a run writes: atomic files, per-tick records, summaries, plots and the report.
 
+pub mod angles;
 pub mod animation;
 pub mod atomic;
 pub mod caption;

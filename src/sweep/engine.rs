@@ -59,6 +59,9 @@ pub struct Plan {
     pub axes: Vec<String>,
     /// Runs per Slurm array task.
     pub chunk: usize,
+    /// How the points were chosen: on a grid, or drawn at random (plotted as dots, not lines).
+    #[serde(default, skip_serializing_if = "crate::sweep::spec::Mode::is_grid")]
+    pub sampling: crate::sweep::spec::Mode,
     /// The runs.
     pub runs: Vec<PlanEntry>,
 }
@@ -103,6 +106,7 @@ impl Plan {
         Plan {
             axes,
             chunk: chunk.max(1),
+            sampling: sweep.sampling,
             runs: sweep
                 .runs
                 .iter()

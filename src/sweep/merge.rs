@@ -13,7 +13,9 @@ use plotters::prelude::*;
 use serde_json::Value;
 
 use crate::report::atomic::{write_atomic, write_atomic_with, WriteError};
+use crate::report::plots::{self, Figure, FigureInfo, Stroke};
 use crate::sweep::engine::{complete_summary, Plan, SweepError};
+use crate::sweep::spec::Mode;
 
 /// The summary figures of a row: column name and where it is in `summary.json`.
 pub const FIGURES: &[(&str, &str)] = &[
@@ -211,19 +213,65 @@ fn label(v: &Value) -> String {
     }
 }
 
-/// Mean and standard deviation (0 for one value) of the finite numbers.
-fn mean_sd(values: &[f64]) -> Option<(f64, f64)> {
-    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+/// Mean and sample standard deviation of the values that have one, with how many had one
+/// (`n`) and how many had none (`missing`: no value or not finite, e.g. never converged).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Aggregate {
+    mean: f64,
+    sd: f64,
+    n: usize,
+    missing: usize,
+}
+
+/// The [`Aggregate`] of `values` (`None` or non-finite: counted as missing, left out).
+fn aggregate(values: &[Option<f64>]) -> Aggregate {
+    let v: Vec<f64> = values.iter().flatten().copied().filter(|x| x.is_finite()).collect();
+    let n = v.len();
+    let mean = if n > 0 {
+        v.iter().sum::<f64>() / n as f64
+    } else {
+        f64::NAN
+    };
+    let sd = if n > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
     } else {
         0.0
     };
-    Some((m, sd))
+    Aggregate {
+        mean,
+        sd,
+        n,
+        missing: values.len() - n,
+    }
+}
+
+/// `figure` of each row, `None` where it has no number.
+fn values_of(rows: &[&Row], figure: &str) -> Vec<Option<f64>> {
+    rows.iter()
+        .map(|r| r.get(figure).and_then(number))
+        .collect()
+}
+
+/// "n = 2 per point" (or "n = 1–2 per point") for the points' counts.
+fn per_point(counts: &[usize], what: &str) -> String {
+    let lo = counts.iter().copied().min().unwrap_or(0);
+    let hi = counts.iter().copied().max().unwrap_or(0);
+    if lo == hi {
+        format!("n = {lo} per {what}")
+    } else {
+        format!("n = {lo}–{hi} per {what}")
+    }
+}
+
+/// What the aggregates left out: "not converged in 2 of 8 runs, left out" (or nothing).
+fn left_out(figure: &str, missing: usize, total: usize) -> Option<String> {
+    (missing > 0).then(|| {
+        if figure == "converged_at_s" {
+            format!("not converged in {missing} of {total} runs (left out)")
+        } else {
+            format!("no finite value in {missing} of {total} runs (left out)")
+        }
+    })
 }
 
 const WIDTH: u32 = 1200;
@@ -265,147 +313,6 @@ fn both(
     }
     write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
     Ok(format!("{stem}.png"))
-}
-
-type Series = (String, Vec<(f64, f64, f64)>);
-
-/// Mean ± sd of `figure` at each level of `x`, one series per level of `by` (or one).
-fn against(
-    rows: &[Row],
-    x: &str,
-    xs: &[Value],
-    by: Option<(&str, &[Value])>,
-    figure: &str,
-) -> Vec<Series> {
-    let groups: Vec<(String, Option<&Value>)> = match by {
-        Some((key, values)) => values
-            .iter()
-            .map(|v| (format!("{key} = {}", label(v)), Some(v)))
-            .collect(),
-        None => vec![(String::new(), None)],
-    };
-    groups
-        .into_iter()
-        .map(|(name, g)| {
-            let points = xs
-                .iter()
-                .enumerate()
-                .filter_map(|(i, xv)| {
-                    let values: Vec<f64> = rows
-                        .iter()
-                        .filter(|r| r.get(x) == Some(xv))
-                        .filter(|r| match (by, g) {
-                            (Some((key, _)), Some(gv)) => r.get(key) == Some(gv),
-                            _ => true,
-                        })
-                        .filter_map(|r| r.get(figure).and_then(number))
-                        .collect();
-                    let pos = number(xv).unwrap_or(i as f64);
-                    mean_sd(&values).map(|(m, sd)| (pos, m, sd))
-                })
-                .collect();
-            (name, points)
-        })
-        .collect()
-}
-
-fn draw_errorbars<DB: DrawingBackend>(
-    root: &DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[Series],
-    categories: Option<&[String]>,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let pts: Vec<&(f64, f64, f64)> = series.iter().flat_map(|(_, p)| p).collect();
-    let (x0, x1) = pts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.0), b.max(p.0))
-        });
-    let (y0, y1) = pts
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1 - p.2), b.max(p.1 + p.2))
-        });
-    if !x0.is_finite() {
-        return Ok(());
-    }
-    let xpad = ((x1 - x0) * 0.08).max(0.5 * (x1 - x0).max(1e-9)).max(1e-9);
-    let xpad = if x1 > x0 {
-        (x1 - x0) * 0.08
-    } else {
-        xpad.max(0.5)
-    };
-    let ypad = if y1 > y0 {
-        (y1 - y0) * 0.1
-    } else {
-        y0.abs().max(1.0) * 0.1
-    };
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 26))
-        .margin(20)
-        .x_label_area_size(60)
-        .y_label_area_size(90)
-        .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (y0 - ypad)..(y1 + ypad))
-        .map_err(|e| e.to_string())?;
-    let cats = categories.map(|c| c.to_vec());
-    let fmt = move |v: &f64| match &cats {
-        Some(c) => {
-            let i = v.round();
-            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < c.len() {
-                c[i as usize].clone()
-            } else {
-                String::new()
-            }
-        }
-        None => format!("{}", (v * 1e6).round() / 1e6),
-    };
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .x_label_formatter(&fmt)
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for (i, (name, points)) in series.iter().enumerate() {
-        let colour = Palette99::pick(i).to_rgba().stroke_width(3);
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), colour))
-            .map_err(|e| e.to_string())?
-            .label(name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(
-                    vec![(x, y), (x + 20, y)],
-                    Palette99::pick(i).stroke_width(3),
-                )
-            });
-        chart
-            .draw_series(points.iter().map(|p| {
-                ErrorBar::new_vertical(
-                    p.0,
-                    p.1 - p.2,
-                    p.1,
-                    p.1 + p.2,
-                    Palette99::pick(i).stroke_width(2),
-                    10,
-                )
-            }))
-            .map_err(|e| e.to_string())?;
-    }
-    if series.len() > 1 {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 18))
-            .draw()
-            .map_err(|e| e.to_string())?;
-    }
-    Ok(())
 }
 
 fn draw_heatmap<DB: DrawingBackend>(
@@ -461,7 +368,157 @@ fn draw_heatmap<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The plots of the sweep; their file names.
+/// Where a level sits on the x axis: its value, or its index on a categorical axis.
+fn position(v: &Value, i: usize, categorical: bool) -> f64 {
+    if categorical {
+        i as f64
+    } else {
+        number(v).unwrap_or(i as f64)
+    }
+}
+
+/// One figure of a grid sweep: `figure` against `axis`, mean ± sd over the rows at each level,
+/// a line per level of the next axis; the remaining axes are pooled (and named).
+fn grid_figure(
+    dir: &Path,
+    stem: &str,
+    done: &[Row],
+    axes: &[&String],
+    (figure, what): (&str, &str),
+    axis: &str,
+    seeded: bool,
+) -> Result<(FigureInfo, String), WriteError> {
+    let xs = levels(done, axis);
+    let categorical = xs.iter().any(|v| number(v).is_none());
+    let by = axes.iter().find(|a| a.as_str() != axis).map(|k| k.as_str());
+    let pooled: Vec<&str> = axes
+        .iter()
+        .map(|a| a.as_str())
+        .filter(|a| *a != axis && Some(*a) != by)
+        .collect();
+    let groups: Vec<(String, Option<Value>)> = match by {
+        Some(key) => levels(done, key)
+            .into_iter()
+            .map(|v| (format!("{key} = {}", label(&v)), Some(v)))
+            .collect(),
+        None => vec![("mean ± sd".to_string(), None)],
+    };
+    let positions: Vec<f64> = xs
+        .iter()
+        .enumerate()
+        .map(|(i, v)| position(v, i, categorical))
+        .collect();
+    let mut stats: Vec<Vec<Aggregate>> = Vec::new();
+    for (_, g) in &groups {
+        stats.push(
+            xs.iter()
+                .map(|xv| {
+                    let mine: Vec<&Row> = done
+                        .iter()
+                        .filter(|r| r.get(axis) == Some(xv))
+                        .filter(|r| match (by, g) {
+                            (Some(key), Some(gv)) => r.get(key) == Some(gv),
+                            _ => true,
+                        })
+                        .collect();
+                    aggregate(&values_of(&mine, figure))
+                })
+                .collect(),
+        );
+    }
+    let counts: Vec<usize> = stats.iter().flatten().map(|a| a.n).collect();
+    let missing: usize = stats.iter().flatten().map(|a| a.missing).sum();
+    let over = if seeded { "seeds" } else { "runs" };
+    let mut caption = format!(
+        "{what} against {axis}: mean ± standard deviation across {over} ({})",
+        per_point(&counts, "point")
+    );
+    if !pooled.is_empty() {
+        let _ = write!(caption, ", pooled over {}", pooled.join(", "));
+    }
+    if let Some(text) = left_out(figure, missing, done.len()) {
+        let _ = write!(caption, "; {text}");
+    }
+    let series: Vec<plots::Series> = groups
+        .iter()
+        .zip(&stats)
+        .enumerate()
+        .map(|(i, ((name, _), points))| {
+            plots::Series::line(
+                name.clone(),
+                &positions,
+                points.iter().map(|a| a.mean).collect(),
+                Stroke::nth(i),
+            )
+            .with_spread(points.iter().map(|a| a.sd).collect())
+        })
+        .collect();
+    let mut fig = Figure::single(caption.clone(), axis, what, series, vec![], false);
+    if categorical {
+        fig.x_categories = xs.iter().map(label).collect();
+    }
+    Ok((plots::draw(dir, stem, &fig)?, caption))
+}
+
+/// One figure of a random sweep: `figure` of every run as a dot at its value of `axis` (the
+/// other axes vary at random, so no mean over them is drawn).
+fn random_figure(
+    dir: &Path,
+    stem: &str,
+    done: &[Row],
+    axes: &[&String],
+    (figure, what): (&str, &str),
+    axis: &str,
+) -> Result<(FigureInfo, String), WriteError> {
+    let xs = levels(done, axis);
+    let categorical = xs.iter().any(|v| number(v).is_none());
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    for (j, r) in done.iter().enumerate() {
+        let (Some(xv), Some(v)) = (r.get(axis), r.get(figure).and_then(number)) else {
+            continue;
+        };
+        if !v.is_finite() {
+            continue;
+        }
+        let i = xs.iter().position(|l| l == xv).unwrap_or(0);
+        // Runs at one category are spread a little sideways so that each dot shows.
+        let jitter = if categorical {
+            ((j % 7) as f64 - 3.0) * 0.04
+        } else {
+            0.0
+        };
+        x.push(position(xv, i, categorical) + jitter);
+        y.push(v);
+    }
+    let n = x.len();
+    let others: Vec<&str> = axes
+        .iter()
+        .map(|a| a.as_str())
+        .filter(|a| *a != axis)
+        .collect();
+    let mut caption = format!("{what} against {axis}: each dot one run (n = {n} runs)");
+    if !others.is_empty() {
+        let _ = write!(caption, "; {} drawn at random too", others.join(", "));
+    }
+    if let Some(text) = left_out(figure, done.len() - n, done.len()) {
+        let _ = write!(caption, "; {text}");
+    }
+    let mut fig = Figure::single(
+        caption.clone(),
+        axis,
+        what,
+        vec![plots::Series::dots("one run", &x, y, Stroke::nth(0))],
+        vec![],
+        false,
+    );
+    if categorical {
+        fig.x_categories = xs.iter().map(label).collect();
+    }
+    Ok((plots::draw(dir, stem, &fig)?, caption))
+}
+
+/// The plots of the sweep: their file names and captions.
 fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>, WriteError> {
     let axes: Vec<&String> = plan.axes.iter().filter(|a| *a != "seed").collect();
     let done: Vec<Row> = rows
@@ -470,52 +527,40 @@ fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>,
         .cloned()
         .collect();
     let mut out = Vec::new();
+    let mut infos = Vec::new();
     if done.is_empty() {
         return Ok(out);
     }
-    for (fi, (figure, what)) in PLOTTED.iter().enumerate() {
+    let random = plan.sampling == Mode::Random;
+    let seeded = plan.axes.iter().any(|a| a == "seed");
+    for (fi, plotted) in PLOTTED.iter().enumerate() {
+        let (figure, what) = *plotted;
         for (ai, axis) in axes.iter().enumerate() {
-            let xs = levels(&done, axis);
-            let categorical = xs.iter().any(|v| number(v).is_none());
-            let cats: Vec<String> = xs.iter().map(label).collect();
-            let other = axes
-                .iter()
-                .find(|a| *a != axis)
-                .map(|k| (k.as_str(), levels(&done, k)));
-            let series = against(
-                &done,
-                axis,
-                &xs,
-                other.as_ref().map(|(k, v)| (*k, v.as_slice())),
-                figure,
-            );
-            let title = format!("{what} against {axis}");
             let stem = format!("sweep_{fi}_{ai}");
-            let c = categorical.then_some(cats.as_slice());
-            let file = both(
-                dir,
-                &stem,
-                |root| draw_errorbars(root, &title, axis, what, &series, c),
-                |root| draw_errorbars(root, &title, axis, what, &series, c),
-            )?;
-            out.push((
-                file,
-                format!("{title}: mean ± standard deviation across seeds"),
-            ));
+            let (info, caption) = if random {
+                random_figure(dir, &stem, &done, &axes, *plotted, axis)?
+            } else {
+                grid_figure(dir, &stem, &done, &axes, *plotted, axis, seeded)?
+            };
+            out.push((info.png.clone(), caption));
+            infos.push(info);
         }
-        if axes.len() == 2 {
+        if axes.len() == 2 && !random {
             let (xk, yk) = (axes[0].as_str(), axes[1].as_str());
             let (xs, ys) = (levels(&done, xk), levels(&done, yk));
             let mut cells = BTreeMap::new();
+            let (mut counts, mut missing) = (Vec::new(), 0);
             for (i, xv) in xs.iter().enumerate() {
                 for (j, yv) in ys.iter().enumerate() {
-                    let values: Vec<f64> = done
+                    let mine: Vec<&Row> = done
                         .iter()
                         .filter(|r| r.get(xk) == Some(xv) && r.get(yk) == Some(yv))
-                        .filter_map(|r| r.get(figure).and_then(number))
                         .collect();
-                    if let Some((m, _)) = mean_sd(&values) {
-                        cells.insert((i, j), m);
+                    let a = aggregate(&values_of(&mine, figure));
+                    counts.push(a.n);
+                    missing += a.missing;
+                    if a.n > 0 {
+                        cells.insert((i, j), a.mean);
                     }
                 }
             }
@@ -524,7 +569,14 @@ fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>,
                     xs.iter().map(label).collect(),
                     ys.iter().map(label).collect(),
                 );
-                let title = format!("{what}");
+                let mut caption = format!(
+                    "{what} over {xk} × {yk}: mean over seeds ({})",
+                    per_point(&counts, "cell")
+                );
+                if let Some(text) = left_out(figure, missing, done.len()) {
+                    let _ = write!(caption, "; {text}");
+                }
+                let title = format!("{what} ({})", per_point(&counts, "cell"));
                 let stem = format!("sweep_{fi}_heat");
                 let file = both(
                     dir,
@@ -532,10 +584,11 @@ fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>,
                     |root| draw_heatmap(root, &title, (xk, &xl), (yk, &yl), &cells),
                     |root| draw_heatmap(root, &title, (xk, &xl), (yk, &yl), &cells),
                 )?;
-                out.push((file, format!("{what} over {xk} × {yk}")));
+                out.push((file, caption));
             }
         }
     }
+    plots::write_manifest(dir, &infos)?;
     Ok(out)
 }
 
@@ -553,13 +606,19 @@ fn page(plan: &Plan, rows: &[Row], header: &[&str], figures: &[(String, String)]
     let mut h = String::from(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>floatsim sweep</title><style>body{font-family:sans-serif;margin:2em;color:#222}\
          table{border-collapse:collapse;font-size:85%}td,th{border:1px solid #ccc;padding:2px 6px}th{background:#f3f3f3}\
-         figure{margin:1em 0}figure img{width:1000px;max-width:100%;border:1px solid #ddd}</style></head><body>\n",
+         figure{margin:1em 0}figure img{width:1000px;max-width:100%;border:1px solid #ddd}\
+         body{max-width:1200px;margin:2em auto;padding:0 1em}.wide{overflow-x:auto;max-width:100%}</style></head><body>\n",
     );
     let _ = writeln!(
         h,
-        "<h1>floatsim sweep</h1><p>{} runs over {}: {done} done. Every row in sweep.csv and sweep.json; each run's files in runs/.</p>",
+        "<h1>floatsim sweep</h1><p>{} runs over {} ({}): {done} done. Every row in sweep.csv and sweep.json; each run's files in runs/.</p>",
         plan.runs.len(),
-        escape(&plan.axes.join(", "))
+        escape(&plan.axes.join(", ")),
+        if plan.sampling == Mode::Random {
+            "points drawn at random: each run a dot"
+        } else {
+            "a grid: means across seeds, n per point in each caption"
+        }
     );
     for (file, caption) in figures {
         let svg = file.replace(".png", ".svg");
@@ -569,7 +628,8 @@ fn page(plan: &Plan, rows: &[Row], header: &[&str], figures: &[(String, String)]
             c = escape(caption)
         );
     }
-    h.push_str("<h2>Runs</h2><table id=\"runs\"><tr>");
+    // The table is as wide as its columns: it scrolls inside the page, the page stays 1300 px.
+    h.push_str("<h2>Runs</h2><div class=\"wide\"><table id=\"runs\"><tr>");
     for k in header {
         let _ = write!(h, "<th>{}</th>", escape(k));
     }
@@ -595,6 +655,6 @@ fn page(plan: &Plan, rows: &[Row], header: &[&str], figures: &[(String, String)]
         }
         h.push_str("</tr>\n");
     }
-    h.push_str("</table></body></html>\n");
+    h.push_str("</table></div></body></html>\n");
     h
 }

@@ -38,6 +38,13 @@ pub enum Mode {
     Random,
 }
 
+impl Mode {
+    /// Whether this is [`Mode::Grid`] (a plan leaves it out then, as plans before it did).
+    pub fn is_grid(&self) -> bool {
+        *self == Mode::Grid
+    }
+}
+
 /// `[sampling]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -102,6 +109,8 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// Seeds per point.
     pub repeats: u64,
+    /// How the points were chosen.
+    pub sampling: Mode,
     /// The runs.
     pub runs: Vec<PlannedRun>,
 }
@@ -303,6 +312,7 @@ impl Sweep {
         Ok(Sweep {
             axes,
             repeats: spec.repeats,
+            sampling: spec.sampling.mode,
             runs,
         })
     }
