@@ -48,8 +48,7 @@ pub fn continuous_euler(attitudes: &[UnitQuaternion<f64>]) -> [Vec<f64>; 3] {
                         nearest_turn(c[2], prev[2]),
                     ]
                 });
-                let distance =
-                    |c: &[f64; 3]| (0..3).map(|k| (c[k] - prev[k]).powi(2)).sum::<f64>();
+                let distance = |c: &[f64; 3]| (0..3).map(|k| (c[k] - prev[k]).powi(2)).sum::<f64>();
                 if distance(&moved[1]) < distance(&moved[0]) {
                     moved[1]
                 } else {
@@ -118,7 +117,11 @@ mod tests {
         let deg: Vec<f64> = (0..=40).map(|i| f64::from(i) * 5.0).collect();
         let [roll, pitch, yaw] = continuous_euler(&yaw_turn(&deg));
         for (y, d) in yaw.iter().zip(&deg) {
-            assert!((y.to_degrees() - d).abs() < 1e-9, "{} vs {d}", y.to_degrees());
+            assert!(
+                (y.to_degrees() - d).abs() < 1e-9,
+                "{} vs {d}",
+                y.to_degrees()
+            );
         }
         assert!(roll.iter().all(|r| (r - 0.01).abs() < 1e-9));
         assert!(pitch.iter().all(|p| (p + 0.02).abs() < 1e-9));

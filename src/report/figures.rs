@@ -94,12 +94,7 @@ pub fn run_figures(
                         error(&measured),
                         Stroke::measured(0),
                     ),
-                    Series::line(
-                        "commanded",
-                        t,
-                        error(&commanded),
-                        Stroke::commanded(1),
-                    ),
+                    Series::line("commanded", t, error(&commanded), Stroke::commanded(1)),
                 ],
                 vec![HLine::new(2.0, "2°")],
                 false,
@@ -406,12 +401,7 @@ pub fn run_figures(
                 "[rad]",
                 vec![
                     Series::line("measured", t, measured.to_vec(), Stroke::measured(0)),
-                    Series::line(
-                        "commanded",
-                        t,
-                        commanded.to_vec(),
-                        Stroke::commanded(1),
-                    ),
+                    Series::line("commanded", t, commanded.to_vec(), Stroke::commanded(1)),
                 ],
                 vec![
                     HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),

@@ -96,7 +96,7 @@ const PALETTE: [RGBColor; 8] = [
 /// limit is never read as a series, nor one limit as another.
 const REFERENCES: [Stroke; 4] = [
     Stroke {
-        color: RGBColor(60, 60, 60),
+        color: RGBColor(100, 40, 140),
         dash: Dash::DashDot,
         width: 2,
     },
@@ -106,7 +106,7 @@ const REFERENCES: [Stroke; 4] = [
         width: 2,
     },
     Stroke {
-        color: RGBColor(90, 60, 20),
+        color: RGBColor(110, 70, 20),
         dash: Dash::DashDot,
         width: 3,
     },

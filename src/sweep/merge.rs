@@ -225,7 +225,12 @@ struct Aggregate {
 
 /// The [`Aggregate`] of `values` (`None` or non-finite: counted as missing, left out).
 fn aggregate(values: &[Option<f64>]) -> Aggregate {
-    let v: Vec<f64> = values.iter().flatten().copied().filter(|x| x.is_finite()).collect();
+    let v: Vec<f64> = values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect();
     let n = v.len();
     let mean = if n > 0 {
         v.iter().sum::<f64>() / n as f64
@@ -390,12 +395,14 @@ fn grid_figure(
 ) -> Result<(FigureInfo, String), WriteError> {
     let xs = levels(done, axis);
     let categorical = xs.iter().any(|v| number(v).is_none());
-    let by = axes.iter().find(|a| a.as_str() != axis).map(|k| k.as_str());
-    let pooled: Vec<&str> = axes
+    // An axis with one value splits nothing and pools nothing.
+    let varied: Vec<&str> = axes
         .iter()
         .map(|a| a.as_str())
-        .filter(|a| *a != axis && Some(*a) != by)
+        .filter(|a| *a != axis && levels(done, a).len() > 1)
         .collect();
+    let by = varied.first().copied();
+    let pooled = varied.get(1..).unwrap_or_default();
     let groups: Vec<(String, Option<Value>)> = match by {
         Some(key) => levels(done, key)
             .into_iter()
