@@ -190,8 +190,22 @@ macro_rules! warnln {
 }
 pub(crate) use warnln;
 
+/// A progress bar of `total` simulated seconds labelled `label`, drawn on standard error when it
+/// is a terminal (indicatif draws nothing otherwise, so piped or logged output stays plain lines).
 fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
+    let bar = queued_bar(total, label);
+    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    bar
+}
+
+/// The same bar, drawn nowhere until a `MultiProgress` adds it. A bar made on standard error
+/// draws itself as soon as it is labelled, and that line stays on the screen above the
+/// multi-progress block, which does not know it.
+fn queued_bar(total: f64, label: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some((total * 10.0).round() as u64),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{prefix:>15} [{bar:30}] {percent:>3}% {msg}  {elapsed} wall, ETA {eta}",

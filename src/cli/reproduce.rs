@@ -63,12 +63,12 @@ pub fn run(a: Args) -> Result<()> {
     let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
         .map(|(n, _)| {
-            let bar = multi.add(super::progress_bar(per_stack, n));
+            let bar = multi.add(super::queued_bar(per_stack, n));
             bar.set_message("queued");
             (n.to_string(), bar)
         })
         .collect();
-    let total = multi.add(super::progress_bar(per_stack * runs.len() as f64, "total"));
+    let total = multi.add(super::queued_bar(per_stack * runs.len() as f64, "total"));
     let done = std::sync::Mutex::new(vec![0.0f64; runs.len()]);
     let start = std::time::Instant::now();
     let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, event| {

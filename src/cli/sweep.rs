@@ -134,7 +134,11 @@ fn start_sweep(a: Start) -> Result<()> {
         .map(usize::from)
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
     let before = engine::status(&out)?;
-    let bar = indicatif::ProgressBar::new(plan.runs.len() as u64);
+    // Labelled before it is shown, so no first frame is left behind (see `queued_bar`).
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(plan.runs.len() as u64),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{prefix:>8} [{bar:30}] {pos}/{len} runs  {elapsed} wall, ETA {eta}",
@@ -143,6 +147,7 @@ fn start_sweep(a: Start) -> Result<()> {
         .progress_chars("=> "),
     );
     bar.set_prefix("sweep");
+    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
     let start = std::time::Instant::now();
     let outcomes = engine::run_local(&out, &plan, jobs, &super::INTERRUPT, &|done, _| {
         bar.set_position(done as u64)
