@@ -57,14 +57,16 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
     assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
     let s = common::summary(&out);
     let lost = s["features_lost_ticks"].as_u64().unwrap();
-    assert!(
-        common::stdout(&o).contains(&format!(
-            "faults: 0 control ticks held after a QP failure, {lost} control ticks without the four features (see \"events\" in summary.json)\n"
-        )),
-        "{}",
-        common::stdout(&o)
-    );
     let events = s["events"].as_array().unwrap();
+    let first = events[0]["time_s"].as_f64().unwrap();
+    let result = common::stdout(&o);
+    let result = result.lines().nth(1).unwrap_or_default();
+    assert!(
+        result.contains(&format!(
+            "⚠ features lost for {lost} control ticks, the first at {first:.1} s (VS dropped)"
+        )) && !result.contains("QP failed"),
+        "the result line names the lost features and when: {result}"
+    );
     let what = |i: usize| events[i]["what"].as_str().unwrap().to_string();
     let time = |i: usize| events[i]["time_s"].as_f64().unwrap();
     assert!(events.len() >= 2, "{events:?}");
@@ -178,8 +180,9 @@ fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_lev
     );
     assert_eq!(common::exit_code(&o), 1);
     assert!(
-        common::stdout(&o).contains("faults: 500 control ticks held after a QP failure, 0 control ticks without the four features (see \"events\" in summary.json)\n"),
-        "{}",
+        common::stdout(&o)
+            .contains("⚠ QP failed at 500 control ticks, the first at 0.0 s (held still)\n"),
+        "the result line names the failures and when: {}",
         common::stdout(&o)
     );
     assert_complete_files(&out);

@@ -174,7 +174,8 @@ fn without_a_terminal_the_output_is_plain_lines() {
     }
     assert_eq!(
         common::stdout(&o).lines().count(),
-        2,
-        "the directory, then the result line"
+        3,
+        "the directory, the result line, the speed: {}",
+        common::stdout(&o)
     );
 }

@@ -11,6 +11,7 @@ use floatsim::robot::frames::quat_wxyz;
 
 use floatsim::reorient::table;
 use floatsim::report::run_dir::RunDir;
+use floatsim::report::verdict::Verdict;
 use floatsim::scene::SelfCollision;
 use floatsim::sim::scenario::{ReorientSettings, Scenario};
 use floatsim::sim::setup::Setup;
@@ -136,14 +137,14 @@ pub fn run(a: Args) -> Result<()> {
     let att = s.attitude.unwrap_or_default();
     super::outln!("{}", dir.path().display());
     super::outln!(
-        "attitude error {:.1}° → {:.2}° (ground truth; controller's model {:.2}°){}, max commanded−measured base orientation {:.2}°, max ‖A q̇*‖ {:.1e}, self-contact ticks {}, visual error {:.1} px",
+        "{}: {}; attitude error {:.1}° → {:.2}° (ground truth; controller's model {:.2}°){}, max ‖A q̇*‖ {:.1e}, visual error {:.1} px",
+        s.stack,
+        Verdict::of(&outcome),
         att.initial_error_deg,
         att.final_error_deg,
         att.final_error_commanded_deg,
         att.reached_at_s.map_or(String::from(", never below 2°"), |t| format!(", below 2° from {t:.1} s")),
-        s.max_base_orientation_error_deg,
         s.max_commanded_momentum,
-        s.self_collisions.ticks,
         s.final_visual_error_px
     );
     for r in &rows {

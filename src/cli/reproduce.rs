@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use floatsim::report::run_dir::RunDir;
+use floatsim::report::verdict::Verdict;
 use floatsim::sim::options::RunOptions;
 use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
 use floatsim::sim::setup::Setup;
@@ -111,7 +112,7 @@ pub fn run(a: Args) -> Result<()> {
             Ok(o) => {
                 let s = &o.summary;
                 super::outln!(
-                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
+                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm  {}",
                     r.name,
                     s.initial_visual_error_px,
                     s.final_visual_error_px,
@@ -119,7 +120,8 @@ pub fn run(a: Args) -> Result<()> {
                     s.final_base_yaw_commanded_deg,
                     s.final_base_yaw_measured_deg,
                     100.0 * s.max_torso_yaw_ratio,
-                    s.com_drift_mm
+                    s.com_drift_mm,
+                    Verdict::of(o)
                 );
             }
             Err(e) => super::outln!("{:<15} FAILED: {e}", r.name),

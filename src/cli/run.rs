@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 
 use floatsim::report::run_dir::{slug, RunDir};
+use floatsim::report::verdict::Verdict;
 use floatsim::sim::options::RunOptions;
 use floatsim::sim::setup::Setup;
 
@@ -31,8 +32,9 @@ pub fn run(a: Args) -> Result<()> {
     let s = &outcome.summary;
     super::outln!("{}", dir.path().display());
     super::outln!(
-        "{}: visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm, {:.1}× real time{}",
+        "{}: {}; visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm{}",
         s.stack,
+        Verdict::of(&outcome),
         s.initial_visual_error_px,
         s.final_visual_error_px,
         s.converged_at_s.map_or(String::from(" (not converged)"), |t| format!(" (< 2 px from {t:.1} s)")),
@@ -40,15 +42,15 @@ pub fn run(a: Args) -> Result<()> {
         s.final_base_yaw_measured_deg,
         s.max_torso_yaw_ratio,
         s.com_drift_mm,
-        outcome.timing.realtime_factor,
         if s.interrupted { " — INTERRUPTED" } else { "" }
     );
-    if s.qp_failures > 0 || s.features_lost_ticks > 0 {
-        super::outln!(
-            "faults: {} control ticks held after a QP failure, {} control ticks without the four features (see \"events\" in summary.json)",
-            s.qp_failures, s.features_lost_ticks
-        );
-    }
+    // Apart from the speed (its own line), the output repeats bit for bit.
+    super::outln!(
+        "{:.1} s simulated in {:.1} s of wall time ({:.1}× real time)",
+        s.sim_time_s,
+        outcome.timing.wall_time_s,
+        outcome.timing.realtime_factor
+    );
     if let Some(why) = s.failure() {
         bail!(
             "{why} (files in {} are complete up to t = {} s)",

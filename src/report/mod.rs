@@ -13,3 +13,4 @@ pub mod run_dir;
 pub mod summary;
 pub mod ticks;
 pub mod trace;
+pub mod verdict;

@@ -9,6 +9,7 @@ use crate::report::atomic::{write_atomic, WriteError};
 use crate::report::plots::FigureInfo;
 use crate::report::provenance::Provenance;
 use crate::report::summary::Summary;
+use crate::report::verdict::Verdict;
 use crate::sim::experiment::Outcome;
 
 /// One run on the page.
@@ -114,7 +115,15 @@ fn result_rows(o: &Outcome) -> Vec<(&'static str, Cell)> {
     } else {
         format!("target {}°", fmt(o.scenario.yaw_target.to_degrees(), 1))
     };
+    let verdict = Verdict::of(o);
     vec![
+        (
+            "verdict",
+            Cell {
+                warn: !verdict.is_clean(),
+                text: verdict.to_string(),
+            },
+        ),
         ("stack", s.stack.clone().into()),
         (
             "visual error, initial → final [px]",

@@ -246,7 +246,8 @@ pub fn results_table(runs: &[StackRun]) -> String {
             Err(e) => format!("failed: {e}"),
             Ok(o) => {
                 let s = &o.summary;
-                let mut parts = vec![match s.converged_at_s {
+                let mut parts = vec![crate::report::verdict::Verdict::of(o).to_string()];
+                parts.push(match s.converged_at_s {
                     Some(t) => format!(
                         "error {:.1} → {:.2} px, below 2 px from {t:.1} s",
                         s.initial_visual_error_px, s.final_visual_error_px
@@ -255,7 +256,7 @@ pub fn results_table(runs: &[StackRun]) -> String {
                         "error {:.1} → {:.1} px, never below 2 px",
                         s.initial_visual_error_px, s.final_visual_error_px
                     ),
-                }];
+                });
                 parts.push(format!(
                     "base yaw commanded {:.1}° / measured {:.1}°",
                     s.final_base_yaw_commanded_deg, s.final_base_yaw_measured_deg
@@ -268,24 +269,11 @@ pub fn results_table(runs: &[StackRun]) -> String {
                     "torso yaw up to {:.1} % of its limit",
                     100.0 * s.max_torso_yaw_ratio
                 ));
-                let c = &s.self_collisions;
-                parts.push(if c.ticks == 0 {
-                    format!(
-                        "no self-contact, nearest links {:.1} mm apart",
-                        s.min_self_distance_mm.measured.unwrap_or(f64::NAN)
-                    )
-                } else {
-                    format!(
-                        "self-contact for {:.1} s, links up to {:.0} mm into each other ({})",
-                        c.ticks as f64 / o.scenario.control_rate,
-                        c.max_penetration_mm,
-                        c.mode
-                    )
-                });
                 if let Some(d) = s.feet_drift_mm {
                     parts.push(format!("feet drift {d:.3} mm"));
                 }
-                parts.join("; ")
+                // Self-contact pairs are named `A|B`: escaped, they stay in their cell.
+                parts.join("; ").replace('|', "\\|")
             }
         };
         out.push_str(&format!(
