@@ -46,6 +46,23 @@ fn run_help_shows_every_default_from_the_code() {
 }
 
 #[test]
+fn the_help_introduces_any_floating_robot_and_where_to_start() {
+    let o = common::floatsim(&["--help"]);
+    assert!(o.status.success());
+    let help = String::from_utf8(o.stdout).unwrap();
+    let first = help.lines().next().unwrap_or_default();
+    assert!(
+        first.starts_with("MuJoCo co-simulation of a humanoid floating in a space cabin (COMAN built in, any floating robot from an MJCF or URDF profile)"),
+        "{first}"
+    );
+    assert!(!help.contains("the COMAN humanoid"), "{help}");
+    assert!(
+        help.contains("Start with `floatsim reproduce`") && help.contains("--robot PROFILE.toml"),
+        "{help}"
+    );
+}
+
+#[test]
 fn the_model_gives_the_cameras_initial_pose_and_intrinsics() {
     let o = common::floatsim(&["model", "--json"]);
     assert!(o.status.success(), "{}", common::stderr(&o));

@@ -18,10 +18,20 @@ use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-/// floatsim: the COMAN humanoid floating in a space cabin, a visual-servoing whole-body QP with
-/// centroidal momentum conservation, and MuJoCo's ground truth.
+/// floatsim: a humanoid floating in a space cabin (COMAN built in, or any floating robot from a
+/// profile), a visual-servoing whole-body QP with centroidal momentum conservation, and MuJoCo's
+/// ground truth. `about` is the package's description.
 #[derive(Debug, Parser)]
-#[command(name = "floatsim", version, about, long_about = None)]
+#[command(
+    name = "floatsim",
+    version,
+    about,
+    long_about = None,
+    after_help = "Start with `floatsim reproduce` (the paper's stacks, one report) or `floatsim run` (one stack; \
+                  `floatsim run --help` lists every parameter with its default). Any floating humanoid runs: \
+                  --robot PROFILE.toml with an MJCF or URDF. Each run's result line names what must not be missed: \
+                  self-contacts, a commanded base that parted from the ground truth and why, QP failures, lost features."
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,7 +39,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Print the model: sizes, mass, joints with ranges and actuators, bodies, cameras.
+    /// Print a robot's model (COMAN, or --robot/--mjcf): sizes, mass, joints with ranges and
+    /// actuators, bodies, cameras.
     Model(model::Args),
     /// Render a camera's view at the initial state (after mj_forward), or any logged instant of
     /// a run (--run DIR --time T) from any camera or orbit, to PNG.
@@ -42,7 +53,8 @@ enum Command {
     /// Turn the floating robot to a target attitude (default: 180° yaw) by cyclic joint motions,
     /// then settle with ATT; a run directory with the cycles and the primitive table.
     Reorient(reorient::Args),
-    /// Run one stack in the cabin and write its results into a new directory.
+    /// Run one stack in the cabin (default: the paper's postural stack, links that push) and
+    /// write its results into a new directory.
     Run(run::Args),
     /// Run the paper's four stacks and the two with self-collision avoidance (in parallel), and
     /// write one report comparing them.
