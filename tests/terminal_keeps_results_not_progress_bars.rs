@@ -2,7 +2,7 @@
 //! pseudo-terminal (`script`), their bytes replayed by a terminal emulator (`vt100`) of the same
 //! size, leave no line of a progress bar on the screen or in its scrollback, and one result line
 //! per stack, at a wide and at a narrow, short terminal (bars wrap, and reproduce's seven lines do
-//! not fit). Without a terminal the output is plain lines.
+//! not fit); and a sweep's one bar. Without a terminal the output is plain lines.
 
 mod common;
 
@@ -136,6 +136,38 @@ fn run_at(cols: u16, rows: u16) {
         .filter(|l| l.starts_with(&format!("{stack}: ")))
         .count();
     assert_eq!(results, 1, "{what}: one result line:\n{}", lines.join("\n"));
+}
+
+#[test]
+fn a_sweep_leaves_its_result_line_and_no_progress_line() {
+    let tmp = common::tempdir();
+    let spec = tmp.path().join("spec.toml");
+    std::fs::write(
+        &spec,
+        "[base]\nduration = 0.2\nimages = false\n\n[axes]\nyaw_target = [0.6, 0.8]\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("s");
+    let (cols, rows) = (60, 6);
+    let bytes = in_terminal(
+        &[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--jobs",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        cols,
+        rows,
+    );
+    let lines = final_screen(&bytes, cols, rows);
+    assert_no_progress(&lines, "sweep at 60×6");
+    let results = lines
+        .iter()
+        .filter(|l| l.starts_with("2 runs: 2 done"))
+        .count();
+    assert_eq!(results, 1, "one result line:\n{}", lines.join("\n"));
 }
 
 #[test]
