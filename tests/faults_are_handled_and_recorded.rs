@@ -59,11 +59,19 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
     let lost = s["features_lost_ticks"].as_u64().unwrap();
     let events = s["events"].as_array().unwrap();
     let first = events[0]["time_s"].as_f64().unwrap();
+    let last = events.last().unwrap();
+    let back = match last["what"].as_str().unwrap() {
+        w if w.starts_with("features back") => format!(
+            ", in view again from {:.1} s",
+            last["time_s"].as_f64().unwrap()
+        ),
+        _ => String::new(),
+    };
     let result = common::stdout(&o);
     let result = result.lines().nth(1).unwrap_or_default();
     assert!(
         result.contains(&format!(
-            "⚠ features lost for {lost} control ticks, the first at {first:.1} s (VS dropped)"
+            "⚠ features lost for {lost} control ticks, the first at {first:.1} s{back} (VS dropped while lost)"
         )) && !result.contains("QP failed"),
         "the result line names the lost features and when: {result}"
     );

@@ -73,6 +73,8 @@ pub enum Finding {
         ticks: u64,
         /// The first one [s].
         first_s: Option<f64>,
+        /// When they were last back in view, if the run ended with them in view [s].
+        back_s: Option<f64>,
     },
 }
 
@@ -133,9 +135,18 @@ impl Verdict {
             });
         }
         if s.features_lost_ticks > 0 {
+            // Seen again at the end if the last of the listed events says so.
+            let back_s = s
+                .events
+                .iter()
+                .rev()
+                .find(|e| e.what.starts_with("features"))
+                .filter(|e| e.what.starts_with("features back"))
+                .map(|e| e.time_s);
             findings.push(Finding::FeaturesLost {
                 ticks: s.features_lost_ticks,
                 first_s: first("features lost"),
+                back_s,
             });
         }
         Verdict {
@@ -287,11 +298,16 @@ impl fmt::Display for Finding {
                 if *ticks == 1 { "" } else { "s" },
                 at(*first_s, ", the first at ")
             ),
-            Finding::FeaturesLost { ticks, first_s } => write!(
+            Finding::FeaturesLost {
+                ticks,
+                first_s,
+                back_s,
+            } => write!(
                 f,
-                "⚠ features lost for {ticks} control tick{}{} (VS dropped)",
+                "⚠ features lost for {ticks} control tick{}{}{} (VS dropped while lost)",
                 if *ticks == 1 { "" } else { "s" },
-                at(*first_s, ", the first at ")
+                at(*first_s, ", the first at "),
+                at(*back_s, ", in view again from ")
             ),
         }
     }
@@ -411,10 +427,14 @@ mod tests {
                 time_s: 1.3,
                 what: "QP failed at level 1: x; holding".into(),
             },
+            Event {
+                time_s: 1.7,
+                what: "features back: visual servoing resumes".into(),
+            },
         ];
         assert_eq!(
             line(&s, &Scenario::default()),
-            "⚠ QP failed at 3 control ticks, the first at 1.3 s (held still); ⚠ features lost for 1 control tick, the first at 0.5 s (VS dropped)"
+            "⚠ QP failed at 3 control ticks, the first at 1.3 s (held still); ⚠ features lost for 1 control tick, the first at 0.5 s, in view again from 1.7 s (VS dropped while lost)"
         );
     }
 
