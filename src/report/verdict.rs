@@ -324,6 +324,13 @@ impl fmt::Display for Verdict {
                 .map_or(String::new(), |d| {
                     format!(", nearest links {d:.1} mm apart")
                 });
+            // NaN: a state the run could not measure (summary.json shows null).
+            if self.max_gap_deg.is_nan() {
+                return write!(
+                    f,
+                    "no self-contact{nearest}; commanded vs ground-truth base not measured"
+                );
+            }
             return write!(
                 f,
                 "no self-contact{nearest}; commanded base within {:.2}° of the ground truth",
@@ -357,6 +364,17 @@ mod tests {
         assert_eq!(
             line(&clean(), &Scenario::default()),
             "no self-contact, nearest links 20.0 mm apart; commanded base within 0.25° of the ground truth"
+        );
+    }
+
+    #[test]
+    fn a_gap_the_run_could_not_measure_is_not_a_figure() {
+        let mut s = clean();
+        s.max_base_orientation_error_deg = f64::NAN;
+        s.min_self_distance_mm.measured = None;
+        assert_eq!(
+            line(&s, &Scenario::default()),
+            "no self-contact; commanded vs ground-truth base not measured"
         );
     }
 
