@@ -187,11 +187,13 @@ fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_lev
         )
     );
     assert_eq!(common::exit_code(&o), 1);
+    let stdout = common::stdout(&o);
+    let result = stdout.lines().nth(1).unwrap_or_default();
     assert!(
-        common::stdout(&o)
-            .contains("⚠ QP failed at 500 control ticks, the first at 0.0 s (held still)\n"),
-        "the result line names the failures and when: {}",
-        common::stdout(&o)
+        result.starts_with(
+            "VS << (CMC + JOINTS + SCA): ⚠ QP failed at 500 control ticks, the first at 0.0 s (held still); "
+        ),
+        "the result line names the failures and when, first: {stdout}"
     );
     assert_complete_files(&out);
     assert_eq!(s["qp_failures"], 500);
