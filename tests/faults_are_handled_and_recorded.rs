@@ -57,14 +57,24 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
     assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
     let s = common::summary(&out);
     let lost = s["features_lost_ticks"].as_u64().unwrap();
-    assert!(
-        common::stdout(&o).contains(&format!(
-            "faults: 0 control ticks held after a QP failure, {lost} control ticks without the four features (see \"events\" in summary.json)\n"
-        )),
-        "{}",
-        common::stdout(&o)
-    );
     let events = s["events"].as_array().unwrap();
+    let first = events[0]["time_s"].as_f64().unwrap();
+    let last = events.last().unwrap();
+    let back = match last["what"].as_str().unwrap() {
+        w if w.starts_with("features back") => format!(
+            ", in view again from {:.1} s",
+            last["time_s"].as_f64().unwrap()
+        ),
+        _ => String::new(),
+    };
+    let result = common::stdout(&o);
+    let result = result.lines().nth(1).unwrap_or_default();
+    assert!(
+        result.contains(&format!(
+            "⚠ features lost for {lost} control ticks, the first at {first:.1} s{back} (VS dropped while lost)"
+        )) && !result.contains("QP failed"),
+        "the result line names the lost features and when: {result}"
+    );
     let what = |i: usize| events[i]["what"].as_str().unwrap().to_string();
     let time = |i: usize| events[i]["time_s"].as_f64().unwrap();
     assert!(events.len() >= 2, "{events:?}");
@@ -177,10 +187,13 @@ fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_lev
         )
     );
     assert_eq!(common::exit_code(&o), 1);
+    let stdout = common::stdout(&o);
+    let result = stdout.lines().nth(1).unwrap_or_default();
     assert!(
-        common::stdout(&o).contains("faults: 500 control ticks held after a QP failure, 0 control ticks without the four features (see \"events\" in summary.json)\n"),
-        "{}",
-        common::stdout(&o)
+        result.starts_with(
+            "VS << (CMC + JOINTS + SCA): ⚠ QP failed at 500 control ticks, the first at 0.0 s (held still); "
+        ),
+        "the result line names the failures and when, first: {stdout}"
     );
     assert_complete_files(&out);
     assert_eq!(s["qp_failures"], 500);

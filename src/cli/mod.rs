@@ -18,10 +18,20 @@ use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-/// floatsim: the COMAN humanoid floating in a space cabin, a visual-servoing whole-body QP with
-/// centroidal momentum conservation, and MuJoCo's ground truth.
+/// floatsim: a humanoid floating in a space cabin (COMAN built in, or any floating robot from a
+/// profile), a visual-servoing whole-body QP with centroidal momentum conservation, and MuJoCo's
+/// ground truth. `about` is the package's description.
 #[derive(Debug, Parser)]
-#[command(name = "floatsim", version, about, long_about = None)]
+#[command(
+    name = "floatsim",
+    version,
+    about,
+    long_about = None,
+    after_help = "Start with `floatsim reproduce` (the paper's stacks, one report) or `floatsim run` (one stack; \
+                  `floatsim run --help` lists every parameter with its default). Any floating humanoid runs: \
+                  --robot PROFILE.toml with an MJCF or URDF. Each run's result line names what must not be missed: \
+                  self-contacts, a commanded base that parted from the ground truth and why, QP failures, lost features."
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,7 +39,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Print the model: sizes, mass, joints with ranges and actuators, bodies, cameras.
+    /// Print a robot's model (COMAN, or --robot/--mjcf): sizes, mass, joints with ranges and
+    /// actuators, bodies, cameras.
     Model(model::Args),
     /// Render a camera's view at the initial state (after mj_forward), or any logged instant of
     /// a run (--run DIR --time T) from any camera or orbit, to PNG.
@@ -42,7 +53,8 @@ enum Command {
     /// Turn the floating robot to a target attitude (default: 180° yaw) by cyclic joint motions,
     /// then settle with ATT; a run directory with the cycles and the primitive table.
     Reorient(reorient::Args),
-    /// Run one stack in the cabin and write its results into a new directory.
+    /// Run one stack in the cabin (default: the paper's postural stack, links that push) and
+    /// write its results into a new directory.
     Run(run::Args),
     /// Run the paper's four stacks and the two with self-collision avoidance (in parallel), and
     /// write one report comparing them.
@@ -190,8 +202,22 @@ macro_rules! warnln {
 }
 pub(crate) use warnln;
 
+/// A progress bar of `total` simulated seconds labelled `label`, drawn on standard error when it
+/// is a terminal (indicatif draws nothing otherwise, so piped or logged output stays plain lines).
 fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new((total * 10.0).round() as u64);
+    let bar = queued_bar(total, label);
+    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    bar
+}
+
+/// The same bar, drawn nowhere until a `MultiProgress` adds it. A bar made on standard error
+/// draws itself as soon as it is labelled, and that line stays on the screen above the
+/// multi-progress block, which does not know it.
+fn queued_bar(total: f64, label: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some((total * 10.0).round() as u64),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{prefix:>15} [{bar:30}] {percent:>3}% {msg}  {elapsed} wall, ETA {eta}",

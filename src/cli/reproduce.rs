@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use floatsim::report::run_dir::RunDir;
+use floatsim::report::verdict::Verdict;
 use floatsim::sim::options::RunOptions;
 use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
 use floatsim::sim::setup::Setup;
@@ -63,12 +64,12 @@ pub fn run(a: Args) -> Result<()> {
     let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
         .map(|(n, _)| {
-            let bar = multi.add(super::progress_bar(per_stack, n));
+            let bar = multi.add(super::queued_bar(per_stack, n));
             bar.set_message("queued");
             (n.to_string(), bar)
         })
         .collect();
-    let total = multi.add(super::progress_bar(per_stack * runs.len() as f64, "total"));
+    let total = multi.add(super::queued_bar(per_stack * runs.len() as f64, "total"));
     let done = std::sync::Mutex::new(vec![0.0f64; runs.len()]);
     let start = std::time::Instant::now();
     let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, event| {
@@ -111,7 +112,7 @@ pub fn run(a: Args) -> Result<()> {
             Ok(o) => {
                 let s = &o.summary;
                 super::outln!(
-                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm",
+                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm  {}",
                     r.name,
                     s.initial_visual_error_px,
                     s.final_visual_error_px,
@@ -119,7 +120,8 @@ pub fn run(a: Args) -> Result<()> {
                     s.final_base_yaw_commanded_deg,
                     s.final_base_yaw_measured_deg,
                     100.0 * s.max_torso_yaw_ratio,
-                    s.com_drift_mm
+                    s.com_drift_mm,
+                    Verdict::of(o)
                 );
             }
             Err(e) => super::outln!("{:<15} FAILED: {e}", r.name),
