@@ -31,4 +31,8 @@ pub enum ControlError {
         #[source]
         source: QpError,
     },
+    /// A user's controller failed or sent a command floatsim cannot take (the message says
+    /// which and why); a run stops on it.
+    #[error("{0}")]
+    External(String),
 }

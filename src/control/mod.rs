@@ -1,5 +1,6 @@
 //! The whole-body velocity controller: tasks, constraints, stacks and the cascade of QPs.
 
+pub mod command_source;
 pub mod constraint;
 pub mod constraints;
 pub mod context;
@@ -11,3 +12,4 @@ pub mod qp;
 pub mod stack;
 pub mod task;
 pub mod tasks;
+pub mod user;

@@ -151,6 +151,11 @@ impl CameraStage {
         &self.seen
     }
 
+    /// The last frame rendered, with what was detected in it.
+    pub fn latest(&self) -> Option<&Snapshot> {
+        self.frames.last.as_ref()
+    }
+
     /// The desired features `s_d` [px].
     pub fn desired_px(&self) -> &[PixelPoint; 4] {
         &self.desired_px

@@ -1,108 +1,88 @@
-//! ControlStage: one controller tick on what the camera saw, a hold on a QP failure, and the
-//! commanded joint positions sent to the position servos.
+//! ControlStage: one tick of the command source on what the camera saw, a hold on a QP failure,
+//! and the commanded joint positions sent to the position servos.
 
-use crate::control::context::Observation;
-use crate::control::controller::Controller;
+use crate::control::command_source::{CommandSource, TickInput, TickRecord};
 use crate::control::error::ControlError;
-use crate::control::qp::{QpStatus, SolvePath};
 use crate::mujoco::Data;
 use crate::report::summary::SummaryBuilder;
 use crate::robot::parts::Hinge;
 use crate::sim::timing::DurationHistogram;
 
-/// How a level's last solve is named in `timeseries.csv`.
-fn status_word(path: SolvePath, status: QpStatus) -> &'static str {
-    match (path, status) {
-        (SolvePath::FastPath, _) => "fast",
-        (SolvePath::ActiveSet, _) => "active-set",
-        (SolvePath::Clarabel, QpStatus::Solved) => "clarabel",
-        (SolvePath::Clarabel, QpStatus::AlmostSolved) => "clarabel-almost",
-    }
-}
-
 /// The control stage of the loop.
 pub struct ControlStage {
-    controller: Controller,
+    source: Box<dyn CommandSource>,
     hinges: Vec<Hinge>,
-    status: Vec<&'static str>,
-    task_error: Vec<f64>,
+    record: TickRecord,
     failing: bool,
-    commanded_momentum: f64,
     ticks: DurationHistogram,
     slowest_after_1s_us: f64,
 }
 
 impl ControlStage {
-    /// Drives the servos of `hinges` (the physics model's) with `controller`'s commanded posture.
-    pub fn new(controller: Controller, hinges: Vec<Hinge>) -> Self {
-        let levels = controller.stack().levels.len();
+    /// Drives the servos of `hinges` (the physics model's) with `source`'s commanded posture.
+    pub fn new(source: Box<dyn CommandSource>, hinges: Vec<Hinge>) -> Self {
+        let levels = source.levels();
         ControlStage {
-            controller,
+            source,
             hinges,
-            status: vec!["-"; levels],
-            task_error: vec![f64::NAN; levels],
+            record: TickRecord {
+                status: vec!["-"; levels],
+                task_error: vec![f64::NAN; levels],
+                commanded_momentum: 0.0,
+            },
             failing: false,
-            commanded_momentum: 0.0,
             ticks: DurationHistogram::default(),
             slowest_after_1s_us: 0.0,
         }
     }
 
-    /// The controller (its commanded configuration).
-    pub fn controller(&self) -> &Controller {
-        &self.controller
+    /// The command source (its commanded configuration).
+    pub fn source(&self) -> &dyn CommandSource {
+        self.source.as_ref()
     }
 
     /// How each level was solved at the last tick.
     pub fn status(&self) -> &[&'static str] {
-        &self.status
+        &self.record.status
     }
 
     /// Each level's task error at the last command (NaN for an empty level and after a hold).
     pub fn task_error(&self) -> &[f64] {
-        &self.task_error
+        &self.record.task_error
     }
 
     /// ‖A q̇*‖ of the last command (0 after a hold).
     pub fn commanded_momentum(&self) -> f64 {
-        self.commanded_momentum
+        self.record.commanded_momentum
     }
 
-    /// One tick at time `t`: solve and integrate, or hold on a QP failure (the commanded
-    /// posture stays); then the commanded joint positions go to the servos' `ctrl`.
-    /// Any other controller error ends the run: it is returned.
+    /// One tick: command and integrate, or hold on a QP failure (the commanded posture stays);
+    /// then the commanded joint positions go to the servos' `ctrl`. Any other error of the
+    /// source ends the run: it is returned.
     pub fn tick(
         &mut self,
-        t: f64,
-        observation: &Observation,
+        input: &TickInput<'_>,
         physics: &mut Data,
         builder: &mut SummaryBuilder,
     ) -> Result<(), ControlError> {
         builder.summary.control_ticks += 1;
         let started = std::time::Instant::now();
-        let stepped = self.controller.step(observation);
+        let stepped = self.source.tick(input, &mut self.record);
         // Wall-clock only: it goes to timing.json, never into the repeatable outputs.
         let us = started.elapsed().as_secs_f64() * 1e6;
         self.ticks.add(us);
-        if t >= 1.0 {
+        if input.t >= 1.0 {
             self.slowest_after_1s_us = self.slowest_after_1s_us.max(us);
         }
         match stepped {
-            Ok(cmd) => {
-                for (word, report) in self.status.iter_mut().zip(&cmd.levels) {
-                    *word = report
-                        .as_ref()
-                        .map_or("-", |r| status_word(r.path, r.status));
-                }
-                self.task_error.copy_from_slice(&cmd.task_error);
+            Ok(()) => {
                 if self.failing {
-                    builder.event(t, "QP solved again: control resumes".into());
+                    builder.event(input.t, "QP solved again: control resumes".into());
                     self.failing = false;
                 }
-                self.commanded_momentum = cmd.momentum.norm();
                 SummaryBuilder::max(
                     &mut builder.summary.max_commanded_momentum,
-                    self.commanded_momentum,
+                    self.record.commanded_momentum,
                 );
             }
             Err(ControlError::Qp { level, source }) => {
@@ -110,16 +90,19 @@ impl ControlStage {
                 builder.summary.qp_failures += 1;
                 // One event per streak of failures (all of them are counted).
                 if !self.failing {
-                    builder.event(t, format!("QP failed at level {level}: {source}; holding"));
+                    builder.event(
+                        input.t,
+                        format!("QP failed at level {level}: {source}; holding"),
+                    );
                 }
                 self.failing = true;
-                self.status.fill("hold");
-                self.task_error.fill(f64::NAN);
-                self.commanded_momentum = 0.0;
+                self.record.status.fill("hold");
+                self.record.task_error.fill(f64::NAN);
+                self.record.commanded_momentum = 0.0;
             }
             Err(other) => return Err(other),
         }
-        let q = self.controller.configuration().qpos();
+        let q = self.source.configuration().qpos();
         let ctrl = physics.ctrl_mut();
         for h in &self.hinges {
             ctrl[h.actuator] = q[h.qpos];
@@ -127,8 +110,17 @@ impl ControlStage {
         Ok(())
     }
 
-    /// The wall times of the ticks [µs], and the slowest after the first simulated second.
-    pub fn into_ticks(self) -> (DurationHistogram, f64) {
-        (self.ticks, self.slowest_after_1s_us)
+    /// Ends the source (a client process is waited for), and hands over the wall times of the
+    /// ticks [µs], the slowest after the first simulated second, and the source's round trips.
+    pub fn finish(
+        mut self,
+    ) -> (
+        DurationHistogram,
+        f64,
+        Option<crate::sim::timing::TickStats>,
+    ) {
+        self.source.finish();
+        let trips = self.source.round_trips();
+        (self.ticks, self.slowest_after_1s_us, trips)
     }
 }

@@ -2,14 +2,16 @@
 //!
 //! Every physics tick k, in this order: the ground truth measures MuJoCo's state at t_k; the
 //! camera renders it (at the camera rate); the recorder logs the row (at the log rate); the
-//! controller computes its command from what the camera saw and sends it to the servos (at the
-//! control rate); then `mj_step` advances to t_k+1 under that command. So the `ctrl` applied over
-//! [t_k, t_k+1] is the command computed at tick k (a unit test below pins it).
+//! command source (floatsim's stack or a user's controller) computes its command from what the
+//! camera saw and sends it to the servos (at the control rate); then `mj_step` advances to t_k+1
+//! under that command. So the `ctrl` applied over [t_k, t_k+1] is the command computed at tick k
+//! (a unit test below pins it). A tick is two halves, [`Cosim::sense`] and [`Cosim::act`], so
+//! that a caller that steps the loop (Python) can look at the observation in between.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::control::command_source::{CommandSource, Frame, TickInput};
 use crate::control::context::Observation;
-use crate::control::controller::Controller;
 use crate::mujoco::{Data, MujocoError, RenderQuality};
 use crate::report::atomic::WriteError;
 use crate::report::record::Row;
@@ -40,6 +42,8 @@ pub struct RunResult {
     pub slowest_tick_after_1s_us: f64,
     /// Wall time per stage.
     pub stages: StageTimes,
+    /// Round trips to an external controller [µs], if the source has them.
+    pub round_trips: Option<crate::sim::timing::TickStats>,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -89,6 +93,11 @@ pub struct Cosim {
     observation: Observation,
     measured_joints: Vec<f64>,
     commanded_joints: Vec<f64>,
+    /// The joint encoders at the current control tick (positions, velocities), hinge order.
+    encoder_q: Vec<f64>,
+    encoder_qdot: Vec<f64>,
+    intrinsics: crate::vision::camera::CameraModel,
+    hinges: Vec<crate::robot::parts::Hinge>,
     tick: u64,
     times: StageTimes,
     /// Camera latency in physics ticks, and the features on their way to the controller (tick
@@ -101,11 +110,20 @@ pub struct Cosim {
 }
 
 impl Cosim {
-    /// The loop of `setup`, logging through `recorder`.
+    /// The loop of `setup` with its own stack in control, logging through `recorder`.
     pub fn new(setup: Setup, recorder: Recorder) -> Result<Self, RunError> {
+        Self::with_source(setup, None, recorder)
+    }
+
+    /// The loop of `setup` with `source` in control (None: the setup's own stack), logging
+    /// through `recorder`.
+    pub fn with_source(
+        setup: Setup,
+        source: Option<Box<dyn CommandSource>>,
+        recorder: Recorder,
+    ) -> Result<Self, RunError> {
         let Setup {
             scenario,
-            stack,
             mut physics,
             robot,
             clock,
@@ -121,10 +139,12 @@ impl Cosim {
         } else {
             RenderQuality::Fast
         };
-        let truth = GroundTruth::new(&mut physics, &robot, &controller, &goal, feet_held)?;
+        let source: Box<dyn CommandSource> = source.unwrap_or_else(|| Box::new(controller));
+        let truth = GroundTruth::new(&mut physics, &robot, source.as_ref(), &goal, feet_held)?;
         let mut times = StageTimes::default();
         // The camera's GL context is made once per run: part of what the camera costs.
         let started = std::time::Instant::now();
+        let camera_model = camera;
         let camera = CameraStage::new(
             &physics,
             robot.camera,
@@ -147,20 +167,24 @@ impl Cosim {
             (latency_ticks / clock.camera_every.max(1)) as usize + 2,
         );
         let n = robot.hinges.len();
-        let mut builder = SummaryBuilder::new(stack.to_string());
+        let mut builder = SummaryBuilder::new(source.name());
         builder.summary.self_collisions.mode = scenario.self_collision_mode().name().to_string();
         Ok(Cosim {
             clock,
             total_ticks,
             images: scenario.images,
             camera,
-            control: ControlStage::new(controller, robot.hinges.clone()),
+            control: ControlStage::new(source, robot.hinges.clone()),
             recorder,
             contacts,
             builder,
             observation: Observation::default(),
             measured_joints: vec![0.0; n],
             commanded_joints: vec![0.0; n],
+            encoder_q: vec![0.0; n],
+            encoder_qdot: vec![0.0; n],
+            intrinsics: camera_model,
+            hinges: robot.hinges.clone(),
             truth,
             physics,
             tick: 0,
@@ -175,9 +199,32 @@ impl Cosim {
         &self.physics
     }
 
-    /// The controller.
-    pub fn controller(&self) -> &Controller {
-        self.control.controller()
+    /// The command source in control (its commanded configuration).
+    pub fn source(&self) -> &dyn CommandSource {
+        self.control.source()
+    }
+
+    /// Simulated time of the current tick [s].
+    pub fn time(&self) -> f64 {
+        self.clock.time(self.tick)
+    }
+
+    /// Whether the current tick is a control tick: [`Cosim::act`] will ask the source for a
+    /// command.
+    pub fn at_control_tick(&self) -> bool {
+        self.tick.is_multiple_of(self.clock.control_every)
+    }
+
+    /// What the source sees at the current tick (after [`Cosim::sense`]).
+    pub fn input(&self) -> TickInput<'_> {
+        tick_input(
+            self.clock.time(self.tick),
+            &self.encoder_q,
+            &self.encoder_qdot,
+            &self.camera,
+            &self.observation,
+            &self.intrinsics,
+        )
     }
 
     /// The summary so far.
@@ -188,6 +235,16 @@ impl Cosim {
     /// Runs tick k: measure, camera, record, control, `mj_step` to t_k+1. Returns false when
     /// the run is over (its end, `interrupted`, or trouble recorded in the summary).
     pub fn advance(
+        &mut self,
+        interrupted: bool,
+        observer: &mut dyn Observer,
+    ) -> Result<bool, RunError> {
+        Ok(self.sense(interrupted, observer)? && self.act(observer)?)
+    }
+
+    /// The first half of tick k: measure, camera, record. Returns false when the run is over
+    /// (its end, `interrupted`, or trouble recorded in the summary).
+    pub fn sense(
         &mut self,
         interrupted: bool,
         observer: &mut dyn Observer,
@@ -253,21 +310,48 @@ impl Cosim {
         if tick.is_multiple_of(clock.physics_hz) {
             observer.progress(t);
         }
-
-        // Control: solve on the controller's own configuration, integrate, send joint references.
         if control_tick {
+            let (q, qdot) = (self.physics.qpos(), self.physics.qvel());
+            for ((h, eq), ev) in self
+                .hinges
+                .iter()
+                .zip(&mut self.encoder_q)
+                .zip(&mut self.encoder_qdot)
+            {
+                *eq = q[h.qpos];
+                *ev = qdot[h.dof];
+            }
+        }
+        Ok(true)
+    }
+
+    /// The second half of tick k (after [`Cosim::sense`] returned true): at a control tick the
+    /// source commands on its own configuration and the joint references go to the servos; then
+    /// `mj_step` to t_k+1. Returns false when the source's error ended the run (recorded in the
+    /// summary).
+    pub fn act(&mut self, observer: &mut dyn Observer) -> Result<bool, RunError> {
+        let t = self.clock.time(self.tick);
+        if self.at_control_tick() {
             observer.before_control(
                 t,
-                self.control.controller().configuration(),
+                self.control.source().configuration(),
                 &mut self.observation,
             );
             if self.camera.seen().lost {
                 self.builder.summary.features_lost_ticks += 1;
             }
             let started = std::time::Instant::now();
-            let ticked =
-                self.control
-                    .tick(t, &self.observation, &mut self.physics, &mut self.builder);
+            let input = tick_input(
+                t,
+                &self.encoder_q,
+                &self.encoder_qdot,
+                &self.camera,
+                &self.observation,
+                &self.intrinsics,
+            );
+            let ticked = self
+                .control
+                .tick(&input, &mut self.physics, &mut self.builder);
             self.times.add(Stage::Control, started);
             if let Err(e) = ticked {
                 self.builder.summary.stopped_early =
@@ -291,7 +375,7 @@ impl Cosim {
         last: bool,
     ) -> Result<(), RunError> {
         let started = std::time::Instant::now();
-        let controller = self.control.controller();
+        let controller = self.control.source();
         let logged = self.tick.is_multiple_of(self.clock.log_every) || last;
         let c = self
             .truth
@@ -378,7 +462,7 @@ impl Cosim {
         self.times.add(Stage::Recording, started);
         let (frames, camera_times) = self.camera.into_frames();
         self.times.merge(&camera_times);
-        let (control_ticks, slowest_tick_after_1s_us) = self.control.into_ticks();
+        let (control_ticks, slowest_tick_after_1s_us, round_trips) = self.control.finish();
         Ok(RunResult {
             summary: self.builder.finish(),
             trace,
@@ -386,7 +470,35 @@ impl Cosim {
             control_ticks,
             slowest_tick_after_1s_us,
             stages: self.times,
+            round_trips,
         })
+    }
+}
+
+/// What the source sees: `t`, the encoders, the features that reached the controller in
+/// pixels, the desired ones, the last frame and the stack's observation.
+fn tick_input<'a>(
+    t: f64,
+    q: &'a [f64],
+    qdot: &'a [f64],
+    camera: &'a CameraStage,
+    observation: &'a Observation,
+    intrinsics: &crate::vision::camera::CameraModel,
+) -> TickInput<'a> {
+    TickInput {
+        t,
+        q,
+        qdot,
+        features_px: observation
+            .features
+            .as_ref()
+            .map(|f| f.points.map(|p| intrinsics.to_pixel(p))),
+        desired_px: camera.desired_px(),
+        frame: camera.latest().map(|s| Frame {
+            time: s.time,
+            image: &s.image,
+        }),
+        observation,
     }
 }
 
@@ -439,7 +551,7 @@ mod tests {
             assert!(cosim.advance(false, &mut Quiet).unwrap());
             assert!((cosim.physics().time() - cosim.clock.time(k + 1)).abs() < 1e-12);
             // The command of tick k: the controller's posture after its k-th step.
-            let q = cosim.controller().configuration().qpos();
+            let q = cosim.source().configuration().qpos();
             let command: Vec<f64> = hinges.iter().map(|h| q[h.qpos]).collect();
             // Replaying the step from the state at t_k under that command gives t_k+1 (to
             // rounding: MuJoCo's derived quantities were computed in another order).

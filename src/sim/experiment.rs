@@ -1,6 +1,6 @@
 //! Experiment: one run end to end — set up, simulate, and leave complete files in its directory.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use crate::report::animation::write_gif;
@@ -13,7 +13,8 @@ use crate::report::run_dir::{RunDir, RunDirError};
 use crate::report::summary::Summary;
 use crate::report::trace::Trace;
 use crate::sim::camera::EXTERNAL_VIEW;
-use crate::sim::cosim::{run, Observer, RunError, RunResult};
+use crate::control::command_source::CommandSource;
+use crate::sim::cosim::{Cosim, Observer, RunError, RunResult};
 use crate::sim::recorder::Recorder;
 use crate::sim::scenario::Scenario;
 use crate::sim::setup::{Setup, SetupError};
@@ -130,13 +131,26 @@ pub fn run_setup(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    let outcome = run_claimed(setup, dir, interrupt, progress);
+    run_setup_with(setup, None, dir, interrupt, progress)
+}
+
+/// [`run_setup`] with `source` in control instead of the setup's own stack (None: the stack):
+/// a user's controller, whose commands the report compares with MuJoCo.
+pub fn run_setup_with(
+    setup: Setup,
+    source: Option<Box<dyn CommandSource>>,
+    dir: &RunDir,
+    interrupt: &AtomicBool,
+    progress: impl FnMut(f64),
+) -> Result<Outcome, ExperimentError> {
+    let outcome = run_claimed(setup, source, dir, interrupt, progress);
     dir.release();
     outcome
 }
 
 fn run_claimed(
     setup: Setup,
+    source: Option<Box<dyn CommandSource>>,
     dir: &RunDir,
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
@@ -152,13 +166,16 @@ fn run_claimed(
         .into_iter()
         .map(|l| JointGroup::new(&l.root, &hinges, l.hinges))
         .collect();
-    let recorder = Recorder::to_file(
-        &dir.file("timeseries.csv"),
-        &crate::report::record::Layout::of(&setup),
-    )?;
+    let mut layout = crate::report::record::Layout::of(&setup);
+    if let Some(s) = &source {
+        layout.levels = s.levels();
+    }
+    let recorder = Recorder::to_file(&dir.file("timeseries.csv"), &layout)?;
     let reported = setup.robot.reported_joint().cloned();
     let torso_limit = reported.as_ref().map_or(f64::NAN, |h| h.limit());
-    let stack = setup.stack.to_string();
+    let stack = source
+        .as_ref()
+        .map_or_else(|| setup.stack.to_string(), |s| s.name());
     let guide = match scenario.reorient {
         Some(settings) => Some(
             crate::reorient::guide::Guide::new(&setup, settings)
@@ -172,7 +189,9 @@ fn run_claimed(
         progress,
         guide,
     };
-    let result = run(setup, recorder, interrupt, &mut observer)?;
+    let mut cosim = Cosim::with_source(setup, source, recorder)?;
+    while cosim.advance(interrupt.load(Ordering::Relaxed), &mut observer)? {}
+    let result = cosim.finish()?;
     if let Some(g) = &observer.guide {
         dir.write(
             "reorient.json",
@@ -186,6 +205,7 @@ fn run_claimed(
         control_tick_us: result.control_ticks.stats(),
         max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
         breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
+        controller_round_trip_us: result.round_trips.clone(),
     };
     let (figures, snapshots) = write_results(
         dir,

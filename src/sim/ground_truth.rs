@@ -2,7 +2,7 @@
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
-use crate::control::controller::Controller;
+use crate::control::command_source::CommandSource;
 use crate::mujoco::{take_warnings, BodyId, CameraId, Data, ObjectId};
 use crate::report::summary::{CameraGoalError, SummaryBuilder};
 use crate::robot::centroidal::subtree_momentum;
@@ -118,7 +118,7 @@ impl GroundTruth {
     pub fn new(
         physics: &mut Data,
         robot: &Robot,
-        controller: &Controller,
+        controller: &dyn CommandSource,
         goal: &crate::sim::goal::Goal,
         feet_held: bool,
     ) -> Result<Self, crate::mujoco::MujocoError> {
@@ -247,7 +247,7 @@ impl GroundTruth {
         &mut self,
         physics: &Data,
         measured: Measured,
-        controller: &Controller,
+        controller: &dyn CommandSource,
         logged: bool,
     ) -> Comparison {
         let cfg_q = controller.configuration().qpos();
@@ -333,7 +333,7 @@ impl GroundTruth {
         &self,
         c: &Comparison,
         physics: &Data,
-        controller: &Controller,
+        controller: &dyn CommandSource,
         t: f64,
         builder: &mut SummaryBuilder,
     ) {

@@ -224,6 +224,10 @@ pub struct Timing {
     pub max_control_tick_after_1s_us: f64,
     /// Where the wall time went.
     pub breakdown: Breakdown,
+    /// With an external controller (`--controller-exec`): the round trip of each control
+    /// tick's message, observation out to command in [µs].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_round_trip_us: Option<TickStats>,
 }
 
 #[cfg(test)]
