@@ -57,6 +57,9 @@ enum Command {
     Bench(bench::Args),
     /// Centroidal momentum matrix A(q) (6 × nv) and h = A q̇ at a state given as JSON.
     Cmm(cmm::Args),
+    /// A lockstep client that answers zero joint velocities (for `floatsim bench`).
+    #[command(hide = true)]
+    LockstepEcho,
 }
 
 /// The command line, with every run parameter's default in its help (from the code's defaults).
@@ -100,6 +103,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Features(a) => features::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Cmm(a) => cmm::run(a),
+        Command::LockstepEcho => Ok(floatsim::lockstep::bench::echo()?),
     }
 }
 
@@ -206,12 +210,13 @@ fn progress_bar(total: f64, label: &str) -> indicatif::ProgressBar {
 /// Runs `setup` into `dir` with a progress bar labelled `label` (percent, simulated time, ETA).
 fn run_with_bar(
     setup: floatsim::sim::setup::Setup,
+    source: Option<Box<dyn floatsim::control::command_source::CommandSource>>,
     dir: &floatsim::report::run_dir::RunDir,
     label: &str,
 ) -> Result<floatsim::sim::experiment::Outcome> {
     let duration = setup.scenario.duration;
     let bar = progress_bar(duration, label);
-    let outcome = floatsim::sim::experiment::run_setup(setup, dir, &INTERRUPT, |t| {
+    let outcome = floatsim::sim::experiment::run_setup_with(setup, source, dir, &INTERRUPT, |t| {
         bar.set_position((t * 10.0).round() as u64);
         bar.set_message(format!("{t:.0}/{duration:.0} sim s"));
     })?;

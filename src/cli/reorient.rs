@@ -131,7 +131,7 @@ pub fn run(a: Args) -> Result<()> {
     let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
     let rows = table::table(&setup, 2, a.max_amplitude, speed)?;
     table::write(dir.path(), &rows)?;
-    let outcome = super::run_with_bar(setup, &dir, "reorient")?;
+    let outcome = super::run_with_bar(setup, None, &dir, "reorient")?;
     let s = &outcome.summary;
     let att = s.attitude.unwrap_or_default();
     super::outln!("{}", dir.path().display());

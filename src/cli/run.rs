@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 
+use floatsim::control::command_source::CommandSource;
+use floatsim::lockstep::LockstepClient;
 use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::sim::options::RunOptions;
 use floatsim::sim::setup::Setup;
@@ -12,9 +14,17 @@ use floatsim::sim::setup::Setup;
 pub struct Args {
     #[command(flatten)]
     options: RunOptions,
-    /// Output directory (new or empty); default: runs/<stack>-NNN.
+    /// Output directory (new or empty); default: runs/<stack>-NNN (runs/external-NNN with
+    /// --controller-exec).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Your own controller in the stack's place: starts "CMD ARGS" (through sh) and exchanges
+    /// one JSON line per control tick over its stdin/stdout (the README's "Lockstep protocol").
+    #[arg(long, value_name = "CMD ARGS")]
+    controller_exec: Option<String>,
+    /// Seconds the --controller-exec process has for each reply before the run ends [s].
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_name = "S")]
+    controller_deadline: f64,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -22,12 +32,26 @@ pub fn run(a: Args) -> Result<()> {
     // Check everything (stack, models, rates, goal) before creating a directory: bad input
     // must not leave a half-made run behind, which would also block that --out next time.
     let setup = Setup::new(scenario.clone())?;
+    // The client's handshake is part of the checks: a client that cannot start leaves nothing.
+    let source: Option<Box<dyn CommandSource>> = match &a.controller_exec {
+        Some(command) => {
+            let hello = floatsim::lockstep::Hello::of(&setup);
+            let client = LockstepClient::start(command, &hello, a.controller_deadline)?;
+            Some(Box::new(setup.user_controller(client)?))
+        }
+        None => None,
+    };
+    let name = if source.is_some() {
+        "external".to_string()
+    } else {
+        slug(&scenario.stack)
+    };
     let dir = match &a.out {
         Some(p) => RunDir::create(p)?,
-        None => RunDir::next_free(Path::new("runs"), &slug(&scenario.stack))?,
+        None => RunDir::next_free(Path::new("runs"), &name)?,
     };
     super::install_interrupt();
-    let outcome = super::run_with_bar(setup, &dir, "run")?;
+    let outcome = super::run_with_bar(setup, source, &dir, "run")?;
     let s = &outcome.summary;
     super::outln!("{}", dir.path().display());
     super::outln!(

@@ -169,7 +169,9 @@ impl<C: CommandClient> CommandSource for UserController<C> {
         record.task_error.fill(f64::NAN);
         record.commanded_momentum = f64::NAN;
         let command = self.client.command(input, record)?;
-        self.velocity(&command)?;
+        self.velocity(&command).map_err(|e| {
+            ControlError::External(format!("{}: {e}", self.client.name()))
+        })?;
         if record.commanded_momentum.is_nan() {
             self.a.mul_to(&self.qdot, &mut self.momentum);
             record.commanded_momentum = self.momentum.norm();

@@ -1,0 +1,75 @@
+//! The protocol's own cost: an echo client (`floatsim lockstep-echo`, which parses each
+//! observation and answers zero joint velocities) and the round trip of one tick's message.
+
+use std::io::{BufRead, Write};
+
+use crate::bench::{time, Stats};
+use crate::control::command_source::{TickInput, TickRecord};
+use crate::control::context::Observation;
+use crate::control::user::CommandClient;
+use crate::lockstep::message::Hello;
+use crate::lockstep::process::{LockstepClient, LockstepError};
+use crate::sim::setup::Setup;
+
+/// The echo client: reads the handshake and the ticks from standard input, answers each tick
+/// with n zero joint velocities, and returns at the end message or the end of the input.
+pub fn echo() -> std::io::Result<()> {
+    let stdin = std::io::stdin().lock();
+    let mut out = std::io::stdout().lock();
+    let mut zeros = String::new();
+    for line in stdin.lines() {
+        let message: serde_json::Value = serde_json::from_str(&line?)
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
+        match message["type"].as_str() {
+            Some("hello") => {
+                let n = message["joints"].as_array().map_or(0, Vec::len);
+                zeros = format!("{{\"qdot\":[{}]}}\n", vec!["0"; n].join(","));
+                out.write_all(b"{\"images\":false}\n")?;
+            }
+            Some("tick") => out.write_all(zeros.as_bytes())?,
+            _ => return Ok(()),
+        }
+        out.flush()?;
+    }
+    Ok(())
+}
+
+/// The round trip of one tick's message of the default run's first tick (observation out,
+/// command in) with the echo client `exe lockstep-echo`, `samples` times.
+pub fn round_trip(exe: &std::path::Path, setup: &Setup, samples: usize) -> Result<Stats, LockstepError> {
+    let command = format!("'{}' lockstep-echo", exe.display().to_string().replace('\'', "'\\''"));
+    let mut client = LockstepClient::start(&command, &Hello::of(setup), 10.0)?;
+    let q: Vec<f64> = setup
+        .robot
+        .hinges
+        .iter()
+        .map(|h| setup.physics.qpos()[h.qpos])
+        .collect();
+    let qdot = vec![0.0; q.len()];
+    let observation = Observation::default();
+    let input = TickInput {
+        t: 0.0,
+        q: &q,
+        qdot: &qdot,
+        features_px: Some(setup.goal.desired_px),
+        desired_px: &setup.goal.desired_px,
+        frame: None,
+        observation: &observation,
+    };
+    let mut record = TickRecord {
+        status: vec!["external"],
+        task_error: vec![f64::NAN],
+        commanded_momentum: f64::NAN,
+    };
+    let mut failed = None;
+    let stats = time(samples, || {
+        if let Err(e) = client.command(&input, &mut record) {
+            failed.get_or_insert(e.to_string());
+        }
+    });
+    client.finish();
+    match failed {
+        Some(message) => Err(LockstepError::Handshake { command, message }),
+        None => Ok(stats),
+    }
+}
