@@ -25,7 +25,11 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let exe = std::env::current_exe()?;
-    let report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
+    let mut report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
+    // The lockstep protocol's own cost: one tick's message to a client process and back.
+    let setup = floatsim::sim::setup::Setup::new(Default::default())?;
+    let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
+    report.workloads.push(("lockstep_round_trip", trip));
     if a.json {
         let mut map = serde_json::Map::new();
         for (name, s) in &report.workloads {
@@ -64,6 +68,17 @@ pub fn run(a: Args) -> Result<()> {
             s.p99_us
         );
     }
+    let median = |name: &str| {
+        report
+            .workloads
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(f64::NAN, |(_, s)| s.median_us)
+    };
+    super::outln!(
+        "lockstep protocol: a tick's round trip is {:.0} % of a physics step (medians)",
+        100.0 * median("lockstep_round_trip") / median("physics_step")
+    );
     let realtime = report.realtime_factor;
     super::outln!(
         "experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)",

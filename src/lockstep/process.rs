@@ -2,8 +2,9 @@
 //! on every reply.
 
 use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::control::command_source::{TickInput, TickRecord};
@@ -46,23 +47,65 @@ pub enum LockstepError {
     },
 }
 
-/// A line the client wrote, or the end of its output.
-type Line = Option<Result<String, String>>;
+/// Ends a client that overruns its deadline: the run's thread reads and writes the pipes
+/// directly (no hop through other threads on the round trip) and arms this watchdog, which
+/// looks every [`WATCH_EVERY`] and kills the process once it is late (so a blocked read or
+/// write returns).
+struct Watchdog {
+    epoch: Instant,
+    /// When the armed wait began [ns since `epoch`], 0 when disarmed.
+    armed_at_ns: AtomicU64,
+    /// How long it may last [ns].
+    allowed_ns: AtomicU64,
+    fired: AtomicBool,
+    done: AtomicBool,
+}
+
+/// How often the watchdog looks: the deadline's resolution.
+const WATCH_EVERY: Duration = Duration::from_millis(5);
+
+impl Watchdog {
+    fn arm(&self, allowed: Duration) {
+        self.allowed_ns
+            .store(allowed.as_nanos() as u64, Ordering::Relaxed);
+        let now = self.epoch.elapsed().as_nanos() as u64;
+        self.armed_at_ns.store(now.max(1), Ordering::Release);
+    }
+
+    fn disarm(&self) {
+        self.armed_at_ns.store(0, Ordering::Release);
+    }
+
+    fn watch(&self, child: &Mutex<Child>) {
+        while !self.done.load(Ordering::Acquire) {
+            std::thread::sleep(WATCH_EVERY);
+            let at = self.armed_at_ns.load(Ordering::Acquire);
+            let now = self.epoch.elapsed().as_nanos() as u64;
+            if at != 0 && now.saturating_sub(at) > self.allowed_ns.load(Ordering::Relaxed) {
+                self.fired.store(true, Ordering::Release);
+                if let Ok(mut c) = child.lock() {
+                    let _ = c.kill();
+                }
+                return;
+            }
+        }
+    }
+}
 
 /// A controller process in lockstep with the run.
 pub struct LockstepClient {
     command: String,
-    child: Child,
-    /// Messages to write, in order, by the writer thread (a client that stops reading must not
-    /// block the run past its deadline).
-    to_client: Option<Sender<Vec<u8>>>,
-    from_client: Receiver<Line>,
+    child: Arc<Mutex<Child>>,
+    stdin: Option<std::io::BufWriter<ChildStdin>>,
+    stdout: BufReader<ChildStdout>,
+    watchdog: Arc<Watchdog>,
     deadline: Duration,
     images: bool,
     /// The time of the last frame sent [s].
     image_sent: Option<f64>,
     tick: u64,
     buffer: Vec<u8>,
+    line: Vec<u8>,
     trips: DurationHistogram,
     last_t: f64,
     ended: bool,
@@ -91,34 +134,42 @@ impl LockstepClient {
             })?;
         let stdin = child.stdin.take().expect("piped");
         let stdout = child.stdout.take().expect("piped");
-        let (to_client, outbox) = channel::<Vec<u8>>();
-        std::thread::spawn(move || write_all(stdin, outbox));
-        let (inbox, from_client) = channel::<Line>();
-        std::thread::spawn(move || read_lines(stdout, inbox));
+        let child = Arc::new(Mutex::new(child));
+        let watchdog = Arc::new(Watchdog {
+            epoch: Instant::now(),
+            armed_at_ns: AtomicU64::new(0),
+            allowed_ns: AtomicU64::new(0),
+            fired: AtomicBool::new(false),
+            done: AtomicBool::new(false),
+        });
+        {
+            let (w, c) = (watchdog.clone(), child.clone());
+            std::thread::spawn(move || w.watch(&c));
+        }
         let mut client = LockstepClient {
             command: command.into(),
             child,
-            to_client: Some(to_client),
-            from_client,
+            stdin: Some(std::io::BufWriter::with_capacity(1 << 16, stdin)),
+            stdout: BufReader::with_capacity(1 << 16, stdout),
+            watchdog,
             deadline: Duration::from_secs_f64(deadline_s),
             images: false,
             image_sent: None,
             tick: 0,
             buffer: Vec::new(),
+            line: Vec::new(),
             trips: DurationHistogram::default(),
             last_t: 0.0,
             ended: false,
         };
         let mut line = serde_json::to_vec(hello).expect("a Hello serializes");
         line.push(b'\n');
-        client.send(line);
-        let wait = client.deadline.max(HANDSHAKE);
         let handshake = |message: String| LockstepError::Handshake {
             command: command.into(),
             message,
         };
-        let reply = match client.receive(wait) {
-            Ok(line) => line,
+        let reply = match client.exchange(&line, client.deadline.max(HANDSHAKE)) {
+            Ok(reply) => reply,
             Err(why) => {
                 client.stop();
                 return Err(handshake(format!("{why} in the handshake")));
@@ -142,26 +193,53 @@ impl LockstepClient {
         self.images
     }
 
-    fn send(&mut self, message: Vec<u8>) {
-        if let Some(tx) = &self.to_client {
-            // A closed channel means the writer met a closed pipe: the reply's EOF says why.
-            let _ = tx.send(message);
+    /// Writes `message` and reads the reply line, within `wait`; or says what happened
+    /// instead ("exited with status 3").
+    fn exchange(&mut self, message: &[u8], wait: Duration) -> Result<String, String> {
+        self.watchdog.arm(wait);
+        let result = self.write_and_read(message);
+        self.watchdog.disarm();
+        if self.watchdog.fired.load(Ordering::Acquire) {
+            self.stop();
+            return Err(format!(
+                "sent nothing within the deadline of {} s (it was stopped; --controller-deadline S allows more)",
+                wait.as_secs_f64()
+            ));
+        }
+        match result {
+            Ok(Some(line)) => Ok(line),
+            Ok(None) => Err(self.exit_reason()),
+            Err(why) => Err(why),
         }
     }
 
-    /// The next line, within `wait`; or what happened instead, said as "… at …" continues it.
-    fn receive(&mut self, wait: Duration) -> Result<String, String> {
-        match self.from_client.recv_timeout(wait) {
-            Ok(Some(Ok(line))) => Ok(line),
-            Ok(Some(Err(why))) => Err(why),
-            Ok(None) | Err(RecvTimeoutError::Disconnected) => Err(self.exit_reason()),
-            Err(RecvTimeoutError::Timeout) => {
-                self.stop();
-                Err(format!(
-                    "sent nothing within the deadline of {} s (it was stopped; --controller-deadline S allows more)",
-                    wait.as_secs_f64()
-                ))
-            }
+    /// The reply line (None at the end of the output or a closed pipe), or why it is not one.
+    fn write_and_read(&mut self, message: &[u8]) -> Result<Option<String>, String> {
+        let Some(stdin) = &mut self.stdin else {
+            return Ok(None);
+        };
+        if stdin.write_all(message).and_then(|_| stdin.flush()).is_err() {
+            return Ok(None);
+        }
+        self.line.clear();
+        match (&mut self.stdout)
+            .take(MAX_LINE)
+            .read_until(b'\n', &mut self.line)
+        {
+            Ok(0) | Err(_) => return Ok(None),
+            Ok(_) => {}
+        }
+        if self.line.last() == Some(&b'\n') {
+            self.line.pop();
+        } else if self.line.len() as u64 >= MAX_LINE {
+            return Err(format!("sent a line longer than {MAX_LINE} bytes"));
+        }
+        match std::str::from_utf8(&self.line) {
+            Ok(s) => Ok(Some(s.to_string())),
+            Err(_) => Err(format!(
+                "sent a line that is not UTF-8: {}",
+                quote(&String::from_utf8_lossy(&self.line))
+            )),
         }
     }
 
@@ -169,8 +247,10 @@ impl LockstepClient {
     fn exit_reason(&mut self) -> String {
         let started = Instant::now();
         loop {
-            match self.child.try_wait() {
-                Ok(Some(status)) => {
+            let status = self.child.lock().ok().map(|mut c| c.try_wait());
+            match status {
+                Some(Ok(Some(status))) => {
+                    self.ended = true;
                     use std::os::unix::process::ExitStatusExt;
                     return match (status.code(), status.signal()) {
                         (Some(127), _) => {
@@ -181,7 +261,7 @@ impl LockstepClient {
                         _ => format!("ended ({status})"),
                     };
                 }
-                Ok(None) if started.elapsed() < self.deadline => {
+                Some(Ok(None)) if started.elapsed() < self.deadline => {
                     std::thread::sleep(Duration::from_millis(1))
                 }
                 _ => {
@@ -194,9 +274,12 @@ impl LockstepClient {
 
     /// Ends the process now.
     fn stop(&mut self) {
-        self.to_client = None;
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        self.stdin = None;
+        if let Ok(mut c) = self.child.lock() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        self.watchdog.done.store(true, Ordering::Release);
         self.ended = true;
     }
 }
@@ -208,50 +291,6 @@ fn quote(line: &str) -> String {
         q.push('…');
     }
     format!("`{q}`")
-}
-
-/// The writer thread: each message in order, flushed; ends at the first error (a closed pipe)
-/// or when the channel closes, which closes the client's standard input.
-fn write_all(stdin: ChildStdin, outbox: Receiver<Vec<u8>>) {
-    let mut stdin = std::io::BufWriter::with_capacity(1 << 16, stdin);
-    for message in outbox {
-        if stdin.write_all(&message).and_then(|_| stdin.flush()).is_err() {
-            return;
-        }
-    }
-}
-
-/// The reader thread: each line (without its newline), a line too long or not UTF-8 as an
-/// error, then None at the end of the output.
-fn read_lines(stdout: std::process::ChildStdout, inbox: Sender<Line>) {
-    let mut reader = BufReader::new(stdout);
-    let mut line = Vec::new();
-    loop {
-        line.clear();
-        let read = (&mut reader).take(MAX_LINE).read_until(b'\n', &mut line);
-        let message = match read {
-            Ok(0) | Err(_) => None,
-            Ok(_) if line.last() != Some(&b'\n') && line.len() as u64 >= MAX_LINE => Some(Err(
-                format!("sent a line longer than {MAX_LINE} bytes"),
-            )),
-            Ok(_) => {
-                if line.last() == Some(&b'\n') {
-                    line.pop();
-                }
-                Some(match String::from_utf8(line.clone()) {
-                    Ok(s) => Ok(s),
-                    Err(_) => Err(format!(
-                        "sent a line that is not UTF-8: {}",
-                        quote(&String::from_utf8_lossy(&line))
-                    )),
-                })
-            }
-        };
-        let last = message.is_none();
-        if inbox.send(message).is_err() || last {
-            return;
-        }
-    }
 }
 
 impl CommandClient for LockstepClient {
@@ -282,13 +321,12 @@ impl CommandClient for LockstepClient {
             line.extend_from_slice(f.image.as_raw());
             self.image_sent = Some(f.time);
         }
-        self.send(line);
         let fail = |why: String, tick: u64, command: &str| {
             ControlError::External(format!("the controller `{command}` {why} (tick {tick})"))
         };
-        let reply = self
-            .receive(self.deadline)
-            .map_err(|why| fail(why, self.tick, &self.command))?;
+        let exchanged = self.exchange(&line, self.deadline);
+        self.buffer = line;
+        let reply = exchanged.map_err(|why| fail(why, self.tick, &self.command))?;
         let command = parse_reply(&reply).map_err(|e| {
             fail(
                 format!(
@@ -308,12 +346,15 @@ impl CommandClient for LockstepClient {
         if self.ended {
             return;
         }
-        self.send(end(self.last_t));
-        // Closing the channel ends the writer, which closes the client's standard input.
-        self.to_client = None;
+        if let Some(stdin) = &mut self.stdin {
+            let _ = stdin.write_all(&end(self.last_t)).and_then(|_| stdin.flush());
+        }
+        // Closing its standard input tells the client to exit.
+        self.stdin = None;
         let started = Instant::now();
         while started.elapsed() < self.deadline {
-            if let Ok(Some(_)) = self.child.try_wait() {
+            if let Some(Ok(Some(_))) = self.child.lock().ok().map(|mut c| c.try_wait()) {
+                self.watchdog.done.store(true, Ordering::Release);
                 self.ended = true;
                 return;
             }
