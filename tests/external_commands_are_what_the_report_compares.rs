@@ -83,7 +83,11 @@ fn a_velocity_command_is_integrated_into_the_commanded_joints() {
     let q0 = rows[0].1;
     assert!(rows.len() > 20);
     for (t, q) in &rows {
-        assert!((q - (q0 + 0.1 * t)).abs() < 1e-9, "t = {t}: {q} vs {}", q0 + 0.1 * t);
+        assert!(
+            (q - (q0 + 0.1 * t)).abs() < 1e-9,
+            "t = {t}: {q} vs {}",
+            q0 + 0.1 * t
+        );
     }
 }
 
@@ -105,7 +109,11 @@ fn a_position_command_is_the_commanded_joint_position() {
         .position(|h| h == "measured_WaistYaw_rad")
         .unwrap();
     let measured: f64 = last[col].parse().unwrap();
-    assert!((measured - (q0 + 0.1)).abs() < 0.02, "{measured} vs {}", q0 + 0.1);
+    assert!(
+        (measured - (q0 + 0.1)).abs() < 0.02,
+        "{measured} vs {}",
+        q0 + 0.1
+    );
 }
 
 #[test]
@@ -113,5 +121,8 @@ fn frames_reach_a_client_that_asks_once_each() {
     let tmp = common::tempdir();
     run("images", tmp.path(), "0.25");
     // Frames at t = 0, 0.1 and 0.2 s (10 Hz).
-    assert_eq!(std::fs::read_to_string(tmp.path().join("frames")).unwrap(), "3");
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join("frames")).unwrap(),
+        "3"
+    );
 }

@@ -9,7 +9,14 @@ fn the_cpp_and_python_posture_servos_give_identical_time_series() {
     let tmp = common::tempdir();
     let exe = tmp.path().join("posture");
     let built = std::process::Command::new("g++")
-        .args(["-std=c++17", "-O2", "-ffp-contract=off", "-Wall", "-Werror", "-o"])
+        .args([
+            "-std=c++17",
+            "-O2",
+            "-ffp-contract=off",
+            "-Wall",
+            "-Werror",
+            "-o",
+        ])
         .arg(&exe)
         .arg(common::repo("examples/lockstep/posture.cpp"))
         .output()
@@ -43,7 +50,10 @@ fn the_cpp_and_python_posture_servos_give_identical_time_series() {
             serde_json::from_str(&std::fs::read_to_string(dir.join("timing.json")).unwrap())
                 .unwrap();
         assert!(
-            timing["controller_round_trip_us"]["median"].as_f64().unwrap() > 0.0,
+            timing["controller_round_trip_us"]["median"]
+                .as_f64()
+                .unwrap()
+                > 0.0,
             "{timing}"
         );
         dirs.push(dir);

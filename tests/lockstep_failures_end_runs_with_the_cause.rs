@@ -47,7 +47,10 @@ fn assert_stopped(mode: &str, cause: &str) {
     assert_eq!(code, 1, "{mode}: {err}");
     assert!(err.contains(cause), "{mode}: {err}");
     assert!(err.contains("t = 0.005 s"), "{mode}: {err}");
-    assert!(err.contains("are complete up to t = 0.005 s"), "{mode}: {err}");
+    assert!(
+        err.contains("are complete up to t = 0.005 s"),
+        "{mode}: {err}"
+    );
     let s = common::summary(&dir);
     assert!(
         s["stopped_early"].as_str().unwrap().contains(cause),
@@ -57,7 +60,10 @@ fn assert_stopped(mode: &str, cause: &str) {
     assert!(!rows.is_empty());
     let names = common::file_names(&dir);
     for f in ["config.toml", "timing.json", "report.html"] {
-        assert!(names.iter().any(|n| n == f), "{mode}: {f} missing: {names:?}");
+        assert!(
+            names.iter().any(|n| n == f),
+            "{mode}: {f} missing: {names:?}"
+        );
     }
 }
 
@@ -110,7 +116,13 @@ fn a_client_that_cannot_start_leaves_no_run_directory() {
         common::stderr(&o)
     );
     assert!(!dir.exists());
-    let o = common::floatsim(&["run", "--controller-exec", "true", "--controller-deadline", "0"]);
+    let o = common::floatsim(&[
+        "run",
+        "--controller-exec",
+        "true",
+        "--controller-deadline",
+        "0",
+    ]);
     assert_eq!(common::exit_code(&o), 1);
     assert!(common::stderr(&o).contains(
         "--controller-deadline 0: the deadline must be a positive number of seconds (at most 3600)"

@@ -23,7 +23,12 @@ pub struct Args {
     #[arg(long, value_name = "CMD ARGS")]
     controller_exec: Option<String>,
     /// Seconds the --controller-exec process has for each reply before the run ends [s].
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        allow_hyphen_values = true,
+        value_name = "S"
+    )]
     controller_deadline: f64,
 }
 

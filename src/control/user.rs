@@ -105,7 +105,9 @@ impl<C: CommandClient> UserController<C> {
             )));
         }
         let expected = match command {
-            JointCommand::Velocity(_) => format!("{n} joint velocities or {nv} (with the base twist first)"),
+            JointCommand::Velocity(_) => {
+                format!("{n} joint velocities or {nv} (with the base twist first)")
+            }
             JointCommand::Position(_) => format!("{n} joint positions"),
         };
         let full = matches!(command, JointCommand::Velocity(_)) && values.len() == nv;
@@ -169,9 +171,8 @@ impl<C: CommandClient> CommandSource for UserController<C> {
         record.task_error.fill(f64::NAN);
         record.commanded_momentum = f64::NAN;
         let command = self.client.command(input, record)?;
-        self.velocity(&command).map_err(|e| {
-            ControlError::External(format!("{}: {e}", self.client.name()))
-        })?;
+        self.velocity(&command)
+            .map_err(|e| ControlError::External(format!("{}: {e}", self.client.name())))?;
         if record.commanded_momentum.is_nan() {
             self.a.mul_to(&self.qdot, &mut self.momentum);
             record.commanded_momentum = self.momentum.norm();

@@ -36,8 +36,15 @@ pub fn echo() -> std::io::Result<()> {
 
 /// The round trip of one tick's message of the default run's first tick (observation out,
 /// command in) with the echo client `exe lockstep-echo`, `samples` times.
-pub fn round_trip(exe: &std::path::Path, setup: &Setup, samples: usize) -> Result<Stats, LockstepError> {
-    let command = format!("'{}' lockstep-echo", exe.display().to_string().replace('\'', "'\\''"));
+pub fn round_trip(
+    exe: &std::path::Path,
+    setup: &Setup,
+    samples: usize,
+) -> Result<Stats, LockstepError> {
+    let command = format!(
+        "'{}' lockstep-echo",
+        exe.display().to_string().replace('\'', "'\\''")
+    );
     let mut client = LockstepClient::start(&command, &Hello::of(setup), 10.0)?;
     let q: Vec<f64> = setup
         .robot

@@ -68,7 +68,12 @@ impl Hello {
             duration: s.duration,
             image_width: setup.camera.width,
             image_height: setup.camera.height,
-            desired_px: setup.goal.desired_px.iter().flat_map(|p| [p.u, p.v]).collect(),
+            desired_px: setup
+                .goal
+                .desired_px
+                .iter()
+                .flat_map(|p| [p.u, p.v])
+                .collect(),
             q: hinges.iter().map(|h| q0[h.qpos]).collect(),
         }
     }
@@ -84,7 +89,12 @@ pub struct HelloReply {
 
 /// One control tick's observation, as a line into `out` (cleared first): `image_bytes` is
 /// announced when `image` is given (its bytes follow the line; the caller writes them).
-pub fn write_tick(out: &mut Vec<u8>, tick: u64, input: &TickInput<'_>, image: Option<(usize, f64)>) {
+pub fn write_tick(
+    out: &mut Vec<u8>,
+    tick: u64,
+    input: &TickInput<'_>,
+    image: Option<(usize, f64)>,
+) {
     #[derive(Serialize)]
     struct Tick<'a> {
         #[serde(rename = "type")]

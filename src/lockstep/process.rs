@@ -218,7 +218,11 @@ impl LockstepClient {
         let Some(stdin) = &mut self.stdin else {
             return Ok(None);
         };
-        if stdin.write_all(message).and_then(|_| stdin.flush()).is_err() {
+        if stdin
+            .write_all(message)
+            .and_then(|_| stdin.flush())
+            .is_err()
+        {
             return Ok(None);
         }
         self.line.clear();
@@ -347,7 +351,9 @@ impl CommandClient for LockstepClient {
             return;
         }
         if let Some(stdin) = &mut self.stdin {
-            let _ = stdin.write_all(&end(self.last_t)).and_then(|_| stdin.flush());
+            let _ = stdin
+                .write_all(&end(self.last_t))
+                .and_then(|_| stdin.flush());
         }
         // Closing its standard input tells the client to exit.
         self.stdin = None;

@@ -3,6 +3,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use crate::control::command_source::CommandSource;
 use crate::report::animation::write_gif;
 use crate::report::caption::captioned;
 use crate::report::figures::{run_figures, JointGroup};
@@ -13,7 +14,6 @@ use crate::report::run_dir::{RunDir, RunDirError};
 use crate::report::summary::Summary;
 use crate::report::trace::Trace;
 use crate::sim::camera::EXTERNAL_VIEW;
-use crate::control::command_source::CommandSource;
 use crate::sim::cosim::{Cosim, Observer, RunError, RunResult};
 use crate::sim::recorder::Recorder;
 use crate::sim::scenario::Scenario;
