@@ -10,6 +10,7 @@ use crate::sim::goal::Goal;
 use crate::sim::timing::{Stage, StageTimes};
 use crate::vision::camera::CameraModel;
 use crate::vision::disturbance::CameraDisturbance;
+use crate::vision::disturbed_frame::DisturbedFrame;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::overlay::draw_features;
 use crate::vision::pixel::PixelPoint;
@@ -100,6 +101,10 @@ pub struct CameraStage {
     desired_px: [PixelPoint; 4],
     images: bool,
     disturbance: CameraDisturbance,
+    /// The frame under the disturbances, when they change pixels: computed where read.
+    disturbed: Option<DisturbedFrame>,
+    /// With `disturbed`, the time and detection of the last frame, whose image is made at the end.
+    last_disturbed: Option<(f64, Option<[PixelPoint; 4]>)>,
     seen: Seen,
     frames: Frames,
     animation_stride: u64,
@@ -132,6 +137,8 @@ impl CameraStage {
             intrinsics,
             desired_px: goal.desired_px,
             images,
+            disturbed: disturbance.changes_pixels().then(|| disturbance.frame()),
+            last_disturbed: None,
             disturbance,
             seen: Seen {
                 features: None,
@@ -174,11 +181,23 @@ impl CameraStage {
         let frame = self
             .renderer
             .render(physics, View::Camera(self.camera), true)?;
-        let mut image =
-            RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3");
-        self.disturbance.apply(&mut image, frame_index);
+        let clean = match &self.disturbed {
+            Some(_) => None,
+            None => Some(
+                RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3"),
+            ),
+        };
         let rendered = self.times.add(Stage::Render, started);
-        let extracted = self.extractor.extract(&image);
+        let extracted = match &mut self.disturbed {
+            // Only the pixels the pipeline reads are disturbed; the saved frames below in full.
+            Some(disturbed) => {
+                disturbed.load(&frame.rgb, w as u32, h as u32, frame_index);
+                self.extractor.extract_from(disturbed)
+            }
+            None => self
+                .extractor
+                .extract(clean.as_ref().expect("made above for an undisturbed frame")),
+        };
         self.times.add(Stage::Features, rendered);
         let detected = match extracted {
             Ok(blobs) => {
@@ -222,16 +241,30 @@ impl CameraStage {
             }
             Err(e) => return Err(e.into()),
         };
+        let keeps_first = self.frames.first.is_none();
+        let animates = self.images && frame_index.is_multiple_of(self.animation_stride);
+        let image: RgbImage = match &mut self.disturbed {
+            Some(disturbed) => {
+                self.last_disturbed = Some((t, detected));
+                if !(keeps_first || animates) {
+                    return Ok(());
+                }
+                disturbed.full().clone()
+            }
+            None => clean.expect("an undisturbed frame is kept as it is"),
+        };
         let snap = || Snapshot {
             time: t,
             image: image.clone(),
             detected,
         };
-        if self.frames.first.is_none() {
+        if keeps_first {
             self.frames.first = Some(snap());
         }
-        self.frames.last = Some(snap());
-        if self.images && frame_index.is_multiple_of(self.animation_stride) {
+        if self.disturbed.is_none() {
+            self.frames.last = Some(snap());
+        }
+        if animates {
             let animation = &mut self.frames.animation;
             // The animation shows what the controller saw: detected (green) and desired (red).
             let overlaid = draw_features(&image, &self.desired_px, detected.as_ref());
@@ -286,7 +319,16 @@ impl CameraStage {
     }
 
     /// The frames kept for the report, and the time spent rendering and finding the dots.
-    pub fn into_frames(self) -> (Frames, StageTimes) {
+    pub fn into_frames(mut self) -> (Frames, StageTimes) {
+        if let (Some(disturbed), Some((time, detected))) =
+            (&mut self.disturbed, self.last_disturbed)
+        {
+            self.frames.last = Some(Snapshot {
+                time,
+                image: disturbed.full().clone(),
+                detected,
+            });
+        }
         (self.frames, self.times)
     }
 }

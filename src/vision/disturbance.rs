@@ -1,10 +1,13 @@
 //! Camera disturbances that users study: blur, Gaussian pixel noise, salt and pepper, and lost
-//! frames. Each frame draws from its own stream of one seeded generator (ChaCha8, stream = the
-//! frame's index), so a run is bit-repeatable and a frame's noise does not depend on the others.
+//! frames. A pixel's noise is a pure function of the seed, the frame's index and the pixel
+//! (Philox4x32-10, see [`DisturbedFrame`]), and frame drops draw from the frame's own stream of a
+//! seeded ChaCha8, so a run is bit-repeatable and a frame's noise does not depend on the others.
 
 use image::RgbImage;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+use super::disturbed_frame::DisturbedFrame;
 
 /// The disturbances of a run's camera.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -21,8 +24,7 @@ pub struct CameraDisturbance {
     pub drop_probability: f64,
 }
 
-/// Streams of the generator: the image noise and the drop draws never share numbers.
-const NOISE_STREAM: u64 = 0;
+/// The generator's stream of the drop draws.
 const DROP_STREAM: u64 = 1 << 62;
 
 impl CameraDisturbance {
@@ -46,28 +48,24 @@ impl CameraDisturbance {
             && self.rng(DROP_STREAM + index).gen::<f64>() < self.drop_probability
     }
 
+    /// Whether it changes the pixels of the frames it does not drop.
+    pub fn changes_pixels(&self) -> bool {
+        self.noise_sigma > 0.0 || self.salt_pepper > 0.0 || self.blur > 0.0
+    }
+
+    /// A frame to load the rendered images into, computing their disturbance on demand.
+    pub fn frame(&self) -> DisturbedFrame {
+        DisturbedFrame::new(self.seed, self.noise_sigma, self.salt_pepper, self.blur)
+    }
+
     /// Frame `index` as the disturbed camera delivers it: blurred (optics), then noisy (sensor).
     pub fn apply(&self, image: &mut RgbImage, index: u64) {
-        if self.blur > 0.0 {
-            *image = imageproc::filter::gaussian_blur_f32(image, self.blur as f32);
-        }
-        if self.noise_sigma == 0.0 && self.salt_pepper == 0.0 {
+        if !self.changes_pixels() {
             return;
         }
-        let mut rng = self.rng(NOISE_STREAM + index);
-        for p in image.pixels_mut() {
-            if self.noise_sigma > 0.0 {
-                for c in p.0.iter_mut() {
-                    // Box–Muller: one standard normal per channel.
-                    let (u1, u2): (f64, f64) = (rng.gen::<f64>().max(f64::MIN_POSITIVE), rng.gen());
-                    let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                    *c = (*c as f64 + self.noise_sigma * z).round().clamp(0.0, 255.0) as u8;
-                }
-            }
-            if self.salt_pepper > 0.0 && rng.gen::<f64>() < self.salt_pepper {
-                p.0 = if rng.gen::<bool>() { [255; 3] } else { [0; 3] };
-            }
-        }
+        let mut frame = self.frame();
+        frame.load(image.as_raw(), image.width(), image.height(), index);
+        image.copy_from_slice(frame.full());
     }
 }
 

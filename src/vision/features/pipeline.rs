@@ -8,6 +8,7 @@ use imageproc::region_labelling::{connected_components, Connectivity};
 use super::crop::{merge, Rect};
 use super::moments::Moments;
 use super::{Blob, FeatureSettings, VisionError};
+use crate::vision::pixel_source::{Clean, PixelSource};
 
 /// Above this many candidate regions one full-frame crop is cheaper than many small ones.
 const MAX_CROPS: usize = 64;
@@ -78,11 +79,30 @@ impl Pipeline {
         excess(p) >= self.excess_min && g * 1024 >= self.chroma_q10 * (r + g + b)
     }
 
+    /// Whether a pixel with channels within `lo ..= hi` can pass [`is_green`](Self::is_green):
+    /// both tests grow with g and shrink with r and b (the chromaticity one as
+    /// `g · (1024 − q) ≥ q · (r + b)`), so the most favourable corner decides.
+    #[inline]
+    fn may_be_green(&self, lo: [u8; 3], hi: [u8; 3]) -> bool {
+        let (r, g, b) = (u32::from(lo[0]), u32::from(hi[1]), u32::from(lo[2]));
+        excess(&[lo[0], hi[1], lo[2]]) >= self.excess_min
+            && g * (1024 - self.chroma_q10) >= self.chroma_q10 * (r + b)
+    }
+
     /// All accepted blobs, sorted by their first pixel, and the search that found them.
     ///
     /// `windows` (possibly empty) group the grid candidates if every candidate lies in one; otherwise the
     /// candidates are grouped by labelling the grid. Either way each group gets a crop, so only speed differs.
     pub(super) fn run(&self, image: &RgbImage, windows: &[Rect]) -> (Vec<Detection>, SearchPath) {
+        self.run_on(&mut Clean(image), windows)
+    }
+
+    /// [`run`](Self::run) on a frame whose pixels may be computed on demand.
+    pub(super) fn run_on<P: PixelSource>(
+        &self,
+        image: &mut P,
+        windows: &[Rect],
+    ) -> (Vec<Detection>, SearchPath) {
         let (width, height) = image.dimensions();
         if width == 0 || height == 0 {
             return (Vec::new(), SearchPath::FullFrame);
@@ -109,11 +129,11 @@ impl Pipeline {
                     .iter()
                     .flatten()
                     .map(|b| self.crop_around(b, width, height));
-                return (self.detect(image, crops.collect()), SearchPath::Tracked);
+                return (self.detect_on(image, crops.collect()), SearchPath::Tracked);
             }
         }
         let crops = self.candidate_crops(width, height, &xs, &ys, &hits);
-        (self.detect(image, crops), SearchPath::FullFrame)
+        (self.detect_on(image, crops), SearchPath::FullFrame)
     }
 
     /// Grid samples that pass the threshold, as indices into `xs` × `ys`.
@@ -121,15 +141,17 @@ impl Pipeline {
     /// Every component of the opened mask contains a full `(2k+1)²` square of green pixels (clipped by the image
     /// border), and a grid of step `2k+1` that includes the last row and column samples every such square. So
     /// every blob contains a hit, and a crop that keeps all hits where its opening is exact misses no blob.
-    fn scan(&self, image: &RgbImage, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
-        let raw = image.as_raw();
-        let width = image.width() as usize;
+    fn scan<P: PixelSource>(&self, image: &P, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
         for (j, &y) in ys.iter().enumerate() {
-            let row = &raw[y as usize * width * 3..(y as usize + 1) * width * 3];
             for (i, &x) in xs.iter().enumerate() {
-                let at = x as usize * 3;
-                if self.is_green(&row[at..at + 3]) && self.has_green_runs(image, x, y) {
+                // Bounds first: a disturbed frame then computes few pixels exactly.
+                let (lo, hi) = image.bounds(x, y);
+                if !self.may_be_green(lo, hi) {
+                    continue;
+                }
+                let green = lo == hi || self.is_green(&image.pixel(x, y));
+                if green && self.has_green_runs(image, x, y) {
                     hits.push((i, j));
                 }
             }
@@ -142,16 +164,17 @@ impl Pipeline {
     /// A pixel of the square that makes a blob survive the opening always does (pixels outside the image count
     /// as green, as in imageproc's erosion), so this only discards candidates that cannot be blobs: isolated
     /// green noise, which would otherwise send tracking to the full-frame search.
-    fn has_green_runs(&self, image: &RgbImage, x: u32, y: u32) -> bool {
+    fn has_green_runs<P: PixelSource>(&self, image: &P, x: u32, y: u32) -> bool {
         let reach = 2 * i64::from(self.k);
-        let (width, height) = (i64::from(image.width()), i64::from(image.height()));
-        let raw = image.as_raw();
+        let (width, height) = image.dimensions();
+        let (width, height) = (i64::from(width), i64::from(height));
         let green = |x: i64, y: i64| {
             if x < 0 || y < 0 || x >= width || y >= height {
                 return true;
             }
-            let at = ((y * width + x) * 3) as usize;
-            self.is_green(&raw[at..at + 3])
+            let (lo, hi) = image.bounds(x as u32, y as u32);
+            self.may_be_green(lo, hi)
+                && (lo == hi || self.is_green(&image.pixel(x as u32, y as u32)))
         };
         let run = |dx: i64, dy: i64| {
             let side = |sign: i64| {
@@ -214,12 +237,25 @@ impl Pipeline {
     }
 
     /// Runs the exact pipeline on `crops`, growing any crop whose border cuts a component, until all are clean.
+    #[cfg(test)]
     pub(super) fn detect(&self, image: &RgbImage, crops: Vec<Rect>) -> Vec<Detection> {
+        self.detect_on(&mut Clean(image), crops)
+    }
+
+    /// [`detect`](Self::detect) on a frame whose pixels may be computed on demand: each crop is
+    /// prepared once before its analysis.
+    fn detect_on<P: PixelSource>(&self, image: &mut P, crops: Vec<Rect>) -> Vec<Detection> {
         let mut crops = merge(crops);
+        let mut prepared: Vec<Rect> = Vec::new();
         'restart: loop {
             let mut found = Vec::new();
             for i in 0..crops.len() {
-                match self.analyse(image, crops[i]) {
+                let crop = crops[i];
+                if !prepared.iter().any(|p| p.contains(&crop)) {
+                    image.prepare(crop.x0..crop.x1, crop.y0..crop.y1);
+                    prepared.push(crop);
+                }
+                match self.analyse(image.image(), crop) {
                     Analysis::Done(detections) => found.extend(detections),
                     Analysis::Grow(bigger) => {
                         // Crops only grow, and a full-frame crop never needs to, so this terminates.

@@ -560,3 +560,44 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_frame_disturbed_where_read_gives_the_features_of_the_whole_disturbed_frame() {
+    use crate::vision::disturbance::CameraDisturbance;
+    let mut rng = ChaCha8Rng::seed_from_u64(25);
+    let base = pattern(&mut rng);
+    let kinds = [
+        (10.0, 0.0, 0.0),
+        (0.0, 0.01, 0.0),
+        (0.0, 0.0, 1.0),
+        (10.0, 0.01, 1.0),
+        (25.0, 0.03, 2.5),
+    ];
+    for (noise_sigma, salt_pepper, blur) in kinds {
+        let d = CameraDisturbance {
+            seed: 3,
+            noise_sigma,
+            salt_pepper,
+            blur,
+            ..Default::default()
+        };
+        let mut on_demand = FeatureExtractor::new(FeatureSettings::default()).expect("valid");
+        let mut whole = on_demand.clone();
+        let mut frame = d.frame();
+        for t in 0..12u64 {
+            let t_f = t as f64;
+            let clean = render(&moved(&base, 0.02 * t_f, 3.0 * t_f, -1.5 * t_f));
+            frame.load(clean.as_raw(), W, H, t);
+            let lazy = on_demand.extract_from(&mut frame);
+            let mut full = clean.clone();
+            d.apply(&mut full, t);
+            assert_eq!(
+                lazy,
+                whole.extract(&full),
+                "σ {noise_sigma}, salt {salt_pepper}, blur {blur}, frame {t}"
+            );
+            assert!(lazy.is_ok(), "σ {noise_sigma}, blur {blur}: {lazy:?}");
+            assert_eq!(frame.full(), &full, "the saved frame is the one read");
+        }
+    }
+}

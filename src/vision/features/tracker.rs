@@ -7,6 +7,7 @@ use super::matching::{angle_order, best_assignment};
 use super::pipeline::{Detection, Pipeline, SearchPath};
 use super::{four, Blob, FeatureSettings, VisionError};
 use crate::vision::pixel::PixelPoint;
+use crate::vision::pixel_source::{Clean, PixelSource};
 
 /// Tracks the four green dots from frame to frame: same pipeline as [`extract_full_frame`](super::extract_full_frame), plus identity.
 ///
@@ -44,6 +45,16 @@ impl FeatureExtractor {
     /// Fails with [`VisionError::FeaturesLost`] unless exactly four blobs are accepted; empty and tiny images
     /// give `found: 0`.
     pub fn extract(&mut self, image: &RgbImage) -> Result<[Blob; 4], VisionError> {
+        self.extract_from(&mut Clean(image))
+    }
+
+    /// [`extract`](Self::extract) from a frame whose pixels may be computed on demand (a
+    /// [`DisturbedFrame`](crate::vision::disturbed_frame::DisturbedFrame)): the same features,
+    /// bit for bit, as from the whole frame.
+    pub fn extract_from<P: PixelSource>(
+        &mut self,
+        image: &mut P,
+    ) -> Result<[Blob; 4], VisionError> {
         let windows: Vec<Rect> = match &self.previous {
             Some(previous) => previous.iter().map(|d| d.bbox).collect(),
             None => Vec::new(),
@@ -55,7 +66,7 @@ impl FeatureExtractor {
             .filter(|w| w.x1 <= iw && w.y1 <= ih)
             .map(|w| w.expand(margin, iw, ih))
             .collect();
-        let (detections, path) = self.pipeline.run(image, &windows);
+        let (detections, path) = self.pipeline.run_on(image, &windows);
         self.last_path = path;
         let detections = four(detections)?;
         let target = match (&self.previous, &self.reference) {

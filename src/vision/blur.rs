@@ -1,0 +1,112 @@
+//! BlurKernel: the camera's optical blur, a Gaussian in 10-bit fixed point, separable and exact.
+//!
+//! The 2-D weights are products `w_i · w_j` of 1-D integer weights summing to 2¹⁰, and sums are
+//! kept whole until one final rounding, so blurring one pixel alone and a region row-then-column
+//! give the same byte, and only the pixels something reads need to be blurred.
+
+/// Fixed-point bits of a 1-D weight.
+const BITS: u32 = 10;
+
+/// A Gaussian kernel of σ [px], radius `⌈3σ⌉`, with borders replicated.
+#[derive(Debug, Clone)]
+pub struct BlurKernel {
+    weights: Vec<u32>,
+}
+
+impl BlurKernel {
+    /// The kernel of standard deviation `sigma` > 0 [px].
+    pub fn new(sigma: f64) -> Self {
+        let radius = (3.0 * sigma).ceil().max(1.0) as i64;
+        let g: Vec<f64> = (-radius..=radius)
+            .map(|i| (-0.5 * (i as f64 / sigma).powi(2)).exp())
+            .collect();
+        let total: f64 = g.iter().sum();
+        let mut weights: Vec<u32> = g
+            .iter()
+            .map(|x| (x / total * f64::from(1u32 << BITS)).round() as u32)
+            .collect();
+        // Exactly 2¹⁰ in all, so a flat image stays flat: the centre takes up the rounding.
+        let sum: u32 = weights.iter().sum();
+        let centre = radius as usize;
+        weights[centre] = (weights[centre] + (1 << BITS)).saturating_sub(sum);
+        BlurKernel { weights }
+    }
+
+    /// Radius [px].
+    pub fn radius(&self) -> u32 {
+        (self.weights.len() / 2) as u32
+    }
+
+    /// The 1-D weights, `w_{−r} … w_r`, summing to 2¹⁰.
+    pub fn weights(&self) -> &[u32] {
+        &self.weights
+    }
+
+    /// The unrounded horizontal sums `Σ_i w_i c(x + i)` of row `row` (RGB, `width` pixels) at
+    /// columns `xs`, appended to `out` (3 per pixel).
+    pub fn horizontal(&self, row: &[u8], width: u32, xs: std::ops::Range<u32>, out: &mut Vec<u32>) {
+        let r = i64::from(self.radius());
+        let last = i64::from(width) - 1;
+        for x in xs {
+            let mut acc = [0u32; 3];
+            for (i, &w) in self.weights.iter().enumerate() {
+                let at = (i64::from(x) + i as i64 - r).clamp(0, last) as usize * 3;
+                for c in 0..3 {
+                    acc[c] += w * u32::from(row[at + c]);
+                }
+            }
+            out.extend_from_slice(&acc);
+        }
+    }
+
+    /// The blurred byte from the vertical combination `Σ_j w_j h_j` of horizontal sums.
+    #[inline]
+    pub fn round(sum: u32) -> u8 {
+        // Σ w_i w_j = 2²⁰ and c ≤ 255, so the sum is below 2²⁸ and the result at most 255.
+        ((sum + (1 << (2 * BITS - 1))) >> (2 * BITS)) as u8
+    }
+
+    /// Pixel `(x, y)` of an RGB image of `width × height` (bytes `rgb`), blurred alone.
+    pub fn pixel(&self, rgb: &[u8], width: u32, height: u32, x: u32, y: u32) -> [u8; 3] {
+        let r = i64::from(self.radius());
+        let (row_bytes, last_x, last_y) = (
+            width as usize * 3,
+            i64::from(width) - 1,
+            i64::from(height) - 1,
+        );
+        let mut sum = [0u32; 3];
+        for (j, &wj) in self.weights.iter().enumerate() {
+            let y = (i64::from(y) + j as i64 - r).clamp(0, last_y) as usize;
+            let row = &rgb[y * row_bytes..(y + 1) * row_bytes];
+            let mut h = [0u32; 3];
+            for (i, &wi) in self.weights.iter().enumerate() {
+                let at = (i64::from(x) + i as i64 - r).clamp(0, last_x) as usize * 3;
+                for c in 0..3 {
+                    h[c] += wi * u32::from(row[at + c]);
+                }
+            }
+            for c in 0..3 {
+                sum[c] += wj * h[c];
+            }
+        }
+        sum.map(Self::round)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_sum_to_one_and_fall_off_as_a_gaussian() {
+        for sigma in [0.1, 1.0, 2.5, 20.0] {
+            let k = BlurKernel::new(sigma);
+            assert_eq!(k.weights().iter().sum::<u32>(), 1 << BITS, "σ {sigma}");
+            assert_eq!(k.radius(), (3.0 * sigma).ceil().max(1.0) as u32);
+        }
+        let k = BlurKernel::new(1.0);
+        let w = k.weights();
+        // e^(−1/2) between the centre and its neighbour, to the 10-bit rounding.
+        assert!((f64::from(w[4]) / f64::from(w[3]) - (-0.5f64).exp()).abs() < 0.01);
+    }
+}

@@ -1,0 +1,260 @@
+//! DisturbedFrame: a camera frame blurred (optics), then noisy and salted (sensor), computed only
+//! where something reads it.
+//!
+//! A pixel's disturbance is a pure function of the run's seed, the frame's index and the pixel:
+//! one Philox4x32-10 block per pixel gives its three channels' Gaussian offsets and its
+//! salt-and-pepper draw. So the feature pipeline's grid scan and crops, the saved frames and a
+//! whole-frame pass all see the same bytes, and a frame costs what is read of it.
+
+use std::ops::Range;
+
+use image::RgbImage;
+
+use super::blur::BlurKernel;
+use super::philox::philox4x32;
+use super::pixel_source::PixelSource;
+use super::rounded_gaussian::RoundedGaussian;
+
+/// Side of the tiles whose channel ranges bound a blurred pixel [px].
+const TILE: u32 = 4;
+
+/// One camera frame under a run's disturbances.
+#[derive(Debug, Clone)]
+pub struct DisturbedFrame {
+    clean: RgbImage,
+    out: RgbImage,
+    key: [u32; 2],
+    index: u64,
+    noise: Option<RoundedGaussian>,
+    /// A pixel is salt or pepper when its draw's upper 31 bits are below this (0: never).
+    salt_pepper: u32,
+    blur: Option<BlurKernel>,
+    /// Per tile, the channel minima and maxima over every pixel the blur of a pixel of the tile
+    /// reads (`[r, g, b]` low, then high).
+    tiles: Vec<[u8; 6]>,
+    tiles_x: u32,
+    /// Horizontal blur sums of the region being prepared.
+    sums: Vec<u32>,
+}
+
+impl DisturbedFrame {
+    /// A frame with Gaussian noise `noise_sigma` [levels], a `salt_pepper` fraction of pixels
+    /// black or white, and Gaussian blur `blur` [px], drawn from `seed`.
+    pub fn new(seed: u64, noise_sigma: f64, salt_pepper: f64, blur: f64) -> Self {
+        DisturbedFrame {
+            clean: RgbImage::new(0, 0),
+            out: RgbImage::new(0, 0),
+            key: [seed as u32, (seed >> 32) as u32],
+            index: 0,
+            noise: (noise_sigma > 0.0).then(|| RoundedGaussian::new(noise_sigma)),
+            salt_pepper: (salt_pepper.clamp(0.0, 1.0) * f64::from(1u32 << 31)).round() as u32,
+            blur: (blur > 0.0).then(|| BlurKernel::new(blur)),
+            tiles: Vec::new(),
+            tiles_x: 0,
+            sums: Vec::new(),
+        }
+    }
+
+    /// Takes frame number `index`, undisturbed: `width × height` RGB bytes.
+    pub fn load(&mut self, rgb: &[u8], width: u32, height: u32, index: u64) {
+        if self.clean.dimensions() != (width, height) {
+            self.clean = RgbImage::new(width, height);
+            self.out = RgbImage::new(width, height);
+        }
+        self.clean.copy_from_slice(rgb);
+        self.index = index;
+        if self.blur.is_some() {
+            self.bound_tiles();
+        }
+    }
+
+    /// The whole disturbed frame.
+    pub fn full(&mut self) -> &RgbImage {
+        let (w, h) = self.clean.dimensions();
+        self.prepare(0..w, 0..h);
+        &self.out
+    }
+
+    /// The frame as rendered, before its disturbances.
+    pub fn clean(&self) -> &RgbImage {
+        &self.clean
+    }
+
+    /// The Philox block of pixel `(x, y)`: three channel offsets and a salt-and-pepper draw.
+    #[inline]
+    fn draws(&self, x: u32, y: u32) -> [u32; 4] {
+        let pixel = y * self.clean.width() + x;
+        philox4x32(
+            [pixel, self.index as u32, (self.index >> 32) as u32, 0],
+            self.key,
+        )
+    }
+
+    /// The salt or pepper that replaces the pixel, if its draw says so.
+    #[inline]
+    fn salt(&self, draw: u32) -> Option<[u8; 3]> {
+        ((draw >> 1) < self.salt_pepper).then(|| if draw & 1 == 1 { [255; 3] } else { [0; 3] })
+    }
+
+    /// `base` with the sensor's noise of the pixel whose block is `d`.
+    #[inline]
+    fn sensor(&self, base: [u8; 3], d: [u32; 4]) -> [u8; 3] {
+        if let Some(s) = self.salt(d[3]) {
+            return s;
+        }
+        match &self.noise {
+            Some(g) => {
+                std::array::from_fn(|c| (i32::from(base[c]) + g.sample(d[c])).clamp(0, 255) as u8)
+            }
+            None => base,
+        }
+    }
+
+    /// The blurred, undisturbed-by-the-sensor value of pixel `(x, y)`.
+    #[inline]
+    fn optics(&self, x: u32, y: u32) -> [u8; 3] {
+        match &self.blur {
+            Some(k) => {
+                let (w, h) = self.clean.dimensions();
+                k.pixel(self.clean.as_raw(), w, h, x, y)
+            }
+            None => self.clean.get_pixel(x, y).0,
+        }
+    }
+
+    fn senses(&self) -> bool {
+        self.noise.is_some() || self.salt_pepper > 0
+    }
+
+    /// Per tile, the channel ranges of the clean pixels within the blur's reach of the tile.
+    fn bound_tiles(&mut self) {
+        let (w, h) = self.clean.dimensions();
+        let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
+        let mut raw = vec![[255, 255, 255, 0, 0, 0]; (tx * ty) as usize];
+        for (y, row) in self.clean.as_raw().chunks_exact(w as usize * 3).enumerate() {
+            let base = (y as u32 / TILE * tx) as usize;
+            for (t, chunk) in row.chunks(TILE as usize * 3).enumerate() {
+                let b = &mut raw[base + t];
+                for p in chunk.chunks_exact(3) {
+                    for c in 0..3 {
+                        b[c] = b[c].min(p[c]);
+                        b[c + 3] = b[c + 3].max(p[c]);
+                    }
+                }
+            }
+        }
+        // Grow each tile's range by the tiles within the blur's radius, first along x, then y.
+        let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as i64;
+        let widen = |from: &[[u8; 6]], along_x: bool| -> Vec<[u8; 6]> {
+            let mut to = from.to_vec();
+            for j in 0..ty as i64 {
+                for i in 0..tx as i64 {
+                    let b = &mut to[(j * tx as i64 + i) as usize];
+                    for d in -reach..=reach {
+                        let (ii, jj) = if along_x { (i + d, j) } else { (i, j + d) };
+                        if ii < 0 || jj < 0 || ii >= tx as i64 || jj >= ty as i64 {
+                            continue;
+                        }
+                        let o = from[(jj * tx as i64 + ii) as usize];
+                        for c in 0..3 {
+                            b[c] = b[c].min(o[c]);
+                            b[c + 3] = b[c + 3].max(o[c + 3]);
+                        }
+                    }
+                }
+            }
+            to
+        };
+        self.tiles = widen(&widen(&raw, true), false);
+        self.tiles_x = tx;
+    }
+}
+
+impl PixelSource for DisturbedFrame {
+    fn dimensions(&self) -> (u32, u32) {
+        self.clean.dimensions()
+    }
+
+    fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let base = self.optics(x, y);
+        if !self.senses() {
+            return base;
+        }
+        self.sensor(base, self.draws(x, y))
+    }
+
+    fn bounds(&self, x: u32, y: u32) -> ([u8; 3], [u8; 3]) {
+        let (lo, hi) = match &self.blur {
+            // A blurred value is a weighted mean of the pixels within the radius.
+            Some(_) => {
+                let b = self.tiles[((y / TILE) * self.tiles_x + x / TILE) as usize];
+                ([b[0], b[1], b[2]], [b[3], b[4], b[5]])
+            }
+            None => {
+                let p = self.clean.get_pixel(x, y).0;
+                (p, p)
+            }
+        };
+        if !self.senses() {
+            return (lo, hi);
+        }
+        let d = self.draws(x, y);
+        if let Some(s) = self.salt(d[3]) {
+            return (s, s);
+        }
+        // Adding an offset and clamping keeps the order of values.
+        (self.sensor(lo, d), self.sensor(hi, d))
+    }
+
+    fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>) {
+        let (w, h) = self.clean.dimensions();
+        if xs.is_empty() || ys.is_empty() {
+            return;
+        }
+        let cw = (xs.end - xs.start) as usize;
+        if let Some(k) = &self.blur {
+            // Rows then columns, with the same whole sums as `BlurKernel::pixel`.
+            let r = i64::from(k.radius());
+            self.sums.clear();
+            let row_bytes = w as usize * 3;
+            for j in i64::from(ys.start) - r..i64::from(ys.end) + r {
+                let y = j.clamp(0, i64::from(h) - 1) as usize;
+                let row = &self.clean.as_raw()[y * row_bytes..(y + 1) * row_bytes];
+                k.horizontal(row, w, xs.clone(), &mut self.sums);
+            }
+            let weights = k.weights();
+            for (dy, y) in ys.clone().enumerate() {
+                for (dx, x) in xs.clone().enumerate() {
+                    let mut sum = [0u32; 3];
+                    for (j, &wj) in weights.iter().enumerate() {
+                        let at = ((dy + j) * cw + dx) * 3;
+                        for c in 0..3 {
+                            sum[c] += wj * self.sums[at + c];
+                        }
+                    }
+                    self.out
+                        .put_pixel(x, y, image::Rgb(sum.map(BlurKernel::round)));
+                }
+            }
+        } else {
+            for y in ys.clone() {
+                let at = (y as usize * w as usize + xs.start as usize) * 3;
+                let span = at..at + cw * 3;
+                self.out.as_mut()[span.clone()].copy_from_slice(&self.clean.as_raw()[span]);
+            }
+        }
+        if self.senses() {
+            for y in ys {
+                for x in xs.clone() {
+                    let base = self.out.get_pixel(x, y).0;
+                    let d = self.draws(x, y);
+                    self.out.put_pixel(x, y, image::Rgb(self.sensor(base, d)));
+                }
+            }
+        }
+    }
+
+    fn image(&self) -> &RgbImage {
+        &self.out
+    }
+}
