@@ -3,6 +3,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use floatsim::vision::disturbance::CameraDisturbance;
 use floatsim::vision::features::{extract_full_frame, FeatureExtractor, FeatureSettings};
 use image::{Rgb, RgbImage};
 
@@ -62,6 +63,32 @@ fn extraction(c: &mut Criterion) {
             // Alternate two frames so that the blobs move between calls, as they do in the servo loop.
             next = 1 - next;
             extractor.extract(black_box(&frames[next]))
+        })
+    });
+
+    // The run's disturbances (σ 10, 1 % salt and pepper, blur 1 px), computed where read.
+    let disturbance = CameraDisturbance {
+        seed: 1,
+        noise_sigma: 10.0,
+        salt_pepper: 0.01,
+        blur: 1.0,
+        ..Default::default()
+    };
+    let mut disturbed = disturbance.frame();
+    let mut index = 0;
+    c.bench_function("extract_tracked_640x480_disturbed", |b| {
+        b.iter(|| {
+            next = 1 - next;
+            index += 1;
+            disturbed.load(frames[next].as_raw(), 640, 480, index);
+            extractor.extract_from(black_box(&mut disturbed))
+        })
+    });
+    c.bench_function("disturb_whole_640x480", |b| {
+        b.iter(|| {
+            index += 1;
+            disturbed.load(frames[0].as_raw(), 640, 480, index);
+            disturbed.full().as_raw()[0]
         })
     });
 }

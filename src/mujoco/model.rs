@@ -597,6 +597,11 @@ impl Model {
         self.array(self.raw().geom_contype, self.ngeom())[i] != 0
             || self.array(self.raw().geom_conaffinity, self.ngeom())[i] != 0
     }
+    /// A geom's contact margin [m]: MuJoCo generates a contact for a pair of geoms nearer than
+    /// their margins allow (at most the sum of the two).
+    pub fn geom_margin(&self, geom: GeomId) -> f64 {
+        self.array(self.raw().geom_margin, self.ngeom())[geom.index()]
+    }
     /// A geom's contact gap [m]: contacts closer than `margin − gap` push; the others are only reported.
     pub fn geom_gap(&self, geom: GeomId) -> f64 {
         self.array(self.raw().geom_gap, self.ngeom())[geom.index()]

@@ -4,14 +4,16 @@
 //! detection off — RK4 would otherwise detect collisions four times a step for contacts that
 //! cannot push — and the probe detects them once per control tick instead, on its own model.
 //! It skips MuJoCo's collision pass on ticks where no pair can touch: when the nearest pair of
-//! links (exact distances, from the ground truth) is more than [`SKIP_DISTANCE`] apart. MuJoCo's
-//! contact distance is never smaller than the exact one, so no contact is missed.
+//! links (exact distances, from the ground truth) is more than [`SKIP_DISTANCE`] plus twice the
+//! largest geom `margin` apart (MuJoCo generates contacts up to the pair's margin, at most the
+//! sum of the two). MuJoCo's contact distance is never smaller than the exact one, so no contact
+//! is missed.
 
 use std::sync::Arc;
 
 use crate::mujoco::{Data, GeomId, Model, ObjectId, ObjectKind};
 
-/// Nearest links farther apart than this [m] cannot be in contact.
+/// Nearest links farther apart than this [m] plus their margins cannot be in contact.
 pub const SKIP_DISTANCE: f64 = 1e-3;
 
 /// Detects self-contacts of a configuration.
@@ -23,6 +25,8 @@ pub struct ContactProbe {
     /// This tick's distinct body pairs in contact, sorted by name.
     pairs: Vec<(usize, usize)>,
     every_tick: bool,
+    /// Links nearer than this [m] may be in contact: [`SKIP_DISTANCE`] + 2 · the largest margin.
+    skip_beyond: f64,
 }
 
 impl ContactProbe {
@@ -50,6 +54,13 @@ impl ContactProbe {
             body_names: model.names(ObjectKind::Body),
             pairs: Vec::with_capacity(64),
             every_tick: false,
+            skip_beyond: SKIP_DISTANCE
+                + 2.0
+                    * (0..model.ngeom())
+                        .filter_map(|g| model.checked::<GeomId>(g).ok())
+                        .filter(|&g| model.geom_collides(g))
+                        .map(|g| model.geom_margin(g))
+                        .fold(0.0, f64::max),
         }
     }
 
@@ -78,7 +89,7 @@ impl ContactProbe {
         self.pairs.clear();
         let contacts = match &mut self.data {
             Some(probe) => {
-                if !self.every_tick && nearest.is_some_and(|d| d > SKIP_DISTANCE) {
+                if !self.every_tick && nearest.is_some_and(|d| d > self.skip_beyond) {
                     return 0.0;
                 }
                 probe.qpos_mut().copy_from_slice(physics.qpos());
@@ -105,5 +116,48 @@ impl ContactProbe {
         self.pairs
             .sort_by(|x, y| (&names[x.0], &names[x.1]).cmp(&(&names[y.0], &names[y.1])));
         depth
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two capsules 3 mm apart, each with a 4 mm margin: MuJoCo reports their contact.
+    const MARGINS: &str = r#"<mujoco>
+      <option gravity="0 0 0"/>
+      <worldbody>
+        <body name="a" pos="0 0 0"><freejoint/>
+          <geom type="capsule" size="0.02 0.1" margin="0.004"/></body>
+        <body name="b" pos="0.043 0 0"><freejoint/>
+          <geom type="capsule" size="0.02 0.1" margin="0.004"/></body>
+      </worldbody>
+    </mujoco>"#;
+
+    #[test]
+    fn links_within_their_margins_are_probed_although_farther_than_the_skip_distance() {
+        let model = Arc::new(Model::from_xml_string(MARGINS).expect("valid MJCF"));
+        let mut physics = Data::new(model.clone());
+        physics.kinematics();
+        let mut probe = ContactProbe::separate(model.clone());
+        // The exact distance of the two capsules, beyond SKIP_DISTANCE but within the margins.
+        let nearest = 0.043 - 0.04;
+        assert!(nearest > SKIP_DISTANCE);
+        probe.probe(&physics, Some(nearest));
+        let mut every = ContactProbe::separate(model).every_tick();
+        every.probe(&physics, Some(nearest));
+        assert_eq!(
+            every.pairs().len(),
+            1,
+            "MuJoCo reports the pair within its margins"
+        );
+        assert_eq!(
+            probe
+                .pairs()
+                .iter()
+                .map(|&p| probe.pair_name(p))
+                .collect::<Vec<_>>(),
+            ["a|b"]
+        );
     }
 }

@@ -49,10 +49,21 @@ impl BlurKernel {
         let last = i64::from(width) - 1;
         for x in xs {
             let mut acc = [0u32; 3];
-            for (i, &w) in self.weights.iter().enumerate() {
-                let at = (i64::from(x) + i as i64 - r).clamp(0, last) as usize * 3;
-                for c in 0..3 {
-                    acc[c] += w * u32::from(row[at + c]);
+            let (from, to) = (i64::from(x) - r, i64::from(x) + r);
+            if from >= 0 && to <= last {
+                // Away from the borders: the taps are one contiguous run of pixels.
+                let taps = &row[from as usize * 3..(to as usize + 1) * 3];
+                for (&w, p) in self.weights.iter().zip(taps.chunks_exact(3)) {
+                    acc[0] += w * u32::from(p[0]);
+                    acc[1] += w * u32::from(p[1]);
+                    acc[2] += w * u32::from(p[2]);
+                }
+            } else {
+                for (i, &w) in self.weights.iter().enumerate() {
+                    let at = (from + i as i64).clamp(0, last) as usize * 3;
+                    for c in 0..3 {
+                        acc[c] += w * u32::from(row[at + c]);
+                    }
                 }
             }
             out.extend_from_slice(&acc);

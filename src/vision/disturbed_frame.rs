@@ -29,9 +29,9 @@ pub struct DisturbedFrame {
     /// A pixel is salt or pepper when its draw's upper 31 bits are below this (0: never).
     salt_pepper: u32,
     blur: Option<BlurKernel>,
-    /// Per tile, the channel minima and maxima over every pixel the blur of a pixel of the tile
-    /// reads (`[r, g, b]` low, then high).
-    tiles: Vec<[u8; 6]>,
+    /// Per channel (`r, g, b` minima, then maxima) and tile, the range of every pixel the blur
+    /// of a pixel of the tile reads.
+    tiles: [Vec<u8>; 6],
     tiles_x: u32,
     /// Horizontal blur sums of the region being prepared.
     sums: Vec<u32>,
@@ -49,7 +49,7 @@ impl DisturbedFrame {
             noise: (noise_sigma > 0.0).then(|| RoundedGaussian::new(noise_sigma)),
             salt_pepper: (salt_pepper.clamp(0.0, 1.0) * f64::from(1u32 << 31)).round() as u32,
             blur: (blur > 0.0).then(|| BlurKernel::new(blur)),
-            tiles: Vec::new(),
+            tiles: Default::default(),
             tiles_x: 0,
             sums: Vec::new(),
         }
@@ -96,17 +96,21 @@ impl DisturbedFrame {
         ((draw >> 1) < self.salt_pepper).then(|| if draw & 1 == 1 { [255; 3] } else { [0; 3] })
     }
 
+    /// The three channels' noise offsets of the pixel whose block is `d`.
+    #[inline]
+    fn offsets(&self, d: [u32; 4]) -> [i32; 3] {
+        match &self.noise {
+            Some(g) => [g.sample(d[0]), g.sample(d[1]), g.sample(d[2])],
+            None => [0; 3],
+        }
+    }
+
     /// `base` with the sensor's noise of the pixel whose block is `d`.
     #[inline]
     fn sensor(&self, base: [u8; 3], d: [u32; 4]) -> [u8; 3] {
-        if let Some(s) = self.salt(d[3]) {
-            return s;
-        }
-        match &self.noise {
-            Some(g) => {
-                std::array::from_fn(|c| (i32::from(base[c]) + g.sample(d[c])).clamp(0, 255) as u8)
-            }
-            None => base,
+        match self.salt(d[3]) {
+            Some(s) => s,
+            None => shifted(base, self.offsets(d)),
         }
     }
 
@@ -127,46 +131,83 @@ impl DisturbedFrame {
     }
 
     /// Per tile, the channel ranges of the clean pixels within the blur's reach of the tile.
+    ///
+    /// Written as whole-row minima and maxima of bytes, which the compiler vectorises: the pass
+    /// costs a fraction of what blurring the frame would.
     fn bound_tiles(&mut self) {
         let (w, h) = self.clean.dimensions();
-        let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-        let mut raw = vec![[255, 255, 255, 0, 0, 0]; (tx * ty) as usize];
-        for (y, row) in self.clean.as_raw().chunks_exact(w as usize * 3).enumerate() {
-            let base = (y as u32 / TILE * tx) as usize;
-            for (t, chunk) in row.chunks(TILE as usize * 3).enumerate() {
-                let b = &mut raw[base + t];
-                for p in chunk.chunks_exact(3) {
+        let (tx, ty) = (w.div_ceil(TILE) as usize, h.div_ceil(TILE) as usize);
+        let row_bytes = w as usize * 3;
+        let tile = TILE as usize;
+        for b in self.tiles.iter_mut() {
+            b.clear();
+            b.resize(tx * ty, 0);
+        }
+        let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+        for (j, band) in self.clean.as_raw().chunks(row_bytes * tile).enumerate() {
+            // Down the band's rows, byte by byte.
+            lo.copy_from_slice(&band[..row_bytes]);
+            hi.copy_from_slice(&band[..row_bytes]);
+            for row in band.chunks_exact(row_bytes).skip(1) {
+                for ((l, u), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
+                    *l = (*l).min(v);
+                    *u = (*u).max(v);
+                }
+            }
+            // Across each tile's pixels, channel by channel.
+            for t in 0..tx {
+                let bytes = t * tile * 3..((t + 1) * tile * 3).min(row_bytes);
+                let (mut l, mut u) = ([255u8; 3], [0u8; 3]);
+                for (pl, pu) in lo[bytes.clone()]
+                    .chunks_exact(3)
+                    .zip(hi[bytes].chunks_exact(3))
+                {
                     for c in 0..3 {
-                        b[c] = b[c].min(p[c]);
-                        b[c + 3] = b[c + 3].max(p[c]);
+                        l[c] = l[c].min(pl[c]);
+                        u[c] = u[c].max(pu[c]);
                     }
+                }
+                let at = j * tx + t;
+                for c in 0..3 {
+                    self.tiles[c][at] = l[c];
+                    self.tiles[c + 3][at] = u[c];
                 }
             }
         }
-        // Grow each tile's range by the tiles within the blur's radius, first along x, then y.
-        let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as i64;
-        let widen = |from: &[[u8; 6]], along_x: bool| -> Vec<[u8; 6]> {
-            let mut to = from.to_vec();
-            for j in 0..ty as i64 {
-                for i in 0..tx as i64 {
-                    let b = &mut to[(j * tx as i64 + i) as usize];
-                    for d in -reach..=reach {
-                        let (ii, jj) = if along_x { (i + d, j) } else { (i, j + d) };
-                        if ii < 0 || jj < 0 || ii >= tx as i64 || jj >= ty as i64 {
-                            continue;
-                        }
-                        let o = from[(jj * tx as i64 + ii) as usize];
-                        for c in 0..3 {
-                            b[c] = b[c].min(o[c]);
-                            b[c + 3] = b[c + 3].max(o[c + 3]);
-                        }
-                    }
-                }
+        // Grow each tile's range by the tiles within the blur's radius, along x, then along y.
+        let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as usize;
+        for (c, b) in self.tiles.iter_mut().enumerate() {
+            let keep = if c < 3 { u8::min } else { u8::max };
+            for row in b.chunks_exact_mut(tx) {
+                widen(row, 1, reach, keep);
             }
-            to
-        };
-        self.tiles = widen(&widen(&raw, true), false);
-        self.tiles_x = tx;
+            widen(b, tx, reach, keep);
+        }
+        self.tiles_x = tx as u32;
+    }
+}
+
+/// `p + k` per channel, clamped to 0–255.
+#[inline]
+fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
+    [0, 1, 2].map(|c| (i32::from(p[c]) + k[c]).clamp(0, 255) as u8)
+}
+
+/// `v[i] ← keep(v[i − d·stride], …, v[i + d·stride])` for `d ≤ reach`, within `v`.
+fn widen(v: &mut [u8], stride: usize, reach: usize, keep: fn(u8, u8) -> u8) {
+    let from = v.to_vec();
+    for d in 1..=reach {
+        let shift = d * stride;
+        if shift >= v.len() {
+            break;
+        }
+        let n = v.len() - shift;
+        for (a, &b) in v[..n].iter_mut().zip(&from[shift..]) {
+            *a = keep(*a, b);
+        }
+        for (a, &b) in v[shift..].iter_mut().zip(&from[..n]) {
+            *a = keep(*a, b);
+        }
     }
 }
 
@@ -187,8 +228,9 @@ impl PixelSource for DisturbedFrame {
         let (lo, hi) = match &self.blur {
             // A blurred value is a weighted mean of the pixels within the radius.
             Some(_) => {
-                let b = self.tiles[((y / TILE) * self.tiles_x + x / TILE) as usize];
-                ([b[0], b[1], b[2]], [b[3], b[4], b[5]])
+                let at = ((y / TILE) * self.tiles_x + x / TILE) as usize;
+                let b = |c: usize| self.tiles[c][at];
+                ([b(0), b(1), b(2)], [b(3), b(4), b(5)])
             }
             None => {
                 let p = self.clean.get_pixel(x, y).0;
@@ -203,7 +245,8 @@ impl PixelSource for DisturbedFrame {
             return (s, s);
         }
         // Adding an offset and clamping keeps the order of values.
-        (self.sensor(lo, d), self.sensor(hi, d))
+        let k = self.offsets(d);
+        (shifted(lo, k), shifted(hi, k))
     }
 
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>) {
@@ -223,17 +266,18 @@ impl PixelSource for DisturbedFrame {
                 k.horizontal(row, w, xs.clone(), &mut self.sums);
             }
             let weights = k.weights();
+            let out = self.out.as_mut();
             for (dy, y) in ys.clone().enumerate() {
-                for (dx, x) in xs.clone().enumerate() {
+                let row = &mut out[(y as usize * w as usize + xs.start as usize) * 3..][..cw * 3];
+                for (dx, px) in row.chunks_exact_mut(3).enumerate() {
                     let mut sum = [0u32; 3];
                     for (j, &wj) in weights.iter().enumerate() {
-                        let at = ((dy + j) * cw + dx) * 3;
-                        for c in 0..3 {
-                            sum[c] += wj * self.sums[at + c];
-                        }
+                        let h = &self.sums[((dy + j) * cw + dx) * 3..][..3];
+                        sum[0] += wj * h[0];
+                        sum[1] += wj * h[1];
+                        sum[2] += wj * h[2];
                     }
-                    self.out
-                        .put_pixel(x, y, image::Rgb(sum.map(BlurKernel::round)));
+                    px.copy_from_slice(&sum.map(BlurKernel::round));
                 }
             }
         } else {
@@ -245,10 +289,13 @@ impl PixelSource for DisturbedFrame {
         }
         if self.senses() {
             for y in ys {
+                let at = (y as usize * w as usize + xs.start as usize) * 3;
                 for x in xs.clone() {
-                    let base = self.out.get_pixel(x, y).0;
                     let d = self.draws(x, y);
-                    self.out.put_pixel(x, y, image::Rgb(self.sensor(base, d)));
+                    let i = at + (x - xs.start) as usize * 3;
+                    let px = &self.out.as_raw()[i..i + 3];
+                    let noisy = self.sensor([px[0], px[1], px[2]], d);
+                    self.out.as_mut()[i..i + 3].copy_from_slice(&noisy);
                 }
             }
         }
