@@ -251,7 +251,8 @@ impl Setup {
 impl Setup {
     /// A user's controller in the stack's place: `client`'s commands integrated on a copy of
     /// the controller's model from the initial posture, with the momentum h₀ the robot starts
-    /// with (measured, as the stack's `CMC` learns it).
+    /// with (the measured state through the controller's own `A(q₀)`, as the stack's `CMC`
+    /// learns it).
     pub fn user_controller<C: crate::control::user::CommandClient>(
         &self,
         client: C,
@@ -260,20 +261,19 @@ impl Setup {
             self.controller.model().clone(),
             self.controller.configuration().qpos(),
         )?;
-        let h0 = crate::robot::centroidal::subtree_momentum(&self.physics, self.robot.base);
         Ok(crate::control::user::UserController::new(
             client,
             cfg,
             self.controller.robot().clone(),
             self.clock.control_dt(),
-            std::array::from_fn(|i| h0[i]),
+            self.controller.initial_momentum(),
         ))
     }
 }
 
-/// Scales the controller model's links by group: legs (limbs that end in a foot), arms (the
-/// other limbs that do not start at the base) and torso (the rest: the base and the chain to the
-/// arms). The groups are found on `reference`, a copy of the same model.
+/// Scales the controller model's links by group: legs (limbs that end in a foot, or off the base
+/// for a robot without named feet), arms (the other limbs that do not start at the base) and
+/// torso (the rest: the base, the chain to the arms and the chain that carries the camera). The groups are found on `reference`, a copy of the same model.
 fn scale_links(
     model: &mut Model,
     reference: &Arc<Model>,
