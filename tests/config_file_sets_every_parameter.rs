@@ -234,7 +234,8 @@ fn the_alternatives_come_from_the_file_too() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert_eq!(config_of(&out), wanted);
+    // config.toml holds the effective values: the defaults that depend on others written out.
+    assert_eq!(config_of(&out), wanted.effective());
 }
 
 #[test]
@@ -262,7 +263,8 @@ fn every_parameter_comes_from_the_file_into_the_runs_config() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert_eq!(config_of(&out), wanted);
+    // config.toml holds the effective values: the defaults that depend on others written out.
+    assert_eq!(config_of(&out), wanted.effective());
     let s = common::summary(&out);
     assert_eq!(s["stack"], "(VS / 0.5*P) << (CMC + JOINTS)");
     assert_eq!(s["sim_time_s"], 0.2);
@@ -301,6 +303,7 @@ fn flags_override_the_file() {
             images: false,
             ..Scenario::default()
         }
+        .effective()
     );
     assert_eq!(common::summary(&out)["sim_time_s"], 0.2);
 }
