@@ -25,7 +25,11 @@ fn spliced_spans(text: &str) -> Vec<String> {
         let comment_after_word = span
             .split_once(' ')
             .is_some_and(|(first, tail)| !first.is_empty() && tail.starts_with("# "));
-        if span.contains("\n#") || span.contains("\n\n") || span.contains("\n ") && span.contains('#') || comment_after_word {
+        if span.contains("\n#")
+            || span.contains("\n\n")
+            || span.contains("\n ") && span.contains('#')
+            || comment_after_word
+        {
             bad.push(span.chars().take(60).collect());
         }
         rest = &after[b + 1..];
@@ -38,7 +42,10 @@ fn no_inline_code_span_holds_a_spliced_file() {
     let readme =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let bad = spliced_spans(&readme);
-    assert!(bad.is_empty(), "inline code spans with a file spliced in: {bad:?}");
+    assert!(
+        bad.is_empty(),
+        "inline code spans with a file spliced in: {bad:?}"
+    );
 }
 
 #[test]
