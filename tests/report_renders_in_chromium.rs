@@ -159,7 +159,7 @@ fn a_large_turn_and_a_random_sweep_render_with_every_image_in_1300_px() {
     let (dom, loaded) = loaded_in_chromium(&sweep.join("sweep.html"));
     // Two axes, five figures each.
     assert_eq!(loaded, 2 * 5, "images on the sweep page");
-    assert_eq!(header_cells(&dom, "runs"), 3 + 2 + 28 + 1, "the runs table");
+    assert_eq!(header_cells(&dom, "runs"), 3 + 2 + 31 + 1, "the runs table");
     check_figures(&sweep.join("figures.json"));
 }
 
