@@ -88,7 +88,7 @@ pub struct Command {
 }
 
 /// `‖h − h₀‖` of two 6-vectors, without allocating.
-fn residual(h: &DVector<f64>, h0: &[f64; 6]) -> f64 {
+pub(crate) fn residual(h: &DVector<f64>, h0: &[f64; 6]) -> f64 {
     h.iter()
         .zip(h0)
         .map(|(a, b)| (a - b) * (a - b))
@@ -211,15 +211,6 @@ impl Controller {
     /// h₀, the momentum `CMC` keeps (linear, angular about the CoM).
     pub fn initial_momentum(&self) -> [f64; 6] {
         self.initial_momentum
-    }
-
-    /// ‖h₀‖.
-    pub fn initial_momentum_norm(&self) -> f64 {
-        self.initial_momentum
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt()
     }
 
     /// The controller's own model.

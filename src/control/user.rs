@@ -181,13 +181,8 @@ impl<C: CommandClient> CommandSource for UserController<C> {
         if record.commanded_momentum.is_nan() {
             record.commanded_momentum = self.momentum.norm();
         }
-        record.momentum_residual = self
-            .momentum
-            .iter()
-            .zip(self.initial_momentum.iter())
-            .map(|(h, h0)| (h - h0) * (h - h0))
-            .sum::<f64>()
-            .sqrt();
+        record.momentum_residual =
+            crate::control::controller::residual(&self.momentum, &self.initial_momentum());
         self.cfg.integrate(self.qdot.as_slice(), self.dt)?;
         Ok(())
     }
