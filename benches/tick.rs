@@ -2,7 +2,7 @@
 //! workloads as `floatsim bench`, which also times whole experiments).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use floatsim::bench::Workloads;
+use floatsim::runs::bench::Workloads;
 
 fn pieces(c: &mut Criterion) {
     // One frame at a time, as in a run (see `floatsim::main`): llvmpipe on the calling thread.

@@ -3,10 +3,10 @@
 
 mod common;
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::control::context::Observation;
 use floatsim::robot::centroidal::CentroidalMomentum;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
 
 fn observation_at_start(setup: &Setup) -> Observation {
     // The features the camera sees at t = 0: the pattern's projection from the initial pose.

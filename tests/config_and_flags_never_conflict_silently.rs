@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use floatsim::sim::scenario::Scenario;
+use floatsim::config::scenario::Scenario;
 
 /// The goal pose of a 0.7 rad turn (any unit quaternion would do).
 const POSE: &str =

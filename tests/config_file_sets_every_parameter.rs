@@ -5,8 +5,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use floatsim::config::scenario::{GroupScale, ReorientSettings, Scenario, SceneChoice, Solver};
 use floatsim::scene::SelfCollision;
-use floatsim::sim::scenario::{GroupScale, ReorientSettings, Scenario, SceneChoice, Solver};
 use floatsim::vision::interaction::DepthChoice;
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {

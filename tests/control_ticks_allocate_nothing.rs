@@ -5,11 +5,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::control::context::Observation;
 use floatsim::control::tasks::visual_servo::FeatureMeasurement;
-use floatsim::sim::reproduce::scenarios;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
+use floatsim::runs::reproduce::scenarios;
 
 /// Counts the allocations made while `COUNTING` is set (on any thread; the test runs alone).
 struct Counting;

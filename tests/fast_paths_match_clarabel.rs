@@ -1,11 +1,11 @@
 //! The exact fast paths (equality-only optimum, warm-started active set) solve the experiment's
 //! own QPs at least as well as clarabel, tick after tick, for every paper stack.
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::control::context::Observation;
 use floatsim::control::qp::{ActiveSet, QpOptions, SolvePath};
 use floatsim::control::tasks::visual_servo::FeatureMeasurement;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
 
 #[test]
 fn fast_paths_reach_clarabels_optimum_on_the_experiments_qps() {

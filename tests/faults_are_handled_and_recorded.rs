@@ -6,10 +6,10 @@ mod common;
 
 use std::path::Path;
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::control::context::Observation;
 use floatsim::control::error::ControlError;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
 
 fn column(header: &[String], name: &str) -> usize {
     header

@@ -3,12 +3,12 @@
 
 mod common;
 
+use floatsim::config::goal::camera_optical_pose;
 use floatsim::control::tasks::visual_servo::{FeatureMeasurement, VisualServoTask};
 use floatsim::mujoco::ObjectId;
 use floatsim::robot::configuration::Configuration;
 use floatsim::robot::finite_difference::directional_derivative;
 use floatsim::robot::frames::isometry_from_pos_quat;
-use floatsim::sim::goal::camera_optical_pose;
 use floatsim::vision::camera::{mujoco_camera_from_optical, CameraModel};
 use floatsim::vision::interaction::DepthChoice;
 use nalgebra::{DVector, Point3};

@@ -3,8 +3,8 @@
 
 mod common;
 
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::vision::camera::mujoco_camera_from_optical;
 
 #[test]

@@ -5,7 +5,7 @@
 
 mod common;
 
-use floatsim::sim::scenario::Scenario;
+use floatsim::config::scenario::Scenario;
 
 #[test]
 fn run_help_shows_every_default_from_the_code() {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use floatsim::sim::replay::LoggedRun;
+use floatsim::runs::replay::LoggedRun;
 
 /// Runs `stack` for `duration` s logging every control tick, and checks the replay from a few rows.
 fn replays(stack: &str, duration: &str) {

@@ -5,10 +5,10 @@
 
 mod common;
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::reorient::primitive::rank;
 use floatsim::robot::parts::Robot;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
 use nalgebra::Vector3;
 
 #[test]

@@ -210,7 +210,7 @@ fn the_report_renders_with_every_image_and_a_column_per_stack() {
     let (dom, loaded) = loaded_in_chromium(&report);
     // 4 comparison figures, and per stack 8 figures and 6 snapshots.
     assert!(loaded >= 4 + 6 * (8 + 6), "{loaded} images");
-    let stacks = floatsim::sim::reproduce::STACKS.len();
+    let stacks = floatsim::runs::reproduce::STACKS.len();
     assert_eq!(
         header_cells(&dom, "results"),
         stacks + 1,
@@ -219,7 +219,7 @@ fn the_report_renders_with_every_image_and_a_column_per_stack() {
     assert_eq!(header_cells(&dom, "parameters"), stacks + 1);
 
     let mut axes = check_figures(&out.join("figures.json"));
-    for s in floatsim::sim::reproduce::STACKS {
+    for s in floatsim::runs::reproduce::STACKS {
         axes += check_figures(&out.join(s.name).join("figures.json"));
     }
     assert!(axes > 6 * 8 * 2, "{axes} axes checked");

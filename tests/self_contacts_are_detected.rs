@@ -125,11 +125,11 @@ fn self_contacts_are_reported_without_force_by_default_and_push_when_physical() 
 
 #[test]
 fn skipping_the_probe_when_no_pair_is_near_misses_no_contact() {
+    use floatsim::config::scenario::Scenario;
+    use floatsim::config::setup::Setup;
+    use floatsim::engine::cosim::{run, Observer};
+    use floatsim::engine::recorder::Recorder;
     use floatsim::scene::SelfCollision;
-    use floatsim::sim::cosim::{run, Observer};
-    use floatsim::sim::recorder::Recorder;
-    use floatsim::sim::scenario::Scenario;
-    use floatsim::sim::setup::Setup;
     struct Quiet;
     impl Observer for Quiet {}
     // The postural stack's legs touch from about 4 s, in detect mode (the probe's own model).

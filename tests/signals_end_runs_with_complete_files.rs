@@ -153,7 +153,7 @@ fn a_killed_run_leaves_only_complete_files() {
     // Whatever is there is complete: config.toml, timeseries.md, the last checkpoint's CSV and
     // summary.
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
-    floatsim::sim::scenario::Scenario::from_toml(&config).expect("config.toml is complete");
+    floatsim::config::scenario::Scenario::from_toml(&config).expect("config.toml is complete");
     let s = common::summary(&out);
     let t = s["sim_time_s"].as_f64().unwrap();
     assert!(

@@ -95,7 +95,7 @@ fn reproduce_at(cols: u16, rows: u16) {
     let lines = final_screen(&bytes, cols, rows);
     let what = format!("reproduce at {cols}×{rows}");
     assert_no_progress(&lines, &what);
-    for spec in floatsim::sim::reproduce::STACKS {
+    for spec in floatsim::runs::reproduce::STACKS {
         let results: Vec<&String> = lines
             .iter()
             .filter(|l| l.starts_with(&format!("{} ", spec.name)))

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 
-use floatsim::bench::run_suite;
+use floatsim::runs::bench::run_suite;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -27,7 +27,7 @@ pub fn run(a: Args) -> Result<()> {
     let exe = std::env::current_exe()?;
     let mut report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
     // The lockstep protocol's own cost: one tick's message to a client process and back.
-    let setup = floatsim::sim::setup::Setup::new(Default::default())?;
+    let setup = floatsim::config::setup::Setup::new(Default::default())?;
     let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
     if a.json {

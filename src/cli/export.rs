@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use floatsim::sim::export::export;
-use floatsim::sim::replay::LoggedRun;
+use floatsim::runs::export::export;
+use floatsim::runs::replay::LoggedRun;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -79,7 +79,7 @@ pub fn command() -> clap::Command {
     use clap::CommandFactory;
     let mut cmd = Cli::command();
     for (name, run) in [("run", true), ("reproduce", false)] {
-        let defaults = floatsim::sim::options::flag_defaults(run);
+        let defaults = floatsim::config::options::flag_defaults(run);
         cmd = cmd.mut_subcommand(name, |mut sub| {
             for (id, value) in &defaults {
                 if sub.get_arguments().any(|a| a.get_id() == id.as_str()) {
@@ -235,17 +235,18 @@ fn queued_bar(total: f64, label: &str) -> indicatif::ProgressBar {
 
 /// Runs `setup` into `dir` with a progress bar labelled `label` (percent, simulated time, ETA).
 fn run_with_bar(
-    setup: floatsim::sim::setup::Setup,
+    setup: floatsim::config::setup::Setup,
     source: Option<Box<dyn floatsim::control::command_source::CommandSource>>,
     dir: &floatsim::report::run_dir::RunDir,
     label: &str,
-) -> Result<floatsim::sim::experiment::Outcome> {
+) -> Result<floatsim::report::outcome::Outcome> {
     let duration = setup.scenario.duration;
     let bar = progress_bar(duration, label);
-    let outcome = floatsim::sim::experiment::run_setup_with(setup, source, dir, &INTERRUPT, |t| {
-        bar.set_position((t * 10.0).round() as u64);
-        bar.set_message(format!("{t:.0}/{duration:.0} sim s"));
-    })?;
+    let outcome =
+        floatsim::runs::experiment::run_setup_with(setup, source, dir, &INTERRUPT, |t| {
+            bar.set_position((t * 10.0).round() as u64);
+            bar.set_message(format!("{t:.0}/{duration:.0} sim s"));
+        })?;
     bar.finish_and_clear();
     Ok(outcome)
 }

@@ -7,10 +7,10 @@ use anyhow::Result;
 
 use floatsim::mujoco::{RenderQuality, MAX_PIXELS};
 use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
+use floatsim::runs::replay::LoggedRun;
+use floatsim::runs::view::render_initial;
+use floatsim::runs::view::{LoggedRenderer, Viewpoint};
 use floatsim::scene::SceneSource;
-use floatsim::sim::replay::LoggedRun;
-use floatsim::sim::view::render_initial;
-use floatsim::sim::view::{LoggedRenderer, Viewpoint};
 use floatsim::vision::camera::IMAGE_SIZE;
 
 #[derive(Debug, clap::Args)]

@@ -9,12 +9,12 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use floatsim::robot::frames::quat_wxyz;
 
+use floatsim::config::scenario::{ReorientSettings, Scenario};
+use floatsim::config::setup::Setup;
 use floatsim::reorient::table;
 use floatsim::report::run_dir::RunDir;
 use floatsim::report::verdict::Verdict;
 use floatsim::scene::SelfCollision;
-use floatsim::sim::scenario::{ReorientSettings, Scenario};
-use floatsim::sim::setup::Setup;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -90,7 +90,7 @@ pub fn run(a: Args) -> Result<()> {
         } else {
             "(ATT / P) << (CMC + JOINTS + SCA)".into()
         },
-        scene: half_turn.then_some(floatsim::sim::scenario::SceneChoice::CabinPatternBehind),
+        scene: half_turn.then_some(floatsim::config::scenario::SceneChoice::CabinPatternBehind),
         yaw_target: if half_turn {
             turn_angle * turn_axis.z.signum()
         } else {
@@ -119,7 +119,7 @@ pub fn run(a: Args) -> Result<()> {
     let source = scenario.scene_source(&stack)?;
     let model = source.load()?;
     let base = floatsim::robot::parts::Robot::new(model.clone(), &source.robot_names())?.base_qpos;
-    let initial = floatsim::sim::view::initial_data(&model);
+    let initial = floatsim::runs::view::initial_data(&model);
     let target = turn * quat_wxyz(&initial.qpos()[base + 3..base + 7]);
     scenario.attitude_target = Some([target.w, target.i, target.j, target.k]);
     let setup = Setup::new(scenario.clone())?;

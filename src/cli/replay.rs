@@ -9,8 +9,8 @@ use floatsim::mujoco::RenderQuality;
 use floatsim::report::animation::GifWriter;
 use floatsim::report::image_io::{frame_rgb, write_png};
 use floatsim::report::run_dir::RunDir;
-use floatsim::sim::replay::LoggedRun;
-use floatsim::sim::view::{LoggedRenderer, Viewpoint};
+use floatsim::runs::replay::LoggedRun;
+use floatsim::runs::view::{LoggedRenderer, Viewpoint};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

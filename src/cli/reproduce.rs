@@ -4,11 +4,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use floatsim::config::options::RunOptions;
+use floatsim::config::setup::Setup;
 use floatsim::report::run_dir::RunDir;
 use floatsim::report::verdict::Verdict;
-use floatsim::sim::options::RunOptions;
-use floatsim::sim::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
-use floatsim::sim::setup::Setup;
+use floatsim::runs::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -4,12 +4,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 
+use floatsim::config::options::RunOptions;
+use floatsim::config::setup::Setup;
 use floatsim::control::command_source::CommandSource;
 use floatsim::lockstep::LockstepClient;
 use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::report::verdict::Verdict;
-use floatsim::sim::options::RunOptions;
-use floatsim::sim::setup::Setup;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -2,7 +2,6 @@
 //! own stack ([`Controller`]) or a user's controller ([`crate::control::user::UserController`]).
 
 use image::RgbImage;
-use nalgebra::UnitQuaternion;
 
 use crate::control::context::Observation;
 use crate::control::controller::Controller;
@@ -69,17 +68,18 @@ pub trait CommandSource {
     /// h₀, the momentum the source keeps (linear, angular about the CoM): the measured state
     /// at t = 0 through the controller's own `A(q₀)`.
     fn initial_momentum(&self) -> [f64; 6];
-    /// The base attitude it tracks, if any (for the summary's attitude figures).
-    fn attitude_target(&self) -> Option<UnitQuaternion<f64>> {
-        None
-    }
     /// One tick: command, integrate, and fill `record`. A [`ControlError::Qp`] holds the
     /// commanded posture for this tick; any other error ends the run.
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError>;
     /// Called once when the run ends (a client process is told so and waited for).
     fn finish(&mut self) {}
+    /// Files it leaves in the run directory when the run ends: (name, contents) — a
+    /// supervisor's record.
+    fn files(&self) -> Vec<(&'static str, String)> {
+        Vec::new()
+    }
     /// Wall times of the round trips to an external controller [µs], if it has any.
-    fn round_trips(&self) -> Option<crate::sim::timing::TickStats> {
+    fn round_trips(&self) -> Option<crate::timing::TickStats> {
         None
     }
 }
@@ -115,11 +115,12 @@ impl CommandSource for Controller {
         Controller::initial_momentum(self)
     }
 
-    fn attitude_target(&self) -> Option<UnitQuaternion<f64>> {
-        Controller::attitude_target(self)
+    fn files(&self) -> Vec<(&'static str, String)> {
+        self.supervisor().map_or_else(Vec::new, |s| s.files())
     }
 
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError> {
+        self.supervise(input.t, input.observation);
         let cmd = self.step(input.observation)?;
         for (word, report) in record.status.iter_mut().zip(&cmd.levels) {
             *word = report

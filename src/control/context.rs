@@ -4,26 +4,12 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 
-use crate::control::controller::ControllerSettings;
-use crate::control::tasks::visual_servo::FeatureMeasurement;
+pub use crate::control::observation::Observation;
+use crate::control::settings::ControllerSettings;
+use crate::control::supervisor::Supervision;
 use crate::mujoco::Model;
 use crate::robot::configuration::Configuration;
 use crate::robot::parts::Robot;
-
-/// What the controller sees at a tick: the latest camera features (None when lost: VS sits out).
-#[derive(Debug, Clone, Default)]
-pub struct Observation {
-    /// The matched features, if the camera sees all four dots.
-    pub features: Option<FeatureMeasurement>,
-    /// A posture reference `P` tracks this tick instead of its fixed target (nq; empty: none):
-    /// the cyclic motions of a reorientation.
-    pub posture_reference: Vec<f64>,
-    /// `ATT` sits out this tick (a reorientation's guide: during its cycles, and once `VS` sees
-    /// the pattern).
-    pub attitude_inactive: bool,
-    /// `VS` sits out this tick (a reorientation's guide: until its cycles are done).
-    pub visual_inactive: bool,
-}
 
 /// Everything a task or constraint reads at one control tick.
 pub struct TickContext<'a> {
@@ -33,6 +19,8 @@ pub struct TickContext<'a> {
     pub centroidal_matrix: &'a DMatrix<f64>,
     /// What the camera measured.
     pub observation: &'a Observation,
+    /// Which tasks act this tick and what references they are fed (a supervisor's).
+    pub supervision: &'a Supervision,
     /// Control period [s].
     pub dt: f64,
 }

@@ -7,19 +7,19 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::control::constraint::{Constraint, LinearConstraint};
 use crate::control::constraints;
-use crate::control::constraints::self_collision::SelfCollisionSettings;
 use crate::control::context::{BuildContext, Observation, TickContext};
 use crate::control::error::ControlError;
 use crate::control::ihqp::{CascadeLevel, CascadeWorkspace, Ihqp, IhqpError, LevelReport};
 use crate::control::parameter::ParameterError;
-use crate::control::qp::{QpOptions, QpProblem};
+use crate::control::qp::QpProblem;
+pub use crate::control::settings::ControllerSettings;
 use crate::control::stack::{Stack, Vocabulary};
+use crate::control::supervisor::{Supervision, Supervisor};
 use crate::control::task::Task;
 use crate::control::tasks;
-use crate::control::tasks::visual_servo::VisualServoTask;
 use crate::mujoco::Model;
 use crate::robot::centroidal::CentroidalMomentum;
-use crate::robot::configuration::{Configuration, FrameRef};
+use crate::robot::configuration::Configuration;
 use crate::robot::parts::Robot;
 
 /// The vocabulary of floatsim's stacks: the registered tasks and constraints.
@@ -31,42 +31,6 @@ pub fn vocabulary() -> Vocabulary {
             .map(|c| c.name)
             .collect::<Vec<_>>(),
     )
-}
-
-/// The numbers a controller needs besides the stack.
-#[derive(Debug, Clone)]
-pub struct ControllerSettings {
-    /// Control period [s].
-    pub dt: f64,
-    /// Regularization ε.
-    pub epsilon: f64,
-    /// The VS task (None if the stack has no VS).
-    pub visual_servo: Option<VisualServoTask>,
-    /// Postural gain λ_P [1/s].
-    pub posture_gain: f64,
-    /// Postural weights (nv).
-    pub posture_weights: Vec<f64>,
-    /// Desired posture (nq).
-    pub posture_target: Vec<f64>,
-    /// Joint velocity limit [rad/s].
-    pub max_joint_velocity: f64,
-    /// Position margin inside the joint limits [rad].
-    pub joint_limit_margin: f64,
-    /// Frames held by `CONT`.
-    pub contact_frames: Vec<FrameRef>,
-    /// The distances and gain of `SCA`.
-    pub self_collision: SelfCollisionSettings,
-    /// How each level's QP is solved (fast paths on by default).
-    pub qp: QpOptions,
-    /// The names of the robot's parts in the controller's model.
-    pub robot: crate::robot::parts::RobotNames,
-    /// The base attitude `ATT` tracks (w x y z), if a stack names it.
-    pub attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
-    /// `ATT`'s gain [1/s].
-    pub attitude_gain: f64,
-    /// The centroidal momentum `CMC` keeps, h₀ (linear, angular about the CoM): the measured
-    /// state at t = 0 through the controller's own `A(q₀)`, `h₀ = A(q₀) q̇₀` (zero from rest).
-    pub initial_momentum: [f64; 6],
 }
 
 /// The result of one tick.
@@ -105,7 +69,6 @@ struct ResolvedTask {
 /// The whole-body velocity controller of the paper.
 pub struct Controller {
     stack: Stack,
-    attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
     cfg: Configuration,
     robot: Robot,
     dt: f64,
@@ -123,6 +86,10 @@ pub struct Controller {
     command: Command,
     /// h₀, the momentum `CMC` keeps.
     initial_momentum: [f64; 6],
+    /// What switches the tasks and feeds them references, if anything does.
+    supervisor: Option<Box<dyn Supervisor>>,
+    /// The supervisor's switches and references, kept across ticks.
+    supervision: Supervision,
 }
 
 impl Controller {
@@ -181,7 +148,6 @@ impl Controller {
         }
         let cfg = Configuration::new(model, qpos)?;
         Ok(Controller {
-            attitude_target: settings.attitude_target,
             a: DMatrix::zeros(6, nv),
             cmm: CentroidalMomentum::new(robot.base),
             solver: Ihqp {
@@ -205,7 +171,26 @@ impl Controller {
             levels,
             constraints: resolved_constraints,
             constraint_rows,
+            supervisor: None,
+            supervision: Supervision::default(),
         })
+    }
+
+    /// Puts `supervisor` in charge of switching the tasks and feeding them references.
+    pub fn set_supervisor(&mut self, supervisor: Box<dyn Supervisor>) {
+        self.supervisor = Some(supervisor);
+    }
+
+    /// The supervisor, if one is in charge.
+    pub fn supervisor(&self) -> Option<&dyn Supervisor> {
+        self.supervisor.as_deref()
+    }
+
+    /// Lets the supervisor, if any, set the switches and references of the tick at `t` [s].
+    pub fn supervise(&mut self, t: f64, obs: &Observation) {
+        if let Some(s) = &mut self.supervisor {
+            s.supervise(t, &self.cfg, obs, &mut self.supervision);
+        }
     }
 
     /// h₀, the momentum `CMC` keeps (linear, angular about the CoM).
@@ -216,11 +201,6 @@ impl Controller {
     /// The controller's own model.
     pub fn model(&self) -> &Arc<Model> {
         self.robot.model()
-    }
-
-    /// The attitude `ATT` tracks, if one was set.
-    pub fn attitude_target(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
-        self.attitude_target
     }
 
     /// The stack, resolved.
@@ -262,6 +242,7 @@ impl Controller {
             cfg: &mut self.cfg,
             centroidal_matrix: &self.a,
             observation: obs,
+            supervision: &self.supervision,
             dt: self.dt,
         };
         for (c, rows) in self.constraints.iter_mut().zip(&mut self.constraint_rows) {

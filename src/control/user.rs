@@ -34,7 +34,7 @@ pub trait CommandClient {
     /// The run is over (a process is told so and waited for).
     fn finish(&mut self) {}
     /// Wall times of the round trips [µs], if it measures them.
-    fn round_trips(&self) -> Option<crate::sim::timing::TickStats> {
+    fn round_trips(&self) -> Option<crate::timing::TickStats> {
         None
     }
 }
@@ -191,7 +191,7 @@ impl<C: CommandClient> CommandSource for UserController<C> {
         self.client.finish();
     }
 
-    fn round_trips(&self) -> Option<crate::sim::timing::TickStats> {
+    fn round_trips(&self) -> Option<crate::timing::TickStats> {
         self.client.round_trips()
     }
 }

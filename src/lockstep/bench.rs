@@ -3,13 +3,13 @@
 
 use std::io::{BufRead, Write};
 
-use crate::bench::{time, Stats};
+use crate::config::setup::Setup;
 use crate::control::command_source::{TickInput, TickRecord};
 use crate::control::context::Observation;
 use crate::control::user::CommandClient;
 use crate::lockstep::message::Hello;
 use crate::lockstep::process::{LockstepClient, LockstepError};
-use crate::sim::setup::Setup;
+use crate::runs::bench::{time, Stats};
 
 /// The echo client: reads the handshake and the ticks from standard input, answers each tick
 /// with n zero joint velocities, and returns at the end message or the end of the input.

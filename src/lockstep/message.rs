@@ -2,9 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::setup::Setup;
 use crate::control::command_source::TickInput;
 use crate::control::user::JointCommand;
-use crate::sim::setup::Setup;
 
 /// The protocol's version, in [`Hello`].
 pub const PROTOCOL: u32 = 1;

@@ -11,7 +11,7 @@ use crate::control::command_source::{TickInput, TickRecord};
 use crate::control::error::ControlError;
 use crate::control::user::{CommandClient, JointCommand};
 use crate::lockstep::message::{end, parse_reply, write_tick, Hello, HelloReply};
-use crate::sim::timing::{DurationHistogram, TickStats};
+use crate::timing::{DurationHistogram, TickStats};
 
 /// The longest reply line read [bytes]: a command of nv numbers is a few kB.
 const MAX_LINE: u64 = 1 << 20;

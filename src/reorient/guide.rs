@@ -6,12 +6,13 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use crate::config::scenario::ReorientSettings;
+use crate::config::setup::Setup;
 use crate::control::context::Observation;
+use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::reorient::primitive::{rank, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
-use crate::sim::scenario::ReorientSettings;
-use crate::sim::setup::Setup;
 
 /// One finished cycle.
 #[derive(Debug, Clone, Serialize)]
@@ -113,8 +114,8 @@ impl Guide {
         let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
         let q0 = cfg.qpos().to_vec();
         let target = setup
-            .controller
-            .attitude_target()
+            .scenario
+            .attitude_target_rotation()
             .expect("a reorientation has an attitude target (checked in Scenario::validate)");
         let r0 = cfg.pose(FrameRef::Body(robot.base)).rotation;
         let e0 = (target * r0.inverse()).scaled_axis();
@@ -204,7 +205,7 @@ impl Guide {
     }
 
     /// Sets this tick's posture reference and whether `ATT` and `VS` act.
-    pub fn guide(&mut self, t: f64, cfg: &Configuration, obs: &mut Observation) {
+    fn guide(&mut self, t: f64, cfg: &Configuration, obs: &Observation, s: &mut Supervision) {
         if let Phase::Cycle {
             start,
             loop_index,
@@ -267,20 +268,40 @@ impl Guide {
                     tau,
                     &mut self.reference,
                 );
-                obs.posture_reference.clone_from(&self.reference);
-                obs.attitude_inactive = true;
-                obs.visual_inactive = true;
+                s.set_reference("P", &self.reference);
+                s.set_active("ATT", false);
+                s.set_active("VS", false);
             }
             Phase::Settle => {
-                obs.posture_reference.clear();
+                s.clear_reference("P");
                 // Hand over to VS once the pattern is in view; ATT until then.
                 let seen = obs.features.is_some();
                 if seen && self.record.visual_from_s.is_none() {
                     self.record.visual_from_s = Some(t);
                 }
-                obs.attitude_inactive = seen;
-                obs.visual_inactive = !seen;
+                s.set_active("ATT", !seen);
+                s.set_active("VS", seen);
             }
         }
+    }
+}
+
+impl Supervisor for Guide {
+    fn supervise(
+        &mut self,
+        t: f64,
+        cfg: &Configuration,
+        observation: &Observation,
+        supervision: &mut Supervision,
+    ) {
+        self.guide(t, cfg, observation, supervision);
+    }
+
+    /// `reorient.json`: the cycles run, with their predicted and measured turns.
+    fn files(&self) -> Vec<(&'static str, String)> {
+        vec![(
+            "reorient.json",
+            serde_json::to_string_pretty(self.record()).expect("serializes") + "\n",
+        )]
     }
 }

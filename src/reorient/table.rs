@@ -7,11 +7,11 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
+use crate::config::setup::Setup;
 use crate::reorient::primitive::rank;
 use crate::report::atomic::{write_atomic_with, WriteError};
 use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
 use crate::robot::configuration::FrameRef;
-use crate::sim::setup::Setup;
 
 /// One row.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -43,8 +43,8 @@ pub fn table(
     let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
     let q0 = setup.controller.configuration().qpos().to_vec();
     let target = setup
-        .controller
-        .attitude_target()
+        .scenario
+        .attitude_target_rotation()
         .unwrap_or_else(nalgebra::UnitQuaternion::identity);
     let r0 = setup
         .controller

@@ -6,11 +6,11 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::report::atomic::{write_atomic, WriteError};
+use crate::report::outcome::Outcome;
 use crate::report::plots::FigureInfo;
 use crate::report::provenance::Provenance;
 use crate::report::summary::Summary;
 use crate::report::verdict::Verdict;
-use crate::sim::experiment::Outcome;
 
 /// One run on the page.
 pub struct Entry<'a> {

@@ -93,7 +93,7 @@ pub struct Layout {
 
 impl Layout {
     /// The layout of a set-up run.
-    pub fn of(setup: &crate::sim::setup::Setup) -> Self {
+    pub fn of(setup: &crate::config::setup::Setup) -> Self {
         Layout {
             hinges: setup.robot.hinges.iter().map(|h| h.name.clone()).collect(),
             levels: setup.stack.levels.len(),

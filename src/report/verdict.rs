@@ -3,10 +3,10 @@
 
 use std::fmt;
 
+use crate::config::scenario::Scenario;
+use crate::report::outcome::Outcome;
 use crate::report::summary::Summary;
 use crate::report::trace::Trace;
-use crate::sim::experiment::Outcome;
-use crate::sim::scenario::Scenario;
 
 /// A commanded base orientation farther than this from the ground truth is reported [deg]: the
 /// controller then believes the robot is somewhere it is not.
@@ -402,7 +402,7 @@ mod tests {
         s.max_base_orientation_error_deg = 180.0;
         s.max_joint_limit_excess_rad = 0.05;
         let scenario = Scenario {
-            controller_mass_scale: crate::sim::scenario::GroupScale {
+            controller_mass_scale: crate::config::scenario::GroupScale {
                 legs: 1.2,
                 ..Default::default()
             },

@@ -6,7 +6,12 @@ use std::sync::Arc;
 use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
 pub mod compose;
+pub mod contact_probe;
 pub mod xml;
+
+/// The physics step of a scene floatsim builds around a profile's robot [s] (the built-in
+/// scenes' too).
+pub const PHYSICS_STEP: f64 = 0.001;
 
 /// The built-in files, by the names their `<include>`s use.
 const BUILTIN: &[(&str, &str)] = &[
@@ -131,7 +136,7 @@ impl SceneSource {
                 Ok(SceneSource::Composed(Arc::new(compose::compose(
                     &profile,
                     false,
-                    crate::sim::scenario::PHYSICS_STEP,
+                    PHYSICS_STEP,
                 )?)))
             }
             _ => Ok(Self::from_option(mjcf)),

@@ -9,12 +9,12 @@ use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::scenario::Scenario;
 use crate::report::atomic::write_atomic;
 use crate::report::provenance::build_id;
 use crate::report::run_dir::RunDir;
 use crate::report::summary::Summary;
-use crate::sim::experiment::run_experiment;
-use crate::sim::scenario::Scenario;
+use crate::runs::experiment::run_experiment;
 use crate::sweep::spec::{config_hash, Sweep};
 
 /// Why a sweep cannot go on.

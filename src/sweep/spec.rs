@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::sim::scenario::Scenario;
+use crate::config::scenario::Scenario;
 
 /// The most runs one sweep expands to.
 pub const MAX_RUNS: usize = 100_000;
@@ -288,7 +288,7 @@ impl Sweep {
                 let text = toml::to_string(&table).expect("a table serializes");
                 let mut scenario = Scenario::from_toml(&text)
                     .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
-                crate::sim::options::resolve_paths(&mut scenario, dir)
+                crate::config::options::resolve_paths(&mut scenario, dir)
                     .map_err(|e| invalid(e.to_string()))?;
                 scenario
                     .validate()

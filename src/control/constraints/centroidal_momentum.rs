@@ -12,6 +12,15 @@ pub struct CentroidalMomentumConstraint {
     momentum: DVector<f64>,
 }
 
+/// `CMC` has no parameters of its own: h₀ is measured at t = 0.
+#[derive(Debug, Clone, Copy, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CentroidalMomentumParameters {}
+
+impl crate::control::settings::TaskParameters for CentroidalMomentumParameters {
+    const NAME: &'static str = "CMC";
+}
+
 /// `CMC` as the stack language builds it: h₀ is the momentum measured at t = 0 (zero from rest,
 /// as in the paper).
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {

@@ -16,18 +16,31 @@ pub struct ContactConstraint {
     jacobian: DMatrix<f64>,
 }
 
-/// `CONT` as the stack language builds it: the held frames of the settings (the feet).
+/// `CONT` has no parameters of its own: it holds the robot's feet.
+#[derive(Debug, Clone, Copy, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactParameters {}
+
+impl crate::control::settings::TaskParameters for ContactParameters {
+    const NAME: &'static str = "CONT";
+}
+
+/// `CONT` as the stack language builds it: the robot's feet, which its scene holds.
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
-    if ctx.settings.contact_frames.is_empty() {
+    let feet = &ctx.settings.robot.feet;
+    if feet.is_empty() {
         return Err(ParameterError::Invalid {
             task: "CONT",
-            message: "the stack uses CONT but no frames are held".into(),
+            message: "CONT holds the feet, and the robot names none (feet = [...] in its profile)"
+                .into(),
         }
         .into());
     }
-    Ok(Box::new(ContactConstraint::new(
-        ctx.settings.contact_frames.clone(),
-    )))
+    let frames = feet
+        .iter()
+        .map(|f| ctx.model.body(f).map(FrameRef::Body))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Box::new(ContactConstraint::new(frames)))
 }
 
 impl ContactConstraint {

@@ -18,13 +18,37 @@ pub struct JointLimits {
 /// `JOINTS` as the stack language builds it: every hinge of the robot, the settings' margin and
 /// velocity limit, over the control period.
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
-    let s = ctx.settings;
+    let p: JointLimitParameters = ctx.settings.tasks.parameters()?;
     Ok(Box::new(JointLimits::new(
         &ctx.robot.hinges,
-        s.dt,
-        s.joint_limit_margin,
-        s.max_joint_velocity,
+        ctx.settings.dt,
+        p.margin,
+        p.max_velocity,
     )?))
+}
+
+/// `JOINTS`' parameters: `[task.JOINTS]`, or the run config's `max_joint_velocity` and
+/// `joint_limit_margin`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointLimitParameters {
+    /// The joint velocity limit [rad/s].
+    pub max_velocity: f64,
+    /// The margin inside the position limits [rad].
+    pub margin: f64,
+}
+
+impl Default for JointLimitParameters {
+    fn default() -> Self {
+        JointLimitParameters {
+            max_velocity: 1.0,
+            margin: 0.0,
+        }
+    }
+}
+
+impl crate::control::settings::TaskParameters for JointLimitParameters {
+    const NAME: &'static str = "JOINTS";
 }
 
 impl JointLimits {

@@ -19,6 +19,7 @@ use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
 
 /// The distances and gain of the damper.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SelfCollisionSettings {
     /// `d_s` [m] ≥ 0: the distance no pair may come closer than.
     pub safety_distance: f64,
@@ -96,7 +97,7 @@ pub struct SelfCollisionAvoidance {
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
     Ok(Box::new(SelfCollisionAvoidance::new(
         CollisionPairs::new(ctx.model, ctx.robot.base)?,
-        ctx.settings.self_collision,
+        ctx.settings.tasks.parameters()?,
         ctx.model.nv(),
     )?))
 }
@@ -159,6 +160,13 @@ impl Constraint for SelfCollisionAvoidance {
         }
         self.used = self.near.len();
         Ok(())
+    }
+}
+
+impl crate::control::settings::TaskParameters for SelfCollisionSettings {
+    const NAME: &'static str = "SCA";
+    fn validate(&self) -> Result<(), ParameterError> {
+        SelfCollisionSettings::validate(self)
     }
 }
 

@@ -20,10 +20,33 @@ pub struct AttitudeTask {
     weight: f64,
 }
 
-/// `ATT` as the stack language builds it: the attitude target and gain of the settings.
+/// `ATT`'s parameters: `[task.ATT]`, or the run config's `attitude_target` and `attitude_gain`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AttitudeParameters {
+    /// The base attitude to reach (w x y z, world frame).
+    pub target: Option<[f64; 4]>,
+    /// λ_ATT [1/s].
+    pub gain: f64,
+}
+
+impl Default for AttitudeParameters {
+    fn default() -> Self {
+        AttitudeParameters {
+            target: None,
+            gain: 0.5,
+        }
+    }
+}
+
+impl crate::control::settings::TaskParameters for AttitudeParameters {
+    const NAME: &'static str = "ATT";
+}
+
+/// `ATT` as the stack language builds it: the base toward its parameters' target.
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
-    let s = ctx.settings;
-    let Some(q) = s.attitude_target else {
+    let p: AttitudeParameters = ctx.settings.tasks.parameters()?;
+    let Some(q) = p.target.map(|q| crate::robot::frames::quat_wxyz(&q)) else {
         return Err(ParameterError::Invalid {
             task: "ATT",
             message: "no attitude target: ATT needs one (floatsim reorient sets it)".into(),
@@ -33,7 +56,7 @@ pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
     Ok(Box::new(AttitudeTask::new(
         FrameRef::Body(ctx.robot.base),
         q,
-        s.attitude_gain,
+        p.gain,
         1.0,
     )?))
 }
@@ -87,7 +110,7 @@ impl Task for AttitudeTask {
         ctx: &mut TickContext,
         term: &mut TaskTerm,
     ) -> Result<bool, ControlError> {
-        if ctx.observation.attitude_inactive {
+        if !ctx.supervision.is_active("ATT") {
             return Ok(false);
         }
         *term = self.terms(ctx.cfg)?;

@@ -1,10 +1,12 @@
 //! PostureTask `P`: `J = I`, `v_r = q̇_d + λ (q_d ⊖ q)` with per-dof weights (paper Sect. III-A).
 
 use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
 
 use crate::control::context::{BuildContext, TickContext};
 use crate::control::error::ControlError;
 use crate::control::parameter::{check_gain, check_weights, ParameterError};
+use crate::control::settings::TaskParameters;
 use crate::control::task::{Task, TaskTerm};
 use crate::robot::configuration::Configuration;
 
@@ -17,13 +19,53 @@ pub struct PostureTask {
     nv: usize,
 }
 
-/// `P` as the stack language builds it: the posture target, gain and weights of the settings.
+/// `P`'s parameters: `[task.P]`, or the run config's `posture_gain` and `posture_weight_*`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PostureParameters {
+    /// λ_P [1/s].
+    pub gain: f64,
+    /// The weight of the six base dofs.
+    pub weight_base: f64,
+    /// The weight of the reported joint (COMAN: the torso yaw).
+    pub weight_torso_yaw: f64,
+    /// The weight of every other joint.
+    pub weight_joints: f64,
+}
+
+impl Default for PostureParameters {
+    /// The reference implementation's (see the calibration notes).
+    fn default() -> Self {
+        PostureParameters {
+            gain: 0.1,
+            weight_base: 0.0,
+            weight_torso_yaw: 100.0,
+            weight_joints: 1.0,
+        }
+    }
+}
+
+impl TaskParameters for PostureParameters {
+    const NAME: &'static str = "P";
+}
+
+/// `P` as the stack language builds it: toward the initial posture, with its gain and its
+/// weights per dof.
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
-    let s = ctx.settings;
+    let p: PostureParameters = ctx.settings.tasks.parameters()?;
+    let robot = ctx.robot;
+    let mut weights = vec![p.weight_joints; ctx.model.nv()];
+    for w in &mut weights[robot.base_dof..robot.base_dof + 6] {
+        *w = p.weight_base;
+    }
+    // The torso yaw's weight goes to the reported joint (COMAN: the torso yaw).
+    if let Some(h) = robot.reported_joint() {
+        weights[h.dof] = p.weight_torso_yaw;
+    }
     Ok(Box::new(PostureTask::new(
-        s.posture_target.clone(),
-        s.posture_gain,
-        s.posture_weights.clone(),
+        ctx.settings.scene.initial_posture.clone(),
+        p.gain,
+        weights,
         ctx.model.nq(),
         ctx.model.nv(),
     )?))
@@ -102,11 +144,9 @@ impl Task for PostureTask {
         ctx: &mut TickContext,
         term: &mut TaskTerm,
     ) -> Result<bool, ControlError> {
-        let reference = &ctx.observation.posture_reference;
-        if reference.len() == self.target.len() {
-            self.fill_toward(ctx.cfg, reference, term);
-        } else {
-            self.fill(ctx.cfg, term);
+        match ctx.supervision.reference("P") {
+            Some(r) if r.len() == self.target.len() => self.fill_toward(ctx.cfg, r, term),
+            _ => self.fill(ctx.cfg, term),
         }
         Ok(true)
     }

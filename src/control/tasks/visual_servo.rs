@@ -1,32 +1,20 @@
 //! VisualServoTask `VS`: `J_s = L · ᶜV_h · ʰJ_h` and `ṡ_r = ṡ_d + λ (s_d − s)` (paper eq. 5).
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix6};
+use nalgebra::{DMatrix, Isometry3, Matrix6};
+use serde::{Deserialize, Serialize};
 
 use crate::control::context::{BuildContext, TickContext};
 use crate::control::error::ControlError;
 use crate::control::parameter::{check_gain, ParameterError};
+use crate::control::settings::TaskParameters;
 use crate::control::task::{Task, TaskTerm};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
-use crate::robot::frames::twist_transform;
-use crate::vision::camera::ImagePoint;
+use crate::robot::frames::{isometry_from_pos_quat, twist_transform};
+use crate::vision::camera::mujoco_camera_from_optical;
 use crate::vision::interaction::{interaction_matrix, DepthChoice};
 
-/// What the camera measured: four normalized points (matched to the desired ones) and their depths Z [m].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FeatureMeasurement {
-    /// `s`: normalized points (x, y) in the optical frame.
-    pub points: [ImagePoint; 4],
-    /// Depth of each point along the optical axis [m].
-    pub depths: [f64; 4],
-}
-
-impl FeatureMeasurement {
-    /// `s` as a vector (x₀, y₀, …, x₃, y₃).
-    pub fn vector(&self) -> DVector<f64> {
-        DVector::from_iterator(8, self.points.iter().flat_map(|p| [p.x, p.y]))
-    }
-}
+pub use crate::control::observation::FeatureMeasurement;
 
 /// Image-based visual servo of four point features.
 #[derive(Debug, Clone)]
@@ -41,16 +29,56 @@ pub struct VisualServoTask {
     body_jacobian: DMatrix<f64>,
 }
 
-/// `VS` as the stack language builds it: the task configured in the controller's settings.
-pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
-    match &ctx.settings.visual_servo {
-        Some(vs) => Ok(Box::new(vs.clone())),
-        None => Err(ParameterError::Invalid {
-            task: "VS",
-            message: "the stack uses VS but no visual-servo task was configured".into(),
+/// `VS`'s parameters: `[task.VS]`, or the run config's `vs_gain`, `vs_weight` and `vs_depth`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VisualServoParameters {
+    /// λ_VS [1/s].
+    pub gain: f64,
+    /// The task's weight.
+    pub weight: f64,
+    /// Which depth the interaction matrix uses.
+    pub depth: DepthChoice,
+}
+
+impl Default for VisualServoParameters {
+    /// The paper's.
+    fn default() -> Self {
+        VisualServoParameters {
+            gain: 0.2,
+            weight: 1.0,
+            depth: DepthChoice::Current,
         }
-        .into()),
     }
+}
+
+impl TaskParameters for VisualServoParameters {
+    const NAME: &'static str = "VS";
+}
+
+/// `VS` as the stack language builds it: its parameters, the controller's camera (by the
+/// controller model's id and mounting) and the scene's desired features.
+pub fn build(ctx: &BuildContext) -> Result<Box<dyn Task>, ControlError> {
+    let p: VisualServoParameters = ctx.settings.tasks.parameters()?;
+    let Some(desired) = ctx.settings.scene.desired_features else {
+        return Err(ParameterError::Invalid {
+            task: "VS",
+            message: "the stack uses VS but the scene gives no desired features".into(),
+        }
+        .into());
+    };
+    let cam = ctx.robot.camera;
+    let body_from_camera =
+        isometry_from_pos_quat(&ctx.model.camera_pos(cam), &ctx.model.camera_quat(cam));
+    let optical_from_body = (body_from_camera * mujoco_camera_from_optical()).inverse();
+    Ok(Box::new(VisualServoTask::new(
+        ctx.model.camera_body(cam),
+        optical_from_body,
+        desired,
+        p.gain,
+        p.weight,
+        p.depth,
+    )?))
 }
 
 impl VisualServoTask {
@@ -183,7 +211,7 @@ impl Task for VisualServoTask {
         ctx: &mut TickContext,
         term: &mut TaskTerm,
     ) -> Result<bool, ControlError> {
-        if ctx.observation.visual_inactive {
+        if !ctx.supervision.is_active("VS") {
             return Ok(false);
         }
         match ctx.observation.features {

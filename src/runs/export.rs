@@ -17,8 +17,8 @@ use serde_json::{json, Value};
 use crate::mujoco::{Data, GeomId, GeomType, Model, ObjectId, ObjectKind, RenderQuality};
 use crate::report::atomic::WriteError;
 use crate::robot::frames::isometry_from_mujoco;
-use crate::sim::replay::{LoggedRun, ReplayError};
-use crate::sim::view::{LoggedRenderer, ViewError, Viewpoint};
+use crate::runs::replay::{LoggedRun, ReplayError};
+use crate::runs::view::{LoggedRenderer, ViewError, Viewpoint};
 use crate::vision::camera::CameraModel;
 
 /// Topics of the file.

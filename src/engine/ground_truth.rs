@@ -113,6 +113,8 @@ pub struct GroundTruth {
     near: Vec<PairDistance>,
     /// MuJoCo's momentum at t = 0 (linear, angular about the CoM).
     h0: nalgebra::Vector6<f64>,
+    /// The base attitude the run aims for, if any (the summary's attitude figures).
+    attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
 }
 
 /// Pairs within this distance [m] at a logged row count in the per-pair minima of the summary.
@@ -125,7 +127,7 @@ impl GroundTruth {
         physics: &mut Data,
         robot: &Robot,
         controller: &dyn CommandSource,
-        goal: &crate::sim::goal::Goal,
+        goal: &crate::config::goal::Goal,
         feet_held: bool,
     ) -> Result<Self, crate::mujoco::MujocoError> {
         let torso_yaw = robot.reported_joint().cloned();
@@ -170,6 +172,7 @@ impl GroundTruth {
             .ok(),
             near: Vec::new(),
             h0: nalgebra::Vector6::zeros(),
+            attitude_target: None,
         };
         let m0 = truth.measure(physics, true);
         truth.h0 = subtree_momentum(physics, robot.base);
@@ -181,6 +184,12 @@ impl GroundTruth {
         truth.camera_heading = Unwrap::new(heading0);
         truth.heading0 = heading0;
         Ok(truth)
+    }
+
+    /// With the base attitude the run aims for (None: no attitude figures).
+    pub fn with_attitude_target(mut self, target: Option<nalgebra::UnitQuaternion<f64>>) -> Self {
+        self.attitude_target = target;
+        self
     }
 
     /// The physics' pairs left out because they overlap in every posture (`A|B`).
@@ -374,7 +383,7 @@ impl GroundTruth {
             &mut s.max_base_orientation_error_deg,
             c.orientation_error_deg,
         );
-        if let Some(target) = controller.attitude_target() {
+        if let Some(target) = self.attitude_target {
             let measured = target.angle_to(&quat(&c.measured.base)).to_degrees();
             let commanded = target.angle_to(&quat(&c.commanded_base)).to_degrees();
             let a = s

@@ -6,7 +6,7 @@ use crate::control::error::ControlError;
 use crate::mujoco::Data;
 use crate::report::summary::SummaryBuilder;
 use crate::robot::parts::Hinge;
-use crate::sim::timing::DurationHistogram;
+use crate::timing::DurationHistogram;
 
 /// The control stage of the loop.
 pub struct ControlStage {
@@ -123,13 +123,7 @@ impl ControlStage {
 
     /// Ends the source (a client process is waited for), and hands over the wall times of the
     /// ticks [µs], the slowest after the first simulated second, and the source's round trips.
-    pub fn finish(
-        mut self,
-    ) -> (
-        DurationHistogram,
-        f64,
-        Option<crate::sim::timing::TickStats>,
-    ) {
+    pub fn finish(mut self) -> (DurationHistogram, f64, Option<crate::timing::TickStats>) {
         self.source.finish();
         let trips = self.source.round_trips();
         (self.ticks, self.slowest_after_1s_us, trips)

@@ -2,12 +2,12 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
+use crate::config::setup::SetupError;
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{Data, ObjectId};
 use crate::robot::coman;
 use crate::robot::frames::isometry_from_mujoco;
 use crate::robot::parts::Robot;
-use crate::sim::setup::SetupError;
 use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, ImagePoint};
 use crate::vision::features::angle_order;
 use crate::vision::pixel::PixelPoint;

@@ -10,25 +10,25 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::config::clock::Clock;
+use crate::config::setup::Setup;
 use crate::control::command_source::{CommandSource, Frame, TickInput};
 use crate::control::context::Observation;
+use crate::engine::camera::{CameraStage, Frames};
+use crate::engine::control::ControlStage;
+use crate::engine::ground_truth::GroundTruth;
+use crate::engine::recorder::Recorder;
 use crate::mujoco::{Data, MujocoError, RenderQuality};
 use crate::report::atomic::WriteError;
 use crate::report::record::Row;
 use crate::report::summary::{Summary, SummaryBuilder};
 use crate::report::trace::Trace;
-use crate::sim::camera::{CameraStage, Frames};
-use crate::sim::clock::Clock;
-use crate::sim::contact_probe::ContactProbe;
-use crate::sim::control::ControlStage;
-use crate::sim::ground_truth::GroundTruth;
-use crate::sim::recorder::Recorder;
-use crate::sim::setup::Setup;
-use crate::sim::timing::{DurationHistogram, Stage, StageTimes};
+use crate::scene::contact_probe::ContactProbe;
+use crate::timing::{DurationHistogram, Stage, StageTimes};
 use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::features::VisionError;
 
-/// What a run produced (the files are written by `sim::experiment`).
+/// What a run produced (the files are written by `runs::experiment`).
 pub struct RunResult {
     /// The figures.
     pub summary: Summary,
@@ -43,7 +43,7 @@ pub struct RunResult {
     /// Wall time per stage.
     pub stages: StageTimes,
     /// Round trips to an external controller [µs], if the source has them.
-    pub round_trips: Option<crate::sim::timing::TickStats>,
+    pub round_trips: Option<crate::timing::TickStats>,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -67,15 +67,6 @@ pub trait Observer {
     /// Called every `checkpoint` of simulated time with the summary so far, after the time
     /// series has been flushed to disk.
     fn checkpoint(&mut self, _summary: &Summary) {}
-    /// Called before each control tick with the controller's configuration: a guide (the
-    /// cyclic motions of a reorientation) may set this tick's posture reference and ATT.
-    fn before_control(
-        &mut self,
-        _t: f64,
-        _cfg: &crate::robot::configuration::Configuration,
-        _observation: &mut Observation,
-    ) {
-    }
 }
 
 /// A run in progress: the stages, the physics state and the tick count.
@@ -140,7 +131,8 @@ impl Cosim {
             RenderQuality::Fast
         };
         let source: Box<dyn CommandSource> = source.unwrap_or_else(|| Box::new(controller));
-        let truth = GroundTruth::new(&mut physics, &robot, source.as_ref(), &goal, feet_held)?;
+        let truth = GroundTruth::new(&mut physics, &robot, source.as_ref(), &goal, feet_held)?
+            .with_attitude_target(scenario.attitude_target_rotation());
         let mut times = StageTimes::default();
         // The camera's GL context is made once per run: part of what the camera costs.
         let started = std::time::Instant::now();
@@ -334,14 +326,9 @@ impl Cosim {
     /// source commands on its own configuration and the joint references go to the servos; then
     /// `mj_step` to t_k+1. Returns false when the source's error ended the run (recorded in the
     /// summary).
-    pub fn act(&mut self, observer: &mut dyn Observer) -> Result<bool, RunError> {
+    pub fn act(&mut self, _observer: &mut dyn Observer) -> Result<bool, RunError> {
         let t = self.clock.time(self.tick);
         if self.at_control_tick() {
-            observer.before_control(
-                t,
-                self.control.source().configuration(),
-                &mut self.observation,
-            );
             if self.camera.seen().lost {
                 self.builder.summary.features_lost_ticks += 1;
             }
@@ -375,7 +362,7 @@ impl Cosim {
     /// it is a logged one.
     fn compare_and_record(
         &mut self,
-        measured: crate::sim::ground_truth::Measured,
+        measured: crate::engine::ground_truth::Measured,
         t: f64,
         last: bool,
     ) -> Result<(), RunError> {
@@ -537,7 +524,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::scenario::Scenario;
+    use crate::config::scenario::Scenario;
 
     struct Quiet;
     impl Observer for Quiet {}

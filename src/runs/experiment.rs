@@ -3,22 +3,22 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use crate::config::scenario::Scenario;
+use crate::config::setup::{Setup, SetupError};
 use crate::control::command_source::CommandSource;
+use crate::engine::camera::EXTERNAL_VIEW;
+use crate::engine::cosim::{Cosim, Observer, RunError, RunResult};
+use crate::engine::recorder::Recorder;
 use crate::report::animation::write_gif;
 use crate::report::caption::captioned;
 use crate::report::figures::{run_figures, JointGroup};
 use crate::report::image_io::write_png;
+use crate::report::outcome::{Outcome, SnapshotFile};
 use crate::report::plots::{write_manifest, FigureInfo};
 use crate::report::record::COLUMNS_DOC;
 use crate::report::run_dir::{RunDir, RunDirError};
 use crate::report::summary::Summary;
-use crate::report::trace::Trace;
-use crate::sim::camera::EXTERNAL_VIEW;
-use crate::sim::cosim::{Cosim, Observer, RunError, RunResult};
-use crate::sim::recorder::Recorder;
-use crate::sim::scenario::Scenario;
-use crate::sim::setup::{Setup, SetupError};
-use crate::sim::timing::Timing;
+use crate::timing::Timing;
 use crate::vision::overlay::draw_features;
 use crate::vision::pixel::PixelPoint;
 
@@ -39,59 +39,15 @@ pub enum ExperimentError {
     Write(#[from] crate::report::atomic::WriteError),
 }
 
-/// The outcome of an experiment: its summary, timing and the logged rows as typed columns.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// The figures.
-    pub summary: Summary,
-    /// Wall-clock figures.
-    pub timing: Timing,
-    /// The time series (bounded in length) for plots that compare runs.
-    pub trace: Trace,
-    /// The reported joint (COMAN: the torso yaw), for those plots.
-    pub reported_joint: Option<String>,
-    /// Its limit [rad].
-    pub torso_limit: f64,
-    /// `SCA`'s safety distance [mm], for those plots.
-    pub safety_distance_mm: f64,
-    /// The figures drawn, for the page.
-    pub figures: Vec<crate::report::plots::FigureInfo>,
-    /// The snapshots written, for the page.
-    pub snapshots: Vec<SnapshotFile>,
-    /// The run's parameters as written to `config.toml`.
-    pub scenario: Scenario,
-}
-
-/// A snapshot written by a run: its file and what it shows.
-#[derive(Debug, Clone)]
-pub struct SnapshotFile {
-    /// File name in the run's directory.
-    pub file: String,
-    /// What it shows, with its time stamp and viewpoint (also burnt into the image).
-    pub caption: String,
-}
-
 /// Writes the periodic checkpoints (complete files) while the run goes.
 struct Checkpoints<'a, P: FnMut(f64)> {
     dir: &'a RunDir,
     progress: P,
-    /// The cyclic motions of a reorientation, if the run is one.
-    guide: Option<crate::reorient::guide::Guide>,
 }
 
 impl<P: FnMut(f64)> Observer for Checkpoints<'_, P> {
     fn progress(&mut self, t: f64) {
         (self.progress)(t);
-    }
-    fn before_control(
-        &mut self,
-        t: f64,
-        cfg: &crate::robot::configuration::Configuration,
-        observation: &mut crate::control::context::Observation,
-    ) {
-        if let Some(g) = &mut self.guide {
-            g.guide(t, cfg, observation);
-        }
     }
     fn checkpoint(&mut self, summary: &Summary) {
         // Replaces the previous checkpoint atomically: a kill leaves a complete file.
@@ -149,7 +105,7 @@ pub fn run_setup_with(
 }
 
 fn run_claimed(
-    setup: Setup,
+    mut setup: Setup,
     source: Option<Box<dyn CommandSource>>,
     dir: &RunDir,
     interrupt: &AtomicBool,
@@ -179,27 +135,20 @@ fn run_claimed(
     let stack = source
         .as_ref()
         .map_or_else(|| setup.stack.to_string(), |s| s.name());
-    let guide = match scenario.reorient {
-        Some(settings) => Some(
-            crate::reorient::guide::Guide::new(&setup, settings)
-                .map_err(|e| crate::sim::setup::SetupError::from(e))?,
-        ),
-        None => None,
-    };
+    // A reorientation's cyclic motions: a supervisor of the stack's tasks.
+    if let Some(settings) = scenario.reorient {
+        let guide = crate::reorient::guide::Guide::new(&setup, settings)
+            .map_err(crate::config::setup::SetupError::from)?;
+        setup.controller.set_supervisor(Box::new(guide));
+    }
     let start = Instant::now();
-    let mut observer = Checkpoints {
-        dir,
-        progress,
-        guide,
-    };
+    let mut observer = Checkpoints { dir, progress };
     let mut cosim = Cosim::with_source(setup, source, recorder)?;
     while cosim.advance(interrupt.load(Ordering::Relaxed), &mut observer)? {}
+    let files = cosim.source().files();
     let result = cosim.finish()?;
-    if let Some(g) = &observer.guide {
-        dir.write(
-            "reorient.json",
-            (serde_json::to_string_pretty(g.record()).expect("serializes") + "\n").as_bytes(),
-        )?;
+    for (name, contents) in files {
+        dir.write(name, contents.as_bytes())?;
     }
     let wall = start.elapsed().as_secs_f64();
     let timing = Timing {

@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::config::scenario::{Scenario, ScenarioError, Solver};
 use crate::mujoco::RenderQuality;
 use crate::scene::SelfCollision;
-use crate::sim::scenario::{Scenario, ScenarioError, Solver};
 use crate::vision::interaction::DepthChoice;
 
 /// Why the options do not make a scenario.
@@ -285,7 +285,7 @@ impl RunOptions {
                 let [arms, legs, torso]: [f64; 3] = v.as_slice().try_into().map_err(|_| {
                     OptionsError::Flag(format!("{flag} takes 3 numbers: arms legs torso"))
                 })?;
-                *field = crate::sim::scenario::GroupScale { arms, legs, torso };
+                *field = crate::config::scenario::GroupScale { arms, legs, torso };
             }
         }
         if let Some(p) = &self.goal_camera_pose {

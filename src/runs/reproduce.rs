@@ -6,10 +6,11 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 
+use crate::config::scenario::Scenario;
+use crate::report::outcome::Outcome;
 use crate::report::run_dir::RunDir;
+use crate::runs::experiment::{run_experiment, ExperimentError};
 use crate::scene::SelfCollision;
-use crate::sim::experiment::{run_experiment, ExperimentError, Outcome};
-use crate::sim::scenario::Scenario;
 
 /// A stack of the reproduction: its name, expression and self-collision mode when none is asked for.
 #[derive(Debug, Clone, Copy)]

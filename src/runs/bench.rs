@@ -5,6 +5,8 @@ use std::time::Instant;
 use image::RgbImage;
 use serde::Serialize;
 
+use crate::config::scenario::Scenario;
+use crate::config::setup::{Setup, SetupError};
 use crate::control::context::Observation;
 use crate::control::qp::{QpOptions, QpProblem};
 use crate::control::tasks::visual_servo::FeatureMeasurement;
@@ -12,10 +14,8 @@ use crate::mujoco::{Data, ObjectId, OffscreenRenderer, RenderQuality, View};
 use crate::report::run_dir::RunDir;
 use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
-use crate::sim::experiment::{run_experiment, ExperimentError};
-use crate::sim::scenario::Scenario;
-use crate::sim::setup::{Setup, SetupError};
-use crate::sim::timing::TickStats;
+use crate::runs::experiment::{run_experiment, ExperimentError};
+use crate::timing::TickStats;
 use crate::vision::camera::IMAGE_SIZE;
 use crate::vision::features::{FeatureExtractor, FeatureSettings};
 
@@ -205,7 +205,7 @@ pub fn time<T>(n: usize, mut f: impl FnMut() -> T) -> Stats {
             start.elapsed().as_secs_f64() * 1e6
         })
         .collect();
-    let p = crate::sim::timing::TickStats::new(t);
+    let p = crate::timing::TickStats::new(t);
     Stats {
         median_us: p.median,
         p90_us: p.p90,
@@ -229,7 +229,7 @@ pub struct BenchReport {
     /// Its slowest control tick after the first second [µs].
     pub max_control_tick_after_1s_us: f64,
     /// Where its wall time went, and its floor ratio.
-    pub breakdown: crate::sim::timing::Breakdown,
+    pub breakdown: crate::timing::Breakdown,
     /// Wall time of a whole `floatsim reproduce` [s], if timed.
     pub reproduce_wall_s: Option<f64>,
     /// That wall time over the sum of its runs' wall times divided by its threads: 1 when no
@@ -302,10 +302,10 @@ pub fn run_suite(
             }
             let wall = start.elapsed().as_secs_f64();
             let mut runs = 0.0;
-            for s in crate::sim::reproduce::STACKS {
+            for s in crate::runs::reproduce::STACKS {
                 let text = std::fs::read_to_string(out.join(s.name).join("timing.json"))
                     .map_err(|e| BenchError::Reproduce(e.to_string()))?;
-                let t: crate::sim::timing::Timing = serde_json::from_str(&text)
+                let t: crate::timing::Timing = serde_json::from_str(&text)
                     .map_err(|e| BenchError::Reproduce(e.to_string()))?;
                 runs += t.wall_time_s;
             }

@@ -3,11 +3,11 @@
 
 use image::RgbImage;
 
+use crate::config::goal::Goal;
 use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{CameraId, Data, Frame, MujocoError, OffscreenRenderer, RenderQuality, View};
 use crate::report::summary::SummaryBuilder;
-use crate::sim::goal::Goal;
-use crate::sim::timing::{Stage, StageTimes};
+use crate::timing::{Stage, StageTimes};
 use crate::vision::camera::CameraModel;
 use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::disturbed_frame::DisturbedFrame;
@@ -121,7 +121,7 @@ impl CameraStage {
         quality: RenderQuality,
         images: bool,
         disturbance: CameraDisturbance,
-    ) -> Result<Self, crate::sim::cosim::RunError> {
+    ) -> Result<Self, crate::engine::cosim::RunError> {
         let renderer = OffscreenRenderer::new(
             physics.model_arc().clone(),
             intrinsics.width,
@@ -175,7 +175,7 @@ impl CameraStage {
         t: f64,
         frame_index: u64,
         builder: &mut SummaryBuilder,
-    ) -> Result<(), crate::sim::cosim::RunError> {
+    ) -> Result<(), crate::engine::cosim::RunError> {
         let (w, h) = (self.intrinsics.width, self.intrinsics.height);
         // A lost frame is never seen: the controller keeps the features it had.
         if self.disturbance.dropped(frame_index) {

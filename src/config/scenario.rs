@@ -1,5 +1,6 @@
 //! Scenario: every parameter of a run (serde/TOML), with the paper's values as defaults.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -117,7 +118,30 @@ pub struct Scenario {
     pub attitude_gain: f64,
     /// Turn toward `attitude_target` with cyclic joint motions first (None: no cycles).
     pub reorient: Option<ReorientSettings>,
+    /// Each task's or constraint's own parameters, `[task.NAME]` (a task added to the
+    /// registries reads its table here). The paper's tasks also take the flat keys above
+    /// ([`TASK_KEYS`]); a table may not repeat one of those.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub task: BTreeMap<String, toml::Table>,
 }
+
+/// The flat keys of the paper's tasks and the `[task.NAME]` keys they are: (task, key, flat key).
+pub const TASK_KEYS: &[(&str, &str, &str)] = &[
+    ("VS", "gain", "vs_gain"),
+    ("VS", "weight", "vs_weight"),
+    ("VS", "depth", "vs_depth"),
+    ("P", "gain", "posture_gain"),
+    ("P", "weight_base", "posture_weight_base"),
+    ("P", "weight_torso_yaw", "posture_weight_torso_yaw"),
+    ("P", "weight_joints", "posture_weight_joints"),
+    ("ATT", "target", "attitude_target"),
+    ("ATT", "gain", "attitude_gain"),
+    ("JOINTS", "max_velocity", "max_joint_velocity"),
+    ("JOINTS", "margin", "joint_limit_margin"),
+    ("SCA", "safety_distance", "sca_safety_distance"),
+    ("SCA", "influence_distance", "sca_influence_distance"),
+    ("SCA", "gain", "sca_gain"),
+];
 
 /// How a reorientation cycles (see `floatsim reorient`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -218,6 +242,7 @@ impl Default for Scenario {
             attitude_target: None,
             attitude_gain: 0.5,
             reorient: None,
+            task: BTreeMap::new(),
             self_collision: None,
             solver: Solver::Auto,
             render_quality_high: false,
@@ -251,9 +276,7 @@ fn seven_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 
     .transpose()
 }
 
-/// The physics step of a scene floatsim builds around a profile's robot [s] (the built-in
-/// scenes' too).
-pub const PHYSICS_STEP: f64 = 0.001;
+pub use crate::scene::PHYSICS_STEP;
 
 /// The largest weight of a task or of ε (beyond it the level's cost loses the other tasks).
 pub const MAX_WEIGHT: f64 = 1e6;
@@ -276,6 +299,51 @@ pub struct ScenarioError {
     pub key: &'static str,
     /// What is wrong.
     pub message: String,
+}
+
+/// `v` within `[lo, hi]` (`(lo, hi]` when `open_lo`), said in the error with the unit.
+fn within(
+    key: &'static str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    open_lo: bool,
+    unit: &str,
+) -> Result<(), ScenarioError> {
+    let above = if open_lo { v > lo } else { v >= lo };
+    if v.is_finite() && above && v <= hi {
+        Ok(())
+    } else {
+        let lower = if open_lo {
+            format!("> {lo}")
+        } else {
+            format!("≥ {lo}")
+        };
+        Err(ScenarioError {
+            key,
+            message: format!(
+                "{} is out of range: valid {lower} and ≤ {hi}{unit}",
+                shown(v)
+            ),
+        })
+    }
+}
+
+/// `v` finite and > 0.
+fn positive(key: &'static str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError {
+            key,
+            message: format!("{} must be a finite number > 0", shown(v)),
+        })
+    }
+}
+
+/// A weight within `[0, MAX_WEIGHT]`.
+fn weight(key: &'static str, v: f64) -> Result<(), ScenarioError> {
+    within(key, v, 0.0, MAX_WEIGHT, false, "")
 }
 
 impl Scenario {
@@ -310,6 +378,60 @@ impl Scenario {
         .map(|(a, b)| format!("'{a}' and '{b}' are alternatives: set one of them"))
     }
 
+    /// Every task's and constraint's table: the flat keys of [`TASK_KEYS`], then the
+    /// `[task.NAME]` tables.
+    pub fn task_tables(&self) -> crate::control::settings::TaskTables {
+        let flat = toml::Table::try_from(self).expect("a Scenario always serializes");
+        let mut tables = self.task.clone();
+        for (task, key, flat_key) in TASK_KEYS {
+            if let Some(v) = flat.get(*flat_key) {
+                tables
+                    .entry(task.to_string())
+                    .or_default()
+                    .insert(key.to_string(), v.clone());
+            }
+        }
+        crate::control::settings::TaskTables::new(tables)
+    }
+
+    /// Each `[task.NAME]` table names a registered task or constraint, repeats no flat key,
+    /// and holds parameters its entry accepts.
+    fn validate_task_tables(&self) -> Result<(), ScenarioError> {
+        use crate::control::{constraints, tasks};
+        let invalid = |message: String| ScenarioError {
+            key: "task",
+            message,
+        };
+        for (name, table) in &self.task {
+            let check = tasks::REGISTRY
+                .iter()
+                .find(|e| e.name == name)
+                .map(|e| e.check)
+                .or_else(|| {
+                    constraints::REGISTRY
+                        .iter()
+                        .find(|e| e.name == name)
+                        .map(|e| e.check)
+                })
+                .ok_or_else(|| {
+                    invalid(format!(
+                        "[task.{name}]: no task or constraint is named '{name}'; {}",
+                        crate::control::controller::vocabulary()
+                    ))
+                })?;
+            if let Some((_, key, flat)) = TASK_KEYS
+                .iter()
+                .find(|(t, k, _)| t == name && table.contains_key(*k))
+            {
+                return Err(invalid(format!(
+                    "[task.{name}]: '{key}' is the key '{flat}'; set it there"
+                )));
+            }
+            check(table).map_err(|e| invalid(e.to_string()))?;
+        }
+        Ok(())
+    }
+
     /// `SCA`'s distances and gain.
     pub fn self_collision_settings(&self) -> SelfCollisionSettings {
         SelfCollisionSettings {
@@ -326,7 +448,7 @@ impl Scenario {
         stack: &crate::control::stack::Stack,
     ) -> Result<crate::scene::SceneSource, crate::scene::compose::ComposeError> {
         use crate::scene::SceneSource;
-        let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
+        let uses_contact = crate::control::constraints::hold_feet(&stack.constraints);
         if let Some(profile) = &self.robot {
             return Self::composed(profile, uses_contact);
         }
@@ -345,7 +467,7 @@ impl Scenario {
         &self,
         stack: &crate::control::stack::Stack,
     ) -> Result<Option<crate::scene::SceneSource>, crate::scene::compose::ComposeError> {
-        let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
+        let uses_contact = crate::control::constraints::hold_feet(&stack.constraints);
         Ok(match (&self.controller_robot, &self.controller_mjcf) {
             (Some(p), _) => Some(Self::composed(p, uses_contact)?),
             (None, Some(p)) => Some(crate::scene::SceneSource::File(p.clone())),
@@ -375,7 +497,7 @@ impl Scenario {
                 &s.stack,
                 &crate::control::controller::vocabulary(),
             )
-            .is_ok_and(|stack| stack.constraints.iter().any(|c| c == "CONT"));
+            .is_ok_and(|stack| crate::control::constraints::hold_feet(&stack.constraints));
             s.scene = Some(if holds_feet {
                 SceneChoice::CabinFeetHeld
             } else {
@@ -393,48 +515,27 @@ impl Scenario {
 
     /// Checks every number; the first bad one is named.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        // Each number within the range that makes sense for it, said in the error.
-        let within = |key: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool, unit: &str| {
-            let above = if open_lo { v > lo } else { v >= lo };
-            if v.is_finite() && above && v <= hi {
-                Ok(())
-            } else {
-                let lower = if open_lo {
-                    format!("> {lo}")
-                } else {
-                    format!("≥ {lo}")
-                };
-                Err(ScenarioError {
-                    key,
-                    message: format!(
-                        "{} is out of range: valid {lower} and ≤ {hi}{unit}",
-                        shown(v)
-                    ),
-                })
-            }
-        };
-        let positive = |key: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ScenarioError {
-                    key,
-                    message: format!("{} must be a finite number > 0", shown(v)),
-                })
-            }
-        };
-        // A gain above the control rate overshoots within one tick.
-        let gain = |key: &'static str, v: f64| {
-            within(
-                key,
-                v,
-                0.0,
-                self.control_rate.max(0.0),
-                false,
-                " 1/s (the control rate)",
-            )
-        };
-        let weight = |key: &'static str, v: f64| within(key, v, 0.0, MAX_WEIGHT, false, "");
+        self.validate_scene_and_time()?;
+        self.validate_tasks()?;
+        self.validate_disturbances()?;
+        self.validate_attitude()?;
+        self.validate_task_tables()
+    }
+
+    /// A gain within `[0, control rate]`: above it, it overshoots within one tick.
+    fn gain(&self, key: &'static str, v: f64) -> Result<(), ScenarioError> {
+        within(
+            key,
+            v,
+            0.0,
+            self.control_rate.max(0.0),
+            false,
+            " 1/s (the control rate)",
+        )
+    }
+
+    /// The scene, the duration, the goal and the rates.
+    fn validate_scene_and_time(&self) -> Result<(), ScenarioError> {
         if self.scene.is_some() && self.mjcf.is_some() {
             return Err(ScenarioError {
                 key: "scene",
@@ -512,10 +613,15 @@ impl Scenario {
         if let Some(r) = self.log_rate {
             positive("log_rate", r)?;
         }
+        Ok(())
+    }
+
+    /// The paper's tasks' flat keys.
+    fn validate_tasks(&self) -> Result<(), ScenarioError> {
         within("epsilon", self.epsilon, 0.0, MAX_WEIGHT, false, "")?;
-        gain("vs_gain", self.vs_gain)?;
+        self.gain("vs_gain", self.vs_gain)?;
         weight("vs_weight", self.vs_weight)?;
-        gain("posture_gain", self.posture_gain)?;
+        self.gain("posture_gain", self.posture_gain)?;
         weight("posture_weight_base", self.posture_weight_base)?;
         weight("posture_weight_torso_yaw", self.posture_weight_torso_yaw)?;
         weight("posture_weight_joints", self.posture_weight_joints)?;
@@ -535,7 +641,7 @@ impl Scenario {
             false,
             " rad",
         )?;
-        gain("sca_gain", self.sca_gain)?;
+        self.gain("sca_gain", self.sca_gain)?;
         if let Some((field, message)) = self.self_collision_settings().first_invalid() {
             return Err(ScenarioError {
                 key: match field {
@@ -546,6 +652,11 @@ impl Scenario {
                 message: format!("SCA: {message}"),
             });
         }
+        Ok(())
+    }
+
+    /// The camera's disturbances, the initial twist and the controller's model errors.
+    fn validate_disturbances(&self) -> Result<(), ScenarioError> {
         within(
             "camera_noise_sigma",
             self.camera_noise_sigma,
@@ -603,8 +714,13 @@ impl Scenario {
                 within(key, v, 0.1, 10.0, false, " (arms, legs and torso factors)")?;
             }
         }
+        Ok(())
+    }
+
+    /// The attitude target and a reorientation's cycles.
+    fn validate_attitude(&self) -> Result<(), ScenarioError> {
         if let Some(q) = self.attitude_target {
-            gain("attitude_gain", self.attitude_gain)?;
+            self.gain("attitude_gain", self.attitude_gain)?;
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 1e-6) {
                 return Err(ScenarioError {

@@ -6,14 +6,14 @@ use std::sync::Arc;
 
 use image::RgbImage;
 
+use crate::config::goal::{goal, GoalSpec};
+use crate::config::setup::SetupError;
 use crate::mujoco::{
     Data, Frame, Model, MujocoError, ObjectId, OffscreenRenderer, RenderQuality, View,
 };
 use crate::report::image_io::frame_rgb;
 use crate::robot::coman;
 use crate::robot::parts::Robot;
-use crate::sim::goal::{goal, GoalSpec};
-use crate::sim::setup::SetupError;
 use crate::vision::camera::CameraModel;
 use crate::vision::features::{extract_full_frame, match_to, FeatureSettings};
 use crate::vision::overlay::draw_features;
@@ -32,7 +32,7 @@ pub enum ViewError {
     Request(String),
     /// The logged run.
     #[error(transparent)]
-    Replay(#[from] crate::sim::replay::ReplayError),
+    Replay(#[from] crate::runs::replay::ReplayError),
     /// Its scene.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
@@ -108,7 +108,7 @@ enum Resolved {
 impl LoggedRenderer {
     /// For `run`, seen from `view`, `width × height` px at `quality`.
     pub fn new(
-        run: &crate::sim::replay::LoggedRun,
+        run: &crate::runs::replay::LoggedRun,
         view: Viewpoint,
         width: usize,
         height: usize,
@@ -166,7 +166,7 @@ impl LoggedRenderer {
     }
 
     /// Puts `state` into the renderer's physics state, without rendering.
-    pub fn restore(&mut self, state: &crate::sim::replay::LoggedState) {
+    pub fn restore(&mut self, state: &crate::runs::replay::LoggedState) {
         state.restore(&mut self.data);
     }
 
@@ -178,7 +178,7 @@ impl LoggedRenderer {
     /// The picture of `state`.
     pub fn render(
         &mut self,
-        state: &crate::sim::replay::LoggedState,
+        state: &crate::runs::replay::LoggedState,
         with_depth: bool,
     ) -> Result<Frame, ViewError> {
         state.restore(&mut self.data);

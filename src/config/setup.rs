@@ -2,29 +2,27 @@
 
 use std::sync::Arc;
 
+use crate::config::clock::Clock;
+use crate::config::goal::{goal, Goal, GoalSpec};
+use crate::config::scenario::Scenario;
 use crate::control::controller::{vocabulary, Controller, ControllerSettings};
+use crate::control::settings::SceneFacts;
 use crate::control::stack::Stack;
-use crate::control::tasks::visual_servo::VisualServoTask;
 use crate::mujoco::{Data, Model, MujocoError, ObjectId};
-use crate::robot::configuration::FrameRef;
-use crate::robot::frames::isometry_from_pos_quat;
 use crate::robot::parts::Robot;
+use crate::scene::contact_probe::ContactProbe;
 use crate::scene::SceneSource;
-use crate::sim::clock::Clock;
-use crate::sim::contact_probe::ContactProbe;
-use crate::sim::goal::{goal, Goal, GoalSpec};
-use crate::sim::scenario::Scenario;
-use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, IMAGE_SIZE};
+use crate::vision::camera::{CameraModel, IMAGE_SIZE};
 
 /// What can go wrong before a run starts.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
     /// A parameter.
     #[error(transparent)]
-    Scenario(#[from] crate::sim::scenario::ScenarioError),
+    Scenario(#[from] crate::config::scenario::ScenarioError),
     /// A rate.
     #[error(transparent)]
-    Clock(#[from] crate::sim::clock::ClockError),
+    Clock(#[from] crate::config::clock::ClockError),
     /// The stack or controller parameters.
     #[error(transparent)]
     Control(#[from] crate::control::error::ControlError),
@@ -84,7 +82,6 @@ impl Setup {
         scenario.validate()?;
         let scenario = scenario.effective();
         let stack = Stack::parse(&scenario.stack, &vocabulary())?;
-        let uses_contact = stack.constraints.iter().any(|c| c == "CONT");
         let source = scenario.scene_source(&stack)?;
         let names = source.robot_names();
         let mut physics_owned = source.load_owned(Some(scenario.self_collision_mode()))?;
@@ -165,71 +162,22 @@ impl Setup {
         };
         let goal = goal(&physics, &robot, &camera, spec)?;
 
-        // VS runs on the controller's own model: its camera, by that model's id and mounting
-        // (a --controller-robot may number its cameras otherwise).
-        let ctrl_cam = controller_robot.camera;
-        let body_from_camera = isometry_from_pos_quat(
-            &controller_model.camera_pos(ctrl_cam),
-            &controller_model.camera_quat(ctrl_cam),
-        );
-        let optical_from_body = (body_from_camera * mujoco_camera_from_optical()).inverse();
-        let uses_vs = stack.tasks().any(|t| t.name == "VS");
-        let visual_servo = if uses_vs {
-            Some(VisualServoTask::new(
-                controller_model.camera_body(ctrl_cam),
-                optical_from_body,
-                goal.desired,
-                scenario.vs_gain,
-                scenario.vs_weight,
-                scenario.vs_depth,
-            )?)
-        } else {
-            None
-        };
-        let mut posture_weights = vec![scenario.posture_weight_joints; physics_model.nv()];
-        for w in &mut posture_weights[robot.base_dof..robot.base_dof + 6] {
-            *w = scenario.posture_weight_base;
-        }
-        // The torso yaw's weight goes to the reported joint (COMAN: the torso yaw).
-        if let Some(h) = robot.reported_joint() {
-            posture_weights[h.dof] = scenario.posture_weight_torso_yaw;
-        }
-        let contact_frames = if uses_contact {
-            if controller_names.feet.is_empty() {
-                return Err(SetupError::Scene(
-                    "CONT holds the feet, and the robot names none (feet = [...] in its profile)"
-                        .into(),
-                ));
-            }
-            controller_names
-                .feet
-                .iter()
-                .map(|f| controller_model.body(f).map(FrameRef::Body))
-                .collect::<Result<Vec<_>, _>>()?
-        } else {
-            Vec::new()
-        };
         let initial = robot.initial_qpos();
         let settings = ControllerSettings {
             dt: clock.control_dt(),
             epsilon: scenario.epsilon,
-            visual_servo,
-            posture_gain: scenario.posture_gain,
-            posture_weights,
-            posture_target: initial.clone(),
-            max_joint_velocity: scenario.max_joint_velocity,
-            joint_limit_margin: scenario.joint_limit_margin,
-            contact_frames,
-            self_collision: scenario.self_collision_settings(),
+            tasks: scenario.task_tables(),
+            scene: SceneFacts {
+                desired_features: Some(goal.desired),
+                initial_posture: initial.clone(),
+            },
             qp: crate::control::qp::QpOptions {
-                fast_path: scenario.solver == crate::sim::scenario::Solver::Auto,
-                active_set: scenario.solver == crate::sim::scenario::Solver::Auto,
+                fast_path: scenario.solver == crate::config::scenario::Solver::Auto,
+                active_set: scenario.solver == crate::config::scenario::Solver::Auto,
                 ..Default::default()
             },
             robot: controller_names.clone(),
             initial_momentum: std::array::from_fn(|i| h0[i]),
-            attitude_target: scenario.attitude_target_rotation(),
-            attitude_gain: scenario.attitude_gain,
         };
         let controller = Controller::new(stack.clone(), controller_model, &initial, settings)?;
         Ok(Setup {

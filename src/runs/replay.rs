@@ -7,11 +7,11 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::config::options::{read_config, OptionsError};
+use crate::config::scenario::Scenario;
+use crate::config::setup::{Setup, SetupError};
 use crate::mujoco::Data;
 use crate::robot::parts::Hinge;
-use crate::sim::options::{read_config, OptionsError};
-use crate::sim::scenario::Scenario;
-use crate::sim::setup::{Setup, SetupError};
 
 /// Why a run cannot be replayed.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,9 @@
+//! The workflows on run directories: an experiment (one run and its report), the paper's
+//! reproduction, replay, views and export of logged runs, and the benchmarks.
+
+pub mod bench;
+pub mod experiment;
+pub mod export;
+pub mod replay;
+pub mod reproduce;
+pub mod view;
