@@ -110,17 +110,18 @@ pub fn run(a: Args) -> Result<()> {
     for r in &runs {
         match &r.outcome {
             Ok(o) => {
+                use floatsim::report::metrics::*;
                 let s = &o.summary;
                 super::outln!(
-                    "{:<15} error {:>6.1} → {:>7.2} px  converged {:>6}  base yaw cmd {:>8.1}° meas {:>7.1}°  torso yaw {:>4.0}% of limit  CoM drift {:.3} mm  {}",
+                    "{:<15} error {:>6} → {:>7} px  converged {:>6}  base yaw cmd {:>8} meas {:>8}  torso yaw/limit {:>5}  CoM drift {}  {}",
                     r.name,
-                    s.initial_visual_error_px,
-                    s.final_visual_error_px,
-                    s.converged_at_s.map_or(String::from("never"), |t| format!("{t:.1} s")),
-                    s.final_base_yaw_commanded_deg,
-                    s.final_base_yaw_measured_deg,
-                    100.0 * s.max_torso_yaw_ratio,
-                    s.com_drift_mm,
+                    INITIAL_VISUAL_ERROR.text(s),
+                    FINAL_VISUAL_ERROR.text(s),
+                    CONVERGED_AT.with_unit(s),
+                    FINAL_BASE_YAW_COMMANDED.with_unit(s),
+                    FINAL_BASE_YAW_MEASURED.with_unit(s),
+                    MAX_TORSO_YAW_RATIO.text(s),
+                    COM_DRIFT.with_unit(s),
                     Verdict::of(o)
                 );
             }

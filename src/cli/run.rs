@@ -60,19 +60,25 @@ pub fn run(a: Args) -> Result<()> {
     let outcome = super::run_with_bar(setup, source, &dir, "run")?;
     let s = &outcome.summary;
     super::outln!("{}", dir.path().display());
-    super::outln!(
-        "{}: {}; visual error {:.1} → {:.2} px{}, base yaw commanded {:.1}° / measured {:.1}°, max |torso yaw|/limit {:.2}, CoM drift {:.3} mm{}",
-        s.stack,
-        Verdict::of(&outcome),
-        s.initial_visual_error_px,
-        s.final_visual_error_px,
-        s.converged_at_s.map_or(String::from(" (not converged)"), |t| format!(" (< 2 px from {t:.1} s)")),
-        s.final_base_yaw_commanded_deg,
-        s.final_base_yaw_measured_deg,
-        s.max_torso_yaw_ratio,
-        s.com_drift_mm,
-        if s.interrupted { " — INTERRUPTED" } else { "" }
-    );
+    {
+        use floatsim::report::metrics::*;
+        let converged = match s.converged_at_s {
+            Some(_) => format!(" (< 2 px from {})", CONVERGED_AT.with_unit(s)),
+            None => " (not converged)".into(),
+        };
+        super::outln!(
+            "{}: {}; visual error {} → {}{converged}, base yaw commanded {} / measured {}, max |torso yaw|/limit {}, CoM drift {}{}",
+            s.stack,
+            Verdict::of(&outcome),
+            INITIAL_VISUAL_ERROR.text(s),
+            FINAL_VISUAL_ERROR.with_unit(s),
+            FINAL_BASE_YAW_COMMANDED.with_unit(s),
+            FINAL_BASE_YAW_MEASURED.with_unit(s),
+            MAX_TORSO_YAW_RATIO.text(s),
+            COM_DRIFT.with_unit(s),
+            if s.interrupted { " — INTERRUPTED" } else { "" }
+        );
+    }
     // Apart from the speed (its own line), the output repeats bit for bit.
     super::outln!(
         "{:.1} s simulated in {:.1} s of wall time ({:.1}× real time)",

@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod caption;
 pub mod figures;
 pub mod image_io;
+pub mod metrics;
 pub mod outcome;
 pub mod page;
 pub mod plots;

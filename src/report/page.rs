@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::report::atomic::{write_atomic, WriteError};
+use crate::report::metrics::*;
 use crate::report::outcome::Outcome;
 use crate::report::plots::FigureInfo;
 use crate::report::provenance::Provenance;
@@ -108,6 +109,11 @@ fn self_collision_cell(s: &Summary) -> Cell {
     }
 }
 
+/// A metric's number of `s` as the page writes it (a true minus sign).
+fn num(m: &Metric, s: &Summary) -> String {
+    m.text(s).replace('-', "−")
+}
+
 fn result_rows(o: &Outcome) -> Vec<(&'static str, Cell)> {
     let s = &o.summary;
     let target = if o.scenario.goal_camera_pose.is_some() {
@@ -129,95 +135,79 @@ fn result_rows(o: &Outcome) -> Vec<(&'static str, Cell)> {
             "visual error, initial → final [px]",
             format!(
                 "{} → {}",
-                fmt(s.initial_visual_error_px, 1),
-                fmt(s.final_visual_error_px, 2)
+                num(&INITIAL_VISUAL_ERROR, s),
+                num(&FINAL_VISUAL_ERROR, s)
             )
             .into(),
         ),
-        (
-            "converged (< 2 px) at [s]",
-            s.converged_at_s
-                .map_or("never".into(), |t| fmt(t, 1))
-                .into(),
-        ),
+        ("converged (< 2 px) at [s]", num(&CONVERGED_AT, s).into()),
         (
             "base yaw at the end, commanded / ground truth [deg]",
             format!(
                 "{} / {}",
-                fmt(s.final_base_yaw_commanded_deg, 2),
-                fmt(s.final_base_yaw_measured_deg, 2)
+                num(&FINAL_BASE_YAW_COMMANDED, s),
+                num(&FINAL_BASE_YAW_MEASURED, s)
             )
             .into(),
         ),
         (
             "base yaw, max |commanded − ground truth| [deg]",
-            fmt(s.max_base_yaw_error_deg, 3).into(),
+            num(&MAX_BASE_YAW_ERROR, s).into(),
         ),
         (
             "camera yaw at the end, ground truth [deg]",
-            format!("{} ({target})", fmt(s.final_camera_yaw_measured_deg, 2)).into(),
+            format!("{} ({target})", num(&FINAL_CAMERA_YAW, s)).into(),
         ),
         (
             "camera from its goal pose at the end [mm, deg]",
             format!(
                 "{} mm, {}°",
-                fmt(s.final_camera_goal_error.position_mm, 1),
-                fmt(s.final_camera_goal_error.orientation_deg, 2)
+                num(&CAMERA_GOAL_POSITION, s),
+                num(&CAMERA_GOAL_ORIENTATION, s)
             )
             .into(),
         ),
         (
             "CoM drift, ground truth / controller model [mm]",
-            format!(
-                "{} / {}",
-                fmt(s.com_drift_mm, 4),
-                fmt(s.commanded_com_drift_mm, 1)
-            )
-            .into(),
+            format!("{} / {}", num(&COM_DRIFT, s), num(&COMMANDED_COM_DRIFT, s)).into(),
         ),
         (
             "max ‖p‖ [kg·m/s], ‖L‖ [kg·m²/s], ground truth",
             format!(
-                "{:.1e}, {:.1e}",
-                s.max_linear_momentum, s.max_angular_momentum
+                "{}, {}",
+                num(&MAX_LINEAR_MOMENTUM, s),
+                num(&MAX_ANGULAR_MOMENTUM, s)
             )
             .into(),
         ),
         (
             "max ‖A q̇*‖, commanded",
-            format!("{:.1e}", s.max_commanded_momentum).into(),
+            num(&MAX_COMMANDED_MOMENTUM, s).into(),
         ),
         (
             "max |torso yaw| / limit",
-            fmt(s.max_torso_yaw_ratio, 3).into(),
+            num(&MAX_TORSO_YAW_RATIO, s).into(),
         ),
         ("self-collisions", self_collision_cell(s)),
         (
             "nearest links, ground truth / controller model [mm]",
             format!(
                 "{} / {}",
-                s.min_self_distance_mm
-                    .measured
-                    .map_or("–".into(), |d| fmt(d, 1)),
-                s.min_self_distance_mm
-                    .commanded
-                    .map_or("–".into(), |d| fmt(d, 1))
+                num(&MIN_SELF_DISTANCE, s),
+                num(&COMMANDED_MIN_SELF_DISTANCE, s)
             )
             .into(),
         ),
         (
             "QP failures; ticks without features",
-            format!("{}; {}", s.qp_failures, s.features_lost_ticks).into(),
+            format!("{}; {}", num(&QP_FAILURES, s), num(&FEATURES_LOST_TICKS, s)).into(),
         ),
-        (
-            "feet drift [mm]",
-            s.feet_drift_mm.map_or("–".into(), |d| fmt(d, 4)).into(),
-        ),
+        ("feet drift [mm]", num(&FEET_DRIFT, s).into()),
         (
             "simulated [s]; speed",
             format!(
                 "{}; {:.1}× real time",
-                fmt(s.sim_time_s, 1),
+                num(&SIM_TIME, s),
                 o.timing.realtime_factor
             )
             .into(),

@@ -84,7 +84,7 @@ pub struct Event {
 
 /// The figures of one run; repeatable bit for bit (wall-clock figures go to `timing.json`).
 /// Maxima and counts are taken at every control tick and at the last tick.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The stack expression as solved.
     pub stack: String,

@@ -246,32 +246,33 @@ pub fn results_table(runs: &[StackRun]) -> String {
         let outcome = match &r.outcome {
             Err(e) => format!("failed: {e}"),
             Ok(o) => {
+                use crate::report::metrics::*;
                 let s = &o.summary;
                 let mut parts = vec![crate::report::verdict::Verdict::of(o).to_string()];
-                parts.push(match s.converged_at_s {
-                    Some(t) => format!(
-                        "error {:.1} → {:.2} px, below 2 px from {t:.1} s",
-                        s.initial_visual_error_px, s.final_visual_error_px
-                    ),
-                    None => format!(
-                        "error {:.1} → {:.1} px, never below 2 px",
-                        s.initial_visual_error_px, s.final_visual_error_px
-                    ),
-                });
+                let converged = match s.converged_at_s {
+                    Some(_) => format!("below 2 px from {}", CONVERGED_AT.with_unit(s)),
+                    None => "never below 2 px".into(),
+                };
                 parts.push(format!(
-                    "base yaw commanded {:.1}° / measured {:.1}°",
-                    s.final_base_yaw_commanded_deg, s.final_base_yaw_measured_deg
+                    "error {} → {}, {converged}",
+                    INITIAL_VISUAL_ERROR.text(s),
+                    FINAL_VISUAL_ERROR.with_unit(s)
                 ));
                 parts.push(format!(
-                    "camera {:.1}° from its goal orientation",
-                    s.final_camera_goal_error.orientation_deg
+                    "base yaw commanded {} / measured {}",
+                    FINAL_BASE_YAW_COMMANDED.with_unit(s),
+                    FINAL_BASE_YAW_MEASURED.with_unit(s)
                 ));
                 parts.push(format!(
-                    "torso yaw up to {:.1} % of its limit",
-                    100.0 * s.max_torso_yaw_ratio
+                    "camera {} from its goal orientation",
+                    CAMERA_GOAL_ORIENTATION.with_unit(s)
                 ));
-                if let Some(d) = s.feet_drift_mm {
-                    parts.push(format!("feet drift {d:.3} mm"));
+                parts.push(format!(
+                    "max torso yaw / limit {}",
+                    MAX_TORSO_YAW_RATIO.text(s)
+                ));
+                if s.feet_drift_mm.is_some() {
+                    parts.push(format!("feet drift {}", FEET_DRIFT.with_unit(s)));
                 }
                 // Self-contact pairs are named `A|B`: escaped, they stay in their cell.
                 parts.join("; ").replace('|', "\\|")

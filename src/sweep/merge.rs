@@ -13,79 +13,18 @@ use plotters::prelude::*;
 use serde_json::Value;
 
 use crate::report::atomic::{write_atomic, write_atomic_with, WriteError};
+use crate::report::metrics::{self, Metric, METRICS};
 use crate::report::plots::{self, Figure, FigureInfo, Stroke};
 use crate::sweep::engine::{run_state, Plan, RunState, SweepError};
 use crate::sweep::spec::Mode;
 
-/// The summary figures of a row: column name and where it is in `summary.json`.
-pub const FIGURES: &[(&str, &str)] = &[
-    ("initial_visual_error_px", "/initial_visual_error_px"),
-    ("final_visual_error_px", "/final_visual_error_px"),
-    ("converged_at_s", "/converged_at_s"),
-    (
-        "final_base_yaw_commanded_deg",
-        "/final_base_yaw_commanded_deg",
-    ),
-    (
-        "final_base_yaw_measured_deg",
-        "/final_base_yaw_measured_deg",
-    ),
-    ("max_base_yaw_error_deg", "/max_base_yaw_error_deg"),
-    (
-        "max_base_orientation_error_deg",
-        "/max_base_orientation_error_deg",
-    ),
-    (
-        "final_camera_yaw_measured_deg",
-        "/final_camera_yaw_measured_deg",
-    ),
-    (
-        "camera_goal_position_mm",
-        "/final_camera_goal_error/position_mm",
-    ),
-    (
-        "camera_goal_orientation_deg",
-        "/final_camera_goal_error/orientation_deg",
-    ),
-    ("com_drift_mm", "/com_drift_mm"),
-    ("commanded_com_drift_mm", "/commanded_com_drift_mm"),
-    ("max_linear_momentum", "/max_linear_momentum"),
-    ("max_angular_momentum", "/max_angular_momentum"),
-    ("max_commanded_momentum", "/max_commanded_momentum"),
-    ("max_linear_momentum_drift", "/max_linear_momentum_drift"),
-    ("max_angular_momentum_drift", "/max_angular_momentum_drift"),
-    (
-        "max_commanded_momentum_residual",
-        "/max_commanded_momentum_residual",
-    ),
-    ("max_torso_yaw_ratio", "/max_torso_yaw_ratio"),
-    ("max_torso_yaw_rad", "/max_torso_yaw_rad"),
-    ("max_joint_limit_excess_rad", "/max_joint_limit_excess_rad"),
-    ("self_contact_ticks", "/self_collisions/ticks"),
-    ("max_penetration_mm", "/self_collisions/max_penetration_mm"),
-    ("min_self_distance_mm", "/min_self_distance_mm/measured"),
-    (
-        "commanded_min_self_distance_mm",
-        "/min_self_distance_mm/commanded",
-    ),
-    ("control_ticks", "/control_ticks"),
-    ("qp_failures", "/qp_failures"),
-    ("features_lost_ticks", "/features_lost_ticks"),
-    ("camera_frames_dropped", "/camera_frames_dropped"),
-    ("feet_drift_mm", "/feet_drift_mm"),
-    ("sim_time_s", "/sim_time_s"),
-];
-
 /// The figures plotted against each axis.
-const PLOTTED: &[(&str, &str)] = &[
-    ("final_visual_error_px", "final visual error [px]"),
-    ("converged_at_s", "time to converge (< 2 px) [s]"),
-    (
-        "max_base_yaw_error_deg",
-        "max |commanded − measured| base yaw [deg]",
-    ),
-    ("self_contact_ticks", "self-contact ticks"),
-    ("max_torso_yaw_ratio", "max |torso yaw| / limit"),
+const PLOTTED: &[Metric] = &[
+    metrics::FINAL_VISUAL_ERROR,
+    metrics::CONVERGED_AT,
+    metrics::MAX_BASE_YAW_ERROR,
+    metrics::SELF_CONTACT_TICKS,
+    metrics::MAX_TORSO_YAW_RATIO,
 ];
 
 /// A merged row.
@@ -121,23 +60,13 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 RunState::Failed(why) => (None, Some(why)),
                 RunState::Missing => (None, None),
             };
-            let complete = summary.is_some();
-            let summary: Option<Value> =
-                summary.map(|s| serde_json::to_value(&*s).expect("a summary serializes"));
             cells.push(("status".into(), Value::from(status)));
             for a in &plan.axes {
                 cells.push((a.clone(), e.params.get(a).cloned().unwrap_or(Value::Null)));
             }
-            let summary = summary.unwrap_or(Value::Null);
-            for (column, pointer) in FIGURES {
-                let v = summary.pointer(pointer).cloned().unwrap_or(
-                    if complete && *column == "camera_frames_dropped" {
-                        Value::from(0)
-                    } else {
-                        Value::Null
-                    },
-                );
-                cells.push((column.to_string(), v));
+            for m in METRICS {
+                let v = summary.as_ref().map_or(Value::Null, |s| m.of(s).json());
+                cells.push((m.key.to_string(), v));
             }
             cells.push(("error".into(), why.map(Value::from).unwrap_or(Value::Null)));
             Row { cells }
@@ -542,7 +471,9 @@ fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>,
     }
     let random = plan.sampling == Mode::Random;
     let seeded = plan.axes.iter().any(|a| a == "seed");
-    for (fi, plotted) in PLOTTED.iter().enumerate() {
+    for (fi, metric) in PLOTTED.iter().enumerate() {
+        let heading = metric.heading();
+        let plotted = &(metric.key, heading.as_str());
         let (figure, what) = *plotted;
         for (ai, axis) in axes.iter().enumerate() {
             let stem = format!("sweep_{fi}_{ai}");

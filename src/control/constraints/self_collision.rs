@@ -212,6 +212,7 @@ mod tests {
                     cfg: &mut cfg,
                     centroidal_matrix: &a,
                     observation: &Observation::default(),
+                    supervision: &Default::default(),
                     dt: 1e-3,
                 },
                 &mut out,
