@@ -23,7 +23,10 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
     let model = source.load()?;
-    let summary = ModelSummary::new(&model, &source.describe(), &source.robot_names())?;
+    let mut summary = ModelSummary::new(&model, &source.describe(), &source.robot_names())?;
+    if let SceneSource::Composed(scene) = &source {
+        summary.notes = scene.notes.clone();
+    }
     if a.json {
         super::outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

@@ -2,6 +2,8 @@
 //! than its kind may be — or refused with an error that names it, before memory runs out.
 
 pub mod image;
+pub mod mesh_file;
+pub mod mesh_uri;
 pub mod mjcf;
 
 use std::io::Read;

@@ -183,8 +183,13 @@ impl Model {
     }
 
     /// URDF text as MJCF text, through MuJoCo's own URDF import (`mj_loadXML` from the VFS,
-    /// then `mj_saveLastXML` of what it parsed); `shown` names the file in errors.
-    pub fn urdf_to_mjcf(urdf: &str, shown: &str) -> Result<String, MujocoError> {
+    /// then `mj_saveLastXML` of what it parsed); `shown` names the file in errors. `assets`
+    /// (name, bytes) go into the same VFS: the meshes, under the names the URDF gives them.
+    pub fn urdf_to_mjcf(
+        urdf: &str,
+        assets: &[(&str, &[u8])],
+        shown: &str,
+    ) -> Result<String, MujocoError> {
         init()?;
         let io = |source| MujocoError::Io {
             path: shown.into(),
@@ -199,6 +204,9 @@ impl Model {
             })?;
         let mut vfs = Vfs::new();
         vfs.add("robot.urdf", urdf.as_bytes())?;
+        for (name, bytes) in assets {
+            vfs.add(name, bytes)?;
+        }
         let name = CString::new("robot.urdf").expect("no NUL");
         let mut error = vec![0 as c_char; 1024];
 
@@ -585,6 +593,25 @@ impl Model {
         let i = 3 * geom.index();
         [a[i], a[i + 1], a[i + 2]]
     }
+    /// The vertices of mesh geom `geom` in the geom's own frame [m] (MuJoCo centres and aligns
+    /// a mesh on its inertia frame and the geom's pose follows), or `None` for another type.
+    pub fn geom_mesh_vertices(&self, geom: GeomId) -> Option<Vec<[f64; 3]>> {
+        let m = self.raw();
+        let mesh = self.array(m.geom_dataid, self.ngeom())[geom.index()];
+        if self.geom_type(geom).ok()? != GeomType::Mesh || mesh < 0 || mesh >= m.nmesh {
+            return None;
+        }
+        let adr = self.array(m.mesh_vertadr, m.nmesh as usize)[mesh as usize] as usize;
+        let num = self.array(m.mesh_vertnum, m.nmesh as usize)[mesh as usize] as usize;
+        let vert = self.array(m.mesh_vert, 3 * m.nmeshvert as usize);
+        Some(
+            vert.get(3 * adr..3 * (adr + num))?
+                .chunks_exact(3)
+                .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                .collect(),
+        )
+    }
+
     /// Radius of a geom's bounding sphere about its frame's origin [m].
     pub fn geom_rbound(&self, geom: GeomId) -> f64 {
         self.array(self.raw().geom_rbound, self.ngeom())[geom.index()]

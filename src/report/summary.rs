@@ -22,6 +22,10 @@ pub struct SelfCollisions {
     /// (`A|B`; absent when none): MuJoCo's contacts between them count all the same.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub left_out: Vec<String>,
+    /// How the distances were computed, when a mesh is among the links' shapes (absent for
+    /// primitives only, which are closed forms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distances: Option<String>,
 }
 
 /// The smallest distances between the robot's links during a run [mm].

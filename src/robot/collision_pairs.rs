@@ -16,12 +16,16 @@ use nalgebra::{Matrix3, Point3, Vector3};
 
 use crate::mujoco::{BodyId, Data, GeomId, GeomType, Model, MujocoError, ObjectId, ObjectKind};
 use crate::robot::geometry::{closest, Closest, Core, Cuboid, Shape};
+use crate::robot::hull::{self, Hull, Solid};
+
+/// What the reports say when a mesh is among the collision geoms.
+pub const MESH_DISTANCES: &str = "meshes by their convex hulls, GJK/EPA (parry3d), as MuJoCo collides them; primitives in closed form";
 
 /// Postures at which a pair's distance gradient is sampled to tell a rigid pair.
 pub const RIGID_SAMPLES: usize = 8;
 
 /// How a geom's core is built from its pose and size.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 enum Primitive {
     /// A sphere of this radius (also the bound of an ellipsoid).
     Sphere(f64),
@@ -29,6 +33,8 @@ enum Primitive {
     Capsule(f64, f64),
     /// A box of these half-extents.
     Box([f64; 3]),
+    /// A mesh, by its convex hull (as MuJoCo collides it).
+    Hull(Hull),
 }
 
 /// The primitive of a geom, or an error naming a shape the distances do not cover.
@@ -39,6 +45,21 @@ fn primitive(model: &Model, id: GeomId) -> Result<Primitive, MujocoError> {
         GeomType::Ellipsoid => Primitive::Sphere(size[0].max(size[1]).max(size[2])),
         GeomType::Capsule | GeomType::Cylinder => Primitive::Capsule(size[0], size[1]),
         GeomType::Box => Primitive::Box(size),
+        GeomType::Mesh => {
+            let hull = model
+                .geom_mesh_vertices(id)
+                .and_then(|v| Hull::new(&v))
+                .ok_or_else(|| MujocoError::Value {
+                    what: format!(
+                        "mesh of collision geom '{}' on body '{}'",
+                        model.name_of(ObjectKind::Geom, id.index()),
+                        model.name_of(ObjectKind::Body, model.geom_body(id).index())
+                    ),
+                    value: "no volume".into(),
+                    valid: "a mesh whose vertices span a volume (its convex hull is what collides)",
+                })?;
+            Primitive::Hull(hull)
+        }
         other => {
             return Err(MujocoError::Value {
                 what: format!(
@@ -47,7 +68,7 @@ fn primitive(model: &Model, id: GeomId) -> Result<Primitive, MujocoError> {
                     model.name_of(ObjectKind::Body, model.geom_body(id).index())
                 ),
                 value: format!("{other:?}"),
-                valid: "sphere, capsule or box (cylinders and ellipsoids are bounded by a capsule and a sphere); set contype=\"0\" conaffinity=\"0\" on geoms that only show",
+                valid: "sphere, capsule, box or mesh (cylinders and ellipsoids are bounded by a capsule and a sphere); set contype=\"0\" conaffinity=\"0\" on geoms that only show",
             })
         }
     })
@@ -58,10 +79,21 @@ impl Primitive {
     /// cylinder's capsule `r + h`, more than MuJoCo's cylinder bound `√(r² + h²)`, which would
     /// prune a pair whose capsules already overlap.
     fn reach(&self) -> f64 {
-        match *self {
-            Primitive::Sphere(r) => r,
+        match self {
+            Primitive::Sphere(r) => *r,
             Primitive::Capsule(r, h) => r + h,
             Primitive::Box(h) => (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt(),
+            Primitive::Hull(hull) => hull.reach,
+        }
+    }
+
+    /// As parry sees it.
+    fn solid(&self) -> Solid<'_> {
+        match self {
+            Primitive::Sphere(r) => Solid::Sphere(*r),
+            Primitive::Capsule(r, h) => Solid::Capsule(*r, *h),
+            Primitive::Box(h) => Solid::Box(*h),
+            Primitive::Hull(hull) => Solid::Hull(hull),
         }
     }
 }
@@ -124,8 +156,8 @@ fn geom(model: &Model, id: GeomId) -> Result<Geom, MujocoError> {
     Ok(Geom {
         id,
         body: model.geom_body(id),
-        primitive,
         reach: primitive.reach(),
+        primitive,
     })
 }
 
@@ -335,16 +367,16 @@ impl CollisionPairs {
         let p = &data.geom_xpos()[3 * k..3 * k + 3];
         let centre = Point3::new(p[0], p[1], p[2]);
         let rotation = Matrix3::from_row_slice(&data.geom_xmat()[9 * k..9 * k + 9]);
-        match g.primitive {
+        match &g.primitive {
             Primitive::Sphere(r) => Shape {
                 core: Core::Point(centre),
-                radius: r,
+                radius: *r,
             },
             Primitive::Capsule(r, h) => {
-                let axis: Vector3<f64> = rotation.column(2) * h;
+                let axis: Vector3<f64> = rotation.column(2) * *h;
                 Shape {
                     core: Core::Segment(centre - axis, centre + axis),
-                    radius: r,
+                    radius: *r,
                 }
             }
             Primitive::Box(h) => Shape {
@@ -355,7 +387,17 @@ impl CollisionPairs {
                 }),
                 radius: 0.0,
             },
+            Primitive::Hull(_) => unreachable!("hulls are measured by hull::closest"),
         }
+    }
+
+    /// How the distances are computed, when a mesh is among the geoms: `None` for closed forms
+    /// only (primitives).
+    pub fn mesh_distances(&self) -> Option<&'static str> {
+        self.geoms
+            .iter()
+            .any(|g| matches!(g.primitive, Primitive::Hull(_)))
+            .then_some(MESH_DISTANCES)
     }
 
     /// A lower bound on pair `k`'s distance from the geoms' bounding spheres.
@@ -368,13 +410,32 @@ impl CollisionPairs {
         d2.sqrt() - a.reach - b.reach
     }
 
-    /// The exact distance of pair `k` at `data`.
+    /// The exact distance of pair `k` at `data`: in closed form for two primitives, by
+    /// GJK/EPA between convex hulls when a mesh is in the pair.
     pub fn distance(&self, data: &Data, k: usize) -> PairDistance {
         let (i, j) = self.pairs[k];
-        PairDistance {
-            pair: k,
-            closest: closest(&self.shape(data, i), &self.shape(data, j)),
-        }
+        let (a, b) = (&self.geoms[i], &self.geoms[j]);
+        let closest = if matches!(a.primitive, Primitive::Hull(_))
+            || matches!(b.primitive, Primitive::Hull(_))
+        {
+            let pose = |g: &Geom| {
+                let k = g.id.index();
+                let p = &data.geom_xpos()[3 * k..3 * k + 3];
+                hull::pose(
+                    Point3::new(p[0], p[1], p[2]),
+                    &Matrix3::from_row_slice(&data.geom_xmat()[9 * k..9 * k + 9]),
+                )
+            };
+            hull::closest(
+                &a.primitive.solid(),
+                &pose(a),
+                &b.primitive.solid(),
+                &pose(b),
+            )
+        } else {
+            closest(&self.shape(data, i), &self.shape(data, j))
+        };
+        PairDistance { pair: k, closest }
     }
 
     /// The pairs closer than `within` [m] at `data`, into `out` (cleared first); the others are

@@ -7,6 +7,7 @@ pub mod configuration;
 pub mod finite_difference;
 pub mod frames;
 pub mod geometry;
+pub mod hull;
 pub mod parts;
 pub mod profile;
 pub mod state;

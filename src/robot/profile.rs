@@ -124,8 +124,9 @@ pub struct Profile {
     pub base_body: String,
     /// The on-board camera.
     pub camera: CameraSpec,
-    /// The initial posture.
-    pub posture: PostureSpec,
+    /// The initial posture (default: the model's rest configuration, `qpos0`).
+    #[serde(default)]
+    pub posture: Option<PostureSpec>,
     /// The controlled hinges (default: every hinge).
     #[serde(default)]
     pub joints: Option<Vec<String>>,
@@ -140,6 +141,10 @@ pub struct Profile {
     /// The pattern's placement.
     #[serde(default)]
     pub pattern: PatternSpec,
+    /// Where `package://NAME/…` paths point: NAME → its directory (relative to the profile),
+    /// tried before `ROS_PACKAGE_PATH`.
+    #[serde(default)]
+    pub packages: BTreeMap<String, PathBuf>,
     /// The profile's own path (set when read; relative paths are relative to its directory).
     #[serde(skip)]
     pub path: PathBuf,
@@ -189,7 +194,7 @@ impl Profile {
                 ));
             }
         }
-        if let PostureSpec::Angles(a) = &p.posture {
+        if let Some(PostureSpec::Angles(a)) = &p.posture {
             if let Some((j, v)) = a.iter().find(|(_, v)| !v.is_finite() || v.abs() > 10.0) {
                 return Err(invalid(format!(
                     "[posture] {j} = {v}: an angle within ±10 rad"
@@ -236,6 +241,18 @@ impl Profile {
                 .unwrap_or(Path::new("."))
                 .join(&self.model)
         }
+    }
+
+    /// Where `package://` paths point: the profile's table (relative to the profile), then
+    /// `ROS_PACKAGE_PATH`.
+    pub fn package_dirs(&self) -> crate::input::mesh_uri::PackageDirs {
+        let dir = self.path.parent().unwrap_or(Path::new("."));
+        crate::input::mesh_uri::PackageDirs::with_environment(
+            self.packages
+                .iter()
+                .map(|(k, v)| (k.clone(), dir.join(v)))
+                .collect(),
+        )
     }
 
     /// Whether the model is a URDF (by its extension).

@@ -96,6 +96,9 @@ pub struct RobotSummary {
     /// The pairs left out because they overlap in every sampled posture, with their largest
     /// distance [mm].
     pub self_collision_pairs_left_out: Vec<crate::robot::collision_pairs::LeftOut>,
+    /// How the self-distances are computed, when a mesh is among the shapes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub self_distances: Option<&'static str>,
 }
 
 /// The summary of a model.
@@ -125,6 +128,10 @@ pub struct ModelSummary {
     pub cameras: Vec<CameraSummary>,
     /// The robot's parts.
     pub robot: RobotSummary,
+    /// What floatsim left out of or changed in a profile's robot file, and why (absent for
+    /// none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 impl ModelSummary {
@@ -154,6 +161,7 @@ impl ModelSummary {
                 .map(|k| pairs.name(k).to_string())
                 .collect(),
             self_collision_pairs_left_out: pairs.left_out().to_vec(),
+            self_distances: pairs.mesh_distances(),
         };
         let mut data = Data::new(model.clone());
         if let Ok(key) = model.key(&names.initial_key) {
@@ -230,6 +238,7 @@ impl ModelSummary {
             bodies,
             cameras,
             robot: robot_summary,
+            notes: Vec::new(),
         })
     }
 }
@@ -310,6 +319,15 @@ impl std::fmt::Display for ModelSummary {
                 "  left out: {} overlaps in every posture sampled (at most {:.1} mm apart): SCA could never hold it",
                 l.pair, l.largest_distance_mm
             )?;
+        }
+        if let Some(how) = r.self_distances {
+            writeln!(f, "self-distances: {how}")?;
+        }
+        if !self.notes.is_empty() {
+            writeln!(f, "\nnotes ({}):", self.notes.len())?;
+            for n in &self.notes {
+                writeln!(f, "  {n}")?;
+            }
         }
         Ok(())
     }

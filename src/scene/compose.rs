@@ -147,6 +147,15 @@ pub fn compose(
         .unwrap_or(std::path::Path::new("."))
         .to_path_buf();
     let mut root = original.clone();
+    if !profile.is_urdf() {
+        crate::scene::meshes::prepare_mjcf(
+            &mut root,
+            &robot_dir,
+            &profile.package_dirs(),
+            &mut notes,
+        )
+        .map_err(|e| c.fail(e.to_string()))?;
+    }
     // Assets on disk stay where the file says: relative to the robot's own directory.
     {
         let compiler = root.child_or_insert("compiler");
@@ -286,8 +295,10 @@ pub fn compose(
     check_names(&c, &alone, &names, &hinges)?;
     let mut data = Data::new(alone.clone());
     let angles: Vec<(String, f64)> = match &profile.posture {
-        PostureSpec::Key(_) => posture.angles,
-        PostureSpec::Angles(a) => a.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+        Some(PostureSpec::Key(_)) => posture.angles,
+        Some(PostureSpec::Angles(a)) => a.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+        // The model's rest configuration: qpos0, as Data starts.
+        None => Vec::new(),
     };
     for (joint, angle) in &angles {
         let id = alone
@@ -439,7 +450,10 @@ fn servo(joint: &str, kp: f64, kv: f64, range: Option<(f64, f64)>) -> Element {
     )
 }
 
-/// A URDF as MJCF, through MuJoCo's import. MuJoCo refuses inertias that break the triangle
+/// A URDF as MJCF, through MuJoCo's import, with its meshes found first (MuJoCo's import keeps
+/// only a mesh's file name: each is handed over in memory under a name of its own, and the MJCF
+/// then points at the file on disk). A `<mujoco>` element of the URDF's own is read: floatsim's
+/// keys override it, each listed in the notes. MuJoCo refuses inertias that break the triangle
 /// inequality (as one link of the public COMAN URDF does); then its `balanceinertia` is asked
 /// for, in memory, and the note says so.
 fn urdf_text(
@@ -448,26 +462,43 @@ fn urdf_text(
     notes: &mut Vec<String>,
 ) -> Result<String, ComposeError> {
     let urdf = crate::input::read_text(path, "robot URDF", crate::input::MODEL_BYTES)?;
-    // MuJoCo's import welds the root link to the world and fuses fixed links into it; floatsim
-    // needs the root as a body of its own, for the free joint: fusestatic off, in memory.
-    let with = |compiler: &str| -> Result<String, ComposeError> {
-        let at = urdf
-            .find("<robot")
-            .and_then(|i| urdf[i..].find('>').map(|j| i + j + 1))
-            .ok_or_else(|| c.fail("no <robot> element: not a URDF".into()))?;
-        if urdf[at..].contains("<mujoco") {
-            return Err(c.fail(
-                "the URDF has a <mujoco> element of its own: floatsim sets MuJoCo's URDF options itself; remove it".into(),
-            ));
-        }
-        let patched = format!(
-            "{}<mujoco><compiler {compiler}/></mujoco>{}",
-            &urdf[..at],
-            &urdf[at..]
+    let mut robot = Element::parse(&urdf).map_err(|e| c.fail(format!("not XML: {e}")))?;
+    if robot.name != "robot" {
+        return Err(c.fail(format!(
+            "the root element is <{}>: not a URDF (<robot>)",
+            robot.name
+        )));
+    }
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    let own = crate::scene::urdf_options::take(&mut robot, notes);
+    let meshes = crate::scene::meshes::prepare_urdf(
+        &mut robot,
+        dir,
+        own.meshdir.as_deref(),
+        &c.profile.package_dirs(),
+        notes,
+    )
+    .map_err(|e| c.fail(e.to_string()))?;
+    let mut assets = Vec::new();
+    for (name, file) in &meshes.files {
+        assets.push((
+            name.clone(),
+            crate::input::read_bytes(file, "mesh file", crate::input::MODEL_BYTES)?,
+        ));
+    }
+    let assets: Vec<(&str, &[u8])> = assets
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    let with = |balance: bool| -> Result<String, ComposeError> {
+        let mut robot = robot.clone();
+        robot.children.insert(
+            0,
+            Node::Element(crate::scene::urdf_options::element(&own, balance)),
         );
-        Ok(Model::urdf_to_mjcf(&patched, &c.file)?)
+        Ok(Model::urdf_to_mjcf(&robot.write(), &assets, &c.file)?)
     };
-    match with("fusestatic=\"false\"") {
+    let text = match with(false) {
         Err(ComposeError::Model(MujocoError::Load { message, .. }))
             if message.contains("balanceinertia") =>
         {
@@ -475,16 +506,22 @@ fn urdf_text(
                 "MuJoCo's balanceinertia adjusted an inertia that breaks the triangle inequality ({})",
                 message.replace('\n', " ")
             ));
-            with("fusestatic=\"false\" balanceinertia=\"true\"")
+            with(true)
         }
         other => other,
+    }?;
+    if meshes.files.is_empty() {
+        return Ok(text);
     }
+    let mut mjcf = Element::parse(&text).map_err(|e| c.fail(format!("MuJoCo's import: {e}")))?;
+    crate::scene::meshes::point_urdf_meshes_at_disk(&mut mjcf, &meshes);
+    Ok(mjcf.write())
 }
 
 /// The angles of the profile's posture keyframe, by joint name (empty for a table of angles),
 /// read from the robot's file loaded as it is.
 fn posture_angles(c: &Composer, text: &str) -> Result<Posture, ComposeError> {
-    let PostureSpec::Key(key) = &c.profile.posture else {
+    let Some(PostureSpec::Key(key)) = &c.profile.posture else {
         return Ok(Posture::default());
     };
     let model = Model::from_memory(MAIN, &[(MAIN, text)])?;

@@ -6,6 +6,8 @@ use std::sync::Arc;
 use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
 pub mod compose;
+pub mod meshes;
+pub mod urdf_options;
 pub mod xml;
 
 /// The built-in files, by the names their `<include>`s use.

@@ -190,6 +190,14 @@ impl GroundTruth {
         })
     }
 
+    /// How the physics' pair distances are computed, when a mesh is among them.
+    pub fn mesh_distances(&self) -> Option<String> {
+        self.physics_pairs
+            .as_ref()
+            .and_then(|p| p.mesh_distances())
+            .map(str::to_string)
+    }
+
     /// MuJoCo's momentum at t = 0: linear [kg·m/s], angular about the CoM [kg·m²/s].
     pub fn initial_momentum(&self) -> [f64; 6] {
         std::array::from_fn(|i| self.h0[i])

@@ -1,0 +1,159 @@
+//! Convex hulls of mesh geoms, and the signed distance between a hull and any collision shape by
+//! GJK (separated) and EPA (overlapping), through parry3d: MuJoCo collides a mesh by its convex
+//! hull too, so the distance means what MuJoCo's contacts mean.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Shape as ParryShape};
+
+use crate::robot::geometry::Closest;
+
+/// Farther than any two links can be [m]: parry reports every distance below it.
+const FAR: f64 = 1e3;
+
+/// A mesh geom's convex hull, in the geom's frame [m].
+#[derive(Debug, Clone)]
+pub struct Hull {
+    shape: Arc<ConvexPolyhedron>,
+    /// The largest distance of a vertex from the geom's origin [m].
+    pub reach: f64,
+}
+
+impl Hull {
+    /// The hull of `vertices`, or `None` if they span no volume (fewer than 4, or flat).
+    pub fn new(vertices: &[[f64; 3]]) -> Option<Self> {
+        let points: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(*v)).collect();
+        let reach = points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
+        // parry's hull panics on degenerate input in some versions: guard the flat cases.
+        if points.len() < 4 {
+            return None;
+        }
+        let shape = std::panic::catch_unwind(|| ConvexPolyhedron::from_convex_hull(&points))
+            .ok()
+            .flatten()?;
+        Some(Hull {
+            shape: Arc::new(shape),
+            reach,
+        })
+    }
+}
+
+/// A collision shape as parry sees it, in its geom's frame.
+#[derive(Debug, Clone)]
+pub enum Solid<'a> {
+    /// A sphere of this radius.
+    Sphere(f64),
+    /// A capsule along z: radius, half-length.
+    Capsule(f64, f64),
+    /// A box of these half-extents.
+    Box([f64; 3]),
+    /// A mesh's convex hull.
+    Hull(&'a Hull),
+}
+
+/// The geom's pose: centre and rotation (columns = the geom's axes in the world).
+pub fn pose(centre: Point3<f64>, rotation: &Matrix3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(centre.coords),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*rotation)),
+    )
+}
+
+/// The signed distance (negative: penetration depth, by EPA), the closest points in the world
+/// and the unit normal from `a` to `b`.
+pub fn closest(a: &Solid, pose_a: &Isometry3<f64>, b: &Solid, pose_b: &Isometry3<f64>) -> Closest {
+    let (ball_a, capsule_a, cuboid_a);
+    let (ball_b, capsule_b, cuboid_b);
+    let shape_a: &dyn ParryShape = match a {
+        Solid::Sphere(r) => {
+            ball_a = Ball::new(*r);
+            &ball_a
+        }
+        Solid::Capsule(r, h) => {
+            capsule_a = Capsule::new_z(*h, *r);
+            &capsule_a
+        }
+        Solid::Box(h) => {
+            cuboid_a = Cuboid::new(Vector3::from(*h));
+            &cuboid_a
+        }
+        Solid::Hull(hull) => hull.shape.as_ref(),
+    };
+    let shape_b: &dyn ParryShape = match b {
+        Solid::Sphere(r) => {
+            ball_b = Ball::new(*r);
+            &ball_b
+        }
+        Solid::Capsule(r, h) => {
+            capsule_b = Capsule::new_z(*h, *r);
+            &capsule_b
+        }
+        Solid::Box(h) => {
+            cuboid_b = Cuboid::new(Vector3::from(*h));
+            &cuboid_b
+        }
+        Solid::Hull(hull) => hull.shape.as_ref(),
+    };
+    match parry3d_f64::query::contact(pose_a, shape_a, pose_b, shape_b, FAR) {
+        Ok(Some(c)) => Closest {
+            distance: c.dist,
+            p1: c.point1,
+            p2: c.point2,
+            normal: c.normal1.into_inner(),
+        },
+        // Convex shapes are always supported; beyond FAR no pair of one robot can be.
+        _ => {
+            let gap = pose_b.translation.vector - pose_a.translation.vector;
+            Closest {
+                distance: FAR,
+                p1: pose_a.translation.vector.into(),
+                p2: pose_b.translation.vector.into(),
+                normal: gap.try_normalize(0.0).unwrap_or(Vector3::z()),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube(s: f64) -> Hull {
+        let mut v = Vec::new();
+        for x in [-s, s] {
+            for y in [-s, s] {
+                for z in [-s, s] {
+                    v.push([x, y, z]);
+                }
+            }
+        }
+        Hull::new(&v).unwrap()
+    }
+
+    #[test]
+    fn a_cube_hull_is_as_far_from_a_sphere_as_the_box_is() {
+        let hull = cube(0.1);
+        let at = |x: f64| pose(Point3::new(x, 0.0, 0.0), &Matrix3::identity());
+        let c = closest(
+            &Solid::Hull(&hull),
+            &at(0.0),
+            &Solid::Sphere(0.05),
+            &at(0.4),
+        );
+        assert!((c.distance - 0.25).abs() < 1e-9, "{c:?}");
+        assert!((c.normal.x - 1.0).abs() < 1e-9);
+        let c = closest(
+            &Solid::Hull(&hull),
+            &at(0.0),
+            &Solid::Box([0.1; 3]),
+            &at(0.15),
+        );
+        assert!((c.distance + 0.05).abs() < 1e-9, "overlap by EPA: {c:?}");
+    }
+
+    #[test]
+    fn flat_vertex_sets_have_no_hull() {
+        assert!(Hull::new(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).is_none());
+    }
+}
