@@ -25,13 +25,11 @@ impl Hull {
     pub fn new(vertices: &[[f64; 3]]) -> Option<Self> {
         let points: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(*v)).collect();
         let reach = points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
-        // parry's hull panics on degenerate input in some versions: guard the flat cases.
         if points.len() < 4 {
             return None;
         }
-        let shape = std::panic::catch_unwind(|| ConvexPolyhedron::from_convex_hull(&points))
-            .ok()
-            .flatten()?;
+        // parry's fallible hull: None for flat or degenerate vertex sets.
+        let shape = ConvexPolyhedron::from_convex_hull(&points)?;
         Some(Hull {
             shape: Arc::new(shape),
             reach,
