@@ -7,6 +7,8 @@ use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
 pub mod compose;
 pub mod contact_probe;
+pub mod meshes;
+pub mod urdf_options;
 pub mod xml;
 
 /// The physics step of a scene floatsim builds around a profile's robot [s] (the built-in
