@@ -11,15 +11,25 @@ use floatsim::sim::replay::LoggedRun;
 pub struct Args {
     /// The run directory.
     run: PathBuf,
-    /// The new MCAP file; default: DIR/run.mcap.
+    /// The new MCAP file; default: DIR.mcap, beside the run.
     #[arg(long)]
     out: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let out = a.out.unwrap_or_else(|| a.run.join("run.mcap"));
+    // Beside the run, not in it: floatsim never writes into an earlier run.
+    let out = match a.out {
+        Some(out) => out,
+        None => {
+            let run: PathBuf = std::path::absolute(&a.run)?.components().collect();
+            let mut name = run.into_os_string();
+            name.push(".mcap");
+            PathBuf::from(name)
+        }
+    };
     super::check_output_dir(&out)?;
     let run = LoggedRun::open(&a.run)?;
+    run.check_rows()?;
     let counts = export(&run, &out)?;
     super::outln!("{}", out.display());
     for (topic, n) in &counts.messages {

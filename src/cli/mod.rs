@@ -289,8 +289,16 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
     resolved(a) == resolved(b)
 }
 
-/// Refuses an output file whose directory does not exist (before any work is done).
+/// Refuses an output file whose directory does not exist, or that is inside a run's directory
+/// (before any work is done).
 fn check_output_dir(path: &std::path::Path) -> Result<()> {
+    if let Some(run) = floatsim::report::run_dir::enclosing_run(path) {
+        anyhow::bail!(
+            "cannot write '{}': it is inside the run '{}', and floatsim never writes into an earlier run: choose an --out outside it",
+            path.display(),
+            run.display()
+        );
+    }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
             anyhow::bail!(

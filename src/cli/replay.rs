@@ -66,6 +66,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     let run = LoggedRun::open(&a.run)?;
+    run.check_rows()?;
     let view = Viewpoint::from_args(a.orbit.as_deref(), a.camera.clone());
     let mut renderer = LoggedRenderer::new(&run, view, a.width, a.height, a.render_quality)?;
     let frames = if gif {

@@ -105,6 +105,7 @@ fn describe(o: &RunOutcome) -> String {
         RunOutcome::Done => "done".into(),
         RunOutcome::Interrupted => "interrupted".into(),
         RunOutcome::Failed(why) => format!("FAILED: {why}"),
+        RunOutcome::Taken => "being run by another process".into(),
     }
 }
 
@@ -124,9 +125,25 @@ fn start_sweep(a: Start) -> Result<()> {
     };
     slurm::check(&options).map_err(anyhow::Error::msg)?;
     let out = std::path::absolute(a.out.clone().unwrap_or_else(next_free))?;
+    // The script first: a value it cannot carry is refused before anything is written.
+    let script = if a.slurm {
+        let exe =
+            std::env::current_exe().context("finding the floatsim binary for the array tasks")?;
+        let planned = Plan::of(&sweep, a.array_chunk as usize);
+        Some(slurm::script(&out, &exe, &planned, &options).map_err(anyhow::Error::msg)?)
+    } else {
+        None
+    };
+    let fresh = !out.join("plan.json").exists();
     let plan = engine::prepare(&sweep, &text, &out, a.array_chunk as usize)?;
-    if a.slurm {
-        return submit(&out, &plan, &options, a.dry_run, a.wait);
+    if let Some(script) = script {
+        let submission = Submission {
+            dir: &out,
+            spec: &a.spec,
+            script,
+            fresh,
+        };
+        return submit(&submission, &plan, a.dry_run, a.wait);
     }
     super::install_interrupt();
     let jobs = a
@@ -186,37 +203,69 @@ fn start_sweep(a: Start) -> Result<()> {
     Ok(())
 }
 
-fn submit(
-    dir: &Path,
-    plan: &Plan,
-    options: &SlurmOptions,
-    dry_run: bool,
-    wait: bool,
-) -> Result<()> {
-    let exe = std::env::current_exe().context("finding the floatsim binary for the array tasks")?;
-    let script = slurm::script(dir, &exe, plan, options);
+/// A sweep directory being submitted: what a failed submission leaves depends on whether
+/// this command made it.
+struct Submission<'a> {
+    dir: &'a Path,
+    spec: &'a Path,
+    script: String,
+    /// Made by this command (not a resume).
+    fresh: bool,
+}
+
+impl Submission<'_> {
+    /// Why the submission failed, and what is left: nothing when this command made the
+    /// directory (no run has started), else the directory as it was, resumable.
+    fn failed(&self, why: String) -> anyhow::Error {
+        if self.fresh && floatsim::sweep::engine::discard_unstarted(self.dir).is_ok() {
+            anyhow::anyhow!(
+                "{why}; nothing was submitted, and nothing is left in {}",
+                self.dir.display()
+            )
+        } else {
+            anyhow::anyhow!(
+                "{why}; nothing was submitted: {} is as it was, and resumable with floatsim sweep {} --slurm --out {}",
+                self.dir.display(),
+                self.spec.display(),
+                self.dir.display()
+            )
+        }
+    }
+}
+
+fn submit(s: &Submission, plan: &Plan, dry_run: bool, wait: bool) -> Result<()> {
+    let dir = s.dir;
     if dry_run {
-        super::outln!("{script}");
+        super::outln!("{}", s.script);
         return Ok(());
     }
-    std::fs::create_dir_all(dir.join("slurm"))?;
     let path = dir.join("sweep.sbatch");
-    floatsim::report::atomic::write_atomic(&path, script.as_bytes())?;
+    std::fs::create_dir_all(dir.join("slurm")).map_err(|e| {
+        s.failed(format!(
+            "cannot create '{}': {e}",
+            dir.join("slurm").display()
+        ))
+    })?;
+    floatsim::report::atomic::write_atomic(&path, s.script.as_bytes())
+        .map_err(|e| s.failed(e.to_string()))?;
     let mut cmd = std::process::Command::new("sbatch");
     cmd.arg("--parsable");
     if wait {
         cmd.arg("--wait");
     }
-    let o = cmd
-        .arg(&path)
-        .output()
-        .context("running sbatch (is Slurm installed and this a submit host?)")?;
-    if !o.status.success() {
-        bail!(
+    let o = cmd.arg(&path).output().map_err(|e| {
+        s.failed(if e.kind() == std::io::ErrorKind::NotFound {
+            "sbatch is not on PATH: is Slurm installed and this a submit host?".to_string()
+        } else {
+            format!("cannot run sbatch: {e}")
+        })
+    })?;
+    if !o.status.success() && String::from_utf8_lossy(&o.stdout).trim().is_empty() {
+        return Err(s.failed(format!(
             "sbatch failed ({}): {}",
             o.status,
             String::from_utf8_lossy(&o.stderr).trim()
-        );
+        )));
     }
     let job = String::from_utf8_lossy(&o.stdout).trim().to_string();
     super::outln!(
@@ -235,6 +284,13 @@ fn submit(
             s.missing,
             dir.join("sweep.html").display()
         );
+        if !o.status.success() {
+            bail!(
+                "job array {job} ended with {} ({s}): floatsim sweep status {} names the runs; submitting again runs only those",
+                o.status,
+                dir.display()
+            );
+        }
     } else {
         super::outln!(
             "then: floatsim sweep status {0}; floatsim sweep merge {0}",

@@ -3,6 +3,7 @@
 
 pub mod image;
 pub mod mjcf;
+pub mod numbers;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

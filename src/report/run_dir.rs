@@ -13,6 +13,14 @@ pub enum RunDirError {
     /// Another run claimed it first (two runs started at once into the same directory).
     #[error("output directory '{}' was just taken by another run started at the same time: choose a new --out", .0.display())]
     Taken(PathBuf),
+    /// It is inside an earlier run's directory.
+    #[error("output directory '{}' is inside the run '{}': floatsim never writes into an earlier run: choose a new --out outside it", path.display(), run.display())]
+    InsideRun {
+        /// The directory asked for.
+        path: PathBuf,
+        /// The run it is in.
+        run: PathBuf,
+    },
     /// It is a symbolic link to nothing.
     #[error("output directory '{}' is a symbolic link to '{}', which does not exist", path.display(), target.display())]
     DanglingLink {
@@ -57,6 +65,12 @@ impl RunDir {
             path: path.to_path_buf(),
             source,
         };
+        if let Some(run) = path.parent().and_then(enclosing_run) {
+            return Err(RunDirError::InsideRun {
+                path: path.to_path_buf(),
+                run,
+            });
+        }
         if let Ok(meta) = std::fs::symlink_metadata(path) {
             if meta.file_type().is_symlink() && std::fs::metadata(path).is_err() {
                 return Err(RunDirError::DanglingLink {
@@ -142,6 +156,20 @@ impl RunDir {
     pub fn release(&self) {
         let _ = std::fs::remove_file(self.file(CLAIM));
     }
+}
+
+/// The run directory that `path` would be written into, if any: the nearest existing
+/// directory at or above it that holds a run (its claim, or its `config.toml` and
+/// `summary.json`). floatsim never writes into an earlier run, whatever the command.
+pub fn enclosing_run(path: &Path) -> Option<PathBuf> {
+    let absolute = std::path::absolute(path).ok()?;
+    absolute
+        .ancestors()
+        .filter_map(|a| std::fs::canonicalize(a).ok())
+        .find(|a| {
+            a.join(CLAIM).exists()
+                || (a.join("config.toml").is_file() && a.join("summary.json").is_file())
+        })
 }
 
 /// The longest directory name made from a stack [characters].

@@ -118,10 +118,20 @@ impl LoggedRow<'_> {
 
     fn number(&self, i: usize) -> Result<f64, ReplayError> {
         let line = self.record.position().map_or(0, |p| p.line());
-        self.record
+        let v = self
+            .record
             .get(i)
             .and_then(|v| v.parse::<f64>().ok())
-            .ok_or_else(|| self.fail(format!("line {line}: column {} is not a number", i + 1)))
+            .ok_or_else(|| self.fail(format!("line {line}: column {} is not a number", i + 1)))?;
+        // A state with a NaN renders nothing and simulates nothing: the row is damaged.
+        if !v.is_finite() {
+            let name = self.run.header.get(i).map_or("", String::as_str);
+            return Err(self.fail(format!(
+                "line {line}: column {} ({name}) is {v}, not a finite number: the row is damaged",
+                i + 1
+            )));
+        }
+        Ok(v)
     }
 
     /// Simulated time [s] (the first column).
@@ -165,6 +175,9 @@ impl LoggedRun {
             path: series.clone(),
             message,
         };
+        // Its size is the run's length, so only its kind is checked (a pipe would never end).
+        crate::input::check_file(&series, "time series", u64::MAX)
+            .map_err(|e| ReplayError::Config(e.into()))?;
         let mut reader = csv::Reader::from_path(&series).map_err(|e| fail(e.to_string()))?;
         let header: Vec<String> = reader
             .headers()
@@ -178,9 +191,14 @@ impl LoggedRun {
                 .collect()
         };
         let (qpos, qvel, warm) = (indexed("qpos"), indexed("qvel"), indexed("qacc_warmstart"));
-        if qpos.is_empty() || qvel.is_empty() || warm.len() != qvel.len() {
+        if qpos.is_empty() || qvel.is_empty() || warm.is_empty() {
             return Err(fail(
                 "has no qpos_*, qvel_* and qacc_warmstart_* columns: it was written before floatsim logged the full state; run it again to replay it".into(),
+            ));
+        }
+        if reader.records().next().is_none() {
+            return Err(fail(
+                "has no rows: the run ended before its first logged row, so there is nothing to replay".into(),
             ));
         }
         let commanded = header
@@ -205,7 +223,42 @@ impl LoggedRun {
 
     /// The run's setup again: its physics model and its initial state, as the run had them.
     pub fn setup(&self) -> Result<Setup, ReplayError> {
-        Ok(Setup::new(self.scenario.clone())?)
+        let setup = Setup::new(self.scenario.clone())?;
+        self.check_model(&setup.physics_model)?;
+        Ok(setup)
+    }
+
+    /// Checks that the logged state fits `model` (the robot of `config.toml`): a column missing
+    /// or a config edited to another robot is an error naming them, before any state is put
+    /// into MuJoCo.
+    pub fn check_model(&self, model: &crate::mujoco::Model) -> Result<(), ReplayError> {
+        let config = self.dir.join("config.toml");
+        for (prefix, logged, size, of) in [
+            ("qpos", self.columns.qpos.len(), model.nq(), "nq"),
+            ("qvel", self.columns.qvel.len(), model.nv(), "nv"),
+            ("qacc_warmstart", self.columns.warm.len(), model.nv(), "nv"),
+        ] {
+            if logged < size {
+                return Err(ReplayError::Series {
+                    path: self.series.clone(),
+                    message: format!(
+                        "has no column {prefix}_{logged}: the robot of '{}' has {of} = {size}, so the state needs {prefix}_0 to {prefix}_{}",
+                        config.display(),
+                        size - 1
+                    ),
+                });
+            }
+            if logged > size {
+                return Err(ReplayError::Series {
+                    path: self.series.clone(),
+                    message: format!(
+                        "logs {logged} {prefix}_* columns, but the robot of '{}' has {of} = {size}: the config names another robot than the run's",
+                        config.display()
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The column names of `timeseries.csv`.
@@ -228,6 +281,15 @@ impl LoggedRun {
                 record: r.map_err(fail)?,
             })
         }))
+    }
+
+    /// Reads every row once, so that a damaged one (a NaN, a missing field) is an error before
+    /// any output is made, not after half of it.
+    pub fn check_rows(&self) -> Result<(), ReplayError> {
+        for state in self.states()? {
+            state?;
+        }
+        Ok(())
     }
 
     /// Every logged state, in order (streamed).

@@ -106,12 +106,14 @@ pub struct Scenario {
     /// The base's twist at t = 0 [m/s, rad/s] as MuJoCo's free joint takes it (linear in the
     /// world frame, angular in the base frame); with CMC the controller keeps the measured
     /// initial momentum h₀ = A(q₀) q̇₀ instead of 0.
+    #[serde(deserialize_with = "crate::input::numbers::exactly")]
     pub initial_base_twist: [f64; 6],
     /// Model error of the controller: link masses of the arms, legs and torso scaled by these.
     pub controller_mass_scale: GroupScale,
     /// Model error of the controller: link inertias of the arms, legs and torso scaled by these.
     pub controller_inertia_scale: GroupScale,
     /// The base attitude `ATT` tracks (w x y z, world frame); None: no target.
+    #[serde(deserialize_with = "crate::input::numbers::exactly_if_given", default)]
     pub attitude_target: Option<[f64; 4]>,
     /// `ATT`'s gain [1/s].
     pub attitude_gain: f64,
@@ -580,6 +582,17 @@ impl Scenario {
                     "{} s is not a whole number of control periods ({} s): features reach the controller at its ticks",
                     self.camera_latency,
                     1.0 / self.control_rate
+                ),
+            });
+        }
+        // Features arrive `camera_latency` after their frame: never, in a shorter run.
+        if self.camera_latency > 0.0 && self.camera_latency >= self.duration {
+            return Err(ScenarioError {
+                key: "camera_latency",
+                message: format!(
+                    "{} s is not shorter than the run (duration = {} s): no camera frame would reach the controller",
+                    shown(self.camera_latency),
+                    shown(self.duration)
                 ),
             });
         }

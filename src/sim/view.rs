@@ -18,6 +18,10 @@ use crate::vision::camera::CameraModel;
 use crate::vision::features::{extract_full_frame, match_to, FeatureSettings};
 use crate::vision::overlay::draw_features;
 
+/// The farthest an orbit camera may be from the CoM [m], as far as goal positions may be:
+/// much farther, the robot is below a pixel or past the far clipping plane.
+const MAX_ORBIT_DISTANCE: f64 = 100.0;
+
 /// Why a view cannot be rendered.
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
@@ -146,9 +150,16 @@ impl LoggedRenderer {
                         "an orbit needs a finite azimuth and elevation [deg] and a distance > 0 [m], got {azimuth}, {elevation}, {distance}"
                     )));
                 }
+                if distance > MAX_ORBIT_DISTANCE {
+                    return Err(ViewError::Request(format!(
+                        "an orbit's distance {} m is out of range: valid > 0 and ≤ {MAX_ORBIT_DISTANCE} m",
+                        crate::input::shown(distance)
+                    )));
+                }
                 Resolved::Orbit(azimuth, elevation, distance)
             }
         };
+        run.check_model(&model)?;
         let base = model.body(&names.base)?;
         let renderer = OffscreenRenderer::new(model.clone(), width, height, quality)?;
         Ok(LoggedRenderer {

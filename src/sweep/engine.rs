@@ -15,6 +15,7 @@ use crate::report::run_dir::RunDir;
 use crate::report::summary::Summary;
 use crate::sim::experiment::run_experiment;
 use crate::sim::scenario::Scenario;
+use crate::sweep::run_claim::{ClaimError, RunClaim};
 use crate::sweep::spec::{config_hash, Sweep};
 
 /// Why a sweep cannot go on.
@@ -37,7 +38,17 @@ pub enum SweepError {
     /// A run directory.
     #[error(transparent)]
     RunDir(#[from] crate::report::run_dir::RunDirError),
+    /// A file of the sweep directory refused as input (a pipe, too large).
+    #[error(transparent)]
+    Input(Box<crate::input::InputError>),
 }
+
+/// The largest `plan.json` [bytes]: room for the most runs a spec expands to.
+pub const PLAN_BYTES: u64 = 512 << 20;
+
+/// The largest file of a run that a sweep reads back (`summary.json`, `config.toml`,
+/// `failed/<index>.txt`) [bytes].
+pub const RUN_FILE_BYTES: u64 = crate::input::CONFIG_BYTES;
 
 /// One planned run, as `plan.json` keeps it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -136,12 +147,44 @@ impl Plan {
         }
     }
 
-    /// Reads `dir/plan.json`.
+    /// Reads `dir/plan.json`, as any input: within its budget, a regular file, and every run
+    /// in it checked (its index, its name, its config's hash), since each names a path and a
+    /// run to make.
     pub fn read(dir: &Path) -> Result<Self, SweepError> {
         let path = dir.join("plan.json");
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| dir_error(&path, format!("{e}: not a sweep directory")))?;
-        serde_json::from_str(&text).map_err(|e| dir_error(&path, e.to_string()))
+        let text = match crate::input::read_text(&path, "sweep plan", PLAN_BYTES) {
+            Ok(text) => text,
+            Err(crate::input::InputError::Read { source, .. })
+                if source.kind() == std::io::ErrorKind::NotFound =>
+            {
+                return Err(dir_error(&path, format!("{source}: not a sweep directory")))
+            }
+            Err(e) => return Err(SweepError::Input(Box::new(e))),
+        };
+        let plan: Plan =
+            serde_json::from_str(&text).map_err(|e| dir_error(&path, e.to_string()))?;
+        for (i, e) in plan.runs.iter().enumerate() {
+            if e.index != i {
+                return Err(dir_error(
+                    &path,
+                    format!(
+                        "run {i} has index {}: plan.json must be as floatsim wrote it",
+                        e.index
+                    ),
+                ));
+            }
+            crate::sweep::run_name::check(i, &e.name).map_err(|m| dir_error(&path, m))?;
+            if config_hash(&e.config) != e.hash {
+                return Err(dir_error(
+                    &path,
+                    format!(
+                        "run {i} ({}): its config does not have its planned hash {} (the plan was edited): plan.json must be as floatsim wrote it; to run another config, sweep into a new --out",
+                        e.name, e.hash
+                    ),
+                ));
+            }
+        }
+        Ok(plan)
     }
 
     /// Reads `dir/plan.json` to run more of it: refused if another build planned it, since its
@@ -210,6 +253,22 @@ pub fn prepare(
     Ok(plan)
 }
 
+/// Removes a sweep directory that [`prepare`] made and no run has started in (a submission
+/// that failed): its files, then it; a directory holding anything else is left as it is.
+pub fn discard_unstarted(dir: &Path) -> std::io::Result<()> {
+    let gone = |r: std::io::Result<()>| match r {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    };
+    // `runs/` first: removing it fails, and so stops here, if a run has started.
+    gone(std::fs::remove_dir(dir.join("runs")))?;
+    for file in ["sweep.sbatch", "plan.json", "spec.toml"] {
+        gone(std::fs::remove_file(dir.join(file)))?;
+    }
+    gone(std::fs::remove_dir(dir.join("slurm")))?;
+    std::fs::remove_dir(dir)
+}
+
 fn plan_json(plan: &Plan) -> String {
     serde_json::to_string_pretty(plan).expect("serializes") + "\n"
 }
@@ -245,38 +304,60 @@ impl RunState {
     }
 }
 
+/// A file of a run, read as input: `None` if it does not exist; refused (a pipe, a directory,
+/// too large, not text) with an error naming it, rather than waiting on it or reading it whole.
+fn read_run_file(path: &Path) -> Result<Option<String>, SweepError> {
+    match crate::input::read_text(path, "run file", RUN_FILE_BYTES) {
+        Ok(text) => Ok(Some(text)),
+        Err(crate::input::InputError::Read { source, .. })
+            if source.kind() == std::io::ErrorKind::NotFound =>
+        {
+            Ok(None)
+        }
+        Err(e) => Err(SweepError::Input(Box::new(e))),
+    }
+}
+
 /// The summary of run `e` of the sweep in `dir` if its files are complete: its summary is
 /// complete (not interrupted, not stopped early), its config has the planned hash and its
 /// timing is written.
-fn complete_summary(dir: &Path, e: &PlanEntry) -> Option<Summary> {
+fn complete_summary(dir: &Path, e: &PlanEntry) -> Result<Option<Summary>, SweepError> {
     let run = dir.join("runs").join(&e.name);
-    let text = std::fs::read_to_string(run.join("summary.json")).ok()?;
-    let summary: Summary = serde_json::from_str(&text).ok()?;
-    let config = std::fs::read_to_string(run.join("config.toml")).ok()?;
-    (!summary.interrupted
+    let Some(text) = read_run_file(&run.join("summary.json"))? else {
+        return Ok(None);
+    };
+    let Ok(summary) = serde_json::from_str::<Summary>(&text) else {
+        return Ok(None);
+    };
+    let Some(config) = read_run_file(&run.join("config.toml"))? else {
+        return Ok(None);
+    };
+    Ok((!summary.interrupted
         && summary.stopped_early.is_none()
         && config_hash(&config) == e.hash
-        && run.join("timing.json").exists())
-    .then_some(summary)
+        && run.join("timing.json").is_file())
+    .then_some(summary))
 }
 
-/// Where run `e` of the sweep in `dir` stands.
-pub fn run_state(dir: &Path, e: &PlanEntry) -> RunState {
-    if let Some(summary) = complete_summary(dir, e) {
-        return match summary.failure() {
+/// Where run `e` of the sweep in `dir` stands; a file of it that is not one (a pipe, too
+/// large) is an error naming it.
+pub fn run_state(dir: &Path, e: &PlanEntry) -> Result<RunState, SweepError> {
+    if let Some(summary) = complete_summary(dir, e)? {
+        return Ok(match summary.failure() {
             Some(why) => RunState::FailedComplete(Box::new(summary), why),
             None => RunState::Done(Box::new(summary)),
-        };
+        });
     }
-    match std::fs::read_to_string(dir.join("failed").join(format!("{}.txt", e.index))) {
-        Ok(why) => RunState::Failed(why.trim().to_string()),
-        Err(_) => RunState::Missing,
-    }
+    let failed = dir.join("failed").join(format!("{}.txt", e.index));
+    Ok(match read_run_file(&failed)? {
+        Some(why) => RunState::Failed(why.trim().to_string()),
+        None => RunState::Missing,
+    })
 }
 
 /// Whether run `e` of the sweep in `dir` needs no other attempt.
-pub fn is_complete(dir: &Path, e: &PlanEntry) -> bool {
-    run_state(dir, e).is_complete()
+pub fn is_complete(dir: &Path, e: &PlanEntry) -> Result<bool, SweepError> {
+    Ok(run_state(dir, e)?.is_complete())
 }
 
 /// Counts what `dir` holds.
@@ -287,7 +368,7 @@ pub fn status(dir: &Path) -> Result<Status, SweepError> {
         ..Status::default()
     };
     for e in &plan.runs {
-        match run_state(dir, e) {
+        match run_state(dir, e)? {
             RunState::Done(_) => s.done += 1,
             RunState::FailedComplete(..) | RunState::Failed(_) => s.failed += 1,
             RunState::Missing => s.missing += 1,
@@ -307,21 +388,48 @@ pub enum RunOutcome {
     Interrupted,
     /// Failed, with the message (also in `failed/<index>.txt`).
     Failed(String),
+    /// Being run by another process, which holds its claim: left to it.
+    Taken,
 }
 
 /// Runs entry `e` into `dir/runs/<name>` unless it is complete; an incomplete directory of an
-/// earlier attempt is replaced.
+/// earlier attempt is replaced. Only under the run's claim: a run another process holds is
+/// [`RunOutcome::Taken`] (`wait` false) or waited for (`wait` true), then skipped if that
+/// process completed it.
 pub fn run_entry(
     dir: &Path,
     e: &PlanEntry,
     interrupt: &AtomicBool,
+    wait: bool,
 ) -> Result<RunOutcome, SweepError> {
-    if is_complete(dir, e) {
+    if is_complete(dir, e)? {
+        return Ok(RunOutcome::Skipped);
+    }
+    let claimed = if wait {
+        RunClaim::claim(dir, e.index, interrupt)
+    } else {
+        RunClaim::try_claim(dir, e.index)
+    };
+    let _claim = match claimed {
+        Ok(c) => c,
+        Err(ClaimError::Taken) => return Ok(RunOutcome::Taken),
+        Err(ClaimError::Interrupted) => return Ok(RunOutcome::Interrupted),
+        Err(ClaimError::Io(path, err)) => return Err(dir_error(&path, err.to_string())),
+    };
+    // Another process may have completed it between the check and the claim.
+    if is_complete(dir, e)? {
         return Ok(RunOutcome::Skipped);
     }
     let run = dir.join("runs").join(&e.name);
-    if run.exists() {
-        std::fs::remove_dir_all(&run).map_err(|err| dir_error(&run, err.to_string()))?;
+    if std::fs::symlink_metadata(&run).is_ok() {
+        // Under the claim, an incomplete directory is an attempt that ended: no process
+        // writes into it. A link is removed, never followed.
+        let gone = if std::fs::symlink_metadata(&run).is_ok_and(|m| m.is_dir()) {
+            std::fs::remove_dir_all(&run)
+        } else {
+            std::fs::remove_file(&run)
+        };
+        gone.map_err(|err| dir_error(&run, err.to_string()))?;
     }
     let failed = dir.join("failed").join(format!("{}.txt", e.index));
     let scenario = Scenario::from_toml(&e.config)
@@ -371,7 +479,7 @@ pub fn run_task(
         if interrupt.load(Ordering::SeqCst) {
             break;
         }
-        out.push((e.index, run_entry(dir, e, interrupt)?));
+        out.push((e.index, run_entry(dir, e, interrupt, true)?));
     }
     Ok(out)
 }
@@ -386,6 +494,7 @@ pub fn run_local(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<(usize, RunOutcome)>, SweepError> {
     let next = Mutex::new(0usize);
+    let deferred: Mutex<Vec<usize>> = Mutex::new(Vec::new());
     let results = Mutex::new(Vec::new());
     let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
     let finished = Mutex::new(0usize);
@@ -395,14 +504,28 @@ pub fn run_local(
                 if interrupt.load(Ordering::SeqCst) {
                     break;
                 }
-                let i = {
+                // The runs in order; then those another process held, waiting for each.
+                let (e, wait) = {
                     let mut n = next.lock().unwrap_or_else(|p| p.into_inner());
-                    let i = *n;
-                    *n += 1;
-                    i
+                    if let Some(e) = plan.runs.get(*n) {
+                        *n += 1;
+                        (e, false)
+                    } else {
+                        let held = deferred.lock().unwrap_or_else(|p| p.into_inner()).pop();
+                        match held {
+                            Some(i) => (&plan.runs[i], true),
+                            None => break,
+                        }
+                    }
                 };
-                let Some(e) = plan.runs.get(i) else { break };
-                match run_entry(dir, e, interrupt) {
+                match run_entry(dir, e, interrupt, wait) {
+                    Ok(RunOutcome::Taken) => {
+                        deferred
+                            .lock()
+                            .unwrap_or_else(|p| p.into_inner())
+                            .push(e.index);
+                        continue;
+                    }
                     Ok(o) => results
                         .lock()
                         .unwrap_or_else(|p| p.into_inner())

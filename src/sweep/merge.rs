@@ -105,7 +105,7 @@ fn number(v: &Value) -> Option<f64> {
 }
 
 /// The rows of the sweep in `dir`, in index order.
-fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
+fn rows(dir: &Path, plan: &Plan) -> Result<Vec<Row>, SweepError> {
     plan.runs
         .iter()
         .map(|e| {
@@ -113,7 +113,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 ("index".to_string(), Value::from(e.index)),
                 ("run".to_string(), Value::from(e.name.clone())),
             ];
-            let state = run_state(dir, e);
+            let state = run_state(dir, e)?;
             let status = state.word();
             let (summary, why) = match state {
                 RunState::Done(s) => (Some(s), None),
@@ -140,7 +140,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 cells.push((column.to_string(), v));
             }
             cells.push(("error".into(), why.map(Value::from).unwrap_or(Value::Null)));
-            Row { cells }
+            Ok(Row { cells })
         })
         .collect()
 }
@@ -156,7 +156,7 @@ fn csv_field(v: &Value) -> String {
 /// Writes `sweep.csv`, `sweep.json` and `sweep.html` (with its plots) into `dir`.
 pub fn merge(dir: &Path) -> Result<crate::sweep::engine::Status, SweepError> {
     let plan = Plan::read(dir)?;
-    let rows = rows(dir, &plan);
+    let rows = rows(dir, &plan)?;
     let header: Vec<&str> = rows
         .first()
         .map(|r| r.cells.iter().map(|(k, _)| k.as_str()).collect())

@@ -3,5 +3,8 @@
 
 pub mod engine;
 pub mod merge;
+pub mod run_claim;
+pub mod run_name;
+pub mod sbatch_value;
 pub mod slurm;
 pub mod spec;

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use crate::sweep::engine::Plan;
+use crate::sweep::sbatch_value::{quoted, Place};
 
 /// Options of the submission.
 #[derive(Debug, Clone, Default)]
@@ -15,12 +16,10 @@ pub struct SlurmOptions {
     pub time: Option<String>,
 }
 
-fn quote(s: &str) -> String {
-    format!("'{}'", s.replace('\'', "'\\''"))
-}
-
-/// The sbatch script for the sweep in `dir` (absolute), run by the binary `exe`.
-pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
+/// The sbatch script for the sweep in `dir` (absolute), run by the binary `exe`; every value
+/// in it quoted for its place, or refused naming it (see [`quoted`]).
+pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> Result<String, String> {
+    let dir_text = text("--out", dir)?;
     let mut s = String::from("#!/bin/bash\n");
     s.push_str("#SBATCH --job-name=floatsim-sweep\n");
     s.push_str(&format!(
@@ -29,14 +28,26 @@ pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
     ));
     s.push_str("#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n");
     s.push_str(&format!(
-        "#SBATCH --output={}/slurm/%A_%a.out\n",
-        dir.display()
+        "#SBATCH --output={}\n",
+        quoted(
+            "--out",
+            &dir_text,
+            Place::OutputIn {
+                pattern: "slurm/%A_%a.out"
+            }
+        )?
     ));
     if let Some(p) = &o.partition {
-        s.push_str(&format!("#SBATCH --partition={p}\n"));
+        s.push_str(&format!(
+            "#SBATCH --partition={}\n",
+            quoted("--partition", p, Place::Directive)?
+        ));
     }
     if let Some(t) = &o.time {
-        s.push_str(&format!("#SBATCH --time={t}\n"));
+        s.push_str(&format!(
+            "#SBATCH --time={}\n",
+            quoted("--time", t, Place::Directive)?
+        ));
     }
     s.push_str(&format!(
         "# {} runs, {} per array task; a task skips the runs that are already complete.\n",
@@ -45,10 +56,24 @@ pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
     ));
     s.push_str(&format!(
         "exec {} sweep run-one {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
-        quote(&exe.display().to_string()),
-        quote(&dir.display().to_string())
+        quoted(
+            "the floatsim binary",
+            &text("the floatsim binary", exe)?,
+            Place::Shell
+        )?,
+        quoted("--out", &dir_text, Place::Shell)?
     ));
-    s
+    Ok(s)
+}
+
+/// A path as the script must carry it: exactly, so never through `display()`'s lossy form.
+fn text(what: &str, path: &Path) -> Result<String, String> {
+    path.to_str().map(str::to_string).ok_or_else(|| {
+        format!(
+            "{what} '{}' is not UTF-8: sweep.sbatch could not name it exactly",
+            path.display()
+        )
+    })
 }
 
 /// Options as given on the command line, checked: Slurm would take anything and fail later.

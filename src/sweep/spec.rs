@@ -293,6 +293,13 @@ impl Sweep {
                 scenario
                     .validate()
                     .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
+                // The stack too, so that a bad one is found now rather than after the runs
+                // before it, hours later on a cluster.
+                crate::control::stack::Stack::parse(
+                    &scenario.stack,
+                    &crate::control::controller::vocabulary(),
+                )
+                .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
                 // The config its run writes, so that the planned hash is the run's.
                 let scenario = scenario.effective();
                 let mut name = format!("{index:04}");
