@@ -5,6 +5,7 @@ pub mod image;
 pub mod mesh_file;
 pub mod mesh_uri;
 pub mod mjcf;
+pub mod numbers;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

@@ -44,7 +44,7 @@ fn number(v: &Value) -> Option<f64> {
 }
 
 /// The rows of the sweep in `dir`, in index order.
-fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
+fn rows(dir: &Path, plan: &Plan) -> Result<Vec<Row>, SweepError> {
     plan.runs
         .iter()
         .map(|e| {
@@ -52,7 +52,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 ("index".to_string(), Value::from(e.index)),
                 ("run".to_string(), Value::from(e.name.clone())),
             ];
-            let state = run_state(dir, e);
+            let state = run_state(dir, e)?;
             let status = state.word();
             let (summary, why) = match state {
                 RunState::Done(s) => (Some(s), None),
@@ -69,7 +69,7 @@ fn rows(dir: &Path, plan: &Plan) -> Vec<Row> {
                 cells.push((m.key.to_string(), v));
             }
             cells.push(("error".into(), why.map(Value::from).unwrap_or(Value::Null)));
-            Row { cells }
+            Ok(Row { cells })
         })
         .collect()
 }
@@ -85,7 +85,7 @@ fn csv_field(v: &Value) -> String {
 /// Writes `sweep.csv`, `sweep.json` and `sweep.html` (with its plots) into `dir`.
 pub fn merge(dir: &Path) -> Result<crate::sweep::engine::Status, SweepError> {
     let plan = Plan::read(dir)?;
-    let rows = rows(dir, &plan);
+    let rows = rows(dir, &plan)?;
     let header: Vec<&str> = rows
         .first()
         .map(|r| r.cells.iter().map(|(k, _)| k.as_str()).collect())
