@@ -75,7 +75,7 @@ fn check_figures(manifest: &Path) -> usize {
             );
             for l in &labels {
                 assert!(
-                    floatsim::report::ticks::is_clean(l),
+                    floatsim::report::axis_ticks::is_clean(l),
                     "{what}: noisy label {l:?}"
                 );
             }

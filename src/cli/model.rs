@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use floatsim::robot::summary::ModelSummary;
+use floatsim::robot::description::ModelSummary;
 use floatsim::scene::SceneSource;
 
 #[derive(Debug, clap::Args)]

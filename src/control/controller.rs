@@ -5,11 +5,11 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::control::cascade::{CascadeLevel, CascadeWorkspace, Ihqp, IhqpError, LevelReport};
 use crate::control::constraint::{Constraint, LinearConstraint};
 use crate::control::constraints;
 use crate::control::context::{BuildContext, Observation, TickContext};
 use crate::control::error::ControlError;
-use crate::control::ihqp::{CascadeLevel, CascadeWorkspace, Ihqp, IhqpError, LevelReport};
 use crate::control::parameter::ParameterError;
 use crate::control::qp::QpProblem;
 pub use crate::control::settings::ControllerSettings;

@@ -1,12 +1,12 @@
 //! The whole-body velocity controller: tasks, constraints, stacks and the cascade of QPs.
 
+pub mod cascade;
 pub mod command_source;
 pub mod constraint;
 pub mod constraints;
 pub mod context;
 pub mod controller;
 pub mod error;
-pub mod ihqp;
 pub mod observation;
 pub mod parameter;
 pub mod qp;

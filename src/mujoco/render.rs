@@ -264,21 +264,8 @@ impl OffscreenRenderer {
         self.render_lit(data, view, with_depth, false)
     }
 
-    /// As [`render`](Self::render), with every light casting shadows if `shadows` (whatever the
-    /// model and the quality say): for external views, where the robot's shadow on the floor
-    /// shows that it floats. Several times slower.
-    pub fn render_lit(
-        &mut self,
-        data: &mut Data,
-        view: View,
-        with_depth: bool,
-        shadows: bool,
-    ) -> Result<Frame, MujocoError> {
-        if !Arc::ptr_eq(data.model_arc(), &self.model) {
-            return Err(MujocoError::Render(
-                "the Data belongs to another Model than the renderer".into(),
-            ));
-        }
+    /// MuJoCo's camera for `view`: a fixed camera of the model, or a free one orbiting `lookat`.
+    fn camera(&self, view: View) -> Result<sys::mjvCamera, MujocoError> {
         let mut camera = sys::mjvCamera {
             type_: 0,
             fixedcamid: -1,
@@ -307,6 +294,25 @@ impl OffscreenRenderer {
                 camera.elevation = elevation;
             }
         }
+        Ok(camera)
+    }
+
+    /// As [`render`](Self::render), with every light casting shadows if `shadows` (whatever the
+    /// model and the quality say): for external views, where the robot's shadow on the floor
+    /// shows that it floats. Several times slower.
+    pub fn render_lit(
+        &mut self,
+        data: &mut Data,
+        view: View,
+        with_depth: bool,
+        shadows: bool,
+    ) -> Result<Frame, MujocoError> {
+        if !Arc::ptr_eq(data.model_arc(), &self.model) {
+            return Err(MujocoError::Render(
+                "the Data belongs to another Model than the renderer".into(),
+            ));
+        }
+        let mut camera = self.camera(view)?;
         self.gl.make_current()?;
         let scale = if self.quality == RenderQuality::High {
             2

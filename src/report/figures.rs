@@ -62,151 +62,197 @@ pub fn run_figures(
     groups: &[JointGroup],
     attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
 ) -> Result<Vec<FigureInfo>, WriteError> {
-    let t = &trace.time;
     let mut figures = Vec::new();
     let mut put = |stem: &str, fig: Figure| -> Result<(), WriteError> {
         figures.push(draw(dir, stem, &fig)?);
         Ok(())
     };
     if let Some(target) = attitude_target {
-        let quats = |q: &[Vec<f64>; 4]| -> Vec<nalgebra::UnitQuaternion<f64>> {
-            (0..q[0].len())
-                .map(|i| crate::robot::frames::quat_wxyz(&[q[0][i], q[1][i], q[2][i], q[3][i]]))
-                .collect()
-        };
-        let (measured, commanded) = (
-            quats(&trace.measured_base_quat),
-            quats(&trace.commanded_base_quat),
-        );
-        let error = |qs: &[nalgebra::UnitQuaternion<f64>]| -> Vec<f64> {
-            qs.iter().map(|q| target.angle_to(q).to_degrees()).collect()
-        };
-        put(
-            "attitude_error",
-            Figure::single(
-                format!("{title}: base attitude error to the target"),
-                "time [s]",
-                "error [deg]",
-                vec![
-                    Series::line(
-                        "measured (MuJoCo)",
-                        t,
-                        error(&measured),
-                        Stroke::measured(0),
-                    ),
-                    Series::line("commanded", t, error(&commanded), Stroke::commanded(1)),
-                ],
-                vec![HLine::new(2.0, "2°")],
-                false,
-            ),
-        )?;
-        // Roll, pitch, yaw (fixed axes x, y, z), a panel each, continuous through ±180°.
-        let degrees = |a: [Vec<f64>; 3]| a.map(|v| v.iter().map(|r| r.to_degrees()).collect());
-        let (euler_measured, euler_commanded): ([Vec<f64>; 3], [Vec<f64>; 3]) = (
-            degrees(continuous_euler(&measured)),
-            degrees(continuous_euler(&commanded)),
-        );
-        let panels = ["roll", "pitch", "yaw"]
-            .iter()
-            .enumerate()
-            .map(|(k, name)| Panel {
-                title: Some(format!(
-                    "{name} (about world {}, unwrapped)",
-                    ["x", "y", "z"][k]
-                )),
-                y_label: "[deg]".into(),
-                series: vec![
-                    Series::line(
-                        "measured (MuJoCo)",
-                        t,
-                        euler_measured[k].clone(),
-                        Stroke::measured(0),
-                    ),
-                    Series::line(
-                        "commanded",
-                        t,
-                        euler_commanded[k].clone(),
-                        Stroke::commanded(1),
-                    ),
-                ],
-                hlines: vec![],
-                log_y: false,
-            })
-            .collect();
-        put(
-            "base_attitude",
-            Figure::new(
-                format!("{title}: base attitude, commanded vs ground truth"),
-                "time [s]",
-                panels,
-            ),
-        )?;
-        // The same turn free of any angle convention: the rotation from the start as an axis
-        // and an angle (its vector θ n, in world axes).
-        let (from_measured, from_commanded) = (
-            rotation_from_start(&measured),
-            rotation_from_start(&commanded),
-        );
-        let angle = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
-            v.iter().map(|r| r.norm().to_degrees()).collect()
-        };
-        let mut components = Vec::new();
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            let part = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
-                v.iter().map(|r| r[k].to_degrees()).collect()
-            };
-            components.push(Series::line(
-                format!("θ n{axis} measured"),
-                t,
-                part(&from_measured),
-                Stroke::measured(k),
-            ));
-            components.push(Series::line(
-                format!("θ n{axis} commanded"),
-                t,
-                part(&from_commanded),
-                Stroke::commanded(k),
-            ));
-        }
-        put(
-            "attitude_from_start",
-            Figure::new(
-                format!("{title}: base rotation from the start, as axis and angle"),
-                "time [s]",
-                vec![
-                    Panel {
-                        title: Some("rotation angle θ from the start".into()),
-                        y_label: "θ [deg]".into(),
-                        series: vec![
-                            Series::line(
-                                "measured (MuJoCo)",
-                                t,
-                                angle(&from_measured),
-                                Stroke::measured(0),
-                            ),
-                            Series::line(
-                                "commanded",
-                                t,
-                                angle(&from_commanded),
-                                Stroke::commanded(1),
-                            ),
-                        ],
-                        hlines: vec![],
-                        log_y: false,
-                    },
-                    Panel {
-                        title: Some("rotation vector θ n (world axes)".into()),
-                        y_label: "[deg]".into(),
-                        series: components,
-                        hlines: vec![],
-                        log_y: false,
-                    },
-                ],
-            ),
-        )?;
+        attitude_figures(&mut put, trace, title, target)?;
     }
+    joints_figure(&mut put, trace, title, groups)?;
+    base_figures(&mut put, trace, title)?;
+    visual_error_figure(&mut put, trace, title)?;
+    momentum_figures(&mut put, trace, title)?;
+    self_distance_figure(&mut put, trace, title)?;
+    torso_yaw_figure(&mut put, trace, title, reported, torso_limit)?;
+    Ok(figures)
+}
 
-    // Fig. 4a/5a bottom: the joints, a panel per limb.
+/// The attitude figures, against the attitude task's `target`: the error to it, roll-pitch-yaw
+/// and the rotation from the start.
+fn attitude_figures<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+    target: nalgebra::UnitQuaternion<f64>,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
+    let quats = |q: &[Vec<f64>; 4]| -> Vec<nalgebra::UnitQuaternion<f64>> {
+        (0..q[0].len())
+            .map(|i| crate::robot::frames::quat_wxyz(&[q[0][i], q[1][i], q[2][i], q[3][i]]))
+            .collect()
+    };
+    let (measured, commanded) = (
+        quats(&trace.measured_base_quat),
+        quats(&trace.commanded_base_quat),
+    );
+    let error = |qs: &[nalgebra::UnitQuaternion<f64>]| -> Vec<f64> {
+        qs.iter().map(|q| target.angle_to(q).to_degrees()).collect()
+    };
+    put(
+        "attitude_error",
+        Figure::single(
+            format!("{title}: base attitude error to the target"),
+            "time [s]",
+            "error [deg]",
+            vec![
+                Series::line(
+                    "measured (MuJoCo)",
+                    t,
+                    error(&measured),
+                    Stroke::measured(0),
+                ),
+                Series::line("commanded", t, error(&commanded), Stroke::commanded(1)),
+            ],
+            vec![HLine::new(2.0, "2°")],
+            false,
+        ),
+    )?;
+    euler_figure(put, trace, title, &measured, &commanded)?;
+    rotation_from_start_figure(put, trace, title, &measured, &commanded)?;
+    Ok(())
+}
+
+/// Roll, pitch, yaw (fixed axes x, y, z), a panel each, continuous through ±180°.
+fn euler_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+    measured: &[nalgebra::UnitQuaternion<f64>],
+    commanded: &[nalgebra::UnitQuaternion<f64>],
+) -> Result<(), WriteError> {
+    let t = &trace.time;
+    let degrees = |a: [Vec<f64>; 3]| a.map(|v| v.iter().map(|r| r.to_degrees()).collect());
+    let (euler_measured, euler_commanded): ([Vec<f64>; 3], [Vec<f64>; 3]) = (
+        degrees(continuous_euler(&measured)),
+        degrees(continuous_euler(&commanded)),
+    );
+    let panels = ["roll", "pitch", "yaw"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Panel {
+            title: Some(format!(
+                "{name} (about world {}, unwrapped)",
+                ["x", "y", "z"][k]
+            )),
+            y_label: "[deg]".into(),
+            series: vec![
+                Series::line(
+                    "measured (MuJoCo)",
+                    t,
+                    euler_measured[k].clone(),
+                    Stroke::measured(0),
+                ),
+                Series::line(
+                    "commanded",
+                    t,
+                    euler_commanded[k].clone(),
+                    Stroke::commanded(1),
+                ),
+            ],
+            hlines: vec![],
+            log_y: false,
+        })
+        .collect();
+    put(
+        "base_attitude",
+        Figure::new(
+            format!("{title}: base attitude, commanded vs ground truth"),
+            "time [s]",
+            panels,
+        ),
+    )?;
+    Ok(())
+}
+
+/// The same turn free of any angle convention: the rotation from the start as an axis and an
+/// angle (its vector θ n, in world axes).
+fn rotation_from_start_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+    measured: &[nalgebra::UnitQuaternion<f64>],
+    commanded: &[nalgebra::UnitQuaternion<f64>],
+) -> Result<(), WriteError> {
+    let t = &trace.time;
+    let (from_measured, from_commanded) = (
+        rotation_from_start(&measured),
+        rotation_from_start(&commanded),
+    );
+    let angle = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
+        v.iter().map(|r| r.norm().to_degrees()).collect()
+    };
+    let mut components = Vec::new();
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let part = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
+            v.iter().map(|r| r[k].to_degrees()).collect()
+        };
+        components.push(Series::line(
+            format!("θ n{axis} measured"),
+            t,
+            part(&from_measured),
+            Stroke::measured(k),
+        ));
+        components.push(Series::line(
+            format!("θ n{axis} commanded"),
+            t,
+            part(&from_commanded),
+            Stroke::commanded(k),
+        ));
+    }
+    put(
+        "attitude_from_start",
+        Figure::new(
+            format!("{title}: base rotation from the start, as axis and angle"),
+            "time [s]",
+            vec![
+                Panel {
+                    title: Some("rotation angle θ from the start".into()),
+                    y_label: "θ [deg]".into(),
+                    series: vec![
+                        Series::line(
+                            "measured (MuJoCo)",
+                            t,
+                            angle(&from_measured),
+                            Stroke::measured(0),
+                        ),
+                        Series::line("commanded", t, angle(&from_commanded), Stroke::commanded(1)),
+                    ],
+                    hlines: vec![],
+                    log_y: false,
+                },
+                Panel {
+                    title: Some("rotation vector θ n (world axes)".into()),
+                    y_label: "[deg]".into(),
+                    series: components,
+                    hlines: vec![],
+                    log_y: false,
+                },
+            ],
+        ),
+    )?;
+    Ok(())
+}
+
+/// Fig. 4a/5a bottom: the joints, a panel per limb.
+fn joints_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+    groups: &[JointGroup],
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     let panels = groups
         .iter()
         .map(|g| Panel {
@@ -237,8 +283,16 @@ pub fn run_figures(
             panels,
         ),
     )?;
+    Ok(())
+}
 
-    // Fig. 4a/5a top: commanded vs ground-truth base orientation and position.
+/// Fig. 4a/5a top: commanded vs ground-truth base orientation and position.
+fn base_figures<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     put(
         "base_yaw",
         Figure::single(
@@ -289,8 +343,16 @@ pub fn run_figures(
             false,
         ),
     )?;
+    Ok(())
+}
 
-    // Fig. 4b/5b: the visual error, on a log axis so that the last tenth of a pixel shows.
+/// Fig. 4b/5b: the visual error, on a log axis so that the last tenth of a pixel shows.
+fn visual_error_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     put(
         "visual_error",
         Figure::single(
@@ -307,8 +369,16 @@ pub fn run_figures(
             true,
         ),
     )?;
+    Ok(())
+}
 
-    // Fig. 5c: ‖CM‖ and CoM.
+/// Fig. 5c: ‖CM‖ and CoM.
+fn momentum_figures<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     put(
         "momentum",
         Figure::single(
@@ -364,7 +434,16 @@ pub fn run_figures(
             false,
         ),
     )?;
+    Ok(())
+}
 
+/// The nearest pair of links, measured and in the controller's model.
+fn self_distance_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     put(
         "self_distance",
         Figure::single(
@@ -389,7 +468,18 @@ pub fn run_figures(
             false,
         ),
     )?;
+    Ok(())
+}
 
+/// The reported joint against its limit ±`torso_limit`.
+fn torso_yaw_figure<'a>(
+    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
+    trace: &'a Trace,
+    title: &str,
+    reported: Option<&str>,
+    torso_limit: f64,
+) -> Result<(), WriteError> {
+    let t = &trace.time;
     if let Some((name, (measured, commanded))) =
         reported.and_then(|name| Some((name, trace.joint(name)?)))
     {
@@ -411,7 +501,7 @@ pub fn run_figures(
             ),
         )?;
     }
-    Ok(figures)
+    Ok(())
 }
 
 /// One stack of a comparison: its name and trace.

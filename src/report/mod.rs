@@ -3,6 +3,7 @@
 pub mod angles;
 pub mod animation;
 pub mod atomic;
+pub mod axis_ticks;
 pub mod caption;
 pub mod figures;
 pub mod image_io;
@@ -13,6 +14,5 @@ pub mod provenance;
 pub mod record;
 pub mod run_dir;
 pub mod summary;
-pub mod ticks;
 pub mod trace;
 pub mod verdict;

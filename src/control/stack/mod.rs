@@ -6,11 +6,16 @@
 //! `(VS / P) << (CMC + JOINTS)` (eq. 11). This module knows names only; what `VS` means is the
 //! controller's business.
 
+mod error;
 mod expr;
+mod limits;
+mod vocabulary;
 
 use std::fmt;
 
-pub use expr::{parse, StackError, StackErrorKind, Vocabulary};
+pub use error::{StackError, StackErrorKind};
+pub use expr::parse;
+pub use vocabulary::Vocabulary;
 
 /// A task name with its soft-priority weight: the term `weight * name` of a level's sum.
 #[derive(Debug, Clone, PartialEq)]
@@ -468,11 +473,11 @@ mod tests {
     fn weight_strategy() -> impl Strategy<Value = f64> {
         prop_oneof![
             Just(1.0),
-            Just(expr::MAX_WEIGHT),
+            Just(limits::MAX_WEIGHT),
             0.0..10.0f64,
             any::<u64>()
                 .prop_map(|bits| f64::from_bits(bits).abs())
-                .prop_filter("valid", |w| *w <= expr::MAX_WEIGHT),
+                .prop_filter("valid", |w| *w <= limits::MAX_WEIGHT),
         ]
     }
 

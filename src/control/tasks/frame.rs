@@ -67,7 +67,7 @@ impl Task for FrameTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::ihqp::Ihqp;
+    use crate::control::cascade::Ihqp;
     use crate::mujoco::Model;
     use std::sync::Arc;
 

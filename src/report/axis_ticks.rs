@@ -1,4 +1,4 @@
-//! Ticks: where an axis gets its tick marks and what their labels say.
+//! Axis ticks: where an axis gets its tick marks and what their labels say.
 //!
 //! Linear axes get 1-2-5 steps and exactly as many decimals as the step needs; values far from 1
 //! move a power of 10³ into the axis title (`×10⁻³`), so a label never reads `0.00012` next to

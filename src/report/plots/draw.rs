@@ -1,0 +1,265 @@
+//! Drawing a figure: one layout, a frame layer and a data layer per panel, composited into
+//! the PNG and clipped in the SVG.
+
+use super::*;
+
+/// Where a figure's parts go: computed once, the same for the frame and the data layers.
+struct Layout {
+    title_lines: Vec<String>,
+    title_size: u32,
+    key_width: i32,
+    y_label_width: u32,
+}
+
+fn layout<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Layout {
+    let measure = |text: &str, size: u32| -> u32 {
+        root.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font()))
+            .map_or(text.chars().count() as u32 * size / 2, |(w, _)| w)
+    };
+    let room = WIDTH - 48;
+    let (title_size, title_lines) = [36, 32, 28]
+        .iter()
+        .find(|&&s| measure(&fig.title, s) <= room)
+        .map(|&s| (s, vec![fig.title.clone()]))
+        .unwrap_or_else(|| (28, wrap(&fig.title, room, |t| measure(t, 28))));
+    let mut widest_key = 0u32;
+    for p in &fig.panels {
+        for (label, _, _) in legend_rows(p) {
+            widest_key = widest_key.max(measure(label, KEY_FONT));
+        }
+        for (_, label, _) in references(p) {
+            widest_key = widest_key.max(measure(&label, KEY_FONT));
+        }
+    }
+    // At most a third of the width: longer labels are cut, the data keep their room.
+    let key_width = if widest_key == 0 {
+        0
+    } else {
+        (widest_key as i32 + SWATCH + 36).min(WIDTH as i32 / 3)
+    };
+    let widest_tick = fig
+        .panels
+        .iter()
+        .flat_map(|p| y_axis(p).1.labels)
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(1);
+    Layout {
+        title_lines,
+        title_size,
+        key_width,
+        y_label_width: widest_tick as u32 * 15 + 70,
+    }
+}
+
+/// Which layer [`render`] draws.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Layer {
+    /// Axes, grid, titles, legend, reference labels.
+    Frame,
+    /// The series and reference lines of one panel.
+    Data(usize),
+}
+
+/// Draws `fig` as `dir/<stem>.png` and `dir/<stem>.svg` (atomically) and returns what it drew.
+pub fn draw(dir: &Path, stem: &str, fig: &Figure) -> Result<FigureInfo, WriteError> {
+    register_font();
+    let n = fig.panels.len().max(1) as u32;
+    let h = if n == 1 {
+        HEIGHT
+    } else {
+        PANEL_HEIGHT * n + 140
+    };
+    let (png, svg) = (format!("{stem}.png"), format!("{stem}.svg"));
+    let fail = |file: &str, e: String| WriteError {
+        path: dir.join(file),
+        source: std::io::Error::other(e),
+    };
+    let size = (WIDTH * h * 3) as usize;
+    let mut pixels = vec![255u8; size];
+    let drawn = {
+        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, h)).into_drawing_area();
+        let drawn = render(&root, fig, Layer::Frame).map_err(|e| fail(&png, e))?;
+        root.present().map_err(|e| fail(&png, e.to_string()))?;
+        drawn
+    };
+    let mut layer = vec![255u8; size];
+    for (i, panel) in drawn.panels.iter().enumerate() {
+        layer.fill(255);
+        {
+            let root = BitMapBackend::with_buffer(&mut layer, (WIDTH, h)).into_drawing_area();
+            render(&root, fig, Layer::Data(i)).map_err(|e| fail(&png, e))?;
+            root.present().map_err(|e| fail(&png, e.to_string()))?;
+        }
+        composite(&mut pixels, &layer, WIDTH, panel.plot);
+    }
+    let img = image::RgbImage::from_raw(WIDTH, h, pixels).expect("buffer is w·h·3");
+    write_atomic_with(&dir.join(&png), |buf| {
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
+    })?;
+    let mut frame = String::new();
+    {
+        let root = SVGBackend::with_string(&mut frame, (WIDTH, h)).into_drawing_area();
+        render(&root, fig, Layer::Frame).map_err(|e| fail(&svg, e))?;
+        root.present().map_err(|e| fail(&svg, e.to_string()))?;
+    }
+    let mut clipped = String::new();
+    for (i, panel) in drawn.panels.iter().enumerate() {
+        let mut text = String::new();
+        {
+            let root = SVGBackend::with_string(&mut text, (WIDTH, h)).into_drawing_area();
+            render(&root, fig, Layer::Data(i)).map_err(|e| fail(&svg, e))?;
+            root.present().map_err(|e| fail(&svg, e.to_string()))?;
+        }
+        let [x0, y0, x1, y1] = panel.plot;
+        let _ = write!(
+            clipped,
+            "<clipPath id=\"plot{i}\"><rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\"/></clipPath><g clip-path=\"url(#plot{i})\">{}</g>\n",
+            x1 - x0,
+            y1 - y0,
+            svg_body(&text)
+        );
+    }
+    let svg_text = match frame.rfind("</svg>") {
+        Some(end) => format!("{}{clipped}{}", &frame[..end], &frame[end..]),
+        None => frame,
+    };
+    write_atomic(&dir.join(&svg), svg_text.as_bytes())?;
+    Ok(FigureInfo {
+        png,
+        svg,
+        title: fig.title.clone(),
+        size: (WIDTH, h),
+        axes: drawn.axes,
+        panels: drawn.panels,
+    })
+}
+
+/// The elements of an SVG document, without its `<svg>` element.
+fn svg_body(text: &str) -> &str {
+    let open = text
+        .find("<svg")
+        .and_then(|s| text[s..].find('>').map(|e| s + e + 1))
+        .unwrap_or(0);
+    let close = text.rfind("</svg>").unwrap_or(text.len());
+    &text[open.min(close)..close]
+}
+
+/// Copies the drawn (non-white) pixels of `layer` inside `rect` onto `pixels`: the data layer
+/// is white where nothing was drawn, and no series is white.
+fn composite(pixels: &mut [u8], layer: &[u8], width: u32, rect: PixelRect) {
+    let w = width as i32;
+    let h = (pixels.len() / 3) as i32 / w;
+    let [x0, y0, x1, y1] = rect;
+    for y in y0.max(0)..y1.min(h) {
+        for x in x0.max(0)..x1.min(w) {
+            let k = ((y * w + x) * 3) as usize;
+            if layer[k..k + 3] != [255, 255, 255] {
+                pixels[k..k + 3].copy_from_slice(&layer[k..k + 3]);
+            }
+        }
+    }
+}
+
+/// Writes `figures.json`: every figure's files, tick labels and layout.
+pub fn write_manifest(dir: &Path, figures: &[FigureInfo]) -> Result<(), WriteError> {
+    let text = serde_json::to_string_pretty(figures).expect("serializes") + "\n";
+    write_atomic(&dir.join("figures.json"), text.as_bytes())
+}
+
+/// What one layer of a figure drew.
+struct Drawn {
+    axes: Vec<AxisLabels>,
+    panels: Vec<PanelLayout>,
+}
+
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    layer: Layer,
+) -> Result<Drawn, String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let frame = layer == Layer::Frame;
+    if frame {
+        root.fill(&WHITE).map_err(err)?;
+    }
+    let plan = layout(root, fig);
+    let line_height = plan.title_size as i32 * 5 / 4;
+    let title_height = 16 + line_height * plan.title_lines.len() as i32 + 8;
+    if frame {
+        let style = ("sans-serif", plan.title_size)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (k, line) in plan.title_lines.iter().enumerate() {
+            root.draw(&Text::new(
+                line.clone(),
+                (WIDTH as i32 / 2, 16 + line_height * k as i32),
+                style.clone(),
+            ))
+            .map_err(err)?;
+        }
+    }
+    let (_, body) = root.split_vertically(title_height);
+    let body = body.margin(0, 0, 0, 24);
+    let (charts, _) = body.split_horizontally(WIDTH as i32 - 24 - plan.key_width);
+    let xr = x_range(fig);
+    let x_ticks = x_ticks(fig, xr);
+    let areas = charts.split_evenly((fig.panels.len().max(1), 1));
+    let mut drawn = Drawn {
+        axes: Vec::new(),
+        panels: Vec::new(),
+    };
+    let last = fig.panels.len().saturating_sub(1);
+    for (i, (panel, area)) in fig.panels.iter().zip(&areas).enumerate() {
+        let (yr, y_ticks) = y_axis(panel);
+        let bottom = i == last;
+        let y_title = y_ticks.title(&panel.y_label);
+        let x = Axis {
+            lo: xr.0,
+            hi: xr.1,
+            log: false,
+            ticks: x_ticks.clone(),
+        };
+        let y = Axis {
+            lo: yr.0,
+            hi: yr.1,
+            log: panel.log_y,
+            ticks: y_ticks.clone(),
+        };
+        let x_title = if bottom { fig.x_label.as_str() } else { "" };
+        let part = match layer {
+            Layer::Frame => Part::Frame,
+            Layer::Data(k) if k == i => Part::Data,
+            Layer::Data(_) => Part::Nothing,
+        };
+        let context = PanelContext {
+            x_title,
+            y_title: &y_title,
+            bottom,
+            y_label_width: plan.y_label_width,
+            key_width: plan.key_width,
+            part,
+        };
+        drawn
+            .panels
+            .push(draw_panel(root, area, panel, x, y, &context)?);
+        if bottom {
+            drawn.axes.push(AxisLabels {
+                panel: i,
+                axis: "x",
+                title: fig.x_label.clone(),
+                labels: x_ticks.labels.clone(),
+            });
+        }
+        drawn.axes.push(AxisLabels {
+            panel: i,
+            axis: "y",
+            title: y_title,
+            labels: y_ticks.labels,
+        });
+    }
+    Ok(drawn)
+}
