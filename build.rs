@@ -32,7 +32,7 @@ fn main() {
     let bindings = bindgen::Builder::default()
         .header_contents("floatsim_wrapper.h", "#include <mujoco/mujoco.h>\n#include <GL/osmesa.h>\n")
         // Only what src/mujoco/ uses: keeps the generated surface small and reviewable.
-        .allowlist_function("mj_(version|loadXML|saveLastXML|deleteModel|makeData|deleteData|resetData|resetDataKeyframe|copyData|forward|step|kinematics|comPos|comVel|subtreeVel|jac|jacBody|jacSite|integratePos|differentiatePos|name2id|id2name|defaultVFS|makeEmptyFileVFS|deleteVFS|collision|camlight)")
+        .allowlist_function("mj_(version|loadXML|saveLastXML|copyModel|deleteModel|makeData|deleteData|resetData|resetDataKeyframe|copyData|forward|step|kinematics|comPos|comVel|subtreeVel|jac|jacBody|jacSite|integratePos|differentiatePos|name2id|id2name|defaultVFS|makeEmptyFileVFS|deleteVFS|collision|camlight)")
         .allowlist_function("mjv_(defaultOption|defaultCamera|defaultScene|defaultPerturb|makeScene|freeScene|updateScene)")
         .allowlist_function("mjr_(defaultContext|makeContext|freeContext|setBuffer|render|readPixels)")
         .allowlist_function("OSMesa(CreateContextExt|DestroyContext|MakeCurrent)")

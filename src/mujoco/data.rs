@@ -171,6 +171,11 @@ impl Data {
         qacc_warmstart, qacc_warmstart_mut, qacc_warmstart, |m: &Model| m.nv()
     );
     derived_slice!(
+        /// Generalized accelerations of the last forward pass (length nv); after an RK4
+        /// `mj_step`, those of its last stage.
+        qacc, qacc, |m: &Model| m.nv()
+    );
+    derived_slice!(
         /// Body positions in the world, nbody × 3 [m].
         xpos, xpos, |m: &Model| 3 * m.nbody()
     );

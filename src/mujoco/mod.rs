@@ -4,6 +4,7 @@
 //! linear velocity of the body origin in the **world** frame, then the angular velocity in the
 //! **body** frame; `mj_jac*` and `mj_integratePos` follow it.
 
+pub mod collision_free;
 pub mod data;
 pub mod error;
 pub mod ids;
@@ -11,6 +12,7 @@ pub mod model;
 pub mod render;
 mod sys;
 
+pub use collision_free::CollisionFreeTwin;
 pub use data::{Contact, Data};
 pub use error::{take_warnings, version, MujocoError};
 pub use ids::{

@@ -272,6 +272,11 @@ impl Model {
         }
     }
 
+    /// Takes ownership of a model MuJoCo allocated (freed once, on drop).
+    pub(crate) fn from_raw(raw: NonNull<sys::mjModel>) -> Model {
+        Model { raw }
+    }
+
     pub(crate) fn raw(&self) -> &sys::mjModel {
         // SAFETY: raw is a live mjModel for as long as self lives.
         unsafe { self.raw.as_ref() }
@@ -588,6 +593,35 @@ impl Model {
     /// Radius of a geom's bounding sphere about its frame's origin [m].
     pub fn geom_rbound(&self, geom: GeomId) -> f64 {
         self.array(self.raw().geom_rbound, self.ngeom())[geom.index()]
+    }
+    /// A body's position in its parent's frame, at zero joint angles [m].
+    pub fn body_pos(&self, body: BodyId) -> [f64; 3] {
+        let a = self.array(self.raw().body_pos, 3 * self.nbody());
+        let i = 3 * body.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// A joint's anchor in its body's frame [m].
+    pub fn joint_pos(&self, joint: JointId) -> [f64; 3] {
+        let a = self.array(self.raw().jnt_pos, 3 * self.njnt());
+        let i = 3 * joint.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// A geom's position in its body's frame [m].
+    pub fn geom_pos(&self, geom: GeomId) -> [f64; 3] {
+        let a = self.array(self.raw().geom_pos, 3 * self.ngeom());
+        let i = 3 * geom.index();
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// The margin of each explicit pair (`<contact><pair>`) [m]: MuJoCo reports its contact
+    /// nearer than that.
+    pub fn pair_margins(&self) -> &[f64] {
+        self.array(self.raw().pair_margin, self.raw().npair as usize)
+    }
+    /// The margin every contact takes when `<option><flag override="enable">` is set [m].
+    pub fn override_margin(&self) -> Option<f64> {
+        // mjENBL_OVERRIDE of MuJoCo 2.2's mjtEnableBit.
+        let opt = &self.raw().opt;
+        (opt.enableflags & 1 != 0).then_some(opt.o_margin)
     }
     /// A geom's `contype` and `conaffinity` bit masks.
     pub fn geom_contact_bits(&self, geom: GeomId) -> (i32, i32) {

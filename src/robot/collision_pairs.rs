@@ -410,6 +410,22 @@ impl CollisionPairs {
         self.last_nearest = best.pair;
         Some(best)
     }
+
+    /// The nearest pair's distance at `data` [m] (exact), without changing which pair
+    /// [`CollisionPairs::nearest`] tries first.
+    pub fn nearest_distance(&self, data: &Data) -> Option<f64> {
+        if self.pairs.is_empty() {
+            return None;
+        }
+        let first = self.last_nearest.min(self.pairs.len() - 1);
+        let mut best = self.distance(data, first).closest.distance;
+        for k in 0..self.pairs.len() {
+            if k != first && self.lower_bound(data, k) < best {
+                best = best.min(self.distance(data, k).closest.distance);
+            }
+        }
+        Some(best)
+    }
 }
 
 /// The exact distance between geoms `g1` and `g2` of `model` at `data` (any two geoms, on the

@@ -19,6 +19,7 @@ use crate::report::summary::{Summary, SummaryBuilder};
 use crate::report::trace::Trace;
 use crate::sim::camera::{CameraStage, Frames};
 use crate::sim::clock::Clock;
+use crate::sim::collision_skip::{CollisionSkip, CollisionSteps};
 use crate::sim::contact_probe::ContactProbe;
 use crate::sim::control::ControlStage;
 use crate::sim::ground_truth::GroundTruth;
@@ -44,6 +45,8 @@ pub struct RunResult {
     pub stages: StageTimes,
     /// Round trips to an external controller [µs], if the source has them.
     pub round_trips: Option<crate::sim::timing::TickStats>,
+    /// Physics steps with and without MuJoCo's collision pass.
+    pub collision_steps: CollisionSteps,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -89,6 +92,9 @@ pub struct Cosim {
     control: ControlStage,
     recorder: Recorder,
     contacts: ContactProbe,
+    collision_skip: CollisionSkip,
+    /// The bound on every pair's distance found at a tick's comparison (tick, bound [m]).
+    nearest: Option<(u64, Option<f64>)>,
     builder: SummaryBuilder,
     observation: Observation,
     measured_joints: Vec<f64>,
@@ -174,6 +180,7 @@ impl Cosim {
             controller: source.initial_momentum(),
         };
         builder.summary.self_collisions.mode = scenario.self_collision_mode().name().to_string();
+        let collision_skip = CollisionSkip::new(physics.model_arc(), robot.base);
         Ok(Cosim {
             clock,
             total_ticks,
@@ -182,6 +189,8 @@ impl Cosim {
             control: ControlStage::new(source, robot.hinges.clone()),
             recorder,
             contacts,
+            collision_skip,
+            nearest: None,
             builder,
             observation: Observation::default(),
             measured_joints: vec![0.0; n],
@@ -230,6 +239,17 @@ impl Cosim {
             &self.observation,
             &self.intrinsics,
         )
+    }
+
+    /// Runs MuJoCo's collision pass at every physics step, as `mj_step` does (the reference
+    /// that leaving it out where no contact can occur is tested against).
+    pub fn collide_every_step(&mut self) {
+        self.collision_skip.every_step();
+    }
+
+    /// Physics steps so far with and without MuJoCo's collision pass.
+    pub fn collision_steps(&self) -> CollisionSteps {
+        self.collision_skip.steps()
     }
 
     /// The summary so far.
@@ -365,7 +385,12 @@ impl Cosim {
             }
         }
         let started = std::time::Instant::now();
-        self.physics.step();
+        let nearest = match self.nearest {
+            _ if !self.collision_skip.can_skip() => None,
+            Some((tick, bound)) if tick == self.tick => bound,
+            _ => self.truth.nearest_bound(&self.physics),
+        };
+        self.collision_skip.step(&mut self.physics, nearest);
         self.times.add(Stage::Physics, started);
         self.tick += 1;
         Ok(true)
@@ -392,6 +417,12 @@ impl Cosim {
             .measured_nearest
             .map(|(d, _)| d.min(self.truth.rigid_distance()));
         let depth = self.contacts.probe(&self.physics, nearest);
+        if self.collision_skip.can_skip() {
+            self.nearest = Some((
+                self.tick,
+                nearest.filter(|_| self.truth.covers_every_pair()),
+            ));
+        }
         let probe = &self.contacts;
         self.builder
             .contacts(probe.pairs(), depth, |p| probe.pair_name(p));
@@ -479,6 +510,7 @@ impl Cosim {
             slowest_tick_after_1s_us,
             stages: self.times,
             round_trips,
+            collision_steps: self.collision_skip.steps(),
         })
     }
 }

@@ -329,6 +329,25 @@ impl GroundTruth {
         }
     }
 
+    /// Whether the pairs' distances cover every pair MuJoCo checks (none left out as
+    /// overlapping in every posture).
+    pub fn covers_every_pair(&self) -> bool {
+        self.physics_pairs
+            .as_ref()
+            .is_some_and(|p| p.left_out().is_empty())
+    }
+
+    /// A bound from below on the distance of every pair MuJoCo checks at `physics` [m]
+    /// (kinematics current): the nearest pair's, or the rigid pairs' if nearer; None when the
+    /// distances do not cover every pair (no distances, or pairs left out as overlapping).
+    pub fn nearest_bound(&self, physics: &Data) -> Option<f64> {
+        let pairs = self
+            .physics_pairs
+            .as_ref()
+            .filter(|_| self.covers_every_pair())?;
+        Some(pairs.nearest_distance(physics)?.min(pairs.rigid_distance()))
+    }
+
     /// A bound from below on the distance of the physics pairs left out as rigid [m].
     pub fn rigid_distance(&self) -> f64 {
         self.physics_pairs

@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod clock;
+pub mod collision_skip;
 pub mod contact_probe;
 pub mod control;
 pub mod cosim;
