@@ -1,5 +1,7 @@
 //! Benchmarks of the pieces of a run (`floatsim bench`, `cargo bench`): one workload per name.
 
+pub mod ratios;
+
 use std::time::Instant;
 
 use image::RgbImage;
@@ -235,6 +237,8 @@ pub struct BenchReport {
     /// That wall time over the sum of its runs' wall times divided by its threads: 1 when no
     /// time goes to scheduling, writing or the report.
     pub reproduce_overhead_ratio: Option<f64>,
+    /// Disturbances, physical self-collisions, a run's fixed cost, a sweep's scaling.
+    pub ratios: ratios::RunRatios,
 }
 
 /// Simulated seconds of the benchmark's experiment.
@@ -284,6 +288,7 @@ pub fn run_suite(
     };
     let never = std::sync::atomic::AtomicBool::new(false);
     let outcome = run_experiment(scenario, &dir, &never, |_| {})?;
+    let ratios = ratios::measure(tmp.path())?;
     let (reproduce_wall_s, reproduce_overhead_ratio) = match reproduce_with {
         None => (None, None),
         Some(exe) => {
@@ -321,5 +326,6 @@ pub fn run_suite(
         breakdown: outcome.timing.breakdown,
         reproduce_wall_s,
         reproduce_overhead_ratio,
+        ratios,
     })
 }

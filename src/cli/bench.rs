@@ -49,6 +49,7 @@ pub fn run(a: Args) -> Result<()> {
                 "floor_ratio": report.breakdown.floor_ratio,
             }),
         );
+        map.insert("ratios".into(), serde_json::to_value(&report.ratios)?);
         super::outln!("{}", serde_json::to_string_pretty(&map)?);
         return Ok(());
     }
@@ -102,6 +103,33 @@ pub fn run(a: Args) -> Result<()> {
             100.0 * s.share
         );
     }
+    let r = &report.ratios;
+    super::outln!(
+        "disturbed run (noise σ 10, salt-and-pepper 1 %, blur 1 px) over the same run without: {:.3}",
+        r.disturbed_over_clean
+    );
+    super::outln!(
+        "physical self-collisions over detect, links never touching (SCA): {:.3} ({:.1} % of the steps without MuJoCo's collision pass)",
+        r.physical_over_detect_no_touch,
+        100.0 * r.collision_pass_skipped_share
+    );
+    let f = &r.fixed_cost;
+    super::outln!(
+        "a run's fixed cost (a {} s run, images off): {:.0} ms = setup {:.0} + loop {:.0} + report {:.0}",
+        floatsim::bench::ratios::SHORT_RUN_S,
+        f.total_ms,
+        f.setup_ms,
+        f.loop_ms,
+        f.report_ms
+    );
+    super::outln!(
+        "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
+        floatsim::bench::ratios::SWEEP_RUNS,
+        floatsim::bench::ratios::SWEEP_RUN_S,
+        r.sweep.jobs1_runs_per_s,
+        r.sweep.jobs2_runs_per_s,
+        r.sweep.jobs2_over_jobs1
+    );
     match report.reproduce_wall_s {
         Some(t) => super::outln!(
             "reproduce: {t:.1} s wall for its six 60 s stacks, {:.2}× the sum of their wall times over the threads",

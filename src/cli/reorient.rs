@@ -122,7 +122,7 @@ pub fn run(a: Args) -> Result<()> {
     let initial = floatsim::sim::view::initial_data(&model);
     let target = turn * quat_wxyz(&initial.qpos()[base + 3..base + 7]);
     scenario.attitude_target = Some([target.w, target.i, target.j, target.k]);
-    let setup = Setup::new(scenario.clone())?;
+    let mut setup = Setup::new(scenario.clone())?;
     let dir = match &a.out {
         Some(p) => RunDir::create(p)?,
         None => RunDir::next_free(Path::new("runs"), "reorient")?,
@@ -130,8 +130,11 @@ pub fn run(a: Args) -> Result<()> {
     super::install_interrupt();
     // The primitive table: the two best loops about the turn's axis at three amplitudes.
     let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
-    let rows = table::table(&setup, 2, a.max_amplitude, speed)?;
+    let searched = table::search_of(&setup, a.max_amplitude)?;
+    let rows = table::table(&setup, &searched, 2, speed)?;
     table::write(dir.path(), &rows)?;
+    // The guide ranks the same search: it runs once.
+    setup.primitive_search = Some(searched);
     let outcome = super::run_with_bar(setup, None, &dir, "reorient")?;
     let s = &outcome.summary;
     let att = s.attitude.unwrap_or_default();

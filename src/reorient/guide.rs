@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::control::context::Observation;
 use crate::mujoco::{BodyId, MujocoError};
-use crate::reorient::primitive::{rank, Scored};
+use crate::reorient::primitive::{ranked, search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::sim::scenario::ReorientSettings;
 use crate::sim::setup::Setup;
@@ -128,7 +128,12 @@ impl Guide {
             value: "no loop primitive fits the joint ranges".into(),
             valid: "a robot with two joints that can circle 0.1 rad around the posture",
         };
-        let best = rank(&model, &robot, &q0, &axis, settings.max_amplitude)?
+        // One search serves every axis: a loop's rotation does not depend on the turn.
+        let searched = match &setup.primitive_search {
+            Some(s) => s.clone(),
+            None => search(&model, &robot, &q0, settings.max_amplitude)?,
+        };
+        let best = ranked(&searched, &axis)
             .into_iter()
             .next()
             .ok_or_else(none)?;
@@ -139,10 +144,7 @@ impl Guide {
             Vec::new()
         };
         for world in axes {
-            if let Some(l) = rank(&model, &robot, &q0, &world, settings.max_amplitude)?
-                .into_iter()
-                .next()
-            {
+            if let Some(l) = ranked(&searched, &world).into_iter().next() {
                 if loops.iter().all(|k| k.primitive != l.primitive) {
                     loops.push(l);
                 }

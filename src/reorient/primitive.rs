@@ -253,12 +253,12 @@ impl Scored {
     }
 }
 
-/// The candidates that fit, scored for `axis` (unit, world frame), best first.
-pub fn rank(
+/// Every candidate that fits, at its largest amplitude, with its rotation per cycle predicted
+/// on `model`: the search, whatever the turn's axis (see [`ranked`]).
+pub fn search(
     model: &Arc<Model>,
     robot: &Robot,
     q0: &[f64],
-    axis: &Vector3<f64>,
     max_amplitude: f64,
 ) -> Result<Vec<Scored>, MujocoError> {
     let mut scored = Vec::new();
@@ -278,6 +278,23 @@ pub fn rank(
             rotation,
         });
     }
-    scored.sort_by(|x, y| y.score(axis).total_cmp(&x.score(axis)));
     Ok(scored)
+}
+
+/// The searched candidates scored for `axis` (unit, world frame), best first.
+pub fn ranked(searched: &[Scored], axis: &Vector3<f64>) -> Vec<Scored> {
+    let mut scored = searched.to_vec();
+    scored.sort_by(|x, y| y.score(axis).total_cmp(&x.score(axis)));
+    scored
+}
+
+/// The candidates that fit, scored for `axis` (unit, world frame), best first.
+pub fn rank(
+    model: &Arc<Model>,
+    robot: &Robot,
+    q0: &[f64],
+    axis: &Vector3<f64>,
+    max_amplitude: f64,
+) -> Result<Vec<Scored>, MujocoError> {
+    Ok(ranked(&search(model, robot, q0, max_amplitude)?, axis))
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::reorient::primitive::rank;
+use crate::reorient::primitive::{ranked, search, Scored};
 use crate::report::atomic::{write_atomic_with, WriteError};
 use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
 use crate::robot::configuration::FrameRef;
@@ -30,13 +30,29 @@ pub struct Row {
     pub peak_joint_speed: f64,
 }
 
-/// The table for `setup` (at rest in its initial posture), the `primitives` best loops about
-/// the turn's axis, each at its largest amplitude and at ½ and ¾ of it, cycles at
-/// `speed` [rad/s] peak.
+/// The primitive search of `setup` (its controller's model at its initial posture), amplitudes
+/// up to `max_amplitude` [rad]: what the table and the guide both rank.
+pub fn search_of(
+    setup: &Setup,
+    max_amplitude: f64,
+) -> Result<Vec<Scored>, crate::mujoco::MujocoError> {
+    let model = setup.controller.model().clone();
+    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+    search(
+        &model,
+        &robot,
+        setup.controller.configuration().qpos(),
+        max_amplitude,
+    )
+}
+
+/// The table for `setup` (at rest in its initial posture), the `primitives` best loops of
+/// `searched` ([`search_of`]) about the turn's axis, each at its largest amplitude and at ½
+/// and ¾ of it, cycles at `speed` [rad/s] peak.
 pub fn table(
     setup: &Setup,
+    searched: &[Scored],
     primitives: usize,
-    max_amplitude: f64,
     speed: f64,
 ) -> Result<Vec<Row>, crate::mujoco::MujocoError> {
     let model = setup.controller.model().clone();
@@ -58,10 +74,7 @@ pub fn table(
         Vector3::z()
     };
     let mut rows = Vec::new();
-    for best in rank(&model, &robot, &q0, &axis, max_amplitude)?
-        .into_iter()
-        .take(primitives)
-    {
+    for best in ranked(searched, &axis).into_iter().take(primitives) {
         for f in [0.5, 0.75, 1.0] {
             let a = best.amplitude * f;
             let period = (best.primitive.peak_speed(a, 1.0) / speed).max(1.0);

@@ -76,6 +76,9 @@ pub struct Setup {
     pub feet_held: bool,
     /// Detects the robot's self-contacts.
     pub contacts: ContactProbe,
+    /// A reorientation's primitive search on the controller's model at its initial posture,
+    /// when done already (`floatsim reorient`'s table): its guide reuses it.
+    pub primitive_search: Option<Vec<crate::reorient::primitive::Scored>>,
 }
 
 impl Setup {
@@ -244,6 +247,7 @@ impl Setup {
             controller,
             feet_held,
             contacts,
+            primitive_search: None,
         })
     }
 }

@@ -1,0 +1,204 @@
+//! Run ratios of `floatsim bench`: what disturbances, physical self-collisions, a run's fixed
+//! cost and a second sweep worker cost, each measured side by side in one process.
+//!
+//! The two runs of a ratio alternate ([`REPEATS`] times each) and each keeps its fastest wall
+//! time, so that a load that comes and goes on a shared machine weighs on both alike.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::report::record::Layout;
+use crate::report::run_dir::RunDir;
+use crate::scene::SelfCollision;
+use crate::sim::cosim::{Cosim, Observer};
+use crate::sim::experiment::run_experiment;
+use crate::sim::recorder::Recorder;
+use crate::sim::scenario::Scenario;
+use crate::sim::setup::Setup;
+
+use super::BenchError;
+
+/// Each run of a ratio is timed this many times, alternating with the other.
+pub const REPEATS: usize = 2;
+
+/// Simulated seconds of each run of a ratio.
+pub const RATIO_RUN_S: f64 = 5.0;
+
+/// Runs in the sweep whose throughput is timed with one and with two workers.
+pub const SWEEP_RUNS: usize = 8;
+
+/// Simulated seconds of each run of that sweep.
+pub const SWEEP_RUN_S: f64 = 1.0;
+
+/// Simulated seconds of the run whose fixed cost is measured.
+pub const SHORT_RUN_S: f64 = 0.1;
+
+/// The ratios, and the fixed cost of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRatios {
+    /// A default run with `camera_noise_sigma = 10`, `camera_salt_pepper = 0.01`,
+    /// `camera_blur = 1` over the same run without disturbances (loop wall times).
+    pub disturbed_over_clean: f64,
+    /// `(VS / P) << (CMC + JOINTS + SCA)` (its links never touch) with physical
+    /// self-collisions over the same run in detect mode (loop wall times).
+    pub physical_over_detect_no_touch: f64,
+    /// The share of that physical run's steps that left MuJoCo's collision pass out.
+    pub collision_pass_skipped_share: f64,
+    /// What a run costs besides its simulated seconds.
+    pub fixed_cost: FixedCost,
+    /// A sweep's throughput with one and two workers.
+    pub sweep: SweepScaling,
+}
+
+/// A run's cost besides its loop, for a [`SHORT_RUN_S`] run as a sweep makes it (images off).
+#[derive(Debug, Clone, Serialize)]
+pub struct FixedCost {
+    /// Composing the scene, compiling the models, building the controller (`Setup::new`) [ms].
+    pub setup_ms: f64,
+    /// The loop, its camera's GL context and first frame included [ms].
+    pub loop_ms: f64,
+    /// Everything else: the run directory, the report, plots and summary [ms].
+    pub report_ms: f64,
+    /// The whole run (`run_experiment`) [ms].
+    pub total_ms: f64,
+}
+
+/// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepScaling {
+    /// Runs per wall second with `--jobs 1`.
+    pub jobs1_runs_per_s: f64,
+    /// Runs per wall second with `--jobs 2`.
+    pub jobs2_runs_per_s: f64,
+    /// The second over the first.
+    pub jobs2_over_jobs1: f64,
+}
+
+struct Quiet;
+impl Observer for Quiet {}
+
+/// The wall time of `scenario`'s loop [s] (nothing written) and the share of its steps without
+/// the collision pass.
+fn loop_wall(scenario: &Scenario) -> Result<(f64, f64), BenchError> {
+    let setup = Setup::new(scenario.clone())?;
+    let layout = Layout::of(&setup);
+    let started = Instant::now();
+    let mut cosim = Cosim::new(setup, Recorder::discard(&layout))
+        .map_err(|e| BenchError::Reproduce(e.to_string()))?;
+    while cosim
+        .advance(false, &mut Quiet)
+        .map_err(|e| BenchError::Reproduce(e.to_string()))?
+    {}
+    let steps = cosim.collision_steps();
+    cosim
+        .finish()
+        .map_err(|e| BenchError::Reproduce(e.to_string()))?;
+    let skipped = steps.skipped as f64 / (steps.skipped + steps.full).max(1) as f64;
+    Ok((started.elapsed().as_secs_f64(), skipped))
+}
+
+/// `a`'s loop over `b`'s, the fastest of [`REPEATS`] alternating runs each; and `a`'s skipped share.
+fn ratio(a: &Scenario, b: &Scenario) -> Result<(f64, f64), BenchError> {
+    let (mut best_a, mut best_b, mut skipped) = (f64::INFINITY, f64::INFINITY, 0.0);
+    for _ in 0..REPEATS {
+        let (wall, share) = loop_wall(a)?;
+        best_a = best_a.min(wall);
+        skipped = share;
+        best_b = best_b.min(loop_wall(b)?.0);
+    }
+    Ok((best_a / best_b, skipped))
+}
+
+fn io(e: impl std::fmt::Display) -> BenchError {
+    BenchError::Reproduce(e.to_string())
+}
+
+/// A short run's pieces.
+fn fixed_cost(tmp: &std::path::Path) -> Result<FixedCost, BenchError> {
+    let scenario = Scenario {
+        duration: SHORT_RUN_S,
+        images: false,
+        ..Scenario::default()
+    };
+    let mut best: Option<FixedCost> = None;
+    for k in 0..REPEATS {
+        let started = Instant::now();
+        drop(Setup::new(scenario.clone())?);
+        let setup_ms = started.elapsed().as_secs_f64() * 1e3;
+        let dir = RunDir::create(&tmp.join(format!("short-{k}"))).map_err(io)?;
+        let never = AtomicBool::new(false);
+        let started = Instant::now();
+        let outcome = run_experiment(scenario.clone(), &dir, &never, |_| {}).map_err(io)?;
+        let total_ms = started.elapsed().as_secs_f64() * 1e3;
+        let loop_ms = outcome.timing.wall_time_s * 1e3;
+        let cost = FixedCost {
+            setup_ms,
+            loop_ms,
+            report_ms: (total_ms - setup_ms - loop_ms).max(0.0),
+            total_ms,
+        };
+        if best.as_ref().is_none_or(|b| cost.total_ms < b.total_ms) {
+            best = Some(cost);
+        }
+    }
+    Ok(best.expect("REPEATS > 0"))
+}
+
+/// Runs per second of the benchmark's sweep on `jobs` workers, into a new directory `out`.
+fn sweep_throughput(out: &std::path::Path, jobs: usize) -> Result<f64, BenchError> {
+    let spec = format!(
+        "repeats = {SWEEP_RUNS}\n[base]\nduration = {SWEEP_RUN_S}\nimages = false\n[axes]\nyaw_target = [0.8]\n"
+    );
+    let path = out.with_extension("toml");
+    let sweep = crate::sweep::spec::Sweep::parse(&spec, &path).map_err(io)?;
+    let plan = crate::sweep::engine::prepare(&sweep, &spec, out, 1).map_err(io)?;
+    let never = AtomicBool::new(false);
+    let started = Instant::now();
+    crate::sweep::engine::run_local(out, &plan, jobs, &never, &|_, _| {}).map_err(io)?;
+    Ok(plan.runs.len() as f64 / started.elapsed().as_secs_f64())
+}
+
+/// Every ratio, with scratch files under `tmp`.
+pub fn measure(tmp: &std::path::Path) -> Result<RunRatios, BenchError> {
+    let clean = Scenario {
+        duration: RATIO_RUN_S,
+        images: false,
+        ..Scenario::default()
+    };
+    let disturbed = Scenario {
+        camera_noise_sigma: 10.0,
+        camera_salt_pepper: 0.01,
+        camera_blur: 1.0,
+        ..clean.clone()
+    };
+    let (disturbed_over_clean, _) = ratio(&disturbed, &clean)?;
+    let physical = Scenario {
+        stack: super::SCA_STACK.into(),
+        self_collision: Some(SelfCollision::Physical),
+        ..clean.clone()
+    };
+    let detect = Scenario {
+        self_collision: Some(SelfCollision::Detect),
+        ..physical.clone()
+    };
+    let (physical_over_detect_no_touch, collision_pass_skipped_share) = ratio(&physical, &detect)?;
+    let fixed_cost = fixed_cost(tmp)?;
+    let (mut one, mut two) = (0.0f64, 0.0f64);
+    for k in 0..REPEATS {
+        one = one.max(sweep_throughput(&tmp.join(format!("sweep1-{k}")), 1)?);
+        two = two.max(sweep_throughput(&tmp.join(format!("sweep2-{k}")), 2)?);
+    }
+    Ok(RunRatios {
+        disturbed_over_clean,
+        physical_over_detect_no_touch,
+        collision_pass_skipped_share,
+        fixed_cost,
+        sweep: SweepScaling {
+            jobs1_runs_per_s: one,
+            jobs2_runs_per_s: two,
+            jobs2_over_jobs1: two / one,
+        },
+    })
+}
