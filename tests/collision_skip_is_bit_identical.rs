@@ -4,13 +4,13 @@
 
 mod common;
 
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
+use floatsim::engine::collision_skip::CollisionSteps;
+use floatsim::engine::cosim::{Cosim, Observer};
+use floatsim::engine::recorder::Recorder;
 use floatsim::report::record::Layout;
 use floatsim::scene::SelfCollision;
-use floatsim::sim::collision_skip::CollisionSteps;
-use floatsim::sim::cosim::{Cosim, Observer};
-use floatsim::sim::recorder::Recorder;
-use floatsim::sim::scenario::Scenario;
-use floatsim::sim::setup::Setup;
 
 struct Quiet;
 impl Observer for Quiet {}
@@ -92,7 +92,7 @@ fn reproduces_stacks_with_physical_self_collisions_give_the_same_time_series() {
         self_collision: Some(SelfCollision::Physical),
         ..physical("", 3.0)
     };
-    for (name, scenario) in floatsim::sim::reproduce::scenarios(&base) {
+    for (name, scenario) in floatsim::runs::reproduce::scenarios(&base) {
         let sub = dir.path().join(name);
         std::fs::create_dir(&sub).unwrap();
         let (skip, steps) = series(&scenario, false, &sub);

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 
-use floatsim::bench::run_suite;
+use floatsim::runs::bench::run_suite;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -27,9 +27,30 @@ pub fn run(a: Args) -> Result<()> {
     let exe = std::env::current_exe()?;
     let mut report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
     // The lockstep protocol's own cost: one tick's message to a client process and back.
-    let setup = floatsim::sim::setup::Setup::new(Default::default())?;
+    let setup = floatsim::config::setup::Setup::new(Default::default())?;
     let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
+    // A sweep of short runs with one worker and with two, alternating, the faster of each.
+    let tmp = tempfile::tempdir()?;
+    let (mut one, mut two) = (0.0f64, 0.0f64);
+    for k in 0..floatsim::runs::bench::ratios::REPEATS {
+        for (jobs, best) in [(1, &mut one), (2, &mut two)] {
+            let out = tmp.path().join(format!("sweep{jobs}-{k}"));
+            let rate = floatsim::sweep::throughput::runs_per_s(
+                &out,
+                floatsim::runs::bench::ratios::SWEEP_RUNS,
+                floatsim::runs::bench::ratios::SWEEP_RUN_S,
+                jobs,
+            )
+            .map_err(anyhow::Error::msg)?;
+            *best = best.max(rate);
+        }
+    }
+    report.ratios.sweep = Some(floatsim::runs::bench::ratios::SweepScaling {
+        jobs1_runs_per_s: one,
+        jobs2_runs_per_s: two,
+        jobs2_over_jobs1: two / one,
+    });
     if a.json {
         let mut map = serde_json::Map::new();
         for (name, s) in &report.workloads {
@@ -116,20 +137,22 @@ pub fn run(a: Args) -> Result<()> {
     let f = &r.fixed_cost;
     super::outln!(
         "a run's fixed cost (a {} s run, images off): {:.0} ms = setup {:.0} + loop {:.0} + report {:.0}",
-        floatsim::bench::ratios::SHORT_RUN_S,
+        floatsim::runs::bench::ratios::SHORT_RUN_S,
         f.total_ms,
         f.setup_ms,
         f.loop_ms,
         f.report_ms
     );
-    super::outln!(
-        "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
-        floatsim::bench::ratios::SWEEP_RUNS,
-        floatsim::bench::ratios::SWEEP_RUN_S,
-        r.sweep.jobs1_runs_per_s,
-        r.sweep.jobs2_runs_per_s,
-        r.sweep.jobs2_over_jobs1
-    );
+    if let Some(w) = &r.sweep {
+        super::outln!(
+            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
+            floatsim::runs::bench::ratios::SWEEP_RUNS,
+            floatsim::runs::bench::ratios::SWEEP_RUN_S,
+            w.jobs1_runs_per_s,
+            w.jobs2_runs_per_s,
+            w.jobs2_over_jobs1
+        );
+    }
     match report.reproduce_wall_s {
         Some(t) => super::outln!(
             "reproduce: {t:.1} s wall for its six 60 s stacks, {:.2}× the sum of their wall times over the threads",

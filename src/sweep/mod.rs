@@ -5,3 +5,4 @@ pub mod engine;
 pub mod merge;
 pub mod slurm;
 pub mod spec;
+pub mod throughput;

@@ -9,14 +9,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::config::scenario::Scenario;
+use crate::config::setup::Setup;
+use crate::engine::cosim::{Cosim, Observer};
+use crate::engine::recorder::Recorder;
 use crate::report::record::Layout;
 use crate::report::run_dir::RunDir;
+use crate::runs::experiment::run_experiment;
 use crate::scene::SelfCollision;
-use crate::sim::cosim::{Cosim, Observer};
-use crate::sim::experiment::run_experiment;
-use crate::sim::recorder::Recorder;
-use crate::sim::scenario::Scenario;
-use crate::sim::setup::Setup;
 
 use super::BenchError;
 
@@ -48,8 +48,9 @@ pub struct RunRatios {
     pub collision_pass_skipped_share: f64,
     /// What a run costs besides its simulated seconds.
     pub fixed_cost: FixedCost,
-    /// A sweep's throughput with one and two workers.
-    pub sweep: SweepScaling,
+    /// A sweep's throughput with one and two workers (measured by the caller: sweeps run
+    /// runs, so this layer cannot run a sweep).
+    pub sweep: Option<SweepScaling>,
 }
 
 /// A run's cost besides its loop, for a [`SHORT_RUN_S`] run as a sweep makes it (images off).
@@ -65,7 +66,7 @@ pub struct FixedCost {
     pub total_ms: f64,
 }
 
-/// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s.
+/// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s ([`crate::sweep::throughput`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepScaling {
     /// Runs per wall second with `--jobs 1`.
@@ -146,20 +147,6 @@ fn fixed_cost(tmp: &std::path::Path) -> Result<FixedCost, BenchError> {
     Ok(best.expect("REPEATS > 0"))
 }
 
-/// Runs per second of the benchmark's sweep on `jobs` workers, into a new directory `out`.
-fn sweep_throughput(out: &std::path::Path, jobs: usize) -> Result<f64, BenchError> {
-    let spec = format!(
-        "repeats = {SWEEP_RUNS}\n[base]\nduration = {SWEEP_RUN_S}\nimages = false\n[axes]\nyaw_target = [0.8]\n"
-    );
-    let path = out.with_extension("toml");
-    let sweep = crate::sweep::spec::Sweep::parse(&spec, &path).map_err(io)?;
-    let plan = crate::sweep::engine::prepare(&sweep, &spec, out, 1).map_err(io)?;
-    let never = AtomicBool::new(false);
-    let started = Instant::now();
-    crate::sweep::engine::run_local(out, &plan, jobs, &never, &|_, _| {}).map_err(io)?;
-    Ok(plan.runs.len() as f64 / started.elapsed().as_secs_f64())
-}
-
 /// Every ratio, with scratch files under `tmp`.
 pub fn measure(tmp: &std::path::Path) -> Result<RunRatios, BenchError> {
     let clean = Scenario {
@@ -185,20 +172,11 @@ pub fn measure(tmp: &std::path::Path) -> Result<RunRatios, BenchError> {
     };
     let (physical_over_detect_no_touch, collision_pass_skipped_share) = ratio(&physical, &detect)?;
     let fixed_cost = fixed_cost(tmp)?;
-    let (mut one, mut two) = (0.0f64, 0.0f64);
-    for k in 0..REPEATS {
-        one = one.max(sweep_throughput(&tmp.join(format!("sweep1-{k}")), 1)?);
-        two = two.max(sweep_throughput(&tmp.join(format!("sweep2-{k}")), 2)?);
-    }
     Ok(RunRatios {
         disturbed_over_clean,
         physical_over_detect_no_touch,
         collision_pass_skipped_share,
         fixed_cost,
-        sweep: SweepScaling {
-            jobs1_runs_per_s: one,
-            jobs2_runs_per_s: two,
-            jobs2_over_jobs1: two / one,
-        },
+        sweep: None,
     })
 }
