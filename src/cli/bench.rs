@@ -30,6 +30,27 @@ pub fn run(a: Args) -> Result<()> {
     let setup = floatsim::config::setup::Setup::new(Default::default())?;
     let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
+    // A sweep of short runs with one worker and with two, alternating, the faster of each.
+    let tmp = tempfile::tempdir()?;
+    let (mut one, mut two) = (0.0f64, 0.0f64);
+    for k in 0..floatsim::runs::bench::ratios::REPEATS {
+        for (jobs, best) in [(1, &mut one), (2, &mut two)] {
+            let out = tmp.path().join(format!("sweep{jobs}-{k}"));
+            let rate = floatsim::sweep::throughput::runs_per_s(
+                &out,
+                floatsim::runs::bench::ratios::SWEEP_RUNS,
+                floatsim::runs::bench::ratios::SWEEP_RUN_S,
+                jobs,
+            )
+            .map_err(anyhow::Error::msg)?;
+            *best = best.max(rate);
+        }
+    }
+    report.ratios.sweep = Some(floatsim::runs::bench::ratios::SweepScaling {
+        jobs1_runs_per_s: one,
+        jobs2_runs_per_s: two,
+        jobs2_over_jobs1: two / one,
+    });
     if a.json {
         let mut map = serde_json::Map::new();
         for (name, s) in &report.workloads {
@@ -49,6 +70,7 @@ pub fn run(a: Args) -> Result<()> {
                 "floor_ratio": report.breakdown.floor_ratio,
             }),
         );
+        map.insert("ratios".into(), serde_json::to_value(&report.ratios)?);
         super::outln!("{}", serde_json::to_string_pretty(&map)?);
         return Ok(());
     }
@@ -100,6 +122,35 @@ pub fn run(a: Args) -> Result<()> {
             "  {name:<14} {:>7.1} ms per simulated second  {:>5.1} %",
             s.ms_per_sim_s,
             100.0 * s.share
+        );
+    }
+    let r = &report.ratios;
+    super::outln!(
+        "disturbed run (noise σ 10, salt-and-pepper 1 %, blur 1 px) over the same run without: {:.3}",
+        r.disturbed_over_clean
+    );
+    super::outln!(
+        "physical self-collisions over detect, links never touching (SCA): {:.3} ({:.1} % of the steps without MuJoCo's collision pass)",
+        r.physical_over_detect_no_touch,
+        100.0 * r.collision_pass_skipped_share
+    );
+    let f = &r.fixed_cost;
+    super::outln!(
+        "a run's fixed cost (a {} s run, images off): {:.0} ms = setup {:.0} + loop {:.0} + report {:.0}",
+        floatsim::runs::bench::ratios::SHORT_RUN_S,
+        f.total_ms,
+        f.setup_ms,
+        f.loop_ms,
+        f.report_ms
+    );
+    if let Some(w) = &r.sweep {
+        super::outln!(
+            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
+            floatsim::runs::bench::ratios::SWEEP_RUNS,
+            floatsim::runs::bench::ratios::SWEEP_RUN_S,
+            w.jobs1_runs_per_s,
+            w.jobs2_runs_per_s,
+            w.jobs2_over_jobs1
         );
     }
     match report.reproduce_wall_s {

@@ -130,7 +130,8 @@ pub fn run(a: Args) -> Result<()> {
     super::install_interrupt();
     // The primitive table: the two best loops about the turn's axis at three amplitudes.
     let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
-    let rows = table::table(&setup, 2, a.max_amplitude, speed)?;
+    let searched = table::search_of(&setup, a.max_amplitude)?;
+    let rows = table::table(&setup, &searched, 2, speed)?;
     table::write(dir.path(), &rows)?;
     let outcome = super::run_with_bar(setup, None, &dir, "reorient")?;
     let s = &outcome.summary;

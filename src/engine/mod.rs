@@ -2,6 +2,7 @@
 //! recorder — on a built [`Setup`](crate::config::setup::Setup).
 
 pub mod camera;
+pub mod collision_skip;
 pub mod control;
 pub mod cosim;
 pub mod ground_truth;

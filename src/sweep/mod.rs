@@ -8,3 +8,4 @@ pub mod run_name;
 pub mod sbatch_value;
 pub mod slurm;
 pub mod spec;
+pub mod throughput;

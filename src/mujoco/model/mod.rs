@@ -71,6 +71,11 @@ impl Drop for Model {
 }
 
 impl Model {
+    /// Takes ownership of a model MuJoCo allocated (freed once, on drop).
+    pub(crate) fn from_raw(raw: NonNull<sys::mjModel>) -> Model {
+        Model { raw }
+    }
+
     pub(crate) fn raw(&self) -> &sys::mjModel {
         // SAFETY: raw is a live mjModel for as long as self lives.
         unsafe { self.raw.as_ref() }
