@@ -6,8 +6,10 @@ use std::sync::atomic::Ordering;
 
 use anyhow::{bail, Context, Result};
 
+use floatsim::sweep::arrays::{self, Limits};
 use floatsim::sweep::engine::{self, Plan, RunOutcome};
 use floatsim::sweep::merge::merge;
+use floatsim::sweep::queue;
 use floatsim::sweep::slurm::{self, SlurmOptions};
 use floatsim::sweep::spec::Sweep;
 
@@ -40,15 +42,41 @@ struct Start {
     /// With --slurm: the time limit of an array task (Slurm's format).
     #[arg(long, requires = "slurm")]
     time: Option<String>,
-    /// With --slurm: runs per array task.
+    /// With --slurm: runs per array task (more if the tasks would pass MaxJobCount).
     #[arg(long, requires = "slurm", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     array_chunk: u32,
-    /// With --slurm: print the sbatch script, submit nothing.
+    /// With --slurm: print the sbatch script of every array, submit nothing.
     #[arg(long, requires = "slurm")]
     dry_run: bool,
-    /// With --slurm: wait for the array to end (sbatch --wait), then merge.
+    /// With --slurm: wait for the arrays to end, then merge.
     #[arg(long, requires = "slurm", conflicts_with = "dry_run")]
     wait: bool,
+    /// With --slurm: Slurm's MaxArraySize (array indices 0 to N − 1); default: from
+    /// `scontrol show config`.
+    #[arg(long, requires = "slurm", value_parser = clap::value_parser!(u64).range(2..))]
+    max_array_size: Option<u64>,
+    /// With --slurm: the most array tasks to submit (Slurm's MaxJobCount; less to leave room
+    /// for other jobs); default: from `scontrol show config`.
+    #[arg(long, requires = "slurm", value_parser = clap::value_parser!(u64).range(1..))]
+    max_job_count: Option<u64>,
+}
+
+/// How a sweep's arrays are submitted (`sweep --slurm`, `sweep resubmit`).
+#[derive(Debug, clap::Args)]
+struct Submit {
+    /// Print the sbatch script of every array, submit nothing.
+    #[arg(long)]
+    dry_run: bool,
+    /// Wait for the arrays to end, then merge.
+    #[arg(long, conflicts_with = "dry_run")]
+    wait: bool,
+    /// Slurm's MaxArraySize (array indices 0 to N − 1); default: from `scontrol show config`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..))]
+    max_array_size: Option<u64>,
+    /// The most array tasks to submit (Slurm's MaxJobCount; less to leave room for other
+    /// jobs); default: from `scontrol show config`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    max_job_count: Option<u64>,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -61,10 +89,25 @@ enum SweepCommand {
         #[arg(long)]
         index: usize,
     },
-    /// Count the done, failed and missing runs of a sweep directory.
+    /// Count the done, failed and missing runs of a sweep directory, and name the runs whose
+    /// attempts were lost (and redone).
     Status {
         /// The sweep directory.
         dir: PathBuf,
+    },
+    /// Submit to Slurm only the array tasks of a sweep directory whose runs are not complete
+    /// (after a lost node, a time limit, a cancelled array).
+    Resubmit {
+        /// The sweep directory.
+        dir: PathBuf,
+        /// The partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// The time limit of an array task (Slurm's format).
+        #[arg(long)]
+        time: Option<String>,
+        #[command(flatten)]
+        submit: Submit,
     },
     /// Build sweep.csv, sweep.json and sweep.html from a sweep directory's runs.
     Merge {
@@ -84,8 +127,18 @@ pub fn run(a: Args) -> Result<()> {
         }
         (Some(SweepCommand::Status { dir }), _) => {
             super::outln!("{}", engine::status(&dir)?);
+            let lost = lost(&dir)?;
+            if !lost.is_empty() {
+                super::outln!("{lost}");
+            }
             Ok(())
         }
+        (Some(SweepCommand::Resubmit {
+            dir,
+            partition,
+            time,
+            submit,
+        }), _) => resubmit(&dir, SlurmOptions { partition, time }, &submit),
         (Some(SweepCommand::Merge { dir }), _) => {
             let s = merge(&dir)?;
             super::outln!("{}", dir.join("sweep.html").display());
@@ -94,7 +147,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         (None, Some(start)) => start_sweep(start),
         (None, None) => bail!(
-            "give a sweep spec (floatsim sweep SPEC.toml) or a subcommand (run-one, status, merge)"
+            "give a sweep spec (floatsim sweep SPEC.toml) or a subcommand (run-one, status, resubmit, merge)"
         ),
     }
 }
@@ -123,11 +176,21 @@ fn start_sweep(a: Start) -> Result<()> {
         time: a.time.clone(),
     };
     slurm::check(&options).map_err(anyhow::Error::msg)?;
+    let submit = Submit {
+        dry_run: a.dry_run,
+        wait: a.wait,
+        max_array_size: a.max_array_size,
+        max_job_count: a.max_job_count,
+    };
     let out = std::path::absolute(a.out.clone().unwrap_or_else(next_free))?;
-    let plan = engine::prepare(&sweep, &text, &out, a.array_chunk as usize)?;
     if a.slurm {
-        return submit(&out, &plan, &options, a.dry_run, a.wait);
+        let limits = limits(&submit)?;
+        let chunk = limits.chunk(sweep.runs.len(), a.array_chunk as usize);
+        let plan = engine::prepare(&sweep, &text, &out, chunk)?;
+        let tasks: Vec<usize> = (0..plan.chunks()).collect();
+        return submit_arrays(&out, &plan, &tasks, &options, &limits, &submit);
     }
+    let plan = engine::prepare(&sweep, &text, &out, a.array_chunk as usize)?;
     super::install_interrupt();
     let jobs = a
         .jobs
@@ -186,58 +249,198 @@ fn start_sweep(a: Start) -> Result<()> {
     Ok(())
 }
 
-fn submit(
+/// The cluster's array limits: the flags, else `scontrol show config`, else Slurm's defaults
+/// (said on stderr, since a sweep split for the wrong limits is refused at submission).
+fn limits(a: &Submit) -> Result<Limits> {
+    let read = || -> Result<Limits, String> {
+        let o = std::process::Command::new("scontrol")
+            .args(["show", "config"])
+            .output()
+            .map_err(|e| format!("running scontrol: {e}"))?;
+        if !o.status.success() {
+            let err = String::from_utf8_lossy(&o.stderr);
+            return Err(format!(
+                "scontrol show config: {}",
+                err.trim().lines().last().unwrap_or_default()
+            ));
+        }
+        Limits::from_show_config(&String::from_utf8_lossy(&o.stdout))
+    };
+    let mut limits = match (a.max_array_size, a.max_job_count) {
+        (Some(_), Some(_)) => Limits::default(),
+        _ => read().unwrap_or_else(|why| {
+            let d = Limits::default();
+            super::warnln!(
+                "floatsim: the cluster's limits are unknown ({why}); using Slurm's defaults MaxArraySize = {}, MaxJobCount = {} (--max-array-size, --max-job-count set them)",
+                d.max_array_size,
+                d.max_job_count
+            );
+            d
+        }),
+    };
+    if let Some(n) = a.max_array_size {
+        limits.max_array_size = n as usize;
+    }
+    if let Some(n) = a.max_job_count {
+        limits.max_job_count = n as usize;
+    }
+    limits.check().map_err(anyhow::Error::msg)?;
+    Ok(limits)
+}
+
+/// The runs of `dir` whose attempts were lost, by `sweep status`.
+fn lost(dir: &Path) -> Result<floatsim::sweep::attempts::Lost> {
+    let plan = Plan::read(dir)?;
+    Ok(floatsim::sweep::attempts::lost(dir, |i| {
+        plan.runs
+            .get(i)
+            .is_some_and(|e| engine::is_complete(dir, e))
+    }))
+}
+
+/// Submits the array tasks of `dir` whose runs are not all complete.
+fn resubmit(dir: &Path, options: SlurmOptions, a: &Submit) -> Result<()> {
+    slurm::check(&options).map_err(anyhow::Error::msg)?;
+    let dir = std::path::absolute(dir)?;
+    let plan = Plan::read_to_run(&dir)?;
+    if !a.dry_run {
+        let queued = queue::queued(&queue::submitted(&dir)).map_err(anyhow::Error::msg)?;
+        if !queued.is_empty() {
+            bail!(
+                "job arrays {} of {} are still queued or running: resubmitting now would run their runs twice; wait for them (squeue) or scancel them",
+                queued.join(", "),
+                dir.display()
+            );
+        }
+    }
+    let tasks: Vec<usize> = (0..plan.chunks())
+        .filter(|&t| {
+            plan.runs
+                .iter()
+                .skip(t * plan.chunk)
+                .take(plan.chunk)
+                .any(|e| !engine::is_complete(&dir, e))
+        })
+        .collect();
+    if tasks.is_empty() {
+        super::outln!(
+            "{}: every run is complete; nothing to resubmit",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let limits = limits(a)?;
+    super::outln!(
+        "{} of {} array tasks have runs that are not complete",
+        tasks.len(),
+        plan.chunks()
+    );
+    submit_arrays(&dir, &plan, &tasks, &options, &limits, a)
+}
+
+fn submit_arrays(
     dir: &Path,
     plan: &Plan,
+    tasks: &[usize],
     options: &SlurmOptions,
-    dry_run: bool,
-    wait: bool,
+    limits: &Limits,
+    a: &Submit,
 ) -> Result<()> {
     let exe = std::env::current_exe().context("finding the floatsim binary for the array tasks")?;
-    let script = slurm::script(dir, &exe, plan, options);
-    if dry_run {
-        super::outln!("{script}");
+    let arrays = arrays::split(tasks, limits);
+    let count: usize = arrays.iter().map(|a| a.tasks()).sum();
+    if count > limits.max_job_count {
+        bail!(
+            "{count} array tasks pass MaxJobCount = {}: give a larger --array-chunk",
+            limits.max_job_count
+        );
+    }
+    let scripts: Vec<String> = arrays
+        .iter()
+        .map(|array| slurm::script(dir, &exe, plan, options, array))
+        .collect();
+    if a.dry_run {
+        for (k, (array, script)) in arrays.iter().zip(&scripts).enumerate() {
+            super::outln!(
+                "# array {} of {}: {} tasks, sweep tasks {} + index (MaxArraySize = {})",
+                k + 1,
+                arrays.len(),
+                array.tasks(),
+                array.offset,
+                limits.max_array_size
+            );
+            super::outln!("{script}");
+        }
         return Ok(());
     }
     std::fs::create_dir_all(dir.join("slurm"))?;
-    let path = dir.join("sweep.sbatch");
-    floatsim::report::atomic::write_atomic(&path, script.as_bytes())?;
-    let mut cmd = std::process::Command::new("sbatch");
-    cmd.arg("--parsable");
-    if wait {
-        cmd.arg("--wait");
+    let mut jobs = Vec::new();
+    for (array, script) in arrays.iter().zip(&scripts) {
+        match queue::sbatch(dir, array, script) {
+            Ok(job) => jobs.push(job),
+            Err(why) => {
+                let done = if jobs.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " (arrays {} were submitted; `floatsim sweep resubmit {}` submits the rest once they end)",
+                        jobs.join(", "),
+                        dir.display()
+                    )
+                };
+                bail!("{why}{done}");
+            }
+        }
     }
-    let o = cmd
-        .arg(&path)
-        .output()
-        .context("running sbatch (is Slurm installed and this a submit host?)")?;
-    if !o.status.success() {
-        bail!(
-            "sbatch failed ({}): {}",
-            o.status,
-            String::from_utf8_lossy(&o.stderr).trim()
-        );
-    }
-    let job = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    let plural = |n: usize, one: &str, many: &str| {
+        if n == 1 {
+            format!("1 {one}")
+        } else {
+            format!("{n} {many}")
+        }
+    };
     super::outln!(
-        "submitted job array {job}: {} tasks of {} runs ({} runs)",
-        plan.chunks(),
-        plan.chunk,
-        plan.runs.len()
+        "submitted {} ({}): {}, {} each ({} in the sweep)",
+        plural(jobs.len(), "job array", "job arrays"),
+        jobs.join(", "),
+        plural(count, "array task", "array tasks"),
+        plural(plan.chunk, "run", "runs"),
+        plural(plan.runs.len(), "run", "runs")
     );
-    if wait {
-        let s = merge(dir)?;
-        super::outln!(
-            "{} runs: {} done, {} failed, {} missing; results: {}",
-            s.total,
-            s.done,
-            s.failed,
-            s.missing,
-            dir.join("sweep.html").display()
-        );
-    } else {
+    if !a.wait {
         super::outln!(
             "then: floatsim sweep status {0}; floatsim sweep merge {0}",
+            dir.display()
+        );
+        return Ok(());
+    }
+    queue::wait(&jobs).map_err(anyhow::Error::msg)?;
+    let s = merge(dir)?;
+    super::outln!(
+        "{} runs: {} done, {} failed, {} missing; results: {}",
+        s.total,
+        s.done,
+        s.failed,
+        s.missing,
+        dir.join("sweep.html").display()
+    );
+    let lost = lost(dir)?;
+    if !lost.is_empty() {
+        super::outln!("{lost}");
+    }
+    if s.missing > 0 {
+        bail!(
+            "{} of {} runs are missing: their array tasks ended without finishing them (a lost node, a time limit, a cancelled task); `floatsim sweep resubmit {}` submits only those",
+            s.missing,
+            s.total,
+            dir.display()
+        );
+    }
+    if s.failed > 0 {
+        bail!(
+            "{} of {} runs failed (failed/<index>.txt in {})",
+            s.failed,
+            s.total,
             dir.display()
         );
     }

@@ -319,6 +319,7 @@ pub fn run_entry(
     if is_complete(dir, e) {
         return Ok(RunOutcome::Skipped);
     }
+    crate::sweep::attempts::started(dir, e.index)?;
     let run = dir.join("runs").join(&e.name);
     if run.exists() {
         std::fs::remove_dir_all(&run).map_err(|err| dir_error(&run, err.to_string()))?;
@@ -335,6 +336,12 @@ pub fn run_entry(
         },
         Err(err) => RunOutcome::Failed(err.to_string()),
     };
+    let how = match &outcome {
+        RunOutcome::Done | RunOutcome::Skipped => "done",
+        RunOutcome::Interrupted => "interrupted",
+        RunOutcome::Failed(_) => "failed",
+    };
+    crate::sweep::attempts::ended(dir, e.index, how)?;
     match &outcome {
         RunOutcome::Failed(why) => {
             std::fs::create_dir_all(dir.join("failed"))

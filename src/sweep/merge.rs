@@ -197,13 +197,50 @@ pub fn merge(dir: &Path) -> Result<crate::sweep::engine::Status, SweepError> {
 
 /// An axis's values in order of first appearance, as labels and as positions on a plot.
 fn levels(rows: &[Row], key: &str) -> Vec<Value> {
+    // A set beside the list: random points give every run its own value, and a scan of the
+    // list per row would make a merge quadratic in the runs.
+    let mut seen = std::collections::HashSet::new();
     let mut out: Vec<Value> = Vec::new();
     for r in rows {
         if let Some(v) = r.get(key) {
-            if !out.contains(v) {
+            if seen.insert(v.to_string()) {
                 out.push(v.clone());
             }
         }
+    }
+    out
+}
+
+/// Where each of `levels` is in the list, by its JSON text.
+fn level_index(levels: &[Value]) -> std::collections::HashMap<String, usize> {
+    levels
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.to_string(), i))
+        .collect()
+}
+
+/// The rows at each (level of `x`, level of `by`), in row order: one pass over the rows.
+fn buckets<'r>(
+    rows: &'r [Row],
+    (x, xs): (&str, &[Value]),
+    by: Option<(&str, &[Value])>,
+) -> std::collections::HashMap<(usize, usize), Vec<&'r Row>> {
+    let xi = level_index(xs);
+    let gi = by.map(|(_, g)| level_index(g));
+    let mut out: std::collections::HashMap<(usize, usize), Vec<&Row>> = Default::default();
+    for r in rows {
+        let Some(i) = r.get(x).and_then(|v| xi.get(&v.to_string())) else {
+            continue;
+        };
+        let j = match (by, &gi) {
+            (Some((key, _)), Some(gi)) => match r.get(key).and_then(|v| gi.get(&v.to_string())) {
+                Some(j) => *j,
+                None => continue,
+            },
+            _ => 0,
+        };
+        out.entry((*i, j)).or_default().push(r);
     }
     out
 }
@@ -417,20 +454,19 @@ fn grid_figure(
         .enumerate()
         .map(|(i, v)| position(v, i, categorical))
         .collect();
+    let group_levels: Vec<Value> = groups.iter().filter_map(|(_, g)| g.clone()).collect();
+    let cells = buckets(
+        done,
+        (axis, &xs),
+        by.map(|key| (key, group_levels.as_slice())),
+    );
     let mut stats: Vec<Vec<Aggregate>> = Vec::new();
-    for (_, g) in &groups {
+    for gi in 0..groups.len() {
         stats.push(
-            xs.iter()
-                .map(|xv| {
-                    let mine: Vec<&Row> = done
-                        .iter()
-                        .filter(|r| r.get(axis) == Some(xv))
-                        .filter(|r| match (by, g) {
-                            (Some(key), Some(gv)) => r.get(key) == Some(gv),
-                            _ => true,
-                        })
-                        .collect();
-                    aggregate(&values_of(&mine, figure))
+            (0..xs.len())
+                .map(|xi| {
+                    let mine = cells.get(&(xi, gi)).map_or(&[][..], |v| v.as_slice());
+                    aggregate(&values_of(mine, figure))
                 })
                 .collect(),
         );
@@ -480,6 +516,7 @@ fn random_figure(
     axis: &str,
 ) -> Result<(FigureInfo, String), WriteError> {
     let xs = levels(done, axis);
+    let xi = level_index(&xs);
     let categorical = xs.iter().any(|v| number(v).is_none());
     let mut x = Vec::new();
     let mut y = Vec::new();
@@ -490,7 +527,7 @@ fn random_figure(
         if !v.is_finite() {
             continue;
         }
-        let i = xs.iter().position(|l| l == xv).unwrap_or(0);
+        let i = xi.get(&xv.to_string()).copied().unwrap_or(0);
         // Runs at one category are spread a little sideways so that each dot shows.
         let jitter = if categorical {
             ((j % 7) as f64 - 3.0) * 0.04
@@ -559,13 +596,11 @@ fn plots(dir: &Path, plan: &Plan, rows: &[Row]) -> Result<Vec<(String, String)>,
             let (xs, ys) = (levels(&done, xk), levels(&done, yk));
             let mut cells = BTreeMap::new();
             let (mut counts, mut missing) = (Vec::new(), 0);
-            for (i, xv) in xs.iter().enumerate() {
-                for (j, yv) in ys.iter().enumerate() {
-                    let mine: Vec<&Row> = done
-                        .iter()
-                        .filter(|r| r.get(xk) == Some(xv) && r.get(yk) == Some(yv))
-                        .collect();
-                    let a = aggregate(&values_of(&mine, figure));
+            let at = buckets(&done, (xk, &xs), Some((yk, &ys)));
+            for i in 0..xs.len() {
+                for j in 0..ys.len() {
+                    let mine = at.get(&(i, j)).map_or(&[][..], |v| v.as_slice());
+                    let a = aggregate(&values_of(mine, figure));
                     counts.push(a.n);
                     missing += a.missing;
                     if a.n > 0 {

@@ -1,7 +1,10 @@
 //! Sweeps: many runs from one spec, on this machine (a pool of workers) or on a Slurm cluster
 //! (a job array), resumable, merged into one tidy table with plots.
 
+pub mod arrays;
+pub mod attempts;
 pub mod engine;
 pub mod merge;
+pub mod queue;
 pub mod slurm;
 pub mod spec;

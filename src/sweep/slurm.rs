@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crate::sweep::arrays::JobArray;
 use crate::sweep::engine::Plan;
 
 /// Options of the submission.
@@ -19,14 +20,12 @@ fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
 }
 
-/// The sbatch script for the sweep in `dir` (absolute), run by the binary `exe`.
-pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
+/// The sbatch script of job array `array` of the sweep in `dir` (absolute), run by the binary
+/// `exe`.
+pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions, array: &JobArray) -> String {
     let mut s = String::from("#!/bin/bash\n");
     s.push_str("#SBATCH --job-name=floatsim-sweep\n");
-    s.push_str(&format!(
-        "#SBATCH --array=0-{}\n",
-        plan.chunks().saturating_sub(1)
-    ));
+    s.push_str(&format!("#SBATCH --array={array}\n"));
     s.push_str("#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n");
     s.push_str(&format!(
         "#SBATCH --output={}/slurm/%A_%a.out\n",
@@ -44,9 +43,10 @@ pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> String {
         plan.chunk
     ));
     s.push_str(&format!(
-        "exec {} sweep run-one {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+        "exec {} sweep run-one {} --index \"$(({} + SLURM_ARRAY_TASK_ID))\"\n",
         quote(&exe.display().to_string()),
-        quote(&dir.display().to_string())
+        quote(&dir.display().to_string()),
+        array.offset
     ));
     s
 }

@@ -91,6 +91,8 @@ pub struct Axis {
     pub values: Vec<toml::Value>,
     /// A range to draw from in random mode.
     pub range: Option<(f64, f64)>,
+    /// Whether the parameter takes whole numbers (a range then expands to, and draws, integers).
+    pub integer: bool,
 }
 
 /// One run of a sweep.
@@ -220,7 +222,10 @@ impl Sweep {
                     keys.join(", ")
                 )));
             }
-            axes.push(axis(key, v).map_err(|m| invalid(format!("[axes] {key}: {m}")))?);
+            axes.push(
+                axis(key, v, integer_parameter(key))
+                    .map_err(|m| invalid(format!("[axes] {key}: {m}")))?,
+            );
         }
         if spec.repeats > 1 && axes.iter().any(|a| a.key == "seed") {
             return Err(invalid(format!(
@@ -359,6 +364,9 @@ fn random_points(axes: &[Axis], sampling: Sampling) -> Result<Vec<Vec<toml::Valu
         let point: Vec<toml::Value> = axes
             .iter()
             .map(|a| match a.range {
+                Some((lo, hi)) if a.integer => {
+                    toml::Value::Integer(rng.gen_range(lo as i64..=hi as i64))
+                }
                 Some((lo, hi)) => toml::Value::Float(rng.gen_range(lo..=hi)),
                 None => a.values[rng.gen_range(0..a.values.len())].clone(),
             })
@@ -399,14 +407,34 @@ fn number(v: &toml::Value) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
-/// An axis from its spec value: a list, or `{ from, to, steps }`.
-fn axis(key: &str, v: &toml::Value) -> Result<Axis, String> {
+/// Whether run parameter `key` (`group.key` for nested ones) takes whole numbers, as its
+/// default value says.
+fn integer_parameter(key: &str) -> bool {
+    let d = toml::Value::try_from(Scenario::default()).expect("serializes");
+    key.split('.')
+        .try_fold(&d, |v, k| v.get(k))
+        .is_some_and(|v| v.is_integer())
+}
+
+/// An axis from its spec value: a list, or `{ from, to, steps }`; `integer` if the parameter
+/// takes whole numbers.
+fn axis(key: &str, v: &toml::Value, integer: bool) -> Result<Axis, String> {
     match v {
-        toml::Value::Array(values) if !values.is_empty() => Ok(Axis {
-            key: key.into(),
-            values: values.clone(),
-            range: None,
-        }),
+        toml::Value::Array(values) if !values.is_empty() => {
+            if integer {
+                if let Some(bad) = values.iter().find(|v| !v.is_integer()) {
+                    return Err(format!(
+                        "{bad} in the list: '{key}' takes whole numbers, written without a decimal point (e.g. [0, 1, 2])"
+                    ));
+                }
+            }
+            Ok(Axis {
+                key: key.into(),
+                values: values.clone(),
+                range: None,
+                integer,
+            })
+        }
         toml::Value::Array(_) => Err("an empty list".into()),
         toml::Value::Table(t) => {
             for k in t.keys() {
@@ -430,7 +458,11 @@ fn axis(key: &str, v: &toml::Value) -> Result<Axis, String> {
                     _ => return Err(format!("steps = {s}: a whole number from 2 to 10000")),
                 },
             };
+            if integer {
+                return integer_range(key, from, to, steps);
+            }
             Ok(Axis {
+                integer,
                 key: key.into(),
                 values: (0..steps)
                     .map(|i| {
@@ -446,6 +478,39 @@ fn axis(key: &str, v: &toml::Value) -> Result<Axis, String> {
             "{other} is neither a list of values nor a range {{ from, to, steps }}"
         )),
     }
+}
+
+/// A range over a parameter that takes whole numbers: `steps` integers from `from` to `to`, or
+/// refused when `from`, `to` or the step is not whole.
+fn integer_range(key: &str, from: f64, to: f64, steps: usize) -> Result<Axis, String> {
+    let whole = |x: f64| x.fract() == 0.0 && x.abs() < 9e15;
+    if !whole(from) || !whole(to) {
+        return Err(format!(
+            "'{key}' takes whole numbers, and the range is from = {from}, to = {to}: give whole from and to"
+        ));
+    }
+    let span = (to - from) as i64;
+    let gaps = (steps - 1) as i64;
+    if span % gaps != 0 {
+        let fits: Vec<String> = (1..=span.min(10_000 - 1))
+            .filter(|g| span % g == 0)
+            .map(|g| (g + 1).to_string())
+            .collect();
+        return Err(format!(
+            "'{key}' takes whole numbers, and from = {from} to = {to} in {steps} steps is not whole steps ({} apart); steps that fit: {}",
+            span as f64 / gaps as f64,
+            fits.join(", ")
+        ));
+    }
+    let step = span / gaps;
+    Ok(Axis {
+        key: key.into(),
+        values: (0..steps as i64)
+            .map(|i| toml::Value::Integer(from as i64 + i * step))
+            .collect(),
+        range: Some((from, to)),
+        integer: true,
+    })
 }
 
 #[cfg(test)]
@@ -517,5 +582,31 @@ mod tests {
         assert!(e.contains("random sampling needs 1 to"), "{e}");
         let e = parse("[base]\nduraton = 1.0\n").unwrap_err();
         assert!(e.contains("unknown field `duraton`"), "{e}");
+    }
+
+    #[test]
+    fn an_integer_parameters_range_expands_to_integers_or_is_refused_naming_the_key() {
+        let s = parse("[axes]\nseed = { from = 0, to = 49, steps = 50 }\n").unwrap();
+        assert_eq!(s.runs.len(), 50);
+        assert_eq!(s.runs[49].scenario.seed, 49);
+        assert_eq!(s.runs[3].params[0].1, toml::Value::Integer(3));
+        assert_eq!(s.runs[3].name, "0003-seed=3");
+        let e = parse("[axes]\nseed = { from = 0, to = 10, steps = 4 }\n").unwrap_err();
+        assert!(
+            e.contains("[axes] seed: 'seed' takes whole numbers, and from = 0 to = 10 in 4 steps is not whole steps (3.3333333333333335 apart); steps that fit: 2, 3, 6, 11"),
+            "{e}"
+        );
+        let e = parse("[axes]\nseed = { from = 0.5, to = 3 }\n").unwrap_err();
+        assert!(e.contains("[axes] seed: 'seed' takes whole numbers"), "{e}");
+        let e = parse("[axes]\nseed = [0, 1.0]\n").unwrap_err();
+        assert!(
+            e.contains("[axes] seed: 1.0 in the list: 'seed' takes whole numbers"),
+            "{e}"
+        );
+        let r = parse(
+            "[sampling]\nmode = \"random\"\nsamples = 5\n[axes]\nseed = { from = 0, to = 1000 }\n",
+        )
+        .unwrap();
+        assert!(r.runs.iter().all(|r| r.params[0].1.is_integer()));
     }
 }
