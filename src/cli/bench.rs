@@ -15,6 +15,10 @@ pub struct Args {
     /// Samples per workload (the render and features workloads take a tenth).
     #[arg(long, default_value_t = 2000)]
     samples: usize,
+    /// Time a sweep's bookkeeping instead: plan, status and merge of 100 000 planned runs,
+    /// merge of 1 000 and 10 000 complete ones, each with its peak memory (a few minutes).
+    #[arg(long, conflicts_with_all = ["json", "quick"])]
+    sweep_bookkeeping: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -25,6 +29,9 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let exe = std::env::current_exe()?;
+    if a.sweep_bookkeeping {
+        return super::sweep::print_bookkeeping(&exe);
+    }
     let mut report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
     // The lockstep protocol's own cost: one tick's message to a client process and back.
     let setup = floatsim::sim::setup::Setup::new(Default::default())?;

@@ -446,3 +446,28 @@ fn submit_arrays(
     }
     Ok(())
 }
+
+/// `floatsim bench --sweep-bookkeeping`: the figures of [`floatsim::sweep::bookkeeping`].
+pub fn print_bookkeeping(exe: &Path) -> Result<()> {
+    let steps = floatsim::sweep::bookkeeping::measure(exe).map_err(anyhow::Error::msg)?;
+    super::outln!(
+        "{:<48} {:>10} {:>14}",
+        "sweep bookkeeping",
+        "wall [s]",
+        "peak [MiB]"
+    );
+    for s in &steps {
+        super::outln!("{:<48} {:>10.2} {:>14.0}", s.what, s.wall_s, s.peak_mib);
+    }
+    let wall = |what: &str| {
+        steps
+            .iter()
+            .find(|s| s.what == what)
+            .map_or(f64::NAN, |s| s.wall_s)
+    };
+    super::outln!(
+        "merge of 10000 complete runs / merge of 1000: {:.1}× (10× is linear)",
+        wall("merge of 10000 complete runs") / wall("merge of 1000 complete runs")
+    );
+    Ok(())
+}

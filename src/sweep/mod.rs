@@ -3,6 +3,7 @@
 
 pub mod arrays;
 pub mod attempts;
+pub mod bookkeeping;
 pub mod engine;
 pub mod merge;
 pub mod queue;
