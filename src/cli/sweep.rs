@@ -451,23 +451,30 @@ fn submit_arrays(
 pub fn print_bookkeeping(exe: &Path) -> Result<()> {
     let steps = floatsim::sweep::bookkeeping::measure(exe).map_err(anyhow::Error::msg)?;
     super::outln!(
-        "{:<48} {:>10} {:>14}",
+        "{:<48} {:>9} {:>9} {:>11}",
         "sweep bookkeeping",
         "wall [s]",
+        "CPU [s]",
         "peak [MiB]"
     );
     for s in &steps {
-        super::outln!("{:<48} {:>10.2} {:>14.0}", s.what, s.wall_s, s.peak_mib);
+        super::outln!(
+            "{:<48} {:>9.2} {:>9.2} {:>11.0}",
+            s.what,
+            s.wall_s,
+            s.cpu_s,
+            s.peak_mib
+        );
     }
-    let wall = |what: &str| {
+    let cpu = |what: &str| {
         steps
             .iter()
             .find(|s| s.what == what)
-            .map_or(f64::NAN, |s| s.wall_s)
+            .map_or(f64::NAN, |s| s.cpu_s)
     };
     super::outln!(
-        "merge of 10000 complete runs / merge of 1000: {:.1}× (10× is linear)",
-        wall("merge of 10000 complete runs") / wall("merge of 1000 complete runs")
+        "CPU time of a merge of 10000 complete runs / of 1000: {:.1}× (10× is linear)",
+        cpu("merge of 10000 complete runs") / cpu("merge of 1000 complete runs")
     );
     Ok(())
 }

@@ -13,6 +13,8 @@ pub struct Step {
     pub what: String,
     /// Wall time [s].
     pub wall_s: f64,
+    /// CPU time, user + system [s]: what the step costs whatever else the machine runs.
+    pub cpu_s: f64,
     /// Peak resident memory [MiB].
     pub peak_mib: f64,
 }
@@ -24,7 +26,7 @@ fn fail(what: &str, e: impl std::fmt::Display) -> String {
 /// Runs `exe ARGS` under `/usr/bin/time`: its wall time and peak memory.
 fn timed(exe: &Path, args: &[&str], what: String) -> Result<Step, String> {
     let o = Command::new("/usr/bin/time")
-        .args(["-f", "@@ %e %M"])
+        .args(["-f", "@@ %e %U %S %M"])
         .arg(exe)
         .args(args)
         .stdout(Stdio::null())
@@ -37,7 +39,9 @@ fn timed(exe: &Path, args: &[&str], what: String) -> Result<Step, String> {
         .find_map(|l| l.strip_prefix("@@ "))
         .ok_or_else(|| fail(&what, format!("no figures from /usr/bin/time: {err}")))?;
     let mut f = line.split_whitespace().map(|x| x.parse::<f64>());
-    let (Some(Ok(wall_s)), Some(Ok(kib))) = (f.next(), f.next()) else {
+    let (Some(Ok(wall_s)), Some(Ok(user)), Some(Ok(system)), Some(Ok(kib))) =
+        (f.next(), f.next(), f.next(), f.next())
+    else {
         return Err(fail(&what, format!("unreadable: {line}")));
     };
     // A failed step would time only its error.
@@ -47,6 +51,7 @@ fn timed(exe: &Path, args: &[&str], what: String) -> Result<Step, String> {
     Ok(Step {
         what,
         wall_s,
+        cpu_s: user + system,
         peak_mib: kib / 1024.0,
     })
 }

@@ -192,7 +192,19 @@ pub fn merge(dir: &Path) -> Result<crate::sweep::engine::Status, SweepError> {
         &dir.join("sweep.html"),
         page(&plan, &rows, &header, &figures).as_bytes(),
     )?;
-    crate::sweep::engine::status(dir)
+    // Counted from the rows: reading every run's files a second time would double a merge.
+    let mut status = crate::sweep::engine::Status {
+        total: rows.len(),
+        ..Default::default()
+    };
+    for r in &rows {
+        match r.get("status").and_then(Value::as_str) {
+            Some("done") => status.done += 1,
+            Some("failed") => status.failed += 1,
+            _ => status.missing += 1,
+        }
+    }
+    Ok(status)
 }
 
 /// An axis's values in order of first appearance, as labels and as positions on a plot.
