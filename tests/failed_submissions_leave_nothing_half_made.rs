@@ -86,7 +86,8 @@ fn a_refused_submission_leaves_nothing_new_and_a_resumed_directory_as_it_was() {
     assert_eq!(common::exit_code(&o), 1);
     let mut after = common::file_names(&out);
     // The script and the log directory of the attempt are the only additions.
-    after.retain(|f| f != "sweep.sbatch" && f != "slurm");
+    // The refused script stays in sbatch/ for a look; nothing else is new.
+    after.retain(|f| f != "sweep.sbatch" && f != "slurm" && f != "sbatch");
     assert_eq!(after, before);
     let status = common::floatsim(&["sweep", "status", out.to_str().unwrap()]);
     assert_eq!(

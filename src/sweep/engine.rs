@@ -420,6 +420,7 @@ pub fn run_entry(
     if is_complete(dir, e)? {
         return Ok(RunOutcome::Skipped);
     }
+    crate::sweep::attempts::started(dir, e.index)?;
     let run = dir.join("runs").join(&e.name);
     if std::fs::symlink_metadata(&run).is_ok() {
         // Under the claim, an incomplete directory is an attempt that ended: no process
@@ -443,6 +444,12 @@ pub fn run_entry(
         },
         Err(err) => RunOutcome::Failed(err.to_string()),
     };
+    let how = match &outcome {
+        RunOutcome::Done | RunOutcome::Skipped => "done",
+        RunOutcome::Interrupted => "interrupted",
+        RunOutcome::Failed(_) => "failed",
+    };
+    crate::sweep::attempts::ended(dir, e.index, how)?;
     match &outcome {
         RunOutcome::Failed(why) => {
             std::fs::create_dir_all(dir.join("failed"))

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use crate::sweep::arrays::JobArray;
 use crate::sweep::engine::Plan;
 use crate::sweep::sbatch_value::{quoted, Place};
 
@@ -16,16 +17,19 @@ pub struct SlurmOptions {
     pub time: Option<String>,
 }
 
-/// The sbatch script for the sweep in `dir` (absolute), run by the binary `exe`; every value
-/// in it quoted for its place, or refused naming it (see [`quoted`]).
-pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> Result<String, String> {
+/// The sbatch script of job array `array` of the sweep in `dir` (absolute), run by the binary
+/// `exe`; every value in it quoted for its place, or refused naming it (see [`quoted`]).
+pub fn script(
+    dir: &Path,
+    exe: &Path,
+    plan: &Plan,
+    o: &SlurmOptions,
+    array: &JobArray,
+) -> Result<String, String> {
     let dir_text = text("--out", dir)?;
     let mut s = String::from("#!/bin/bash\n");
     s.push_str("#SBATCH --job-name=floatsim-sweep\n");
-    s.push_str(&format!(
-        "#SBATCH --array=0-{}\n",
-        plan.chunks().saturating_sub(1)
-    ));
+    s.push_str(&format!("#SBATCH --array={array}\n"));
     s.push_str("#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n");
     s.push_str(&format!(
         "#SBATCH --output={}\n",
@@ -55,13 +59,14 @@ pub fn script(dir: &Path, exe: &Path, plan: &Plan, o: &SlurmOptions) -> Result<S
         plan.chunk
     ));
     s.push_str(&format!(
-        "exec {} sweep run-one {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+        "exec {} sweep run-one {} --index \"$(({} + SLURM_ARRAY_TASK_ID))\"\n",
         quoted(
             "the floatsim binary",
             &text("the floatsim binary", exe)?,
             Place::Shell
         )?,
-        quoted("--out", &dir_text, Place::Shell)?
+        quoted("--out", &dir_text, Place::Shell)?,
+        array.offset
     ));
     Ok(s)
 }
