@@ -306,7 +306,7 @@ fn lost(dir: &Path) -> Result<floatsim::sweep::attempts::Lost> {
     Ok(floatsim::sweep::attempts::lost(dir, |i| {
         plan.runs
             .get(i)
-            .is_some_and(|e| engine::is_complete(dir, e))
+            .is_some_and(|e| engine::is_complete(dir, e).unwrap_or(false))
     }))
 }
 
@@ -331,7 +331,7 @@ fn resubmit(dir: &Path, options: SlurmOptions, a: &Submit) -> Result<()> {
                 .iter()
                 .skip(t * plan.chunk)
                 .take(plan.chunk)
-                .any(|e| !engine::is_complete(&dir, e))
+                .any(|e| !matches!(engine::is_complete(&dir, e), Ok(true)))
         })
         .collect();
     if tasks.is_empty() {

@@ -446,7 +446,8 @@ pub fn run_entry(
     };
     let how = match &outcome {
         RunOutcome::Done | RunOutcome::Skipped => "done",
-        RunOutcome::Interrupted => "interrupted",
+        // Not after a claim held: listed for the match only.
+        RunOutcome::Interrupted | RunOutcome::Taken => "interrupted",
         RunOutcome::Failed(_) => "failed",
     };
     crate::sweep::attempts::ended(dir, e.index, how)?;
