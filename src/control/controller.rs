@@ -317,6 +317,12 @@ impl Controller {
         Ok(&self.command)
     }
 
+    /// Moves the commanded configuration to `qpos` (nq): a caller that alternates controllers
+    /// (Python) hands the stack the posture the others left.
+    pub fn set_configuration(&mut self, qpos: &[f64]) -> Result<(), crate::mujoco::MujocoError> {
+        self.cfg.set_qpos(qpos)
+    }
+
     /// The last command solved.
     pub fn command(&self) -> &Command {
         &self.command

@@ -19,6 +19,38 @@ pub enum JointCommand {
     Position(Vec<f64>),
 }
 
+impl JointCommand {
+    /// Checks the command for a robot of `n` hinges and `nv` dofs: finite entries, and n of
+    /// them (or nv velocities with the base twist first). Every caller (a lockstep client,
+    /// Python) gets these words.
+    pub fn check(&self, n: usize, nv: usize) -> Result<(), ControlError> {
+        let (values, what) = match self {
+            JointCommand::Velocity(v) => (v, "velocity"),
+            JointCommand::Position(q) => (q, "position"),
+        };
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(ControlError::External(format!(
+                "the {what} command's entry {k} is {} (every entry must be a finite number)",
+                values[k]
+            )));
+        }
+        let expected = match self {
+            JointCommand::Velocity(_) => {
+                format!("{n} joint velocities or {nv} (with the base twist first)")
+            }
+            JointCommand::Position(_) => format!("{n} joint positions"),
+        };
+        let full = matches!(self, JointCommand::Velocity(_)) && values.len() == nv;
+        if !full && values.len() != n {
+            return Err(ControlError::External(format!(
+                "the {what} command has {} entries; it takes {expected}",
+                values.len()
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Where a user's commands come from: a process over the lockstep protocol, or Python.
 pub trait CommandClient {
     /// What the summary calls the controller.
@@ -94,29 +126,11 @@ impl<C: CommandClient> UserController<C> {
     /// Checks `command` and turns it into `q̇` (nv) at the current configuration.
     fn velocity(&mut self, command: &JointCommand) -> Result<(), ControlError> {
         let (n, nv) = (self.robot.hinges.len(), self.cfg.model().nv());
-        let (values, what) = match command {
-            JointCommand::Velocity(v) => (v, "velocity"),
-            JointCommand::Position(q) => (q, "position"),
-        };
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-            return Err(ControlError::External(format!(
-                "the {what} command's entry {k} is {} (every entry must be a finite number)",
-                values[k]
-            )));
-        }
-        let expected = match command {
-            JointCommand::Velocity(_) => {
-                format!("{n} joint velocities or {nv} (with the base twist first)")
-            }
-            JointCommand::Position(_) => format!("{n} joint positions"),
+        command.check(n, nv)?;
+        let values = match command {
+            JointCommand::Velocity(v) | JointCommand::Position(v) => v,
         };
         let full = matches!(command, JointCommand::Velocity(_)) && values.len() == nv;
-        if !full && values.len() != n {
-            return Err(ControlError::External(format!(
-                "the {what} command has {} entries; it takes {expected}",
-                values.len()
-            )));
-        }
         self.cmm.compute_into(&self.cfg, &mut self.a);
         if full {
             self.qdot.as_mut_slice().copy_from_slice(values);

@@ -4,6 +4,7 @@ pub mod centroidal;
 pub mod collision_pairs;
 pub mod coman;
 pub mod configuration;
+pub mod controller_model;
 pub mod finite_difference;
 pub mod frames;
 pub mod geometry;

@@ -155,31 +155,10 @@ fn run_claimed(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    let scenario = setup.scenario.clone();
-    dir.write("config.toml", scenario.to_toml().as_bytes())?;
-    dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
-    let desired_px = setup.goal.desired_px;
-    let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
-    let groups: Vec<JointGroup> = setup
-        .robot
-        .limbs()
-        .into_iter()
-        .map(|l| JointGroup::new(&l.root, &hinges, l.hinges))
-        .collect();
-    let mut layout = crate::report::record::Layout::of(&setup);
-    if let Some(s) = &source {
-        layout.levels = s.levels();
-    }
-    let recorder = Recorder::to_file(&dir.file("timeseries.csv"), &layout)?;
-    let reported = setup.robot.reported_joint().cloned();
-    let torso_limit = reported
-        .as_ref()
-        .filter(|h| h.is_limited())
-        .map_or(f64::NAN, |h| h.limit());
-    let stack = source
-        .as_ref()
-        .map_or_else(|| setup.stack.to_string(), |s| s.name());
-    let guide = match scenario.reorient {
+    let plan = RunPlan::of(&setup, source.as_deref());
+    plan.begin(dir)?;
+    let recorder = Recorder::to_file(&dir.file("timeseries.csv"), &plan.layout)?;
+    let guide = match plan.scenario.reorient {
         Some(settings) => Some(
             crate::reorient::guide::Guide::new(&setup, settings)
                 .map_err(|e| crate::sim::setup::SetupError::from(e))?,
@@ -201,59 +180,132 @@ fn run_claimed(
             (serde_json::to_string_pretty(g.record()).expect("serializes") + "\n").as_bytes(),
         )?;
     }
-    let wall = start.elapsed().as_secs_f64();
-    let timing = Timing {
-        wall_time_s: wall,
-        realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
-        control_tick_us: result.control_ticks.stats(),
-        max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
-        breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
-        controller_round_trip_us: result.round_trips.clone(),
-    };
-    let (figures, snapshots) = write_results(
-        dir,
-        &result,
-        &desired_px,
-        &stack,
-        reported.as_ref().map(|h| h.name.as_str()),
-        torso_limit,
-        &groups,
-        scenario.images,
-        scenario.attitude_target_rotation(),
-    )?;
-    dir.write(
-        "timing.json",
-        (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes(),
-    )?;
-    let outcome = Outcome {
-        summary: result.summary,
-        timing,
-        trace: result.trace,
-        reported_joint: reported.map(|h| h.name),
-        torso_limit,
-        safety_distance_mm: scenario.sca_safety_distance * 1000.0,
-        figures,
-        snapshots,
-        scenario,
-    };
-    let entries = [crate::report::page::Entry {
-        name: &outcome.summary.stack,
-        dir: "",
-        outcome: Ok(&outcome),
-    }];
-    crate::report::page::write(
-        dir.path(),
-        &crate::report::page::Page {
-            title: &format!("floatsim run: {}", outcome.summary.stack),
-            entries: &entries,
-            comparison: &[],
-            notes: &[],
-            provenance: &crate::report::provenance::Provenance::here(),
-        },
-    )?;
-    Ok(outcome)
+    plan.complete(dir, result, start.elapsed().as_secs_f64())
 }
 
+/// What a run's files need from its setup, taken before the loop consumes it: a run stepped by
+/// a caller (Python) writes its directory through the same two halves as `floatsim run`.
+pub struct RunPlan {
+    /// The run's parameters (its `config.toml`).
+    pub scenario: Scenario,
+    /// The time series' columns.
+    pub layout: crate::report::record::Layout,
+    /// What the report calls the controller.
+    pub stack: String,
+    desired_px: [PixelPoint; 4],
+    groups: Vec<JointGroup>,
+    reported: Option<crate::robot::parts::Hinge>,
+    torso_limit: f64,
+}
+
+impl RunPlan {
+    /// The plan of `setup` with `source` in control (None: its own stack).
+    pub fn of(setup: &Setup, source: Option<&dyn CommandSource>) -> Self {
+        let hinges: Vec<String> = setup.robot.hinges.iter().map(|h| h.name.clone()).collect();
+        let groups: Vec<JointGroup> = setup
+            .robot
+            .limbs()
+            .into_iter()
+            .map(|l| JointGroup::new(&l.root, &hinges, l.hinges))
+            .collect();
+        let mut layout = crate::report::record::Layout::of(setup);
+        if let Some(s) = source {
+            layout.levels = s.levels();
+        }
+        let reported = setup.robot.reported_joint().cloned();
+        let torso_limit = reported
+            .as_ref()
+            .filter(|h| h.is_limited())
+            .map_or(f64::NAN, |h| h.limit());
+        RunPlan {
+            scenario: setup.scenario.clone(),
+            layout,
+            stack: source.map_or_else(|| setup.stack.to_string(), |s| s.name()),
+            desired_px: setup.goal.desired_px,
+            groups,
+            reported,
+            torso_limit,
+        }
+    }
+
+    /// The files written before the first tick: `config.toml` and `timeseries.md`.
+    pub fn begin(&self, dir: &RunDir) -> Result<(), ExperimentError> {
+        dir.write("config.toml", self.scenario.to_toml().as_bytes())?;
+        dir.write("timeseries.md", COLUMNS_DOC.as_bytes())?;
+        Ok(())
+    }
+
+    /// The files written after the loop (summary, timing, plots, frames, report), from its
+    /// `result` and its `wall` time [s].
+    pub fn complete(
+        self,
+        dir: &RunDir,
+        result: RunResult,
+        wall: f64,
+    ) -> Result<Outcome, ExperimentError> {
+        let RunPlan {
+            scenario,
+            stack,
+            desired_px,
+            groups,
+            reported,
+            torso_limit,
+            ..
+        } = self;
+        let timing = Timing {
+            wall_time_s: wall,
+            realtime_factor: result.summary.sim_time_s / wall.max(1e-9),
+            control_tick_us: result.control_ticks.stats(),
+            max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
+            breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
+            controller_round_trip_us: result.round_trips.clone(),
+        };
+        let (figures, snapshots) = write_results(
+            dir,
+            &result,
+            &desired_px,
+            &stack,
+            reported.as_ref().map(|h| h.name.as_str()),
+            torso_limit,
+            &groups,
+            scenario.images,
+            scenario.attitude_target_rotation(),
+        )?;
+        dir.write(
+            "timing.json",
+            (serde_json::to_string_pretty(&timing).expect("serializes") + "\n").as_bytes(),
+        )?;
+        let outcome = Outcome {
+            summary: result.summary,
+            timing,
+            trace: result.trace,
+            reported_joint: reported.map(|h| h.name),
+            torso_limit,
+            safety_distance_mm: scenario.sca_safety_distance * 1000.0,
+            figures,
+            snapshots,
+            scenario,
+        };
+        let entries = [crate::report::page::Entry {
+            name: &outcome.summary.stack,
+            dir: "",
+            outcome: Ok(&outcome),
+        }];
+        crate::report::page::write(
+            dir.path(),
+            &crate::report::page::Page {
+                title: &format!("floatsim run: {}", outcome.summary.stack),
+                entries: &entries,
+                comparison: &[],
+                notes: &[],
+                provenance: &crate::report::provenance::Provenance::here(),
+            },
+        )?;
+        Ok(outcome)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn write_results(
     dir: &RunDir,
     r: &RunResult,

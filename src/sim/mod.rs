@@ -16,5 +16,6 @@ pub mod replay;
 pub mod reproduce;
 pub mod scenario;
 pub mod setup;
+pub mod stepped;
 pub mod timing;
 pub mod view;

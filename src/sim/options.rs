@@ -175,11 +175,23 @@ fn absolute(path: &Path) -> Result<PathBuf, OptionsError> {
 /// paths are made relative to the file.
 pub fn read_config(p: &Path) -> Result<(Scenario, Vec<String>), OptionsError> {
     let text = crate::input::read_text(p, "config file", crate::input::CONFIG_BYTES)?;
-    let mut s = Scenario::from_toml(&text).map_err(|message| OptionsError::Parse {
+    config_from_text(&text, p, p.parent().unwrap_or(Path::new("")))
+}
+
+/// A config's TOML `text` as a scenario over the defaults (not yet checked), and the keys it
+/// sets; `origin` names it in messages (a file, or Python's keyword arguments) and its paths
+/// are relative to `base`.
+pub fn config_from_text(
+    text: &str,
+    origin: &Path,
+    base: &Path,
+) -> Result<(Scenario, Vec<String>), OptionsError> {
+    let p = origin;
+    let mut s = Scenario::from_toml(text).map_err(|message| OptionsError::Parse {
         path: p.to_path_buf(),
         message,
     })?;
-    let keys: Vec<String> = toml::from_str::<toml::Table>(&text)
+    let keys: Vec<String> = toml::from_str::<toml::Table>(text)
         .map(|t| t.keys().cloned().collect())
         .unwrap_or_default();
     if let Some(message) = Scenario::conflict(&keys) {
@@ -189,7 +201,7 @@ pub fn read_config(p: &Path) -> Result<(Scenario, Vec<String>), OptionsError> {
         });
     }
     // A config file's paths are relative to the file, as in Cargo.toml.
-    resolve_paths(&mut s, p.parent().unwrap_or(Path::new("")))?;
+    resolve_paths(&mut s, base)?;
     Ok((s, keys))
 }
 
