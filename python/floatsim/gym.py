@@ -50,14 +50,15 @@ class FloatingEnv(gymnasium.Env):
             }
         )
         self.action_space = spaces.Box(-limit, limit, (n,), np.float64)
-        self._blank = np.zeros((h, w, 3), np.uint8)
+        self._shape = (h, w, 3)
         self._obs = None
 
     def _observation(self, obs):
         f = obs.features
         image = obs.image
         return {
-            "image": self._blank if image is None else np.asarray(image),
+            # A copy: an Env returns new data every call (the Simulation shares one frame).
+            "image": np.zeros(self._shape, np.uint8) if image is None else np.array(image),
             "features": np.zeros((4, 2)) if f is None else np.asarray(f, np.float64),
             "features_seen": int(f is not None),
             "q": np.asarray(obs.q, np.float64),

@@ -205,6 +205,19 @@ fn _config_toml(
     })
 }
 
+/// For `floatsim.bench`: the median wall time of one MuJoCo step of the default scene [µs]
+/// (`floatsim bench`'s `physics_step`), `samples` times.
+#[pyfunction]
+fn _bench_physics_step(py: Python<'_>, samples: usize) -> PyResult<f64> {
+    guard(|| {
+        py.detach(|| {
+            let mut w = floatsim::bench::Workloads::new().map_err(|e| crate::words(&e))?;
+            Ok::<_, String>(floatsim::bench::time(samples.max(10), || w.physics_step()).median_us)
+        })
+        .map_err(RunError::new_err)
+    })
+}
+
 /// The floatsim crate's version and build, as `plan.json` records them.
 #[pyfunction]
 fn _version() -> String {
@@ -224,6 +237,7 @@ fn _floatsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_toml_to_json, m)?)?;
     m.add_function(wrap_pyfunction!(_config_toml, m)?)?;
     m.add_function(wrap_pyfunction!(_version, m)?)?;
+    m.add_function(wrap_pyfunction!(_bench_physics_step, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::_run, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::_reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::_sweep, m)?)?;

@@ -16,19 +16,21 @@ use crate::{guard, ModelError, ThreadError};
 pub struct Model {
     inner: SendWrapper<ControllerModel>,
     joints: Vec<String>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
 }
 
 impl Model {
     pub fn new(inner: ControllerModel) -> Self {
-        let joints = inner
-            .robot()
-            .hinges
-            .iter()
-            .map(|h| h.name.clone())
-            .collect();
+        let hinges = &inner.robot().hinges;
+        let joints = hinges.iter().map(|h| h.name.clone()).collect();
+        let lower = hinges.iter().map(|h| h.range.0).collect();
+        let upper = hinges.iter().map(|h| h.range.1).collect();
         Model {
             inner: SendWrapper::new(inner),
             joints,
+            lower,
+            upper,
         }
     }
 
@@ -77,6 +79,18 @@ impl Model {
     #[getter]
     fn joints(&self) -> Vec<String> {
         self.joints.clone()
+    }
+
+    /// The joints' lower position limits [rad] (n, `joints` order; -inf for a continuous hinge).
+    #[getter]
+    fn joint_lower<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        numpy::PyArray1::from_slice(py, &self.lower)
+    }
+
+    /// The joints' upper position limits [rad].
+    #[getter]
+    fn joint_upper<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        numpy::PyArray1::from_slice(py, &self.upper)
     }
 
     /// The bodies, in model order (names for `jacobian`).
@@ -143,6 +157,11 @@ impl Model {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(|| {
             let q = vector("q", &q)?;
+            if features.is_none() {
+                return Err(ModelError::new_err(
+                    "features is None (lost this tick): J_s takes the four features [px] (4 × 2)",
+                ));
+            }
             let np = py.import("numpy")?;
             let flat: Vec<f64> = np
                 .call_method1(

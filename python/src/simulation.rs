@@ -504,6 +504,37 @@ impl Simulation {
         })
     }
 
+    /// For `floatsim.bench`: `ticks` control ticks under the constant velocity command
+    /// `qdot`, looped in Rust (no Python between ticks), to time what a Python round trip adds.
+    fn _step_native(&mut self, py: Python<'_>, qdot: Vec<f64>, ticks: usize) -> PyResult<usize> {
+        guard(|| {
+            let (n, nv) = {
+                let e = self.engine()?;
+                (e.n, e.nv)
+            };
+            let command = JointCommand::Velocity(qdot);
+            command
+                .check(n, nv)
+                .map_err(|e| CommandError::new_err(crate::words(&e)))?;
+            self.fresh = false;
+            let engine = self.engine.as_mut().expect("checked by engine()");
+            let done = py.detach(move || {
+                let mut done = 0;
+                while done < ticks && !engine.run.is_over() {
+                    engine
+                        .run
+                        .step(Handed::Command(command.clone(), None))
+                        .map_err(|e| crate::words(&e))?;
+                    done += 1;
+                }
+                Ok::<_, String>(done)
+            });
+            let done = done.map_err(RunError::new_err)?;
+            self.observe(py)?;
+            Ok(done)
+        })
+    }
+
     /// Whether the run is over (its duration ran out, or the physics or the controller stopped it).
     #[getter]
     fn done(&mut self) -> PyResult<bool> {

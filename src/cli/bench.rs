@@ -30,8 +30,12 @@ pub fn run(a: Args) -> Result<()> {
     let setup = floatsim::sim::setup::Setup::new(Default::default())?;
     let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
+    let python = super::python_bench::measure();
     if a.json {
         let mut map = serde_json::Map::new();
+        if let Ok(p) = &python {
+            map.insert("python".into(), p.clone());
+        }
         for (name, s) in &report.workloads {
             map.insert(name.to_string(), serde_json::to_value(s)?);
         }
@@ -79,6 +83,7 @@ pub fn run(a: Args) -> Result<()> {
         "lockstep protocol: a tick's round trip is {:.0} % of a physics step (medians)",
         100.0 * median("lockstep_round_trip") / median("physics_step")
     );
+    super::python_bench::print(&python)?;
     let realtime = report.realtime_factor;
     super::outln!(
         "experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)",

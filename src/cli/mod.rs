@@ -6,6 +6,7 @@ mod cmm;
 mod export;
 mod features;
 mod model;
+mod python_bench;
 mod render;
 mod reorient;
 mod replay;
