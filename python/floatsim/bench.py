@@ -24,8 +24,9 @@ import floatsim
 STACK = "(VS / P) << (CMC + JOINTS)"
 
 
-def round_trip(chunks=7, ticks=400):
-    """Median per-tick overhead [µs] of stepping from Python, over `chunks` alternations."""
+def round_trip(chunks=41, ticks=100):
+    """Median per-tick overhead [µs] of stepping from Python, over `chunks` alternations of
+    `ticks` ticks each (one camera frame in each, so both sides do the same work)."""
     sim = floatsim.Simulation(duration=chunks * 2 * ticks / 1000.0 + 1.0, images=False)
     obs = sim.reset()
     zero = np.zeros(len(obs.q))

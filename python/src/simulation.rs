@@ -321,6 +321,12 @@ impl Simulation {
         nv: usize,
     ) -> PyResult<Handed> {
         let values = |v: &Bound<'_, PyAny>, what: &str| -> PyResult<Vec<f64>> {
+            // The common case first, without a call into numpy: a float64 vector.
+            if let Ok(a) = v.extract::<numpy::PyReadonlyArray1<'_, f64>>() {
+                if let Ok(s) = a.as_slice() {
+                    return Ok(s.to_vec());
+                }
+            }
             let np = py.import("numpy")?;
             let a = np.call_method1("asarray", (v, "float64")).map_err(|_| {
                 CommandError::new_err(format!(
