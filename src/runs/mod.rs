@@ -6,4 +6,5 @@ pub mod experiment;
 pub mod export;
 pub mod replay;
 pub mod reproduce;
+pub mod stepped;
 pub mod view;
