@@ -212,7 +212,9 @@ fn _bench_physics_step(py: Python<'_>, samples: usize) -> PyResult<f64> {
     guard(|| {
         py.detach(|| {
             let mut w = floatsim::runs::bench::Workloads::new().map_err(|e| crate::words(&e))?;
-            Ok::<_, String>(floatsim::runs::bench::time(samples.max(10), || w.physics_step()).median_us)
+            Ok::<_, String>(
+                floatsim::runs::bench::time(samples.max(10), || w.physics_step()).median_us,
+            )
         })
         .map_err(RunError::new_err)
     })

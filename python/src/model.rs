@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use send_wrapper::SendWrapper;
 
-use floatsim::robot::controller_model::ControllerModel;
+use floatsim::runs::controller_model::ControllerModel;
 
 use crate::{guard, ModelError, ThreadError};
 
@@ -57,7 +57,7 @@ fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Bound<'py, PyArra
     PyArray2::from_vec2(py, &rows).expect("rows of one length")
 }
 
-fn query(e: floatsim::robot::controller_model::ModelQueryError) -> PyErr {
+fn query(e: floatsim::runs::controller_model::ModelQueryError) -> PyErr {
     ModelError::new_err(crate::words(&e))
 }
 

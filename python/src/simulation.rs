@@ -15,15 +15,15 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use send_wrapper::SendWrapper;
 
-use floatsim::control::caller::Handed;
+use floatsim::config::scenario::Scenario;
+use floatsim::config::setup::Setup;
 use floatsim::control::command_source::TickRecord;
 use floatsim::control::context::Observation as StackObservation;
 use floatsim::control::error::ControlError;
 use floatsim::control::user::JointCommand;
 use floatsim::mujoco::ObjectKind;
-use floatsim::robot::controller_model::ControllerModel;
-use floatsim::config::scenario::Scenario;
-use floatsim::config::setup::Setup;
+use floatsim::runs::caller::Handed;
+use floatsim::runs::controller_model::ControllerModel;
 use floatsim::runs::stepped::SteppedRun;
 
 use crate::model::Model;

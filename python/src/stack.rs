@@ -6,10 +6,10 @@ use std::sync::Mutex;
 use pyo3::prelude::*;
 use send_wrapper::SendWrapper;
 
+use floatsim::config::setup::Setup;
 use floatsim::control::command_source::{CommandSource, TickInput, TickRecord};
 use floatsim::control::controller::Controller;
 use floatsim::control::error::ControlError;
-use floatsim::config::setup::Setup;
 use floatsim::vision::pixel::PixelPoint;
 
 use crate::simulation::{Command, Observation};

@@ -7,8 +7,8 @@ use std::sync::atomic::AtomicBool;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::config::setup::Setup;
+use floatsim::report::run_dir::{slug, RunDir};
 
 use crate::{config_text, guard, scenario_of, ConfigError, RunError};
 

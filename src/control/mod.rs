@@ -1,7 +1,6 @@
 //! The whole-body velocity controller: tasks, constraints, stacks and the cascade of QPs.
 
 pub mod cascade;
-pub mod caller;
 pub mod command_source;
 pub mod constraint;
 pub mod constraints;

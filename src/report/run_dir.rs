@@ -61,16 +61,26 @@ impl RunDir {
     /// else refuses. Of two runs claiming one directory at once, one wins and the other gets
     /// [`RunDirError::Taken`].
     pub fn create(path: &Path) -> Result<Self, RunDirError> {
-        let create_err = |source| RunDirError::Create {
-            path: path.to_path_buf(),
-            source,
-        };
         if let Some(run) = path.parent().and_then(enclosing_run) {
             return Err(RunDirError::InsideRun {
                 path: path.to_path_buf(),
                 run,
             });
         }
+        Self::claim_new(path)
+    }
+
+    /// A run of this workflow's own (a reproduction's stack) in its directory `name`: the one
+    /// place a run is made inside another, which this process holds and is writing.
+    pub fn create_part(&self, name: &str) -> Result<Self, RunDirError> {
+        Self::claim_new(&self.file(name))
+    }
+
+    fn claim_new(path: &Path) -> Result<Self, RunDirError> {
+        let create_err = |source| RunDirError::Create {
+            path: path.to_path_buf(),
+            source,
+        };
         if let Ok(meta) = std::fs::symlink_metadata(path) {
             if meta.file_type().is_symlink() && std::fs::metadata(path).is_err() {
                 return Err(RunDirError::DanglingLink {

@@ -4,7 +4,6 @@ pub mod centroidal;
 pub mod collision_pairs;
 pub mod coman;
 pub mod configuration;
-pub mod controller_model;
 pub mod description;
 pub mod finite_difference;
 pub mod frames;

@@ -2,6 +2,8 @@
 //! reproduction, replay, views and export of logged runs, and the benchmarks.
 
 pub mod bench;
+pub mod caller;
+pub mod controller_model;
 pub mod experiment;
 pub mod export;
 pub mod replay;

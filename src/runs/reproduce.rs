@@ -117,7 +117,7 @@ pub fn reproduce(
 ) -> Result<Vec<StackRun>, ExperimentError> {
     let mut dirs = Vec::new();
     for (name, _) in runs {
-        dirs.push(RunDir::create(&dir.file(name))?);
+        dirs.push(dir.create_part(name)?);
     }
     let next = Mutex::new(0usize);
     let results: Mutex<BTreeMap<usize, StackRun>> = Mutex::new(BTreeMap::new());

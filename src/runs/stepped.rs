@@ -9,13 +9,14 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crate::control::caller::{CallerSource, Handed, Slot};
-use crate::control::command_source::{CommandSource, TickInput};
-use crate::report::run_dir::RunDir;
-use crate::engine::cosim::{Cosim, Observer, RunError};
-use crate::runs::experiment::{ExperimentError, Outcome, RunPlan};
-use crate::engine::recorder::Recorder;
 use crate::config::setup::Setup;
+use crate::control::command_source::{CommandSource, TickInput};
+use crate::engine::cosim::{Cosim, Observer, RunError};
+use crate::engine::recorder::Recorder;
+use crate::report::outcome::Outcome;
+use crate::report::run_dir::RunDir;
+use crate::runs::caller::{CallerSource, Handed, Slot};
+use crate::runs::experiment::{ExperimentError, RunPlan};
 
 /// A run that watches nothing between ticks: the caller sees every control tick anyway.
 struct Unobserved;
@@ -36,12 +37,7 @@ impl SteppedRun {
     /// The run of `setup` with the caller in control, reported as `name` with `levels` status
     /// columns; stopped at its first control tick (t = 0).
     pub fn new(setup: Setup, name: String, levels: usize) -> Result<Self, ExperimentError> {
-        let attitude = if levels > 1 || name == setup.stack.to_string() {
-            setup.controller.attitude_target()
-        } else {
-            None
-        };
-        let (source, slot) = CallerSource::new(&setup, name, levels, attitude)?;
+        let (source, slot) = CallerSource::new(&setup, name, levels)?;
         let plan = RunPlan::of(&setup, Some(&source as &dyn CommandSource));
         let staging = tempfile::Builder::new()
             .prefix("floatsim-stepped-")

@@ -67,7 +67,9 @@ pub struct ControllerModel {
 impl ControllerModel {
     /// The model of `setup`'s controller (with `VS` built as the setup's parameters say, also
     /// when the stack does not use it).
-    pub fn of(setup: &crate::config::setup::Setup) -> Result<Self, crate::config::setup::SetupError> {
+    pub fn of(
+        setup: &crate::config::setup::Setup,
+    ) -> Result<Self, crate::config::setup::SetupError> {
         let controller = &setup.controller;
         let model: Arc<Model> = controller.model().clone();
         let robot = controller.robot().clone();

@@ -4,8 +4,6 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use nalgebra::UnitQuaternion;
-
 use crate::control::command_source::{CommandSource, TickInput, TickRecord};
 use crate::control::error::ControlError;
 use crate::control::user::{CommandClient, JointCommand, UserController};
@@ -69,7 +67,6 @@ impl CommandClient for SlotClient {
 pub struct CallerSource {
     inner: UserController<SlotClient>,
     levels: usize,
-    attitude_target: Option<UnitQuaternion<f64>>,
 }
 
 impl CallerSource {
@@ -79,7 +76,6 @@ impl CallerSource {
         setup: &crate::config::setup::Setup,
         name: String,
         levels: usize,
-        attitude_target: Option<UnitQuaternion<f64>>,
     ) -> Result<(Self, Slot), crate::config::setup::SetupError> {
         let slot: Slot = Rc::new(RefCell::new(None));
         let inner = setup.user_controller(SlotClient {
@@ -90,7 +86,6 @@ impl CallerSource {
             CallerSource {
                 inner,
                 levels: levels.max(1),
-                attitude_target,
             },
             slot,
         ))
@@ -116,10 +111,6 @@ impl CommandSource for CallerSource {
 
     fn initial_momentum(&self) -> [f64; 6] {
         self.inner.initial_momentum()
-    }
-
-    fn attitude_target(&self) -> Option<UnitQuaternion<f64>> {
-        self.attitude_target
     }
 
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError> {
