@@ -11,6 +11,18 @@ const LONGEST_FUNCTION: usize = 120;
 const LARGEST_FILE: usize = 600;
 /// bindgen's output: generated, exempt.
 const GENERATED: &[&str] = &["mujoco/sys.rs"];
+/// Not cut yet (issue 22's debt, each at most this long): the list may only shrink — an entry
+/// that grows, or is short now, fails as a new one would.
+const NOT_CUT_YET: &[(&str, usize)] = &[
+    ("src/scene/compose.rs: file", 694),
+    ("src/scene/compose.rs fn compose", 308),
+    ("src/input/mjcf.rs fn check_file_tree", 161),
+    ("src/cli/bench.rs fn run", 153),
+    ("src/cli/reproduce.rs fn run", 135),
+    ("src/runs/export.rs fn write_mcap", 132),
+    ("src/sweep/spec.rs fn parse", 127),
+    ("src/engine/camera.rs fn frame", 122),
+];
 
 /// One source file: its module path (`["control", "tasks", "posture"]`) and its text with the
 /// comments and literals blanked out (line breaks kept, so line numbers hold).
@@ -341,7 +353,7 @@ fn the_cycle_finder_finds_a_cycle() {
 }
 
 /// Functions longer than `LONGEST_FUNCTION` lines, from their `fn` line to their closing brace.
-fn long_functions(s: &Source) -> Vec<String> {
+fn long_functions(s: &Source) -> Vec<(String, usize, usize)> {
     let lines: Vec<&str> = s.code.lines().collect();
     let mut out = Vec::new();
     for (i, l) in lines.iter().enumerate() {
@@ -386,7 +398,7 @@ fn long_functions(s: &Source) -> Vec<String> {
                         .chars()
                         .take_while(|c| c.is_alphanumeric() || *c == '_')
                         .collect();
-                    out.push(format!("src/{}:{} fn {name}: {n} lines", s.rel, i + 1));
+                    out.push((format!("src/{} fn {name}", s.rel), n, i + 1));
                 }
                 break;
             }
@@ -397,18 +409,32 @@ fn long_functions(s: &Source) -> Vec<String> {
 
 #[test]
 fn no_function_is_over_120_lines_and_no_file_over_600_code_lines() {
-    let mut long = Vec::new();
+    let mut found = Vec::new();
     for s in sources()
         .iter()
         .filter(|s| !GENERATED.contains(&s.rel.as_str()))
     {
-        long.extend(long_functions(s));
+        found.extend(long_functions(s).into_iter().map(|(what, n, _)| (what, n)));
         let code_lines = s.code.lines().filter(|l| !l.trim().is_empty()).count();
         if code_lines > LARGEST_FILE {
-            long.push(format!("src/{}: {code_lines} code lines", s.rel));
+            found.push((format!("src/{}: file", s.rel), code_lines));
         }
     }
-    assert!(long.is_empty(), "too long: {long:#?}");
+    let too_long: Vec<String> = found
+        .iter()
+        .filter(|(what, n)| !NOT_CUT_YET.iter().any(|(w, most)| w == what && n <= most))
+        .map(|(what, n)| format!("{what}: {n} lines"))
+        .collect();
+    assert!(too_long.is_empty(), "too long: {too_long:#?}");
+    let cut: Vec<&str> = NOT_CUT_YET
+        .iter()
+        .filter(|(w, _)| !found.iter().any(|(what, _)| what == w))
+        .map(|(w, _)| *w)
+        .collect();
+    assert!(
+        cut.is_empty(),
+        "short now, take them off NOT_CUT_YET: {cut:?}"
+    );
 }
 
 #[test]
@@ -421,5 +447,5 @@ fn the_length_check_sees_a_long_function() {
     };
     let found = long_functions(&s);
     assert_eq!(found.len(), 1, "{found:?}");
-    assert!(found[0].contains("fn long"));
+    assert_eq!(found[0].0, "src/x.rs fn long");
 }

@@ -6,3 +6,4 @@ pub mod goal;
 pub mod options;
 pub mod scenario;
 pub mod setup;
+pub mod validation;
