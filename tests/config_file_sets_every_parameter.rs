@@ -169,6 +169,11 @@ fn every_parameter_changed() -> Scenario {
         solver: Solver::Clarabel,
         render_quality_high: true,
         images: false,
+        // A task's own table (a task the stack does not name is checked, then unused).
+        task: std::collections::BTreeMap::from([(
+            "COM".to_string(),
+            toml::from_str("gain = 1.5\ntarget = [0.0, 0.0, 0.5]").unwrap(),
+        )]),
     }
 }
 
