@@ -351,7 +351,7 @@ fn an_unknown_task_is_shown_with_a_caret_under_it_and_the_valid_names() {
         &out,
         "floatsim: error: unknown task 'PP' at position 6 in stack expression:\n  \
          (VS / PP) << CMC\n        ^^\n\
-         valid tasks: VS, P, ATT; valid constraints: CMC, JOINTS, CONT, SCA\n",
+         valid tasks: VS, P, ATT, COM; valid constraints: CMC, JOINTS, CONT, SCA\n",
     );
 }
 
