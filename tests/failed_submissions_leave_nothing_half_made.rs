@@ -12,7 +12,15 @@ const SPEC: &str = "[base]\nstack = \"VS << (CMC + JOINTS)\"\nduration = 0.02\ni
 fn submit(spec: &Path, out: &Path, path: &str) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_floatsim"))
         .env("PATH", path)
-        .args(["sweep", spec.to_str().unwrap(), "--slurm", "--out"])
+        // The cluster's limits given: without scontrol floatsim would say it assumes defaults.
+        .args(["sweep", spec.to_str().unwrap(), "--slurm"])
+        .args([
+            "--max-array-size",
+            "1001",
+            "--max-job-count",
+            "10000",
+            "--out",
+        ])
         .arg(out)
         .output()
         .unwrap()

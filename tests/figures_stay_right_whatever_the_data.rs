@@ -459,7 +459,7 @@ fn a_random_sweep_draws_each_run_as_a_dot_inside_the_plot() {
         "{html}"
     );
     assert!(
-        html.contains("time to converge (&lt; 2 px) [s] against yaw_target: each dot one run (n = 0 runs); camera_noise_sigma drawn at random too; not converged in 4 of 4 runs (left out)"),
+        html.contains("converged (&lt; 2 px) at [s] against yaw_target: each dot one run (n = 0 runs); camera_noise_sigma drawn at random too; not converged in 4 of 4 runs (left out)"),
         "{html}"
     );
     let dot = rgb(Stroke::nth(0));

@@ -266,6 +266,8 @@ pub fn discard_unstarted(dir: &Path) -> std::io::Result<()> {
         gone(std::fs::remove_file(dir.join(file)))?;
     }
     gone(std::fs::remove_dir(dir.join("slurm")))?;
+    // The scripts of the submission that failed: no task of theirs ever ran.
+    gone(std::fs::remove_dir_all(dir.join("sbatch")))?;
     std::fs::remove_dir(dir)
 }
 
