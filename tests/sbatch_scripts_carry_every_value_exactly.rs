@@ -13,6 +13,8 @@ const SPEC: &str = "[base]\nstack = \"VS << (CMC + JOINTS)\"\nduration = 0.02\ni
 fn dry_run(spec: &Path, out: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_floatsim"))
         .args(["sweep", spec.to_str().unwrap(), "--slurm", "--dry-run"])
+        // The cluster's limits given: without scontrol floatsim would say it assumes defaults.
+        .args(["--max-array-size", "1001", "--max-job-count", "10000"])
         .arg("--out")
         .arg(out)
         .output()
@@ -31,7 +33,12 @@ fn a_hostile_directory_name_is_the_one_sbatch_logs_into_and_the_one_the_task_run
     let out = tmp.path().join(name);
     let o = dry_run(&spec, &out);
     assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
-    let script = common::stdout(&o);
+    // The one array's script, after the dry run's `# array 1 of 1` line.
+    let printed = common::stdout(&o);
+    let script = printed
+        .split_once('\n')
+        .filter(|(head, _)| head.starts_with("# array"))
+        .map_or(printed.clone(), |(_, rest)| rest.to_string());
     let path = tmp.path().join("s.sbatch");
     std::fs::write(&path, &script).unwrap();
 
@@ -147,6 +154,7 @@ fn partition_and_time_are_checked_before_they_reach_the_script() {
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_floatsim"))
             .args(["sweep", spec.to_str().unwrap(), "--slurm", "--dry-run", flag, value])
+            .args(["--max-array-size", "1001", "--max-job-count", "10000"])
             .arg("--out")
             .arg(&out)
             .output()

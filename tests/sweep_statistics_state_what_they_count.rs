@@ -64,7 +64,7 @@ fn means_state_their_n_what_they_left_out_and_the_pooled_axes() {
     // The time to converge against yaw, a line per blur: a mean over the 1 run of 2 (the noise
     // levels, pooled) that converged at yaw 0.6, and over none at 0.8: the caption says so, in
     // the figure and on the page.
-    let expected = "time to converge (< 2 px) [s] against yaw_target: mean ± standard deviation \
+    let expected = "converged (< 2 px) at [s] against yaw_target: mean ± standard deviation \
                     across runs (n = 0–1 per point), pooled over camera_noise_sigma; \
                     not converged in 6 of 8 runs (left out)";
     assert!(titles.iter().any(|t| t == expected), "{titles:#?}");
