@@ -205,6 +205,10 @@ impl GroupScale {
 
 impl Default for Scenario {
     fn default() -> Self {
+        // The tasks' own defaults: one place for each number.
+        let vs = crate::control::tasks::visual_servo::VisualServoParameters::default();
+        let p = crate::control::tasks::posture::PostureParameters::default();
+        let joints = crate::control::constraints::joint_limits::JointLimitParameters::default();
         Scenario {
             stack: "(VS / P) << (CMC + JOINTS)".into(),
             duration: 60.0,
@@ -214,15 +218,15 @@ impl Default for Scenario {
             camera_rate: 10.0,
             log_rate: None,
             epsilon: 1e-3,
-            vs_gain: 0.2,
-            vs_weight: 1.0,
-            vs_depth: DepthChoice::Current,
-            posture_gain: 0.1,
-            posture_weight_base: 0.0,
-            posture_weight_torso_yaw: 100.0,
-            posture_weight_joints: 1.0,
-            max_joint_velocity: 1.0,
-            joint_limit_margin: 0.0,
+            vs_gain: vs.gain,
+            vs_weight: vs.weight,
+            vs_depth: vs.depth,
+            posture_gain: p.gain,
+            posture_weight_base: p.weight_base,
+            posture_weight_torso_yaw: p.weight_torso_yaw,
+            posture_weight_joints: p.weight_joints,
+            max_joint_velocity: joints.max_velocity,
+            joint_limit_margin: joints.margin,
             sca_safety_distance: SelfCollisionSettings::default().safety_distance,
             sca_influence_distance: SelfCollisionSettings::default().influence_distance,
             sca_gain: SelfCollisionSettings::default().gain,
@@ -241,7 +245,7 @@ impl Default for Scenario {
             controller_mass_scale: GroupScale::default(),
             controller_inertia_scale: GroupScale::default(),
             attitude_target: None,
-            attitude_gain: 0.5,
+            attitude_gain: crate::control::tasks::attitude::AttitudeParameters::default().gain,
             reorient: None,
             task: BTreeMap::new(),
             self_collision: None,
