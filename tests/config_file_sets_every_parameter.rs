@@ -174,6 +174,9 @@ fn every_parameter_changed() -> Scenario {
             "COM".to_string(),
             toml::from_str("gain = 1.5\ntarget = [0.0, 0.0, 0.5]").unwrap(),
         )]),
+        // Your own controller in the stack's place: see EXTERNAL_KEYS.
+        controller_exec: None,
+        controller_deadline: None,
     }
 }
 
@@ -183,6 +186,10 @@ const ALTERNATIVES: [&str; 2] = ["scene", "yaw_target"];
 
 /// Alternatives to `mjcf` and `controller_mjcf`, set by their own test.
 const ROBOT_KEYS: [&str; 2] = ["robot", "controller_robot"];
+
+/// A process in the stack's place (which a reorientation cannot supervise), set by
+/// tests/an_external_controller_is_a_config_key_like_any_other.rs.
+const EXTERNAL_KEYS: [&str; 2] = ["controller_exec", "controller_deadline"];
 
 #[test]
 fn a_robot_profile_comes_from_the_file() {
@@ -252,7 +259,10 @@ fn every_parameter_comes_from_the_file_into_the_runs_config() {
         serde_json::to_value(Scenario::default()).unwrap(),
     );
     for (key, value) in a.as_object().unwrap() {
-        if ALTERNATIVES.contains(&key.as_str()) || ROBOT_KEYS.contains(&key.as_str()) {
+        if ALTERNATIVES.contains(&key.as_str())
+            || ROBOT_KEYS.contains(&key.as_str())
+            || EXTERNAL_KEYS.contains(&key.as_str())
+        {
             continue;
         }
         assert_ne!(Some(value), b.get(key), "'{key}' is set to its default");

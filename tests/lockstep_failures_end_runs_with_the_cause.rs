@@ -125,6 +125,6 @@ fn a_client_that_cannot_start_leaves_no_run_directory() {
     ]);
     assert_eq!(common::exit_code(&o), 1);
     assert!(common::stderr(&o).contains(
-        "--controller-deadline 0: the deadline must be a positive number of seconds (at most 3600)"
+        "invalid value for 'controller_deadline': 0 is out of range: valid > 0 and ≤ 3600 s"
     ));
 }

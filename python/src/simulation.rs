@@ -426,6 +426,11 @@ impl Simulation {
                     "a Simulation does not run a reorientation's cyclic motions (`reorient`): use floatsim.run(...) or `floatsim reorient`",
                 ));
             }
+            if scenario.controller_exec.is_some() {
+                return Err(crate::ConfigError::new_err(
+                    "a Simulation is stepped by your Python controller; `controller_exec` runs a process in its place: use floatsim.run(controller_exec=...)",
+                ));
+            }
             let declared_stack = keys
                 .iter()
                 .any(|k| k == "stack")

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use floatsim::config::setup::Setup;
-use floatsim::report::run_dir::{slug, RunDir};
+use floatsim::report::run_dir::RunDir;
 
 use crate::{config_text, guard, scenario_of, ConfigError, RunError};
 
@@ -38,6 +38,14 @@ fn run(e: impl std::error::Error + 'static) -> Failure {
     Failure::Run(crate::words(&e))
 }
 
+/// A run's preparation failed: its input (a config error) or its directory or client.
+fn prepared(e: floatsim::runs::experiment::ExperimentError) -> Failure {
+    match e {
+        floatsim::runs::experiment::ExperimentError::Setup(e) => config(e),
+        e => run(e),
+    }
+}
+
 /// `floatsim run`: one run into `out` (new or empty; default runs/<stack>-NNN).
 #[pyfunction]
 #[pyo3(signature = (config=None, out=None, **kwargs))]
@@ -51,18 +59,9 @@ pub fn _run(
         let (scenario, _) = scenario_of(&config_text(config, kwargs)?)?;
         py.detach(move || -> Result<String, Failure> {
             // As the CLI: every check before a directory is made.
-            let setup = Setup::new(scenario.clone()).map_err(self::config)?;
-            let source: Option<Box<dyn floatsim::control::command_source::CommandSource>> = None;
-            let name = if source.is_some() {
-                "external".to_string()
-            } else {
-                slug(&scenario.stack)
-            };
-            let dir = match &out {
-                Some(p) => RunDir::create(p),
-                None => RunDir::next_free(Path::new("runs"), &name),
-            }
-            .map_err(self::run)?;
+            let floatsim::runs::experiment::PreparedRun { setup, source, dir } =
+                floatsim::runs::experiment::PreparedRun::new(scenario, out.as_deref())
+                    .map_err(prepared)?;
             let outcome =
                 floatsim::runs::experiment::run_setup_with(setup, source, &dir, &NEVER, |_| {})
                     .map_err(self::run)?;
@@ -91,7 +90,10 @@ pub fn _reproduce(
 ) -> PyResult<String> {
     guard(|| {
         let (scenario, keys) = scenario_of(&config_text(config, kwargs)?)?;
-        if keys.iter().any(|k| k == "stack") {
+        if keys
+            .iter()
+            .any(|k| k == "stack" || k == "controller_exec" || k == "controller_deadline")
+        {
             return Err(ConfigError::new_err("reproduce runs its six stacks (the paper's four and two with SCA); use `floatsim run --stack ...` for another one"));
         }
         if keys.iter().any(|k| k == "mjcf" || k == "scene") {

@@ -33,7 +33,13 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let (scenario, keys) = a.options.scenario_and_file_keys()?;
-    for key in ["stack", "mjcf", "scene"] {
+    for key in [
+        "stack",
+        "mjcf",
+        "scene",
+        "controller_exec",
+        "controller_deadline",
+    ] {
         if keys.iter().any(|k| k == key) {
             bail!(
                 "config file '{}' sets '{key}', which reproduce chooses itself (its six stacks in the built-in scenes, feet held for S_VS-CONT); use `floatsim run --config ...` for one stack",

@@ -1,15 +1,12 @@
 //! `floatsim run`: one stack, into a new run directory.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 
 use floatsim::config::options::RunOptions;
-use floatsim::config::setup::Setup;
-use floatsim::control::command_source::CommandSource;
-use floatsim::lockstep::LockstepClient;
-use floatsim::report::run_dir::{slug, RunDir};
 use floatsim::report::verdict::Verdict;
+use floatsim::runs::experiment::PreparedRun;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -20,42 +17,26 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Your own controller in the stack's place: starts "CMD ARGS" (through sh) and exchanges
-    /// one JSON line per control tick over its stdin/stdout (the README's "Lockstep protocol").
+    /// one JSON line per control tick over its stdin/stdout (the README's "Lockstep protocol");
+    /// config key `controller_exec`.
     #[arg(long, value_name = "CMD ARGS")]
     controller_exec: Option<String>,
-    /// Seconds the --controller-exec process has for each reply before the run ends [s].
-    #[arg(
-        long,
-        default_value_t = 1.0,
-        allow_hyphen_values = true,
-        value_name = "S"
-    )]
-    controller_deadline: f64,
+    /// Seconds the --controller-exec process has for each reply before the run ends [s]
+    /// (default 1; config key `controller_deadline`).
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    controller_deadline: Option<f64>,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let scenario = a.options.scenario()?;
-    // Check everything (stack, models, rates, goal) before creating a directory: bad input
-    // must not leave a half-made run behind, which would also block that --out next time.
-    let setup = Setup::new(scenario.clone())?;
-    // The client's handshake is part of the checks: a client that cannot start leaves nothing.
-    let source: Option<Box<dyn CommandSource>> = match &a.controller_exec {
-        Some(command) => {
-            let hello = floatsim::lockstep::Hello::of(&setup);
-            let client = LockstepClient::start(command, &hello, a.controller_deadline)?;
-            Some(Box::new(setup.user_controller(client)?))
-        }
-        None => None,
-    };
-    let name = if source.is_some() {
-        "external".to_string()
-    } else {
-        slug(&scenario.stack)
-    };
-    let dir = match &a.out {
-        Some(p) => RunDir::create(p)?,
-        None => RunDir::next_free(Path::new("runs"), &name)?,
-    };
+    let mut scenario = a.options.scenario()?;
+    if a.controller_exec.is_some() {
+        scenario.controller_exec = a.controller_exec;
+    }
+    if a.controller_deadline.is_some() {
+        scenario.controller_deadline = a.controller_deadline;
+    }
+    // Checks everything, the client's handshake included, before creating a directory.
+    let PreparedRun { setup, source, dir } = PreparedRun::new(scenario, a.out.as_deref())?;
     super::install_interrupt();
     let outcome = super::run_with_bar(setup, source, &dir, "run")?;
     let s = &outcome.summary;

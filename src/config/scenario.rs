@@ -124,7 +124,20 @@ pub struct Scenario {
     /// ([`TASK_KEYS`]); a table may not repeat one of those.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub task: BTreeMap<String, toml::Table>,
+    /// Your own controller in the stack's place: `CMD ARGS`, started through `sh -c`, driven
+    /// over the lockstep protocol (one JSON line per control tick each way); None: the stack.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller_exec: Option<String>,
+    /// Seconds the `controller_exec` process has for each reply before the run ends
+    /// (None: [`DEFAULT_CONTROLLER_DEADLINE_S`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller_deadline: Option<f64>,
 }
+
+/// How long a `controller_exec` process has for each reply unless `controller_deadline` says [s].
+pub const DEFAULT_CONTROLLER_DEADLINE_S: f64 = 1.0;
+/// The longest `controller_deadline` [s].
+pub const MAX_CONTROLLER_DEADLINE_S: f64 = 3600.0;
 
 /// The flat keys of the paper's tasks and the `[task.NAME]` keys they are: (task, key, flat key).
 pub const TASK_KEYS: &[(&str, &str, &str)] = &[
@@ -248,6 +261,8 @@ impl Default for Scenario {
             attitude_gain: crate::control::tasks::attitude::AttitudeParameters::default().gain,
             reorient: None,
             task: BTreeMap::new(),
+            controller_exec: None,
+            controller_deadline: None,
             self_collision: None,
             solver: Solver::Auto,
             render_quality_high: false,

@@ -2,8 +2,8 @@
 //! `[task.NAME]` table against its task's own parameters; the first problem is named by its key.
 
 use crate::config::scenario::{
-    Scenario, ScenarioError, MAX_DURATION_S, MAX_JOINT_SPEED, MAX_LOG_ROWS, MAX_POSITION,
-    MAX_WEIGHT, TASK_KEYS,
+    Scenario, ScenarioError, MAX_CONTROLLER_DEADLINE_S, MAX_DURATION_S, MAX_JOINT_SPEED,
+    MAX_LOG_ROWS, MAX_POSITION, MAX_WEIGHT, TASK_KEYS,
 };
 use crate::input::shown;
 
@@ -59,6 +59,7 @@ impl Scenario {
         self.validate_tasks()?;
         self.validate_disturbances()?;
         self.validate_attitude()?;
+        self.validate_external_controller()?;
         self.validate_task_tables()
     }
 
@@ -263,6 +264,49 @@ impl Scenario {
         ] {
             for v in [g.arms, g.legs, g.torso] {
                 within(key, v, 0.1, 10.0, false, " (arms, legs and torso factors)")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A `controller_exec` command and its deadline.
+    fn validate_external_controller(&self) -> Result<(), ScenarioError> {
+        if let Some(d) = self.controller_deadline {
+            if self.controller_exec.is_none() {
+                return Err(ScenarioError {
+                    key: "controller_deadline",
+                    message:
+                        "a deadline for the replies of controller_exec: set controller_exec too"
+                            .into(),
+                });
+            }
+            within(
+                "controller_deadline",
+                d,
+                0.0,
+                MAX_CONTROLLER_DEADLINE_S,
+                true,
+                " s",
+            )?;
+        }
+        if let Some(c) = &self.controller_exec {
+            if c.trim().is_empty() {
+                return Err(ScenarioError {
+                    key: "controller_exec",
+                    message: "the command is empty".into(),
+                });
+            }
+            if let Some(i) = c.find('\0') {
+                return Err(ScenarioError {
+                    key: "controller_exec",
+                    message: format!("a NUL byte at byte {i}: a command line cannot hold one"),
+                });
+            }
+            if self.reorient.is_some() {
+                return Err(ScenarioError {
+                    key: "controller_exec",
+                    message: "a reorientation's cycles supervise the stack's own tasks: run either your controller or `reorient`".into(),
+                });
             }
         }
         Ok(())

@@ -24,10 +24,12 @@ const HANDSHAKE: Duration = Duration::from_secs(10);
 #[derive(Debug, thiserror::Error)]
 pub enum LockstepError {
     /// The deadline is not a positive number of seconds.
-    #[error("--controller-deadline {0}: the deadline must be a positive number of seconds (at most 3600)")]
+    #[error(
+        "controller_deadline {0}: the deadline must be a positive number of seconds (at most 3600)"
+    )]
     Deadline(f64),
     /// The command is empty.
-    #[error("--controller-exec: the command is empty")]
+    #[error("controller_exec: the command is empty")]
     Empty,
     /// The shell could not be started.
     #[error("cannot start the controller `{command}`: {source}")]

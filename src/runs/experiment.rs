@@ -37,6 +37,55 @@ pub enum ExperimentError {
     /// Writing one file.
     #[error(transparent)]
     Write(#[from] crate::report::atomic::WriteError),
+    /// Starting a `controller_exec` process.
+    #[error(transparent)]
+    Controller(#[from] crate::lockstep::LockstepError),
+}
+
+/// The controller the scenario names in its stack's place: the `controller_exec` process,
+/// started and past its handshake (None: the setup's own stack).
+pub fn external_controller(
+    setup: &Setup,
+) -> Result<Option<Box<dyn CommandSource>>, ExperimentError> {
+    let Some(command) = &setup.scenario.controller_exec else {
+        return Ok(None);
+    };
+    let deadline = setup
+        .scenario
+        .controller_deadline
+        .unwrap_or(crate::config::scenario::DEFAULT_CONTROLLER_DEADLINE_S);
+    let hello = crate::lockstep::Hello::of(setup);
+    let client = crate::lockstep::LockstepClient::start(command, &hello, deadline)?;
+    Ok(Some(Box::new(setup.user_controller(client)?)))
+}
+
+/// A run ready to go: its setup checked, its controller started and its directory made, in
+/// that order, so that bad input (a stack, a model, a client that cannot start) leaves nothing
+/// behind, which would also block that `out` next time.
+pub struct PreparedRun {
+    /// The checked setup.
+    pub setup: Setup,
+    /// A `controller_exec` client (None: the setup's own stack).
+    pub source: Option<Box<dyn CommandSource>>,
+    /// The new run directory: `out`, else `runs/<stack>-NNN` (`runs/external-NNN`).
+    pub dir: RunDir,
+}
+
+impl PreparedRun {
+    /// Prepares `scenario` for a run into `out` (new or empty; None: the next free name).
+    pub fn new(scenario: Scenario, out: Option<&std::path::Path>) -> Result<Self, ExperimentError> {
+        let setup = Setup::new(scenario)?;
+        let source = external_controller(&setup)?;
+        let name = match source {
+            Some(_) => "external".to_string(),
+            None => crate::report::run_dir::slug(&setup.scenario.stack),
+        };
+        let dir = match out {
+            Some(p) => RunDir::create(p)?,
+            None => RunDir::next_free(std::path::Path::new("runs"), &name)?,
+        };
+        Ok(PreparedRun { setup, source, dir })
+    }
 }
 
 /// Writes the periodic checkpoints (complete files) while the run goes.
@@ -69,11 +118,14 @@ pub fn run_experiment(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    match Setup::new(scenario) {
-        Ok(setup) => run_setup(setup, dir, interrupt, progress),
+    let prepared = Setup::new(scenario)
+        .map_err(ExperimentError::from)
+        .and_then(|setup| external_controller(&setup).map(|source| (setup, source)));
+    match prepared {
+        Ok((setup, source)) => run_setup_with(setup, source, dir, interrupt, progress),
         Err(e) => {
             dir.release();
-            Err(e.into())
+            Err(e)
         }
     }
 }
