@@ -60,6 +60,9 @@ pub fn run(a: Args) -> Result<()> {
             if s.interrupted { " — INTERRUPTED" } else { "" }
         );
     }
+    for note in &s.controller_notes {
+        super::outln!("note: {note}");
+    }
     // Apart from the speed (its own line), the output repeats bit for bit.
     super::outln!(
         "{:.1} s simulated in {:.1} s of wall time ({:.1}× real time)",

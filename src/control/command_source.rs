@@ -78,6 +78,11 @@ pub trait CommandSource {
     fn files(&self) -> Vec<(&'static str, String)> {
         Vec::new()
     }
+    /// How the controller's parts read their inputs where that differs from their parameters
+    /// alone (the summary's `controller_notes`).
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// Wall times of the round trips to an external controller [µs], if it has any.
     fn round_trips(&self) -> Option<crate::timing::TickStats> {
         None
@@ -113,6 +118,10 @@ impl CommandSource for Controller {
 
     fn initial_momentum(&self) -> [f64; 6] {
         Controller::initial_momentum(self)
+    }
+
+    fn notes(&self) -> Vec<String> {
+        Controller::notes(self)
     }
 
     fn files(&self) -> Vec<(&'static str, String)> {

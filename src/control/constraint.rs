@@ -64,4 +64,10 @@ pub trait Constraint: Send {
         ctx: &mut TickContext,
         out: &mut LinearConstraint,
     ) -> Result<(), ControlError>;
+
+    /// What the constraint made of its inputs when it was built, where that differs from what its
+    /// parameters say on their own (the run's summary lists it under `controller_notes`).
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
 }

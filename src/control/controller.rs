@@ -176,6 +176,11 @@ impl Controller {
         })
     }
 
+    /// What the constraints made of their inputs at build time (see [`Constraint::notes`]).
+    pub fn notes(&self) -> Vec<String> {
+        self.constraints.iter().flat_map(|c| c.notes()).collect()
+    }
+
     /// Puts `supervisor` in charge of switching the tasks and feeding them references.
     pub fn set_supervisor(&mut self, supervisor: Box<dyn Supervisor>) {
         self.supervisor = Some(supervisor);

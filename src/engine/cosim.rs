@@ -167,6 +167,7 @@ impl Cosim {
         let n = robot.hinges.len();
         let mut builder = SummaryBuilder::new(source.name());
         builder.summary.self_collisions.left_out = truth.pairs_left_out();
+        builder.summary.controller_notes = source.notes();
         builder.summary.self_collisions.distances = truth.mesh_distances();
         builder.summary.initial_momentum = crate::report::summary::InitialMomentum {
             measured: truth.initial_momentum(),

@@ -166,6 +166,10 @@ pub struct Summary {
     pub stopped_early: Option<String>,
     /// The first QP failures and feature losses, with their times.
     pub events: Vec<Event>,
+    /// How the controller's constraints read their inputs where that differs from their
+    /// parameters alone, e.g. `SCA` pairs that start inside the safety distance (absent: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub controller_notes: Vec<String>,
 }
 
 /// h₀ as the physics and as the controller know it.
@@ -257,6 +261,7 @@ impl SummaryBuilder {
                 feet_drift_mm: None,
                 interrupted: false,
                 stopped_early: None,
+                controller_notes: Vec::new(),
                 events: Vec::new(),
             },
             pairs: BTreeSet::new(),

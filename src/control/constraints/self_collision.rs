@@ -91,15 +91,27 @@ pub struct SelfCollisionAvoidance {
     jac2: Vec<f64>,
     /// Rows written at the last tick (the ones to free if fewer pairs are near now).
     used: usize,
+    /// Each pair's floor in the damper: `d_s`, or, for a pair that starts closer than `d_s`, the
+    /// farthest it has been since, up to `d_s` (a damper toward `d_s` would demand that it move
+    /// apart, which links such as the two ends of a wrist cannot: the QP would fail every tick).
+    floors: Vec<f64>,
+    /// The pairs that start inside `d_s`, said in the run's summary.
+    started_inside: Vec<String>,
 }
 
 /// `SCA` as the stack language builds it: the robot's pairs and the settings' distances and gain.
 pub fn build(ctx: &BuildContext) -> Result<Box<dyn Constraint>, ControlError> {
-    Ok(Box::new(SelfCollisionAvoidance::new(
+    let mut sca = SelfCollisionAvoidance::new(
         CollisionPairs::new(ctx.model, ctx.robot.base)?,
         ctx.settings.tasks.parameters()?,
         ctx.model.nv(),
-    )?))
+    )?;
+    let start = crate::robot::configuration::Configuration::new(
+        ctx.model.clone(),
+        &ctx.settings.scene.initial_posture,
+    )?;
+    sca.floor_at_start(start.data());
+    Ok(Box::new(sca))
 }
 
 impl SelfCollisionAvoidance {
@@ -112,12 +124,31 @@ impl SelfCollisionAvoidance {
         settings.validate()?;
         Ok(SelfCollisionAvoidance {
             near: Vec::with_capacity(pairs.len()),
-            pairs,
-            settings,
             jac1: vec![0.0; 3 * nv],
             jac2: vec![0.0; 3 * nv],
             used: 0,
+            floors: vec![settings.safety_distance; pairs.len()],
+            started_inside: Vec::new(),
+            pairs,
+            settings,
         })
+    }
+
+    /// Lowers the floor of each pair closer than `d_s` at `start` to its distance there.
+    pub fn floor_at_start(&mut self, start: &crate::mujoco::Data) {
+        let d_s = self.settings.safety_distance;
+        for k in 0..self.pairs.len() {
+            let d = self.pairs.distance(start, k).closest.distance;
+            if d < d_s {
+                self.floors[k] = d;
+                self.started_inside.push(format!(
+                    "SCA: {} start {:.1} mm apart, inside the safety distance d_s = {:.1} mm: they are kept from coming closer, and their floor follows them out to d_s",
+                    self.pairs.name(k),
+                    d * 1e3,
+                    d_s * 1e3
+                ));
+            }
+        }
     }
 }
 
@@ -152,7 +183,10 @@ impl Constraint for SelfCollisionAvoidance {
                 out.matrix[(row, k)] = v;
             }
             out.lower[row] = f64::NEG_INFINITY;
-            out.upper[row] = s.gain * (c.distance - s.safety_distance);
+            // A pair that started inside d_s: its floor follows it out to d_s, never back.
+            let floor = &mut self.floors[near.pair];
+            *floor = floor.max(c.distance.min(s.safety_distance));
+            out.upper[row] = s.gain * (c.distance - *floor);
         }
         for row in self.near.len()..self.used {
             out.lower[row] = f64::NEG_INFINITY;
@@ -160,6 +194,10 @@ impl Constraint for SelfCollisionAvoidance {
         }
         self.used = self.near.len();
         Ok(())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.started_inside.clone()
     }
 }
 
