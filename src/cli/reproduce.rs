@@ -5,10 +5,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use floatsim::config::options::RunOptions;
+use floatsim::config::scenario::Scenario;
 use floatsim::config::setup::Setup;
 use floatsim::report::run_dir::RunDir;
 use floatsim::report::verdict::Verdict;
-use floatsim::runs::reproduce::{combined_summary, reproduce, scenarios, write_report, Progress};
+use floatsim::runs::reproduce::{
+    combined_summary, reproduce, scenarios, write_report, Progress, StackRun,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -24,6 +27,37 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let runs = checked_runs(&a)?;
+    let dir = match &a.out {
+        Some(p) => RunDir::create(p)?,
+        None => RunDir::next_free(Path::new("runs"), "reproduce")?,
+    };
+    super::install_interrupt();
+    // More workers than stacks would idle; the count reported is the one used.
+    let threads = a
+        .threads
+        .map(usize::from)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+        .min(runs.len());
+    let start = std::time::Instant::now();
+    let runs = run_with_progress(&runs, &dir, threads)?;
+    let wall = start.elapsed().as_secs_f64();
+    dir.write("summary.json", combined_summary(&runs).as_bytes())?;
+    write_report(&dir, &runs, wall, threads)?;
+    dir.release();
+    super::outln!("{}", dir.path().display());
+    print_results(&runs)?;
+    super::outln!(
+        "wall time {wall:.1} s on {threads} threads; report: {}",
+        dir.file("report.html").display()
+    );
+    exit_status(&runs, dir.path())
+}
+
+/// The six stacks' scenarios from the options, refused where the options choose what
+/// reproduce chooses itself; every stack's setup checked before a directory is made (as in
+/// `run`).
+fn checked_runs(a: &Args) -> Result<Vec<(&'static str, Scenario)>> {
     if a.options.stack.is_some() {
         bail!("reproduce runs its six stacks (the paper's four and two with SCA); use `floatsim run --stack ...` for another one");
     }
@@ -42,25 +76,21 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     let runs = scenarios(&scenario);
-    // As in `run`: every stack's setup is checked before a directory is made.
     for (name, s) in &runs {
         Setup::new(s.clone()).with_context(|| format!("cannot set up {name} = {}", s.stack))?;
     }
-    let dir = match &a.out {
-        Some(p) => RunDir::create(p)?,
-        None => RunDir::next_free(Path::new("runs"), "reproduce")?,
-    };
-    super::install_interrupt();
-    // More workers than stacks would idle; the count reported is the one used.
-    let threads = a
-        .threads
-        .map(usize::from)
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
-        .min(runs.len());
-    // One line per stack (queued, running with its own clock, or done) and a total; all of
-    // them cleared at the end, when the results table replaces them.
+    Ok(runs)
+}
+
+/// Runs the stacks with one line per stack (queued, running with its own clock, or done) and a
+/// total; all of them cleared at the end, when the results table replaces them.
+fn run_with_progress(
+    runs: &[(&'static str, Scenario)],
+    dir: &RunDir,
+    threads: usize,
+) -> Result<Vec<StackRun>> {
     let multi = indicatif::MultiProgress::new();
-    let per_stack = scenario.duration;
+    let per_stack = runs.first().map_or(0.0, |(_, s)| s.duration);
     let bars: Vec<(String, indicatif::ProgressBar)> = runs
         .iter()
         .map(|(n, _)| {
@@ -71,8 +101,7 @@ pub fn run(a: Args) -> Result<()> {
         .collect();
     let total = multi.add(super::queued_bar(per_stack * runs.len() as f64, "total"));
     let done = std::sync::Mutex::new(vec![0.0f64; runs.len()]);
-    let start = std::time::Instant::now();
-    let runs = reproduce(&runs, &dir, threads, &super::INTERRUPT, &|name, event| {
+    let runs = reproduce(runs, dir, threads, &super::INTERRUPT, &|name, event| {
         let Some(i) = bars.iter().position(|(n, _)| n == name) else {
             return;
         };
@@ -100,17 +129,17 @@ pub fn run(a: Args) -> Result<()> {
         let sum: f64 = done.iter().sum();
         total.set_position((sum * 10.0).round() as u64);
     })?;
-    let wall = start.elapsed().as_secs_f64();
     total.finish_and_clear();
     let _ = multi.clear();
-    dir.write("summary.json", combined_summary(&runs).as_bytes())?;
-    write_report(&dir, &runs, wall, threads)?;
-    dir.release();
-    super::outln!("{}", dir.path().display());
-    for r in &runs {
+    Ok(runs)
+}
+
+/// One line of figures per stack.
+fn print_results(runs: &[StackRun]) -> Result<()> {
+    use floatsim::report::metrics::*;
+    for r in runs {
         match &r.outcome {
             Ok(o) => {
-                use floatsim::report::metrics::*;
                 let s = &o.summary;
                 super::outln!(
                     "{:<15} error {:>6} → {:>7} px  converged {:>6}  base yaw cmd {:>8} meas {:>8}  torso yaw/limit {:>5}  CoM drift {}  {}",
@@ -128,12 +157,13 @@ pub fn run(a: Args) -> Result<()> {
             Err(e) => super::outln!("{:<15} FAILED: {e}", r.name),
         }
     }
-    super::outln!(
-        "wall time {wall:.1} s on {threads} threads; report: {}",
-        dir.file("report.html").display()
-    );
+    Ok(())
+}
+
+/// An error if a stack failed; the interruption's message if one was interrupted.
+fn exit_status(runs: &[StackRun], dir: &Path) -> Result<()> {
     let mut failed = false;
-    for r in &runs {
+    for r in runs {
         match &r.outcome {
             Err(_) => failed = true,
             Ok(o) => {
@@ -154,7 +184,7 @@ pub fn run(a: Args) -> Result<()> {
         .map(|o| o.summary.sim_time_s)
         .reduce(f64::min)
     {
-        return super::interrupted(t, dir.path());
+        return super::interrupted(t, dir);
     }
     Ok(())
 }

@@ -245,6 +245,98 @@ impl Channels {
         )?;
         Ok(())
     }
+
+    /// One camera frame at `t`: the image as PNG, the calibration, and the detected and
+    /// desired features of `fields` (the row's columns).
+    fn put_camera<W: Write + std::io::Seek>(
+        &mut self,
+        mcap: &mut mcap::Writer<W>,
+        t: f64,
+        frame_id: &str,
+        pinhole: &CameraModel,
+        image: image::RgbImage,
+        fields: &BTreeMap<&str, &str>,
+    ) -> Result<(), ExportError> {
+        let mut png = Vec::new();
+        image::DynamicImage::ImageRgb8(image)
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| ExportError::Mcap(e.to_string()))?;
+        self.put(
+            mcap,
+            topic::IMAGE,
+            t,
+            &json!({"timestamp": stamp(t), "frame_id": frame_id, "format": "png",
+                "data": base64::engine::general_purpose::STANDARD.encode(&png)}),
+        )?;
+        let (fx, fy, cx, cy) = (pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy);
+        self.put(
+        mcap,
+        topic::CALIBRATION,
+        t,
+        &json!({"timestamp": stamp(t), "frame_id": frame_id, "width": pinhole.width, "height": pinhole.height,
+                "distortion_model": "plumb_bob", "D": [0.0, 0.0, 0.0, 0.0, 0.0],
+                "K": [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+                "R": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                "P": [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]}),
+    )?;
+        let mut points = Vec::new();
+        for (prefix, [r, g, b]) in [("feature", [0.0, 0.8, 0.0]), ("desired", [0.9, 0.0, 0.0])] {
+            if let Some(p) = feature_points(fields, prefix) {
+                points.push(json!({"timestamp": stamp(t), "type": 1, "points": p,
+                "outline_color": {"r": r, "g": g, "b": b, "a": 1.0}, "thickness": 8.0}));
+            }
+        }
+        self.put(
+            mcap,
+            topic::FEATURES,
+            t,
+            &json!({"circles": [], "points": points, "texts": []}),
+        )?;
+        Ok(())
+    }
+}
+
+/// The MCAP file on `file`: its schemas and channels registered, `run`'s config and summary
+/// written as its metadata.
+fn start_file<W: Write + std::io::Seek>(
+    file: W,
+    run: &LoggedRun,
+) -> Result<(mcap::Writer<W>, Channels), ExportError> {
+    let mut mcap = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .library(concat!("floatsim ", env!("CARGO_PKG_VERSION")))
+        .create(file)?;
+    let mut channels = Channels {
+        ids: BTreeMap::new(),
+        counts: ExportCounts::default(),
+    };
+    for (name, schema_name) in [
+        (topic::TIMESERIES, "floatsim.TimeseriesRow"),
+        (topic::TF, "foxglove.FrameTransforms"),
+        (topic::SCENE, "foxglove.SceneUpdate"),
+        (topic::IMAGE, "foxglove.CompressedImage"),
+        (topic::CALIBRATION, "foxglove.CameraCalibration"),
+        (topic::FEATURES, "foxglove.ImageAnnotations"),
+    ] {
+        let s = mcap.add_schema(
+            schema_name,
+            "jsonschema",
+            schema(schema_name).to_string().as_bytes(),
+        )?;
+        let c = mcap.add_channel(s, name, "json", &BTreeMap::new())?;
+        channels.ids.insert(name, (c, 0));
+    }
+    mcap.write_metadata(&mcap::records::Metadata {
+        name: "floatsim run".into(),
+        metadata: BTreeMap::from([
+            ("config.toml".into(), run.scenario.to_toml()),
+            (
+                "summary.json".into(),
+                std::fs::read_to_string(run.dir.join("summary.json")).unwrap_or_default(),
+            ),
+        ]),
+    })?;
+    Ok((mcap, channels))
 }
 
 /// Writes `run` as the new MCAP file `out`, streamed into a temporary file beside it and moved
@@ -300,40 +392,7 @@ fn write_mcap<W: Write + std::io::Seek>(
         h,
     );
     let camera_period = 1.0 / run.scenario.camera_rate;
-    let mut mcap = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .library(concat!("floatsim ", env!("CARGO_PKG_VERSION")))
-        .create(file)?;
-    let mut channels = Channels {
-        ids: BTreeMap::new(),
-        counts: ExportCounts::default(),
-    };
-    for (name, schema_name) in [
-        (topic::TIMESERIES, "floatsim.TimeseriesRow"),
-        (topic::TF, "foxglove.FrameTransforms"),
-        (topic::SCENE, "foxglove.SceneUpdate"),
-        (topic::IMAGE, "foxglove.CompressedImage"),
-        (topic::CALIBRATION, "foxglove.CameraCalibration"),
-        (topic::FEATURES, "foxglove.ImageAnnotations"),
-    ] {
-        let s = mcap.add_schema(
-            schema_name,
-            "jsonschema",
-            schema(schema_name).to_string().as_bytes(),
-        )?;
-        let c = mcap.add_channel(s, name, "json", &BTreeMap::new())?;
-        channels.ids.insert(name, (c, 0));
-    }
-    mcap.write_metadata(&mcap::records::Metadata {
-        name: "floatsim run".into(),
-        metadata: BTreeMap::from([
-            ("config.toml".into(), run.scenario.to_toml()),
-            (
-                "summary.json".into(),
-                std::fs::read_to_string(run.dir.join("summary.json")).unwrap_or_default(),
-            ),
-        ]),
-    })?;
+    let (mut mcap, mut channels) = start_file(file, run)?;
     let frame_id = names.camera.as_str();
     let mut first = true;
     for row in run.rows()? {
@@ -368,41 +427,7 @@ fn write_mcap<W: Write + std::io::Seek>(
         }
         channels.put(&mut mcap, topic::TF, t, &transforms(&model, data, root, t))?;
         let Some(image) = image else { continue };
-        let mut png = Vec::new();
-        image::DynamicImage::ImageRgb8(image)
-            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| ExportError::Mcap(e.to_string()))?;
-        channels.put(
-            &mut mcap,
-            topic::IMAGE,
-            t,
-            &json!({"timestamp": stamp(t), "frame_id": frame_id, "format": "png",
-                    "data": base64::engine::general_purpose::STANDARD.encode(&png)}),
-        )?;
-        let (fx, fy, cx, cy) = (pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy);
-        channels.put(
-            &mut mcap,
-            topic::CALIBRATION,
-            t,
-            &json!({"timestamp": stamp(t), "frame_id": frame_id, "width": w, "height": h,
-                    "distortion_model": "plumb_bob", "D": [0.0, 0.0, 0.0, 0.0, 0.0],
-                    "K": [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
-                    "R": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-                    "P": [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]}),
-        )?;
-        let mut points = Vec::new();
-        for (prefix, [r, g, b]) in [("feature", [0.0, 0.8, 0.0]), ("desired", [0.9, 0.0, 0.0])] {
-            if let Some(p) = feature_points(&fields, prefix) {
-                points.push(json!({"timestamp": stamp(t), "type": 1, "points": p,
-                    "outline_color": {"r": r, "g": g, "b": b, "a": 1.0}, "thickness": 8.0}));
-            }
-        }
-        channels.put(
-            &mut mcap,
-            topic::FEATURES,
-            t,
-            &json!({"circles": [], "points": points, "texts": []}),
-        )?;
+        channels.put_camera(&mut mcap, t, frame_id, &pinhole, image, &fields)?;
     }
     mcap.finish()?;
     mcap.into_inner()
