@@ -144,6 +144,14 @@ pub const TASK_KEYS: &[(&str, &str, &str)] = &[
     ("SCA", "gain", "sca_gain"),
 ];
 
+/// The flat key that sets `task`'s parameter `key` (see [`TASK_KEYS`]), if there is one.
+pub fn flat_key(task: &str, key: &str) -> Option<&'static str> {
+    TASK_KEYS
+        .iter()
+        .find(|(t, k, _)| *t == task && *k == key)
+        .map(|(_, _, flat)| *flat)
+}
+
 /// How a reorientation cycles (see `floatsim reorient`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -354,13 +362,13 @@ impl Scenario {
         crate::control::settings::TaskTables::new(tables)
     }
 
-    /// `SCA`'s distances and gain.
-    pub fn self_collision_settings(&self) -> SelfCollisionSettings {
-        SelfCollisionSettings {
-            safety_distance: self.sca_safety_distance,
-            influence_distance: self.sca_influence_distance,
-            gain: self.sca_gain,
-        }
+    /// `SCA`'s distances and gain, read as `SCA` reads them: its table of [`Self::task_tables`]
+    /// (the flat keys through [`TASK_KEYS`], then `[task.SCA]`), ranges not checked yet (see
+    /// [`SelfCollisionSettings::first_invalid`]).
+    pub fn self_collision_settings(
+        &self,
+    ) -> Result<SelfCollisionSettings, crate::control::parameter::ParameterError> {
+        self.task_tables().read()
     }
 
     /// The physics scene: the MJCF if one is given, else the built-in cabin chosen, else the

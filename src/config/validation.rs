@@ -2,7 +2,7 @@
 //! `[task.NAME]` table against its task's own parameters; the first problem is named by its key.
 
 use crate::config::scenario::{
-    Scenario, ScenarioError, MAX_DURATION_S, MAX_JOINT_SPEED, MAX_LOG_ROWS, MAX_POSITION,
+    flat_key, Scenario, ScenarioError, MAX_DURATION_S, MAX_JOINT_SPEED, MAX_LOG_ROWS, MAX_POSITION,
     MAX_WEIGHT, TASK_KEYS,
 };
 use crate::input::shown;
@@ -182,13 +182,14 @@ impl Scenario {
             " rad",
         )?;
         self.gain("sca_gain", self.sca_gain)?;
-        if let Some((field, message)) = self.self_collision_settings().first_invalid() {
+        // A table `SCA` cannot read is the key `task`'s error, as `validate_task_tables` words it.
+        let sca = self.self_collision_settings().map_err(|e| ScenarioError {
+            key: "task",
+            message: e.to_string(),
+        })?;
+        if let Some((field, message)) = sca.first_invalid() {
             return Err(ScenarioError {
-                key: match field {
-                    "safety_distance" => "sca_safety_distance",
-                    "influence_distance" => "sca_influence_distance",
-                    _ => "sca_gain",
-                },
+                key: flat_key("SCA", field).unwrap_or("task"),
                 message: format!("SCA: {message}"),
             });
         }

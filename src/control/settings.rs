@@ -33,21 +33,33 @@ impl TaskTables {
 
     /// The parameters of `T`, from its table (its defaults for what the table leaves out).
     pub fn parameters<T: TaskParameters>(&self) -> Result<T, ParameterError> {
-        let table = self.0.get(T::NAME).cloned().unwrap_or_default();
-        parse::<T>(&table)
+        let t: T = self.read()?;
+        t.validate()?;
+        Ok(t)
+    }
+
+    /// The same, with the ranges not checked yet: for a caller that names the value out of
+    /// range by a key of its own (a run config's flat key).
+    pub fn read<T: TaskParameters>(&self) -> Result<T, ParameterError> {
+        read(self.0.get(T::NAME).unwrap_or(&toml::Table::new()))
     }
 }
 
 /// `T` from `table`, checked: an unknown key or a value out of range names the key.
 pub fn parse<T: TaskParameters>(table: &toml::Table) -> Result<T, ParameterError> {
-    let t: T = toml::Value::Table(table.clone())
+    let t: T = read(table)?;
+    t.validate()?;
+    Ok(t)
+}
+
+/// `T` from `table`, unknown keys refused, ranges not checked.
+fn read<T: TaskParameters>(table: &toml::Table) -> Result<T, ParameterError> {
+    toml::Value::Table(table.clone())
         .try_into()
         .map_err(|e: toml::de::Error| ParameterError::Invalid {
             task: T::NAME,
             message: format!("[task.{}]: {}", T::NAME, e.message()),
-        })?;
-    t.validate()?;
-    Ok(t)
+        })
 }
 
 /// Whether `table` holds valid parameters of `T` (what a registry entry checks a run config's
