@@ -1,6 +1,7 @@
 //! A sweep's statistics state what they count: every mean says its n and how many runs had no
 //! value (a time to converge averaged over the seeds that converged says so), and the axes
-//! pooled into a mean are named, in the figure and on the page.
+//! pooled into a mean are named, in the figure and on the page, as are the runs it is taken
+//! from and the model they simulate.
 
 mod common;
 
@@ -66,7 +67,8 @@ fn means_state_their_n_what_they_left_out_and_the_pooled_axes() {
     // the figure and on the page.
     let expected = "converged (< 2 px) at [s] against yaw_target: mean ± standard deviation \
                     across runs (n = 0–1 per point), pooled over camera_noise_sigma; \
-                    not converged in 6 of 8 runs (left out)";
+                    not converged in 6 of 8 runs (left out); from all 8 runs, model: the \
+                    built-in COMAN";
     assert!(titles.iter().any(|t| t == expected), "{titles:#?}");
     assert!(
         html.contains(&expected.replace('<', "&lt;")),
@@ -74,7 +76,8 @@ fn means_state_their_n_what_they_left_out_and_the_pooled_axes() {
     );
     // A figure every run has: n = 2 per point, nothing left out.
     let complete = "final visual error [px] against camera_noise_sigma: mean ± standard \
-                    deviation across runs (n = 2 per point), pooled over yaw_target";
+                    deviation across runs (n = 2 per point), pooled over yaw_target; from all 8 \
+                    runs, model: the built-in COMAN";
     assert!(titles.iter().any(|t| t == complete), "{titles:#?}");
     // The axis plotted against is never said to be pooled.
     assert!(

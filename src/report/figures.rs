@@ -52,6 +52,87 @@ pub fn comparison_stroke(i: usize) -> Stroke {
     }
 }
 
+/// The figures drawn so far into a directory.
+struct Drawn<'d> {
+    dir: &'d Path,
+    figures: Vec<FigureInfo>,
+}
+
+impl Drawn<'_> {
+    /// Draws `fig` as `<stem>.png` and `.svg`.
+    fn put(&mut self, stem: &str, fig: Figure) -> Result<(), WriteError> {
+        self.figures.push(draw(self.dir, stem, &fig)?);
+        Ok(())
+    }
+}
+
+/// A one-panel figure against time, linear, without reference lines.
+fn over_time<'a>(title: impl Into<String>, y_label: &str, series: Vec<Series<'a>>) -> Figure<'a> {
+    Figure::single(title, TIME, y_label, series, vec![], false)
+}
+
+/// A panel with a title, linear, without reference lines.
+fn panel<'a>(title: impl Into<String>, y_label: &str, series: Vec<Series<'a>>) -> Panel<'a> {
+    Panel {
+        title: Some(title.into()),
+        y_label: y_label.into(),
+        series,
+        hlines: vec![],
+        log_y: false,
+    }
+}
+
+/// The x axis of every figure of a run.
+const TIME: &str = "time [s]";
+
+/// The ground truth (solid, colour 0) and the controller's value drawn over it (dashed,
+/// colour 1), named `commanded`.
+fn against<'a>(
+    t: &'a [f64],
+    measured: Vec<f64>,
+    commanded: &str,
+    computed: Vec<f64>,
+) -> Vec<Series<'a>> {
+    vec![
+        Series::line("measured (MuJoCo)", t, measured, Stroke::measured(0)),
+        Series::line(commanded, t, computed, Stroke::commanded(1)),
+    ]
+}
+
+/// For each of x, y, z: the measured line and the commanded one, in the axis's colour, named
+/// `<name(axis)> measured` and `<name(axis)> commanded`.
+fn per_axis<'a>(
+    t: &'a [f64],
+    name: impl Fn(&str) -> String,
+    measured: impl Fn(usize) -> Vec<f64>,
+    commanded: impl Fn(usize) -> Vec<f64>,
+) -> Vec<Series<'a>> {
+    let mut out = Vec::new();
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        out.push(Series::line(
+            format!("{} measured", name(axis)),
+            t,
+            measured(k),
+            Stroke::measured(k),
+        ));
+        out.push(Series::line(
+            format!("{} commanded", name(axis)),
+            t,
+            commanded(k),
+            Stroke::commanded(k),
+        ));
+    }
+    out
+}
+
+/// The lines ±`limit` of a joint.
+fn joint_limits(limit: f64) -> Vec<HLine> {
+    vec![
+        HLine::new(limit, format!("limit ±{limit} rad")),
+        HLine::new(-limit, ""),
+    ]
+}
+
 /// The figures of one run, from its trace, into `dir`; `groups` split the joints into panels.
 pub fn run_figures(
     dir: &Path,
@@ -62,32 +143,30 @@ pub fn run_figures(
     groups: &[JointGroup],
     attitude_target: Option<nalgebra::UnitQuaternion<f64>>,
 ) -> Result<Vec<FigureInfo>, WriteError> {
-    let mut figures = Vec::new();
-    let mut put = |stem: &str, fig: Figure| -> Result<(), WriteError> {
-        figures.push(draw(dir, stem, &fig)?);
-        Ok(())
+    let mut out = Drawn {
+        dir,
+        figures: Vec::new(),
     };
     if let Some(target) = attitude_target {
-        attitude_figures(&mut put, trace, title, target)?;
+        attitude_figures(&mut out, trace, title, target)?;
     }
-    joints_figure(&mut put, trace, title, groups)?;
-    base_figures(&mut put, trace, title)?;
-    visual_error_figure(&mut put, trace, title)?;
-    momentum_figures(&mut put, trace, title)?;
-    self_distance_figure(&mut put, trace, title)?;
-    torso_yaw_figure(&mut put, trace, title, reported, torso_limit)?;
-    Ok(figures)
+    joints_figure(&mut out, trace, title, groups)?;
+    base_figures(&mut out, trace, title)?;
+    visual_error_figure(&mut out, trace, title)?;
+    momentum_figures(&mut out, trace, title)?;
+    self_distance_figure(&mut out, trace, title)?;
+    torso_yaw_figure(&mut out, trace, title, reported, torso_limit)?;
+    Ok(out.figures)
 }
 
 /// The attitude figures, against the attitude task's `target`: the error to it, roll-pitch-yaw
 /// and the rotation from the start.
-fn attitude_figures<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
+fn attitude_figures(
+    out: &mut Drawn,
+    trace: &Trace,
     title: &str,
     target: nalgebra::UnitQuaternion<f64>,
 ) -> Result<(), WriteError> {
-    let t = &trace.time;
     let quats = |q: &[Vec<f64>; 4]| -> Vec<nalgebra::UnitQuaternion<f64>> {
         (0..q[0].len())
             .map(|i| crate::robot::frames::quat_wxyz(&[q[0][i], q[1][i], q[2][i], q[3][i]]))
@@ -100,290 +179,213 @@ fn attitude_figures<'a>(
     let error = |qs: &[nalgebra::UnitQuaternion<f64>]| -> Vec<f64> {
         qs.iter().map(|q| target.angle_to(q).to_degrees()).collect()
     };
-    put(
+    out.put(
         "attitude_error",
         Figure::single(
             format!("{title}: base attitude error to the target"),
-            "time [s]",
+            TIME,
             "error [deg]",
-            vec![
-                Series::line(
-                    "measured (MuJoCo)",
-                    t,
-                    error(&measured),
-                    Stroke::measured(0),
-                ),
-                Series::line("commanded", t, error(&commanded), Stroke::commanded(1)),
-            ],
+            against(
+                &trace.time,
+                error(&measured),
+                "commanded",
+                error(&commanded),
+            ),
             vec![HLine::new(2.0, "2°")],
             false,
         ),
     )?;
-    euler_figure(put, trace, title, &measured, &commanded)?;
-    rotation_from_start_figure(put, trace, title, &measured, &commanded)?;
-    Ok(())
+    euler_figure(out, trace, title, (&measured, &commanded))?;
+    rotation_from_start_figure(out, trace, title, (&measured, &commanded))
 }
 
+/// The base's attitude at each row, measured (MuJoCo) and commanded.
+type Attitudes<'q> = (
+    &'q [nalgebra::UnitQuaternion<f64>],
+    &'q [nalgebra::UnitQuaternion<f64>],
+);
+
 /// Roll, pitch, yaw (fixed axes x, y, z), a panel each, continuous through ±180°.
-fn euler_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
+fn euler_figure(
+    out: &mut Drawn,
+    trace: &Trace,
     title: &str,
-    measured: &[nalgebra::UnitQuaternion<f64>],
-    commanded: &[nalgebra::UnitQuaternion<f64>],
+    (measured, commanded): Attitudes,
 ) -> Result<(), WriteError> {
-    let t = &trace.time;
     let degrees = |a: [Vec<f64>; 3]| a.map(|v| v.iter().map(|r| r.to_degrees()).collect());
     let (euler_measured, euler_commanded): ([Vec<f64>; 3], [Vec<f64>; 3]) = (
-        degrees(continuous_euler(&measured)),
-        degrees(continuous_euler(&commanded)),
+        degrees(continuous_euler(measured)),
+        degrees(continuous_euler(commanded)),
     );
     let panels = ["roll", "pitch", "yaw"]
         .iter()
         .enumerate()
-        .map(|(k, name)| Panel {
-            title: Some(format!(
-                "{name} (about world {}, unwrapped)",
-                ["x", "y", "z"][k]
-            )),
-            y_label: "[deg]".into(),
-            series: vec![
-                Series::line(
-                    "measured (MuJoCo)",
-                    t,
+        .map(|(k, name)| {
+            panel(
+                format!("{name} (about world {}, unwrapped)", ["x", "y", "z"][k]),
+                "[deg]",
+                against(
+                    &trace.time,
                     euler_measured[k].clone(),
-                    Stroke::measured(0),
-                ),
-                Series::line(
                     "commanded",
-                    t,
                     euler_commanded[k].clone(),
-                    Stroke::commanded(1),
                 ),
-            ],
-            hlines: vec![],
-            log_y: false,
+            )
         })
         .collect();
-    put(
+    out.put(
         "base_attitude",
         Figure::new(
             format!("{title}: base attitude, commanded vs ground truth"),
-            "time [s]",
+            TIME,
             panels,
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// The same turn free of any angle convention: the rotation from the start as an axis and an
 /// angle (its vector θ n, in world axes).
-fn rotation_from_start_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
+fn rotation_from_start_figure(
+    out: &mut Drawn,
+    trace: &Trace,
     title: &str,
-    measured: &[nalgebra::UnitQuaternion<f64>],
-    commanded: &[nalgebra::UnitQuaternion<f64>],
+    (measured, commanded): Attitudes,
 ) -> Result<(), WriteError> {
     let t = &trace.time;
     let (from_measured, from_commanded) = (
-        rotation_from_start(&measured),
-        rotation_from_start(&commanded),
+        rotation_from_start(measured),
+        rotation_from_start(commanded),
     );
     let angle = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
         v.iter().map(|r| r.norm().to_degrees()).collect()
     };
-    let mut components = Vec::new();
-    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-        let part = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
-            v.iter().map(|r| r[k].to_degrees()).collect()
-        };
-        components.push(Series::line(
-            format!("θ n{axis} measured"),
-            t,
-            part(&from_measured),
-            Stroke::measured(k),
-        ));
-        components.push(Series::line(
-            format!("θ n{axis} commanded"),
-            t,
-            part(&from_commanded),
-            Stroke::commanded(k),
-        ));
-    }
-    put(
+    let part = |v: &[nalgebra::Vector3<f64>], k: usize| -> Vec<f64> {
+        v.iter().map(|r| r[k].to_degrees()).collect()
+    };
+    let components = per_axis(
+        t,
+        |axis| format!("θ n{axis}"),
+        |k| part(&from_measured, k),
+        |k| part(&from_commanded, k),
+    );
+    out.put(
         "attitude_from_start",
         Figure::new(
             format!("{title}: base rotation from the start, as axis and angle"),
-            "time [s]",
+            TIME,
             vec![
-                Panel {
-                    title: Some("rotation angle θ from the start".into()),
-                    y_label: "θ [deg]".into(),
-                    series: vec![
-                        Series::line(
-                            "measured (MuJoCo)",
-                            t,
-                            angle(&from_measured),
-                            Stroke::measured(0),
-                        ),
-                        Series::line("commanded", t, angle(&from_commanded), Stroke::commanded(1)),
-                    ],
-                    hlines: vec![],
-                    log_y: false,
-                },
-                Panel {
-                    title: Some("rotation vector θ n (world axes)".into()),
-                    y_label: "[deg]".into(),
-                    series: components,
-                    hlines: vec![],
-                    log_y: false,
-                },
+                panel(
+                    "rotation angle θ from the start",
+                    "θ [deg]",
+                    against(
+                        t,
+                        angle(&from_measured),
+                        "commanded",
+                        angle(&from_commanded),
+                    ),
+                ),
+                panel("rotation vector θ n (world axes)", "[deg]", components),
             ],
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// Fig. 4a/5a bottom: the joints, a panel per limb.
-fn joints_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
+fn joints_figure(
+    out: &mut Drawn,
+    trace: &Trace,
     title: &str,
     groups: &[JointGroup],
 ) -> Result<(), WriteError> {
-    let t = &trace.time;
     let panels = groups
         .iter()
-        .map(|g| Panel {
-            title: Some(g.title.clone()),
-            y_label: "[rad]".into(),
-            series: g
+        .map(|g| {
+            let series = g
                 .hinges
                 .iter()
                 .enumerate()
                 .map(|(k, &j)| {
                     Series::line(
                         trace.hinges[j].clone(),
-                        t,
+                        &trace.time,
                         trace.measured_joints[j].clone(),
                         Stroke::nth(k),
                     )
                 })
-                .collect(),
-            hlines: vec![],
-            log_y: false,
+                .collect();
+            panel(g.title.clone(), "[rad]", series)
         })
         .collect();
-    put(
+    out.put(
         "joints",
         Figure::new(
             format!("{title}: joint positions (measured), by limb"),
-            "time [s]",
+            TIME,
             panels,
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// Fig. 4a/5a top: commanded vs ground-truth base orientation and position.
-fn base_figures<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
-    title: &str,
-) -> Result<(), WriteError> {
+fn base_figures(out: &mut Drawn, trace: &Trace, title: &str) -> Result<(), WriteError> {
     let t = &trace.time;
-    put(
+    out.put(
         "base_yaw",
-        Figure::single(
+        over_time(
             format!("{title}: base yaw, commanded vs ground truth"),
-            "time [s]",
             "yaw [deg]",
-            vec![
-                Series::line(
-                    "measured (MuJoCo)",
-                    t,
-                    trace.measured_base_yaw_deg.clone(),
-                    Stroke::measured(0),
-                ),
-                Series::line(
-                    "commanded",
-                    t,
-                    trace.commanded_base_yaw_deg.clone(),
-                    Stroke::commanded(1),
-                ),
-            ],
-            vec![],
-            false,
+            against(
+                t,
+                trace.measured_base_yaw_deg.clone(),
+                "commanded",
+                trace.commanded_base_yaw_deg.clone(),
+            ),
         ),
     )?;
-    let mut position = Vec::new();
-    for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-        position.push(Series::line(
-            format!("{axis} measured"),
-            t,
-            trace.measured_base_position[i].clone(),
-            Stroke::measured(i),
-        ));
-        position.push(Series::line(
-            format!("{axis} commanded"),
-            t,
-            trace.commanded_base_position[i].clone(),
-            Stroke::commanded(i),
-        ));
-    }
-    put(
+    let position = per_axis(
+        t,
+        str::to_string,
+        |k| trace.measured_base_position[k].clone(),
+        |k| trace.commanded_base_position[k].clone(),
+    );
+    out.put(
         "base_position",
-        Figure::single(
+        over_time(
             format!("{title}: base position, commanded vs ground truth"),
-            "time [s]",
             "[m]",
             position,
-            vec![],
-            false,
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// Fig. 4b/5b: the visual error, on a log axis so that the last tenth of a pixel shows.
-fn visual_error_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
-    title: &str,
-) -> Result<(), WriteError> {
-    let t = &trace.time;
-    put(
+fn visual_error_figure(out: &mut Drawn, trace: &Trace, title: &str) -> Result<(), WriteError> {
+    out.put(
         "visual_error",
         Figure::single(
             format!("{title}: visual error (mean per point)"),
-            "time [s]",
+            TIME,
             "|s − s_d| [px]",
             vec![Series::line(
                 "|s − s_d|",
-                t,
+                &trace.time,
                 trace.visual_error_px.clone(),
                 Stroke::measured(0),
             )],
             vec![HLine::new(2.0, "2 px (converged)")],
             true,
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// Fig. 5c: ‖CM‖ and CoM.
-fn momentum_figures<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
-    title: &str,
-) -> Result<(), WriteError> {
+fn momentum_figures(out: &mut Drawn, trace: &Trace, title: &str) -> Result<(), WriteError> {
     let t = &trace.time;
-    put(
+    out.put(
         "momentum",
         Figure::single(
             format!("{title}: centroidal momentum"),
-            "time [s]",
+            TIME,
             "norm",
             vec![
                 Series::line(
@@ -423,85 +425,61 @@ fn momentum_figures<'a>(
             )
         })
         .collect();
-    put(
+    out.put(
         "com",
-        Figure::single(
-            format!("{title}: CoM drift (measured)"),
-            "time [s]",
-            "[mm]",
-            com,
-            vec![],
-            false,
-        ),
-    )?;
-    Ok(())
+        over_time(format!("{title}: CoM drift (measured)"), "[mm]", com),
+    )
 }
 
 /// The nearest pair of links, measured and in the controller's model.
-fn self_distance_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
-    title: &str,
-) -> Result<(), WriteError> {
-    let t = &trace.time;
-    put(
+fn self_distance_figure(out: &mut Drawn, trace: &Trace, title: &str) -> Result<(), WriteError> {
+    out.put(
         "self_distance",
         Figure::single(
             format!("{title}: nearest pair of links"),
-            "time [s]",
+            TIME,
             "distance [mm]",
-            vec![
-                Series::line(
-                    "measured (MuJoCo)",
-                    t,
-                    trace.measured_min_self_distance_mm.clone(),
-                    Stroke::measured(0),
-                ),
-                Series::line(
-                    "controller model",
-                    t,
-                    trace.commanded_min_self_distance_mm.clone(),
-                    Stroke::commanded(1),
-                ),
-            ],
+            against(
+                &trace.time,
+                trace.measured_min_self_distance_mm.clone(),
+                "controller model",
+                trace.commanded_min_self_distance_mm.clone(),
+            ),
             vec![HLine::new(0.0, "contact")],
             false,
         ),
-    )?;
-    Ok(())
+    )
 }
 
 /// The reported joint against its limit ±`torso_limit`.
-fn torso_yaw_figure<'a>(
-    put: &mut impl FnMut(&str, Figure<'a>) -> Result<(), WriteError>,
-    trace: &'a Trace,
+fn torso_yaw_figure(
+    out: &mut Drawn,
+    trace: &Trace,
     title: &str,
     reported: Option<&str>,
     torso_limit: f64,
 ) -> Result<(), WriteError> {
-    let t = &trace.time;
-    if let Some((name, (measured, commanded))) =
+    let Some((name, (measured, commanded))) =
         reported.and_then(|name| Some((name, trace.joint(name)?)))
-    {
-        put(
-            "torso_yaw",
-            Figure::single(
-                format!("{title}: {name}, the reported joint"),
-                "time [s]",
-                "[rad]",
-                vec![
-                    Series::line("measured", t, measured.to_vec(), Stroke::measured(0)),
-                    Series::line("commanded", t, commanded.to_vec(), Stroke::commanded(1)),
-                ],
-                vec![
-                    HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),
-                    HLine::new(-torso_limit, ""),
-                ],
-                false,
+    else {
+        return Ok(());
+    };
+    out.put(
+        "torso_yaw",
+        Figure::single(
+            format!("{title}: {name}, the reported joint"),
+            TIME,
+            "[rad]",
+            against(
+                &trace.time,
+                measured.to_vec(),
+                "commanded",
+                commanded.to_vec(),
             ),
-        )?;
-    }
-    Ok(())
+            joint_limits(torso_limit),
+            false,
+        ),
+    )
 }
 
 /// One stack of a comparison: its name and trace.
@@ -515,7 +493,10 @@ pub fn comparison_figures(
     torso_limit: f64,
     safety_distance_mm: f64,
 ) -> Result<Vec<FigureInfo>, WriteError> {
-    let mut figures = Vec::new();
+    let mut out = Drawn {
+        dir,
+        figures: Vec::new(),
+    };
     let lines = |column: &dyn Fn(&Trace) -> Option<Vec<f64>>| -> Vec<Series> {
         runs.iter()
             .enumerate()
@@ -529,18 +510,17 @@ pub fn comparison_figures(
             })
             .collect()
     };
-    figures.push(draw(
-        dir,
+    out.put(
         "visual_error_all",
-        &Figure::single(
+        Figure::single(
             "visual error of all stacks",
-            "time [s]",
+            TIME,
             "|s − s_d| [px]",
             lines(&|t| Some(t.visual_error_px.clone())),
             vec![HLine::new(2.0, "2 px (converged)")],
             true,
         ),
-    )?);
+    )?;
     let mut yaw = Vec::new();
     for (i, (name, t)) in runs.iter().enumerate() {
         yaw.push(Series::line(
@@ -560,41 +540,32 @@ pub fn comparison_figures(
             },
         ));
     }
-    figures.push(draw(
-        dir,
+    out.put(
         "base_yaw_all",
-        &Figure::single(
+        over_time(
             "base yaw of all stacks: ground truth (as in the comparison strokes) and commanded (dotted)",
-            "time [s]",
             "yaw [deg]",
             yaw,
-            vec![],
-            false,
         ),
-    )?);
+    )?;
     if let Some(name) = reported {
-        figures.push(draw(
-            dir,
+        out.put(
             "torso_yaw_all",
-            &Figure::single(
+            Figure::single(
                 format!("{name} (the reported joint; COMAN's torso yaw), measured, of all stacks (Fig. 6)"),
-                "time [s]",
+                TIME,
                 "[rad]",
                 lines(&|t| t.joint(name).map(|(m, _)| m.to_vec())),
-                vec![
-                    HLine::new(torso_limit, format!("limit ±{torso_limit} rad")),
-                    HLine::new(-torso_limit, ""),
-                ],
+                joint_limits(torso_limit),
                 false,
             ),
-        )?);
+        )?;
     }
-    figures.push(draw(
-        dir,
+    out.put(
         "self_distance_all",
-        &Figure::single(
+        Figure::single(
             "nearest pair of links of all stacks, in the physics (ground truth)",
-            "time [s]",
+            TIME,
             "distance [mm]",
             lines(&|t| Some(t.measured_min_self_distance_mm.clone())),
             vec![
@@ -606,6 +577,6 @@ pub fn comparison_figures(
             ],
             false,
         ),
-    )?);
-    Ok(figures)
+    )?;
+    Ok(out.figures)
 }

@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod axis_ticks;
 pub mod caption;
 pub mod figures;
+pub mod html;
 pub mod image_io;
 pub mod metrics;
 pub mod outcome;

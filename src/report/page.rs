@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::report::atomic::{write_atomic, WriteError};
+use crate::report::html::{self, md_cell, text as html_text};
 use crate::report::metrics::*;
 use crate::report::outcome::Outcome;
 use crate::report::plots::FigureInfo;
@@ -37,11 +38,10 @@ pub struct Page<'a> {
     pub provenance: &'a Provenance,
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1040px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
-table{border-collapse:collapse;margin:1em 0;font-size:90%;table-layout:fixed;width:100%}table#results th:first-child,table#parameters th:first-child{width:20%}td{overflow-wrap:anywhere}td,th{border:1px solid #ccc;padding:4px 8px;text-align:left;vertical-align:top}\
-th{background:#f3f3f3}td.diff{background:#fff6d5}.warn{color:#b00020;font-weight:bold}.ok{color:#1b6e20}\
-figure{margin:1.2em 0}figure img{width:1000px;max-width:100%;border:1px solid #ddd}figcaption{font-size:92%;color:#444}\
-.snaps{display:grid;grid-template-columns:1fr 1fr;gap:10px}.snaps img{width:100%}code{background:#f3f3f3;padding:0 3px}\
+/// What the report adds to the pages' shared style.
+const STYLE: &str = "body{max-width:1040px}\
+table{border-collapse:collapse;margin:1em 0;font-size:90%;table-layout:fixed;width:100%}table#results th:first-child,table#parameters th:first-child{width:20%}td{overflow-wrap:anywhere}\
+td.diff{background:#fff6d5}.snaps{display:grid;grid-template-columns:1fr 1fr;gap:10px}.snaps img{width:100%}\
 dl.meta{display:grid;grid-template-columns:max-content auto;gap:2px 12px}dl.meta dt{font-weight:bold}dl.meta dd{margin:0}";
 
 fn fmt(v: f64, digits: usize) -> String {
@@ -50,27 +50,6 @@ fn fmt(v: f64, digits: usize) -> String {
     } else {
         "–".into()
     }
-}
-
-/// HTML-escaped text, with `code` spans (between backticks) as `<code>`: no literal backticks.
-fn html_text(s: &str) -> String {
-    let escaped = s
-        .replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;");
-    let mut out = String::new();
-    for (i, part) in escaped.split('`').enumerate() {
-        if i % 2 == 1 {
-            let _ = write!(out, "<code>{part}</code>");
-        } else {
-            out.push_str(part);
-        }
-    }
-    out
-}
-
-fn md_cell(s: &str) -> String {
-    s.replace('|', "\\|").replace('\n', " ")
 }
 
 /// A value of the results table: plain text, or text with a warning flag.
@@ -360,25 +339,14 @@ fn write_parameters_table(html: &mut String, md: &mut String, entries: &[Entry])
     md.push('\n');
 }
 
-/// A figure, shown 1000 px wide; a click opens the PNG at full size; the SVG beside it.
 fn write_figure(html: &mut String, md: &mut String, dir: &str, f: &FigureInfo) {
-    let _ = write!(
-        html,
-        "<figure><a href=\"{dir}{png}\"><img src=\"{dir}{png}\" alt=\"{title}\"></a>\
-         <figcaption>{title} · <a href=\"{dir}{png}\">PNG</a> · <a href=\"{dir}{svg}\">SVG</a></figcaption></figure>\n",
-        png = f.png,
-        svg = f.svg,
-        title = html_text(&f.title)
-    );
-    let _ = writeln!(md, "![{}]({dir}{})\n", md_cell(&f.title), f.png);
+    html.push_str(&html::figure(dir, f));
+    md.push_str(&html::figure_md(dir, f));
 }
 
 /// Writes `report.html` and `report.md` in `dir`.
 pub fn write(dir: &Path, page: &Page) -> Result<(), WriteError> {
-    let title = html_text(page.title);
-    let mut html = format!(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{title}</title><style>{STYLE}</style></head><body>\n<h1>{title}</h1>\n"
-    );
+    let mut html = html::head(page.title, STYLE);
     let mut md = format!("# {}\n\n", page.title);
     html.push_str("<p>What the controller <em>commanded</em> against what MuJoCo <em>says happened</em> (ground truth).</p>\n");
     for n in page.notes {
@@ -462,18 +430,4 @@ pub fn write(dir: &Path, page: &Page) -> Result<(), WriteError> {
     html.push_str("</body></html>\n");
     write_atomic(&dir.join("report.html"), html.as_bytes())?;
     write_atomic(&dir.join("report.md"), md.as_bytes())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn code_spans_become_code_and_markup_is_escaped() {
-        assert_eq!(
-            html_text("run `floatsim run` <now> & then"),
-            "run <code>floatsim run</code> &lt;now&gt; &amp; then"
-        );
-        assert!(!html_text("a `b` c").contains('`'));
-    }
 }

@@ -5,23 +5,86 @@ use super::*;
 
 /// Where a figure's parts go: computed once, the same for the frame and the data layers.
 struct Layout {
-    title_lines: Vec<String>,
-    title_size: u32,
+    title: Title,
     key_width: i32,
     y_label_width: u32,
 }
 
+/// The width of `text` at `size` [px].
+fn measure<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, text: &str, size: u32) -> u32 {
+    root.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font()))
+        .map_or(text.chars().count() as u32 * size / 2, |(w, _)| w)
+}
+
+/// A figure's title as drawn: the largest of 36, 32 and 28 px that fits on one line, else
+/// wrapped at 28 px.
+pub(super) struct Title {
+    size: u32,
+    lines: Vec<String>,
+}
+
+impl Title {
+    pub(super) fn new<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str) -> Self {
+        let room = WIDTH - 48;
+        let (size, lines) = [36, 32, 28]
+            .iter()
+            .find(|&&s| measure(root, title, s) <= room)
+            .map(|&s| (s, vec![title.to_string()]))
+            .unwrap_or_else(|| (28, wrap(title, room, |t| measure(root, t, 28))));
+        Title { size, lines }
+    }
+
+    /// The height it takes above the plot [px].
+    pub(super) fn height(&self) -> i32 {
+        16 + self.line_height() * self.lines.len() as i32 + 8
+    }
+
+    fn line_height(&self) -> i32 {
+        self.size as i32 * 5 / 4
+    }
+
+    /// Draws it, centred at the top of `root`.
+    pub(super) fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), String> {
+        let style = ("sans-serif", self.size)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (k, line) in self.lines.iter().enumerate() {
+            root.draw(&Text::new(
+                line.clone(),
+                (WIDTH as i32 / 2, 16 + self.line_height() * k as i32),
+                style.clone(),
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `pixels` (RGB, `width` × `height`) as the PNG `path`, atomically.
+pub(super) fn write_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+) -> Result<(), WriteError> {
+    let img = image::RgbImage::from_raw(width, height, pixels).ok_or_else(|| WriteError {
+        path: path.to_path_buf(),
+        source: std::io::Error::other("the pixel buffer is not width × height × 3"),
+    })?;
+    write_atomic_with(path, |buf| {
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
+    })
+}
+
 fn layout<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Layout {
-    let measure = |text: &str, size: u32| -> u32 {
-        root.estimate_text_size(text, &TextStyle::from(("sans-serif", size).into_font()))
-            .map_or(text.chars().count() as u32 * size / 2, |(w, _)| w)
-    };
-    let room = WIDTH - 48;
-    let (title_size, title_lines) = [36, 32, 28]
-        .iter()
-        .find(|&&s| measure(&fig.title, s) <= room)
-        .map(|&s| (s, vec![fig.title.clone()]))
-        .unwrap_or_else(|| (28, wrap(&fig.title, room, |t| measure(t, 28))));
+    let measure = |text: &str, size: u32| measure(root, text, size);
+    let title = Title::new(root, &fig.title);
     let mut widest_key = 0u32;
     for p in &fig.panels {
         for (label, _, _) in legend_rows(p) {
@@ -45,8 +108,7 @@ fn layout<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> La
         .max()
         .unwrap_or(1);
     Layout {
-        title_lines,
-        title_size,
+        title,
         key_width,
         y_label_width: widest_tick as u32 * 15 + 70,
     }
@@ -93,12 +155,7 @@ pub fn draw(dir: &Path, stem: &str, fig: &Figure) -> Result<FigureInfo, WriteErr
         }
         composite(&mut pixels, &layer, WIDTH, panel.plot);
     }
-    let img = image::RgbImage::from_raw(WIDTH, h, pixels).expect("buffer is w·h·3");
-    write_atomic_with(&dir.join(&png), |buf| {
-        image::DynamicImage::ImageRgb8(img)
-            .write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png)
-            .map_err(std::io::Error::other)
-    })?;
+    write_png(&dir.join(&png), WIDTH, h, pixels)?;
     let mut frame = String::new();
     {
         let root = SVGBackend::with_string(&mut frame, (WIDTH, h)).into_drawing_area();
@@ -186,23 +243,10 @@ fn render<DB: DrawingBackend>(
         root.fill(&WHITE).map_err(err)?;
     }
     let plan = layout(root, fig);
-    let line_height = plan.title_size as i32 * 5 / 4;
-    let title_height = 16 + line_height * plan.title_lines.len() as i32 + 8;
     if frame {
-        let style = ("sans-serif", plan.title_size)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Top));
-        for (k, line) in plan.title_lines.iter().enumerate() {
-            root.draw(&Text::new(
-                line.clone(),
-                (WIDTH as i32 / 2, 16 + line_height * k as i32),
-                style.clone(),
-            ))
-            .map_err(err)?;
-        }
+        plan.title.draw(root)?;
     }
-    let (_, body) = root.split_vertically(title_height);
+    let (_, body) = root.split_vertically(plan.title.height());
     let body = body.margin(0, 0, 0, 24);
     let (charts, _) = body.split_horizontally(WIDTH as i32 - 24 - plan.key_width);
     let xr = x_range(fig);

@@ -2,7 +2,8 @@
 //! ticks from [`axis_ticks`](crate::report::axis_ticks), distinct strokes (colour × dash) for
 //! many lines, reference lines in strokes of their own labelled at the line, small multiples
 //! for figures with many lines, and two guarantees whatever the data: every series stays inside
-//! its plot area, and the legend is beside the plot area, never over the data.
+//! its plot area, and the legend is beside the plot area, never over the data. A heat map
+//! ([`HeatMap`]) is drawn with the same title, sizes and files.
 //!
 //! Each figure is drawn in two layers with one layout: the frame (axes, grid, titles, legend)
 //! and, panel by panel, the data (series, error bars, reference lines). A panel's data layer is
@@ -353,11 +354,13 @@ pub struct FigureInfo {
 
 mod axes;
 mod draw;
+mod heat_map;
 mod lines;
 mod panel;
 
 use axes::{legend_rows, references, x_range, x_ticks, y_axis, Axis};
 pub use draw::{draw, write_manifest};
+pub use heat_map::{draw_heat_map, HeatMap};
 use lines::stroke_path;
 use panel::{draw_panel, PanelContext, Part};
 
