@@ -235,8 +235,9 @@ fn draw_scale<DB: DrawingBackend>(
     let step = (hi - lo) / STEPS as f64;
     bar.draw_series((0..STEPS).map(|k| {
         let v = lo + step * k as f64;
+        // Each band reaches into the next: rounded to pixels, abutting bands leave white gaps.
         Rectangle::new(
-            [(0.0, v), (1.0, v + step)],
+            [(0.0, v), (1.0, (v + 2.0 * step).min(hi))],
             colour((k as f64 + 0.5) / STEPS as f64).filled(),
         )
     }))
