@@ -12,7 +12,7 @@ fn spec(dir: &Path) -> std::path::PathBuf {
     let path = dir.join("spec.toml");
     std::fs::write(
         &path,
-        "[base]\nduration = 0.3\nimages = false\n[axes]\nyaw_target = { from = 0.1, to = 1.0, steps = 50 }\nseed = { from = 0, to = 99, steps = 100 }\n",
+        "[base]\nduration = 0.3\nimages = false\n[axes]\nyaw_target = { from = 0.1, to = 0.8, steps = 50 }\nseed = { from = 0, to = 99, steps = 100 }\n",
     )
     .unwrap();
     path

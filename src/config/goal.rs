@@ -37,6 +37,19 @@ pub enum GoalSpec {
     CameraPose(Isometry3<f64>),
 }
 
+impl GoalSpec {
+    /// The goal a run's parameters ask for: its goal camera pose, else its yaw target.
+    pub fn of(scenario: &crate::config::scenario::Scenario) -> Self {
+        match scenario.goal_camera_pose {
+            Some(p) => GoalSpec::CameraPose(crate::robot::frames::isometry_from_pos_quat(
+                &p[..3],
+                &p[3..],
+            )),
+            None => GoalSpec::Yaw(scenario.yaw_target),
+        }
+    }
+}
+
 impl std::fmt::Display for GoalSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

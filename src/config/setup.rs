@@ -153,14 +153,7 @@ impl Setup {
         check_camera(&physics_model, &robot)?;
         let (w, h) = IMAGE_SIZE;
         let camera = CameraModel::from_fovy(physics_model.camera_fovy_deg(cam), w, h);
-        let spec = match scenario.goal_camera_pose {
-            Some(p) => GoalSpec::CameraPose(crate::robot::frames::isometry_from_pos_quat(
-                &p[..3],
-                &p[3..],
-            )),
-            None => GoalSpec::Yaw(scenario.yaw_target),
-        };
-        let goal = goal(&physics, &robot, &camera, spec)?;
+        let goal = goal(&physics, &robot, &camera, GoalSpec::of(&scenario))?;
 
         let initial = robot.initial_qpos();
         let settings = ControllerSettings {

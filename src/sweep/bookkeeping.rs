@@ -56,7 +56,8 @@ fn timed(exe: &Path, args: &[&str], what: String) -> Result<Step, String> {
     })
 }
 
-/// A grid spec of `runs` runs (`yaw_target` × `vs_gain`, 100 or 1000 levels of yaw).
+/// A grid spec of `runs` runs (`yaw_target` × `vs_gain`, 100 or 1000 levels of yaw, every one
+/// with the pattern in view at its goal: a sweep of runs that cannot start is refused).
 fn write_spec(dir: &Path, runs: usize) -> Result<PathBuf, String> {
     let yaws = if runs >= 100_000 { 1000 } else { 100 };
     let gains = (runs / yaws).max(2);
@@ -64,7 +65,7 @@ fn write_spec(dir: &Path, runs: usize) -> Result<PathBuf, String> {
     std::fs::write(
         &path,
         format!(
-            "[base]\nstack = \"VS << (CMC + JOINTS)\"\nduration = 0.3\nimages = false\n[axes]\nyaw_target = {{ from = 0.1, to = 1.0, steps = {yaws} }}\nvs_gain = {{ from = 0.1, to = 0.5, steps = {gains} }}\n"
+            "[base]\nstack = \"VS << (CMC + JOINTS)\"\nduration = 0.3\nimages = false\n[axes]\nyaw_target = {{ from = 0.1, to = 0.8, steps = {yaws} }}\nvs_gain = {{ from = 0.1, to = 0.5, steps = {gains} }}\n"
         ),
     )
     .map_err(|e| fail("spec", e))?;

@@ -6,6 +6,7 @@ pub mod attempts;
 pub mod bookkeeping;
 pub mod engine;
 pub mod merge;
+pub mod preflight;
 pub mod queue;
 pub mod run_claim;
 pub mod run_name;

@@ -206,127 +206,27 @@ impl Sweep {
         Self::parse(&text, path)
     }
 
-    /// Expands the spec `text` (read from `path`, which relative paths are relative to).
+    /// Expands the spec `text` (read from `path`, which relative paths are relative to): its
+    /// axes, their points, a run per point and repeat; then every run's effective config is
+    /// built as its run would build it ([`crate::sweep::preflight`]), so that a spec with a run
+    /// that cannot run is refused before anything is written.
     pub fn parse(text: &str, path: &Path) -> Result<Self, SpecError> {
         let invalid = |message: String| SpecError::Invalid {
             path: path.to_path_buf(),
             message,
         };
         let spec: SpecFile = toml::from_str(text).map_err(|e| invalid(e.to_string()))?;
-        let keys = parameter_keys();
-        let mut axes = Vec::new();
-        for (key, v) in &spec.axes {
-            if !keys.contains(key) {
-                return Err(invalid(format!(
-                    "[axes] {key}: not a run parameter; the parameters are: {}",
-                    keys.join(", ")
-                )));
-            }
-            axes.push(
-                axis(key, v, integer_parameter(key))
-                    .map_err(|m| invalid(format!("[axes] {key}: {m}")))?,
-            );
-        }
-        if spec.repeats > 1 && axes.iter().any(|a| a.key == "seed") {
-            return Err(invalid(format!(
-                "[axes] seed with repeats = {}: repeat r runs with seed + r, so the seeds of neighbouring points would overlap (0, 1 and 1, 2) and one config would count as two samples; sweep seed as an axis with repeats = 1, or use repeats alone",
-                spec.repeats
-            )));
-        }
-        if spec.repeats == 0 || spec.repeats > 1000 {
-            return Err(invalid(format!(
-                "repeats = {}: between 1 and 1000",
-                spec.repeats
-            )));
-        }
-        let points: Vec<Vec<toml::Value>> = match spec.sampling.mode {
-            Mode::Grid => {
-                let mut points = vec![Vec::new()];
-                for a in &axes {
-                    let mut next = Vec::new();
-                    for p in &points {
-                        for v in &a.values {
-                            let mut q = p.clone();
-                            q.push(v.clone());
-                            next.push(q);
-                            if next.len() > MAX_RUNS {
-                                return Err(invalid(format!(
-                                    "the grid has more than {MAX_RUNS} points"
-                                )));
-                            }
-                        }
-                    }
-                    points = next;
-                }
-                points
-            }
-            Mode::Random => {
-                if spec.sampling.samples == 0 || spec.sampling.samples > MAX_RUNS {
-                    return Err(invalid(format!(
-                        "[sampling] samples = {}: random sampling needs 1 to {MAX_RUNS} samples",
-                        spec.sampling.samples
-                    )));
-                }
-                random_points(&axes, spec.sampling).map_err(invalid)?
-            }
-        };
-        if points.len() as u64 * spec.repeats > MAX_RUNS as u64 {
-            return Err(invalid(format!("more than {MAX_RUNS} runs")));
-        }
+        let axes = spec_axes(&spec).map_err(invalid)?;
+        let points = spec_points(&spec, &axes).map_err(invalid)?;
         let dir = path.parent().unwrap_or(Path::new(""));
-        let mut runs = Vec::new();
+        let mut runs = Vec::with_capacity(points.len() * spec.repeats as usize);
         for point in &points {
             for r in 0..spec.repeats {
-                let index = runs.len();
-                let mut table = spec.base.clone();
-                let mut params = Vec::new();
-                for (a, v) in axes.iter().zip(point) {
-                    set(&mut table, &a.key, v.clone());
-                    params.push((a.key.clone(), v.clone()));
-                }
-                if spec.repeats > 1 {
-                    let base_seed = table.get("seed").and_then(|s| s.as_integer()).unwrap_or(0);
-                    let seed = base_seed + r as i64;
-                    table.insert("seed".into(), toml::Value::Integer(seed));
-                    params.push(("seed".into(), toml::Value::Integer(seed)));
-                }
-                let text = toml::to_string(&table).expect("a table serializes");
-                let mut scenario = Scenario::from_toml(&text)
-                    .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
-                crate::config::options::resolve_paths(&mut scenario, dir)
-                    .map_err(|e| invalid(e.to_string()))?;
-                scenario
-                    .validate()
-                    .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
-                // The stack too, so that a bad one is found now rather than after the runs
-                // before it, hours later on a cluster.
-                crate::control::stack::Stack::parse(
-                    &scenario.stack,
-                    &crate::control::controller::vocabulary(),
-                )
-                .map_err(|e| invalid(format!("run {index} ({}): {e}", describe(&params))))?;
-                // The config its run writes, so that the planned hash is the run's.
-                let scenario = scenario.effective();
-                let mut name = format!("{index:04}");
-                for (k, v) in &params {
-                    name.push_str(&format!(
-                        "-{}={}",
-                        k.rsplit('.').next().unwrap_or(k),
-                        shown(v)
-                    ));
-                }
-                let mut name = safe(&name);
-                name.truncate(120);
-                runs.push(PlannedRun {
-                    index,
-                    name,
-                    hash: config_hash(&scenario.to_toml()),
-                    params,
-                    scenario,
-                });
+                runs.push(planned_run(&spec, &axes, point, r, runs.len(), dir).map_err(invalid)?);
             }
         }
         refuse_duplicates(&runs).map_err(invalid)?;
+        crate::sweep::preflight::check(&runs).map_err(invalid)?;
         Ok(Sweep {
             axes,
             repeats: spec.repeats,
@@ -334,6 +234,119 @@ impl Sweep {
             runs,
         })
     }
+}
+
+/// The spec's axes, each key a run parameter, and its repeats checked.
+fn spec_axes(spec: &SpecFile) -> Result<Vec<Axis>, String> {
+    let keys = parameter_keys();
+    let mut axes = Vec::new();
+    for (key, v) in &spec.axes {
+        if !keys.contains(key) {
+            return Err(format!(
+                "[axes] {key}: not a run parameter; the parameters are: {}",
+                keys.join(", ")
+            ));
+        }
+        axes.push(axis(key, v, integer_parameter(key)).map_err(|m| format!("[axes] {key}: {m}"))?);
+    }
+    if spec.repeats > 1 && axes.iter().any(|a| a.key == "seed") {
+        return Err(format!(
+            "[axes] seed with repeats = {}: repeat r runs with seed + r, so the seeds of neighbouring points would overlap (0, 1 and 1, 2) and one config would count as two samples; sweep seed as an axis with repeats = 1, or use repeats alone",
+            spec.repeats
+        ));
+    }
+    if spec.repeats == 0 || spec.repeats > 1000 {
+        return Err(format!("repeats = {}: between 1 and 1000", spec.repeats));
+    }
+    Ok(axes)
+}
+
+/// The points of the axes: every combination (grid) or the draws (random), at most
+/// [`MAX_RUNS`] runs with the repeats.
+fn spec_points(spec: &SpecFile, axes: &[Axis]) -> Result<Vec<Vec<toml::Value>>, String> {
+    let points: Vec<Vec<toml::Value>> = match spec.sampling.mode {
+        Mode::Grid => {
+            let mut points = vec![Vec::new()];
+            for a in axes {
+                let mut next = Vec::new();
+                for p in &points {
+                    for v in &a.values {
+                        let mut q = p.clone();
+                        q.push(v.clone());
+                        next.push(q);
+                        if next.len() > MAX_RUNS {
+                            return Err(format!("the grid has more than {MAX_RUNS} points"));
+                        }
+                    }
+                }
+                points = next;
+            }
+            points
+        }
+        Mode::Random => {
+            if spec.sampling.samples == 0 || spec.sampling.samples > MAX_RUNS {
+                return Err(format!(
+                    "[sampling] samples = {}: random sampling needs 1 to {MAX_RUNS} samples",
+                    spec.sampling.samples
+                ));
+            }
+            random_points(axes, spec.sampling)?
+        }
+    };
+    if points.len() as u64 * spec.repeats > MAX_RUNS as u64 {
+        return Err(format!("more than {MAX_RUNS} runs"));
+    }
+    Ok(points)
+}
+
+/// Run `index`: the base with `point`'s values and repeat `r`'s seed, its config parsed and
+/// its numbers checked (paths relative to `dir`), named by its index and values.
+fn planned_run(
+    spec: &SpecFile,
+    axes: &[Axis],
+    point: &[toml::Value],
+    r: u64,
+    index: usize,
+    dir: &Path,
+) -> Result<PlannedRun, String> {
+    let mut table = spec.base.clone();
+    let mut params = Vec::new();
+    for (a, v) in axes.iter().zip(point) {
+        set(&mut table, &a.key, v.clone());
+        params.push((a.key.clone(), v.clone()));
+    }
+    if spec.repeats > 1 {
+        let base_seed = table.get("seed").and_then(|s| s.as_integer()).unwrap_or(0);
+        let seed = base_seed + r as i64;
+        table.insert("seed".into(), toml::Value::Integer(seed));
+        params.push(("seed".into(), toml::Value::Integer(seed)));
+    }
+    let text = toml::to_string(&table).map_err(|e| format!("run {index}: {e}"))?;
+    let mut scenario = Scenario::from_toml(&text)
+        .map_err(|e| format!("run {index} ({}): {e}", describe(&params)))?;
+    crate::config::options::resolve_paths(&mut scenario, dir).map_err(|e| e.to_string())?;
+    scenario
+        .validate()
+        .map_err(|e| format!("run {index} ({}): {e}", describe(&params)))?;
+    // The config its run writes, so that the planned hash is the run's.
+    let scenario = scenario.effective();
+    let mut name = format!("{index:04}");
+    for (k, v) in &params {
+        name.push_str(&format!(
+            "-{}={}",
+            k.rsplit('.').next().unwrap_or(k),
+            shown(v)
+        ));
+    }
+    let mut name = safe(&name);
+    name.truncate(120);
+    Ok(PlannedRun {
+        index,
+        name,
+        hash: config_hash(&scenario.to_toml()),
+        params,
+        scenario,
+    })
 }
 
 /// `sampling.samples` distinct points drawn with `sampling.seed`: a range uniformly, a list's
@@ -402,7 +415,8 @@ fn refuse_duplicates(runs: &[PlannedRun]) -> Result<(), String> {
     Ok(())
 }
 
-fn describe(params: &[(String, toml::Value)]) -> String {
+/// The swept values of a run, as its errors name them: `key = value, …`.
+pub fn describe(params: &[(String, toml::Value)]) -> String {
     params
         .iter()
         .map(|(k, v)| format!("{k} = {}", shown(v)))
