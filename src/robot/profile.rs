@@ -201,6 +201,7 @@ impl Profile {
                 )));
             }
         }
+        check_feet(&p).map_err(invalid)?;
         if p.pattern.pos.is_some() != p.pattern.xyaxes.is_some() {
             return Err(invalid(
                 "[pattern] pos and xyaxes go together: give both or neither".into(),
@@ -229,6 +230,56 @@ impl Profile {
             }
         }
         Ok(p)
+    }
+
+    /// Checks the profile against its robot `model` (the robot alone, its hinges `hinges` in
+    /// model order) and the posture's `angles`: every `[servo.joints]` entry names a hinge (its
+    /// gains would be dropped otherwise), every foot is a body of the robot, and every angle of
+    /// the posture lies within its hinge's range (the run would start where the robot cannot be).
+    /// Returns the angles, checked.
+    pub fn check_against<'a>(
+        &self,
+        model: &crate::mujoco::Model,
+        hinges: &[String],
+        angles: &'a [(String, f64)],
+    ) -> Result<&'a [(String, f64)], ProfileError> {
+        let invalid = |message: String| ProfileError::Invalid {
+            path: self.path.clone(),
+            message,
+        };
+        if let Some(j) = self.servo.joints.keys().find(|j| !hinges.contains(j)) {
+            return Err(invalid(format!(
+                "[servo.joints] {j}: not a hinge of the model, so its gains would drive nothing (hinges: {})",
+                hinges.join(", ")
+            )));
+        }
+        let base = model
+            .body(&self.base_body)
+            .map_err(|e| invalid(e.to_string()))?;
+        for f in &self.feet {
+            let on_robot = model.body(f).is_ok_and(|b| model.body_root(b) == base);
+            if !on_robot {
+                return Err(invalid(format!(
+                    "feet: '{f}' is not a body of the robot (under base_body '{}')",
+                    self.base_body
+                )));
+            }
+        }
+        for (joint, angle) in angles {
+            let Some((lo, hi)) = model.joint(joint).ok().and_then(|j| model.joint_range(j)) else {
+                continue;
+            };
+            if !(lo..=hi).contains(angle) {
+                let table = match &self.posture {
+                    Some(PostureSpec::Key(k)) => format!("[posture] keyframe '{k}': {joint}"),
+                    _ => format!("[posture] {joint}"),
+                };
+                return Err(invalid(format!(
+                    "{table} = {angle}: outside the joint's range [{lo}, {hi}] rad, so the run would start where the robot cannot be"
+                )));
+            }
+        }
+        Ok(angles)
     }
 
     /// The model file, resolved against the profile's directory.
@@ -261,4 +312,22 @@ impl Profile {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
     }
+}
+
+/// The feet are distinct bodies, none of them the base (a weld on the base would hold the
+/// whole robot, not its feet).
+fn check_feet(p: &Profile) -> Result<(), String> {
+    for (i, f) in p.feet.iter().enumerate() {
+        if *f == p.base_body {
+            return Err(format!(
+                "feet: '{f}' is base_body: CONT would weld the floating base to the cabin; list the bodies of the feet"
+            ));
+        }
+        if p.feet[..i].contains(f) {
+            return Err(format!(
+                "feet: '{f}' is listed twice: each foot is a body of its own"
+            ));
+        }
+    }
+    Ok(())
 }

@@ -300,7 +300,7 @@ pub fn compose(
         // The model's rest configuration: qpos0, as Data starts.
         None => Vec::new(),
     };
-    for (joint, angle) in &angles {
+    for (joint, angle) in profile.check_against(&alone, &hinges, &angles)? {
         let id = alone
             .joint(joint)
             .ok()
