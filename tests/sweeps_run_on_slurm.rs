@@ -1,8 +1,9 @@
 //! A sweep submitted to a real Slurm cluster — three nodes on localhost (Debian's slurmd runs
 //! several on one host), started here from Debian's slurm-wlm and munge (which `.ci/run`
 //! installs) and stopped at the end — runs as several job arrays when `MaxArraySize` is small,
-//! spreads over the nodes, survives losing a node mid-array (`sweep resubmit` runs what is
-//! missing; `sweep status` names the runs lost and redone) and merges to the same files as the
+//! spreads over the nodes, survives losing a node mid-array or an array task cancelled
+//! mid-run (`sweep resubmit` runs what is missing; `sweep status` names the runs lost, cancelled
+//! and redone) and merges to the same files as the
 //! local pool, byte for byte. If the daemons cannot start, the tests fail with their logs: they
 //! never pass silently.
 
@@ -308,6 +309,83 @@ fn a_node_lost_mid_array_is_resubmitted_and_the_sweep_completes_to_the_same_byte
     assert!(
         !redone[0].lines().nth(1).unwrap().contains("node n2"),
         "{redone:?}"
+    );
+    assert_same_merge(&local_dir, &remote);
+}
+
+#[test]
+fn a_task_cancelled_mid_run_is_named_by_status_and_resubmitted_to_the_same_bytes() {
+    let _one = PORTS.lock().unwrap_or_else(|p| p.into_inner());
+    let tmp = common::tempdir();
+    let cluster = Cluster::start(&tmp.path().join("cluster"), 5);
+    let spec = tmp.path().join("spec.toml");
+    write_spec(&spec, "yaw_target = [0.6, 0.7, 0.8]\n", 1.5);
+    let local_dir = tmp.path().join("local");
+    local(&spec, &local_dir);
+
+    let remote = tmp.path().join("slurm");
+    let sweep = Command::new(env!("CARGO_BIN_EXE_floatsim"))
+        .env("SLURM_CONF", cluster.conf())
+        .args([
+            "sweep",
+            spec.to_str().unwrap(),
+            "--slurm",
+            "--wait",
+            "--out",
+        ])
+        .arg(&remote)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // `scancel` one array task while its run is under way (started, not ended).
+    let started = std::time::Instant::now();
+    let job = loop {
+        let running = attempts(&remote).iter().find_map(|a| {
+            a.lines()
+                .last()
+                .and_then(|l| l.strip_prefix("started on node "))
+                .and_then(|l| l.split_once(", job "))
+                .map(|(_, job)| job.to_string())
+        });
+        if let Some(job) = running {
+            break job;
+        }
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no run started\n{}",
+            task_logs(&remote)
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let o = Command::new("scancel")
+        .env("SLURM_CONF", cluster.conf())
+        .arg(&job)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let o = sweep.wait_with_output().unwrap();
+    assert!(!o.status.success(), "{}", common::stdout(&o));
+    let status = cluster.floatsim(&["sweep", "status", remote.to_str().unwrap()]);
+    let text = common::stdout(&status);
+    assert!(
+        text.starts_with("6 runs: 5 done, 0 failed, 1 missing\n1 run interrupted by a signal (scancel, a node's shutdown) and not finished: run ")
+            && text.contains(&format!(", job {job})")),
+        "{text}"
+    );
+
+    let o = cluster.floatsim(&["sweep", "resubmit", remote.to_str().unwrap(), "--wait"]);
+    assert!(
+        o.status.success(),
+        "{}\n{}\n{}",
+        common::stdout(&o),
+        common::stderr(&o),
+        task_logs(&remote)
+    );
+    let status = cluster.floatsim(&["sweep", "status", remote.to_str().unwrap()]);
+    assert_eq!(
+        common::stdout(&status),
+        "6 runs: 6 done, 0 failed, 0 missing\n"
     );
     assert_same_merge(&local_dir, &remote);
 }

@@ -62,6 +62,9 @@ pub struct Attempts {
     pub unfinished: Vec<String>,
     /// Whether the last attempt has ended (or there was none).
     pub last_ended: bool,
+    /// Where the last attempt ran, if it ended interrupted (a signal: `scancel`, a node's
+    /// shutdown, Ctrl-C).
+    pub interrupted: Option<String>,
 }
 
 impl Attempts {
@@ -75,8 +78,10 @@ impl Attempts {
         for line in text.lines() {
             if let Some(w) = line.strip_prefix("started on ") {
                 a.unfinished.extend(open.replace(w.to_string()));
-            } else if line.starts_with("ended ") {
-                open = None;
+                a.interrupted = None;
+            } else if let Some(how) = line.strip_prefix("ended ") {
+                let w = open.take();
+                a.interrupted = w.filter(|_| how == "interrupted");
             }
         }
         a.last_ended = open.is_none();
@@ -115,6 +120,8 @@ pub struct Lost {
     pub redone: Vec<(usize, Vec<String>)>,
     /// Not complete, their last attempt never ended (lost, or still running): index and where.
     pub unfinished: Vec<(usize, String)>,
+    /// Not complete, their last attempt ended by a signal: index and where it ran.
+    pub interrupted: Vec<(usize, String)>,
 }
 
 /// Which runs of the sweep in `dir` lost attempts; `complete(index)` says whether a run is
@@ -134,6 +141,8 @@ pub fn lost(dir: &Path, complete: impl Fn(usize) -> bool) -> Lost {
             if let Some(w) = a.unfinished.pop() {
                 out.unfinished.push((index, w));
             }
+        } else if let Some(w) = a.interrupted {
+            out.interrupted.push((index, w));
         }
     }
     out
@@ -152,7 +161,7 @@ fn listed<T>(items: &[T], show: impl Fn(&T) -> String) -> String {
 impl Lost {
     /// Whether no attempt was lost.
     pub fn is_empty(&self) -> bool {
-        self.redone.is_empty() && self.unfinished.is_empty()
+        self.redone.is_empty() && self.unfinished.is_empty() && self.interrupted.is_empty()
     }
 }
 
@@ -180,6 +189,17 @@ impl std::fmt::Display for Lost {
                 "{} started and not finished (lost, or still running): {}",
                 runs(self.unfinished.len()),
                 listed(&self.unfinished, |(i, w)| format!("run {i} (on {w})"))
+            )?;
+        }
+        if !self.interrupted.is_empty() {
+            if !(self.redone.is_empty() && self.unfinished.is_empty()) {
+                writeln!(f)?;
+            }
+            write!(
+                f,
+                "{} interrupted by a signal (scancel, a node's shutdown) and not finished: {}",
+                runs(self.interrupted.len()),
+                listed(&self.interrupted, |(i, w)| format!("run {i} (on {w})"))
             )?;
         }
         Ok(())
@@ -214,8 +234,16 @@ mod tests {
             Attempts::parse(""),
             Attempts {
                 unfinished: vec![],
-                last_ended: true
+                last_ended: true,
+                interrupted: None,
             }
         );
+        let c = Attempts::parse("started on node n2, job 14_3\nended interrupted\n");
+        assert_eq!(c.interrupted.as_deref(), Some("node n2, job 14_3"));
+        assert!(c.last_ended);
+        let d = Attempts::parse(
+            "started on node n2, job 14_3\nended interrupted\nstarted on node n1, job 15_3\nended done\n",
+        );
+        assert_eq!(d.interrupted, None, "redone since");
     }
 }
