@@ -8,6 +8,7 @@ pub mod engine;
 pub mod figures;
 pub mod merge;
 pub mod page;
+pub mod preflight;
 pub mod queue;
 pub mod run_claim;
 pub mod run_name;
