@@ -17,7 +17,6 @@ const NOT_CUT_YET: &[(&str, usize)] = &[
     ("src/scene/compose.rs: file", 694),
     ("src/scene/compose.rs fn compose", 308),
     ("src/input/mjcf.rs fn check_file_tree", 161),
-    ("src/cli/bench.rs fn run", 153),
     ("src/cli/reproduce.rs fn run", 135),
     ("src/runs/export.rs fn write_mcap", 132),
     ("src/sweep/spec.rs fn parse", 127),

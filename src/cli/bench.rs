@@ -1,8 +1,12 @@
 //! `floatsim bench`: timings of every piece of a run and of whole experiments.
 
+use std::path::PathBuf;
+
 use anyhow::{bail, Result};
 
-use floatsim::runs::bench::run_suite;
+use floatsim::runs::bench::ratios::{self, SweepScaling};
+use floatsim::runs::bench::robot::RobotTick;
+use floatsim::runs::bench::{run_suite, BenchReport};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -19,6 +23,10 @@ pub struct Args {
     /// merge of 1 000 and 10 000 complete ones, each with its peak memory (a few minutes).
     #[arg(long, conflicts_with_all = ["json", "quick"])]
     sweep_bookkeeping: bool,
+    /// Time only the control tick with SCA of this robot profile (TOML) against COMAN's, and
+    /// print their ratio.
+    #[arg(long, value_name = "PROFILE", conflicts_with_all = ["quick", "sweep_bookkeeping"])]
+    robot: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -26,6 +34,12 @@ pub fn run(a: Args) -> Result<()> {
         bail!(
             "--samples {}: at least 10 are needed for percentiles",
             a.samples
+        );
+    }
+    if let Some(profile) = &a.robot {
+        return print_robot(
+            &floatsim::runs::bench::robot::measure(profile, a.samples)?,
+            a.json,
         );
     }
     let exe = std::env::current_exe()?;
@@ -37,54 +51,74 @@ pub fn run(a: Args) -> Result<()> {
     let setup = floatsim::config::setup::Setup::new(Default::default())?;
     let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
-    // A sweep of short runs with one worker and with two, alternating, the faster of each.
+    report.ratios.sweep = Some(sweep_scaling()?);
+    let python = super::python_bench::measure();
+    if a.json {
+        return print_json(&report, &python);
+    }
+    print_table(&report, &python)
+}
+
+/// A sweep of short runs with one worker and with two, alternating, the faster of each.
+fn sweep_scaling() -> Result<SweepScaling> {
     let tmp = tempfile::tempdir()?;
     let (mut one, mut two) = (0.0f64, 0.0f64);
-    for k in 0..floatsim::runs::bench::ratios::REPEATS {
+    for k in 0..ratios::REPEATS {
         for (jobs, best) in [(1, &mut one), (2, &mut two)] {
             let out = tmp.path().join(format!("sweep{jobs}-{k}"));
             let rate = floatsim::sweep::throughput::runs_per_s(
                 &out,
-                floatsim::runs::bench::ratios::SWEEP_RUNS,
-                floatsim::runs::bench::ratios::SWEEP_RUN_S,
+                ratios::SWEEP_RUNS,
+                ratios::SWEEP_RUN_S,
                 jobs,
             )
             .map_err(anyhow::Error::msg)?;
             *best = best.max(rate);
         }
     }
-    report.ratios.sweep = Some(floatsim::runs::bench::ratios::SweepScaling {
+    Ok(SweepScaling {
         jobs1_runs_per_s: one,
         jobs2_runs_per_s: two,
         jobs2_over_jobs1: two / one,
-    });
-    let python = super::python_bench::measure();
-    if a.json {
-        let mut map = serde_json::Map::new();
-        if let Ok(p) = &python {
-            map.insert("python".into(), p.clone());
-        }
-        for (name, s) in &report.workloads {
-            map.insert(name.to_string(), serde_json::to_value(s)?);
-        }
-        map.insert(
-            "experiment".into(),
-            serde_json::json!({
-                "median_us": report.experiment_us_per_sim_s,
-                "samples": 1,
-                "realtime_factor": report.realtime_factor,
-                "reproduce_wall_s": report.reproduce_wall_s,
-                "reproduce_overhead_ratio": report.reproduce_overhead_ratio,
-                "control_tick_in_run_us": report.control_tick_in_run_us,
-                "max_control_tick_after_1s_us": report.max_control_tick_after_1s_us,
-                "stages": report.breakdown.stages,
-                "floor_ratio": report.breakdown.floor_ratio,
-            }),
-        );
-        map.insert("ratios".into(), serde_json::to_value(&report.ratios)?);
-        super::outln!("{}", serde_json::to_string_pretty(&map)?);
-        return Ok(());
+    })
+}
+
+/// The report as one JSON object, the Python peers' timings under `python`.
+fn print_json(
+    report: &BenchReport,
+    python: &std::result::Result<serde_json::Value, String>,
+) -> Result<()> {
+    let mut map = serde_json::Map::new();
+    if let Ok(p) = python {
+        map.insert("python".into(), p.clone());
     }
+    for (name, s) in &report.workloads {
+        map.insert(name.to_string(), serde_json::to_value(s)?);
+    }
+    map.insert(
+        "experiment".into(),
+        serde_json::json!({
+            "median_us": report.experiment_us_per_sim_s,
+            "samples": 1,
+            "realtime_factor": report.realtime_factor,
+            "reproduce_wall_s": report.reproduce_wall_s,
+            "reproduce_overhead_ratio": report.reproduce_overhead_ratio,
+            "control_tick_in_run_us": report.control_tick_in_run_us,
+            "max_control_tick_after_1s_us": report.max_control_tick_after_1s_us,
+            "stages": report.breakdown.stages,
+            "floor_ratio": report.breakdown.floor_ratio,
+        }),
+    );
+    map.insert("ratios".into(), serde_json::to_value(&report.ratios)?);
+    super::outln!("{}", serde_json::to_string_pretty(&map)?);
+    Ok(())
+}
+
+/// The report as a table of workloads, then a sentence per figure.
+fn print_table(
+    report: &BenchReport,
+    python: &std::result::Result<serde_json::Value, String>,
+) -> Result<()> {
     super::outln!(
         "{:<18} {:>12} {:>12} {:>12}",
         "workload",
@@ -112,7 +146,7 @@ pub fn run(a: Args) -> Result<()> {
         "lockstep protocol: a tick's round trip is {:.0} % of a physics step (medians)",
         100.0 * median("lockstep_round_trip") / median("physics_step")
     );
-    super::python_bench::print(&python)?;
+    super::python_bench::print(python)?;
     let realtime = report.realtime_factor;
     super::outln!(
         "experiment: default S_VS-P-CMC at {realtime:.1}× real time (wall per simulated second {:.0} ms)",
@@ -149,7 +183,7 @@ pub fn run(a: Args) -> Result<()> {
     let f = &r.fixed_cost;
     super::outln!(
         "a run's fixed cost (a {} s run, images off): {:.0} ms = setup {:.0} + loop {:.0} + report {:.0}",
-        floatsim::runs::bench::ratios::SHORT_RUN_S,
+        ratios::SHORT_RUN_S,
         f.total_ms,
         f.setup_ms,
         f.loop_ms,
@@ -158,8 +192,8 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(w) = &r.sweep {
         super::outln!(
             "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
-            floatsim::runs::bench::ratios::SWEEP_RUNS,
-            floatsim::runs::bench::ratios::SWEEP_RUN_S,
+            ratios::SWEEP_RUNS,
+            ratios::SWEEP_RUN_S,
             w.jobs1_runs_per_s,
             w.jobs2_runs_per_s,
             w.jobs2_over_jobs1
@@ -172,5 +206,34 @@ pub fn run(a: Args) -> Result<()> {
         ),
         None => super::outln!("reproduce: not timed (--quick)"),
     }
+    Ok(())
+}
+
+/// A robot's control tick against COMAN's.
+fn print_robot(r: &RobotTick, json: bool) -> Result<()> {
+    if json {
+        super::outln!("{}", serde_json::to_string_pretty(r)?);
+        return Ok(());
+    }
+    super::outln!(
+        "control tick with SCA, (VS / P) << (CMC + JOINTS + SCA), at t = 0 (the best of {} rounds of {} ticks):",
+        floatsim::runs::bench::robot::ROUNDS,
+        r.robot.samples
+    );
+    super::outln!(
+        "  {} (nv {}): median {:.1} µs, p90 {:.1}, p99 {:.1}",
+        r.profile.display(),
+        r.nv,
+        r.robot.median_us,
+        r.robot.p90_us,
+        r.robot.p99_us
+    );
+    super::outln!(
+        "  COMAN: median {:.1} µs, p90 {:.1}, p99 {:.1}",
+        r.coman.median_us,
+        r.coman.p90_us,
+        r.coman.p99_us
+    );
+    super::outln!("robot over COMAN: {:.3}", r.robot_over_coman);
     Ok(())
 }

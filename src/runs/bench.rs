@@ -1,6 +1,7 @@
 //! Benchmarks of the pieces of a run (`floatsim bench`, `cargo bench`): one workload per name.
 
 pub mod ratios;
+pub mod robot;
 
 use std::time::Instant;
 
@@ -256,6 +257,9 @@ pub enum BenchError {
     /// The reproduction.
     #[error("`floatsim reproduce` failed during the benchmark: {0}")]
     Reproduce(String),
+    /// The robot profile of `floatsim bench --robot`.
+    #[error("bench --robot: {0}")]
+    Robot(String),
 }
 
 /// Times every workload `samples` times (the render and features workloads a tenth of that),
