@@ -20,7 +20,6 @@ const NOT_CUT_YET: &[(&str, usize)] = &[
     ("src/cli/reproduce.rs fn run", 135),
     ("src/runs/export.rs fn write_mcap", 132),
     ("src/sweep/spec.rs fn parse", 127),
-    ("src/engine/camera.rs fn frame", 122),
 ];
 
 /// One source file: its module path (`["control", "tasks", "posture"]`) and its text with the

@@ -92,6 +92,9 @@ fn depth_at(frame: &Frame, p: PixelPoint) -> f64 {
     frame.depth_at(p.u.round().max(0.0) as usize, p.v.round().max(0.0) as usize)
 }
 
+/// The four dots of a frame, or why they were not found.
+type Extracted = Result<[Blob; 4], VisionError>;
+
 /// The camera stage of the loop.
 pub struct CameraStage {
     renderer: OffscreenRenderer,
@@ -122,12 +125,13 @@ impl CameraStage {
         images: bool,
         disturbance: CameraDisturbance,
     ) -> Result<Self, crate::engine::cosim::RunError> {
-        let renderer = OffscreenRenderer::new(
-            physics.model_arc().clone(),
-            intrinsics.width,
-            intrinsics.height,
-            quality,
-        )?;
+        let model = physics.model_arc().clone();
+        let (w, h) = (intrinsics.width, intrinsics.height);
+        // Only the report's external views cast shadows.
+        let renderer = match (images, quality) {
+            (false, RenderQuality::Fast) => OffscreenRenderer::without_shadows(model, w, h)?,
+            _ => OffscreenRenderer::new(model, w, h, quality)?,
+        };
         let mut extractor = FeatureExtractor::new(FeatureSettings::default())?;
         extractor.reset_to(goal.desired_px);
         Ok(CameraStage {
@@ -176,108 +180,136 @@ impl CameraStage {
         frame_index: u64,
         builder: &mut SummaryBuilder,
     ) -> Result<(), crate::engine::cosim::RunError> {
-        let (w, h) = (self.intrinsics.width, self.intrinsics.height);
         // A lost frame is never seen: the controller keeps the features it had.
         if self.disturbance.dropped(frame_index) {
             builder.summary.camera_frames_dropped += 1;
             return Ok(());
         }
-        let started = std::time::Instant::now();
-        let frame = self
-            .renderer
-            .render(physics, View::Camera(self.camera), true)?;
-        let clean = match &self.disturbed {
-            Some(_) => None,
-            None => Some(
-                RgbImage::from_raw(w as u32, h as u32, frame.rgb.clone()).expect("frame is w·h·3"),
-            ),
-        };
-        let rendered = self.times.add(Stage::Render, started);
-        let extracted = match &mut self.disturbed {
-            // Only the pixels the pipeline reads are disturbed; the saved frames below in full.
-            Some(disturbed) => {
-                disturbed.load(&frame.rgb, w as u32, h as u32, frame_index);
-                self.extractor.extract_from(disturbed)
-            }
-            None => self
-                .extractor
-                .extract(clean.as_ref().expect("made above for an undisturbed frame")),
-        };
-        self.times.add(Stage::Features, rendered);
+        let (frame, clean, extracted) = self.render_and_extract(physics, frame_index)?;
         let detected = match extracted {
-            Ok(blobs) => {
-                let px: [PixelPoint; 4] = blobs.map(|b: Blob| b.centre);
-                let points = px.map(|p| self.intrinsics.normalize(p));
-                let depths = px.map(|p| depth_at(&frame, p));
-                let errors: [f64; 4] = std::array::from_fn(|i| px[i].distance(self.desired_px[i]));
-                let visual_error_px = errors.iter().sum::<f64>() / 4.0;
-                builder.visual_error(t, visual_error_px);
-                if self.seen.lost {
-                    builder.event(t, "features back: visual servoing resumes".into());
-                }
-                self.seen = Seen {
-                    features: Some(FeatureMeasurement { points, depths }),
-                    feature_errors_px: errors,
-                    visual_error_px,
-                    lost: false,
-                    detected_px: Some(px),
-                };
-                Some(px)
-            }
+            Ok(blobs) => Some(self.found(&frame, blobs.map(|b: Blob| b.centre), t, builder)),
             Err(VisionError::FeaturesLost { found, cut }) => {
-                if !self.seen.lost {
-                    let cut = match cut {
-                        0 => String::new(),
-                        n => format!(" and {n} cut by the border"),
-                    };
-                    builder.event(
-                        t,
-                        format!("features lost: {found} blobs in view{cut}; VS dropped"),
-                    );
-                }
-                self.seen = Seen {
-                    features: None,
-                    feature_errors_px: [f64::NAN; 4],
-                    visual_error_px: f64::NAN,
-                    lost: true,
-                    detected_px: None,
-                };
+                self.lost(found, cut, t, builder);
                 None
             }
             Err(e) => return Err(e.into()),
         };
+        self.keep(clean, t, frame_index, detected);
+        Ok(())
+    }
+
+    /// Renders the camera's frame and finds the dots in it (under the disturbances, if any);
+    /// the undisturbed image too when there are none.
+    fn render_and_extract(
+        &mut self,
+        physics: &mut Data,
+        frame_index: u64,
+    ) -> Result<(Frame, Option<RgbImage>, Extracted), MujocoError> {
+        let (w, h) = (self.intrinsics.width as u32, self.intrinsics.height as u32);
+        let started = std::time::Instant::now();
+        let mut frame = self
+            .renderer
+            .render(physics, View::Camera(self.camera), true)?;
+        // The image takes the frame's bytes; the frame keeps its depth.
+        let rgb = std::mem::take(&mut frame.rgb);
+        let image = RgbImage::from_raw(w, h, rgb).expect("frame is w·h·3");
+        let rendered = self.times.add(Stage::Render, started);
+        let (clean, extracted) = match &mut self.disturbed {
+            // Only the pixels the pipeline reads are disturbed; the saved frames in full.
+            Some(disturbed) => {
+                disturbed.load(image, frame_index);
+                (None, self.extractor.extract_from(disturbed))
+            }
+            None => {
+                let extracted = self.extractor.extract(&image);
+                (Some(image), extracted)
+            }
+        };
+        self.times.add(Stage::Features, rendered);
+        Ok((frame, clean, extracted))
+    }
+
+    /// The dots were found at `px`: what the controller gets, and the event if they were lost.
+    fn found(
+        &mut self,
+        frame: &Frame,
+        px: [PixelPoint; 4],
+        t: f64,
+        builder: &mut SummaryBuilder,
+    ) -> [PixelPoint; 4] {
+        let points = px.map(|p| self.intrinsics.normalize(p));
+        let depths = px.map(|p| depth_at(frame, p));
+        let errors: [f64; 4] = std::array::from_fn(|i| px[i].distance(self.desired_px[i]));
+        let visual_error_px = errors.iter().sum::<f64>() / 4.0;
+        builder.visual_error(t, visual_error_px);
+        if self.seen.lost {
+            builder.event(t, "features back: visual servoing resumes".into());
+        }
+        self.seen = Seen {
+            features: Some(FeatureMeasurement { points, depths }),
+            feature_errors_px: errors,
+            visual_error_px,
+            lost: false,
+            detected_px: Some(px),
+        };
+        px
+    }
+
+    /// The dots were lost (`found` blobs in view, `cut` by the border): the event, once.
+    fn lost(&mut self, found: usize, cut: usize, t: f64, builder: &mut SummaryBuilder) {
+        if !self.seen.lost {
+            let cut = match cut {
+                0 => String::new(),
+                n => format!(" and {n} cut by the border"),
+            };
+            builder.event(
+                t,
+                format!("features lost: {found} blobs in view{cut}; VS dropped"),
+            );
+        }
+        self.seen = Seen {
+            features: None,
+            feature_errors_px: [f64::NAN; 4],
+            visual_error_px: f64::NAN,
+            lost: true,
+            detected_px: None,
+        };
+    }
+
+    /// Keeps the frame for the report: first, last and animation (`clean` is the undisturbed
+    /// image, None when the disturbed one is made on demand).
+    fn keep(
+        &mut self,
+        clean: Option<RgbImage>,
+        t: f64,
+        frame_index: u64,
+        detected: Option<[PixelPoint; 4]>,
+    ) {
+        let (w, h) = (self.intrinsics.width as u32, self.intrinsics.height as u32);
         let keeps_first = self.frames.first.is_none();
         let animates = self.images && frame_index.is_multiple_of(self.animation_stride);
-        let image: RgbImage = match &mut self.disturbed {
-            Some(disturbed) => {
+        let image: RgbImage = match clean {
+            Some(image) => image,
+            None => {
                 self.last_disturbed = Some((t, detected));
-                if !(keeps_first || animates) {
-                    return Ok(());
+                match &mut self.disturbed {
+                    Some(disturbed) if keeps_first || animates => disturbed.full().clone(),
+                    _ => return,
                 }
-                disturbed.full().clone()
             }
-            None => clean.expect("an undisturbed frame is kept as it is"),
-        };
-        let snap = || Snapshot {
-            time: t,
-            image: image.clone(),
-            detected,
         };
         if keeps_first {
-            self.frames.first = Some(snap());
-        }
-        if self.disturbed.is_none() {
-            self.frames.last = Some(snap());
+            self.frames.first = Some(Snapshot {
+                time: t,
+                image: image.clone(),
+                detected,
+            });
         }
         if animates {
             let animation = &mut self.frames.animation;
             // The animation shows what the controller saw: detected (green) and desired (red).
             let overlaid = draw_features(&image, &self.desired_px, detected.as_ref());
-            animation.push(image::imageops::thumbnail(
-                &overlaid,
-                w as u32 / 2,
-                h as u32 / 2,
-            ));
+            animation.push(image::imageops::thumbnail(&overlaid, w / 2, h / 2));
             // Bounded memory on long runs: past the cap keep every other frame and halve the
             // frame rate from then on.
             if animation.len() >= ANIMATION_FRAMES {
@@ -289,7 +321,14 @@ impl CameraStage {
                 self.animation_stride *= 2;
             }
         }
-        Ok(())
+        // A disturbed last frame is made once, at the end.
+        if self.disturbed.is_none() {
+            self.frames.last = Some(Snapshot {
+                time: t,
+                image,
+                detected,
+            });
+        }
     }
 
     /// An external view of the robot at time `t`, from the front-left inside the cabin (it is

@@ -1,6 +1,7 @@
 //! OffscreenRenderer: an OSMesa GL context, MuJoCo's mjrContext and mjvScene, RGB + depth readback.
 
 use std::marker::PhantomData;
+use std::mem::ManuallyDrop;
 use std::os::raw::c_void;
 use std::sync::Arc;
 
@@ -111,8 +112,62 @@ impl GlContext {
 impl Drop for GlContext {
     fn drop(&mut self) {
         // SAFETY: ctx was created by OSMesaCreateContextExt and is destroyed once, after the
-        // mjrContext that used it (field order of OffscreenRenderer).
+        // mjrContext that used it (field order of OffscreenRenderer), when its thread's pool
+        // lets it go.
         unsafe { sys::OSMesaDestroyContext(self.ctx) }
+    }
+}
+
+/// Most GL contexts a thread keeps for its next renderers.
+const POOLED_CONTEXTS: usize = 2;
+
+thread_local! {
+    /// The GL contexts of this thread's dropped renderers, for its next ones: llvmpipe compiles
+    /// its shaders once per context (about a third of a short run's fixed cost), so a sweep
+    /// worker pays that once, not once a run. Per thread: an OSMesa context belongs to its thread.
+    static CONTEXTS: std::cell::RefCell<Vec<GlContext>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl GlContext {
+    /// A context of this thread's pool or a new one, drawing into `width × height` pixels.
+    fn take(width: usize, height: usize) -> Result<Self, MujocoError> {
+        let pooled = CONTEXTS.with(|c| c.borrow_mut().pop());
+        let mut gl = match pooled {
+            Some(gl) => gl,
+            None => {
+                // SAFETY: OSMesaCreateContextExt has no preconditions; null means failure.
+                let ctx = unsafe {
+                    sys::OSMesaCreateContextExt(sys::OSMESA_RGBA, 24, 8, 8, std::ptr::null_mut())
+                };
+                if ctx.is_null() {
+                    return Err(MujocoError::Render(
+                        "OSMesaCreateContextExt failed (is libosmesa6 installed?)".into(),
+                    ));
+                }
+                GlContext {
+                    ctx,
+                    buffer: Vec::new(),
+                    width: 0,
+                    height: 0,
+                }
+            }
+        };
+        if (gl.width, gl.height) != (width as i32, height as i32) {
+            gl.buffer = vec![0; width * height * 4];
+            (gl.width, gl.height) = (width as i32, height as i32);
+        }
+        Ok(gl)
+    }
+
+    /// Back to this thread's pool (or destroyed, past [`POOLED_CONTEXTS`]).
+    fn give_back(self) {
+        // At thread exit the pool may be gone already: the context is then destroyed here.
+        let _ = CONTEXTS.try_with(|c| {
+            let mut pool = c.borrow_mut();
+            if pool.len() < POOLED_CONTEXTS {
+                pool.push(self);
+            }
+        });
     }
 }
 
@@ -139,19 +194,24 @@ impl Drop for Scene {
 /// Renders views of one model offscreen. Not `Send`: an OSMesa context belongs to its thread;
 /// make one renderer per thread.
 pub struct OffscreenRenderer {
-    // Field order is drop order: MuJoCo's GL resources must be freed while the GL context
-    // still exists, so `context` comes before `gl`.
-    context: RenderContext,
+    // Dropped by hand: MuJoCo's GL resources are freed with the GL context current, then the
+    // context goes back to the thread's pool.
+    context: ManuallyDrop<RenderContext>,
     scene: Scene,
     option: Box<sys::mjvOption>,
     perturb: Box<sys::mjvPerturb>,
-    gl: GlContext,
+    gl: ManuallyDrop<GlContext>,
     model: Arc<Model>,
     width: usize,
     height: usize,
     quality: RenderQuality,
+    /// Whether MuJoCo made the model's shadow map.
+    shadow_map: bool,
     _not_send: PhantomData<*const ()>,
 }
+
+/// The shadow map's side [px] of a renderer that never casts shadows (MuJoCo still makes one).
+const NO_SHADOW_MAP: i32 = 16;
 
 impl OffscreenRenderer {
     /// A renderer for images of `width × height` pixels; the model's offscreen buffer
@@ -161,6 +221,27 @@ impl OffscreenRenderer {
         width: usize,
         height: usize,
         quality: RenderQuality,
+    ) -> Result<Self, MujocoError> {
+        Self::make(model, width, height, quality, true)
+    }
+
+    /// A `Fast` renderer that never casts shadows ([`render_lit`](Self::render_lit) with shadows
+    /// is refused), without the model's shadow map (`<visual><quality shadowsize>`, 4096² by
+    /// default): the same pixels as [`new`](Self::new)'s `Fast` frames, made sooner.
+    pub fn without_shadows(
+        model: Arc<Model>,
+        width: usize,
+        height: usize,
+    ) -> Result<Self, MujocoError> {
+        Self::make(model, width, height, RenderQuality::Fast, false)
+    }
+
+    fn make(
+        model: Arc<Model>,
+        width: usize,
+        height: usize,
+        quality: RenderQuality,
+        shadow_map: bool,
     ) -> Result<Self, MujocoError> {
         if width == 0 || height == 0 {
             return Err(MujocoError::Render(format!(
@@ -187,21 +268,7 @@ impl OffscreenRenderer {
                 height * scale
             )));
         }
-        // SAFETY: OSMesaCreateContextExt has no preconditions; null means failure.
-        let ctx = unsafe {
-            sys::OSMesaCreateContextExt(sys::OSMESA_RGBA, 24, 8, 8, std::ptr::null_mut())
-        };
-        if ctx.is_null() {
-            return Err(MujocoError::Render(
-                "OSMesaCreateContextExt failed (is libosmesa6 installed?)".into(),
-            ));
-        }
-        let mut gl = GlContext {
-            ctx,
-            buffer: vec![0; offw * offh * 4],
-            width: offw as i32,
-            height: offh as i32,
-        };
+        let mut gl = GlContext::take(offw, offh)?;
         gl.make_current()?;
 
         // SAFETY: the structs are plain data; the mjv/mjr default functions initialise them,
@@ -216,7 +283,13 @@ impl OffscreenRenderer {
             sys::mjv_makeScene(model.as_ptr(), scene.as_mut(), max_geoms(&model));
             let mut context: Box<sys::mjrContext> = Box::new_zeroed().assume_init();
             sys::mjr_defaultContext(context.as_mut());
-            sys::mjr_makeContext(model.as_ptr(), context.as_mut(), 100);
+            // A copy of the model's struct (its arrays shared, only read) whose shadow map is
+            // as small as can be when this renderer never casts shadows.
+            let mut lit: sys::mjModel = *model.as_ptr();
+            if !shadow_map {
+                lit.vis.quality.shadowsize = lit.vis.quality.shadowsize.min(NO_SHADOW_MAP);
+            }
+            sys::mjr_makeContext(&lit, context.as_mut(), 100);
             sys::mjr_setBuffer(sys::mjtFramebuffer::mjFB_OFFSCREEN as i32, context.as_mut());
             (RenderContext(context), Scene(scene), option, perturb)
         };
@@ -226,15 +299,16 @@ impl OffscreenRenderer {
             ));
         }
         let mut renderer = OffscreenRenderer {
-            context,
+            context: ManuallyDrop::new(context),
             scene,
             option,
             perturb,
-            gl,
+            gl: ManuallyDrop::new(gl),
             model,
             width,
             height,
             quality,
+            shadow_map,
             _not_send: PhantomData,
         };
         renderer.apply_quality();
@@ -312,6 +386,11 @@ impl OffscreenRenderer {
                 "the Data belongs to another Model than the renderer".into(),
             ));
         }
+        if shadows && !self.shadow_map {
+            return Err(MujocoError::Render(
+                "this renderer was made without a shadow map and cannot cast shadows".into(),
+            ));
+        }
         let mut camera = self.camera(view)?;
         self.gl.make_current()?;
         let scale = if self.quality == RenderQuality::High {
@@ -372,8 +451,8 @@ impl OffscreenRenderer {
         }
         self.scene.0.flags[shadow_flag] = quality_shadows;
         let clip = self.model.clip_planes();
-        let rgb = flip_rows(&rgb, w, 3);
-        let depth = flip_rows(&depth, w, 1);
+        flip_rows(&mut rgb, w * 3);
+        flip_rows(&mut depth, w);
         if scale == 1 {
             return Ok(Frame {
                 width: w,
@@ -401,8 +480,14 @@ impl OffscreenRenderer {
 impl Drop for OffscreenRenderer {
     fn drop(&mut self) {
         // mjr_freeContext must run with our context current (another renderer of this thread
-        // may have made its own current since); the fields then drop in order.
+        // may have made its own current since).
         let _ = self.gl.make_current();
+        // SAFETY: both fields are dropped here once and never used again; the mjrContext is
+        // freed while its GL context is current and before that context is given back.
+        unsafe {
+            ManuallyDrop::drop(&mut self.context);
+            ManuallyDrop::take(&mut self.gl).give_back();
+        }
     }
 }
 
@@ -412,17 +497,21 @@ fn max_geoms(model: &Model) -> i32 {
     (2 * model.ngeom() + 1000).min(i32::MAX as usize) as i32
 }
 
-/// OpenGL reads rows bottom-up; images are top-down.
-fn flip_rows<T: Copy>(pixels: &[T], width: usize, channels: usize) -> Vec<T> {
-    let row = width * channels;
+/// OpenGL reads rows bottom-up; images are top-down: swaps the rows of `row` elements in place.
+fn flip_rows<T>(pixels: &mut [T], row: usize) {
     if row == 0 {
-        return Vec::new();
+        return;
     }
-    let mut out = Vec::with_capacity(pixels.len());
-    for line in pixels.chunks_exact(row).rev() {
-        out.extend_from_slice(line);
+    let rows = pixels.len() / row;
+    let (top, rest) = pixels.split_at_mut(rows / 2 * row);
+    // With an odd count the middle row, first in `rest`, stays.
+    let bottom = &mut rest[(rows % 2) * row..];
+    for (a, b) in top
+        .chunks_exact_mut(row)
+        .zip(bottom.chunks_exact_mut(row).rev())
+    {
+        a.swap_with_slice(b);
     }
-    out
 }
 
 /// Box-filters `scale × scale` blocks (supersampling anti-aliasing).
@@ -463,4 +552,19 @@ fn downsample_min(depth: &[f32], w: usize, h: usize, scale: usize) -> Vec<f32> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::flip_rows;
+
+    #[test]
+    fn rows_flip_in_place_whether_their_count_is_odd_or_even() {
+        for rows in [0usize, 1, 2, 3, 6, 7] {
+            let mut v: Vec<usize> = (0..rows * 3).collect();
+            flip_rows(&mut v, 3);
+            let expected: Vec<usize> = (0..rows).rev().flat_map(|r| r * 3..r * 3 + 3).collect();
+            assert_eq!(v, expected, "{rows} rows");
+        }
+    }
 }

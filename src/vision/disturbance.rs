@@ -64,7 +64,7 @@ impl CameraDisturbance {
             return;
         }
         let mut frame = self.frame();
-        frame.load(image.as_raw(), image.width(), image.height(), index);
+        frame.load(image.clone(), index);
         image.copy_from_slice(frame.full());
     }
 }

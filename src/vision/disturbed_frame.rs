@@ -35,6 +35,8 @@ pub struct DisturbedFrame {
     tiles_x: u32,
     /// Horizontal blur sums of the region being prepared.
     sums: Vec<u32>,
+    /// A copy of the tile ranges being widened.
+    scratch: Vec<u8>,
 }
 
 impl DisturbedFrame {
@@ -52,16 +54,17 @@ impl DisturbedFrame {
             tiles: Default::default(),
             tiles_x: 0,
             sums: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 
-    /// Takes frame number `index`, undisturbed: `width × height` RGB bytes.
-    pub fn load(&mut self, rgb: &[u8], width: u32, height: u32, index: u64) {
-        if self.clean.dimensions() != (width, height) {
-            self.clean = RgbImage::new(width, height);
-            self.out = RgbImage::new(width, height);
+    /// Takes frame number `index`, undisturbed.
+    pub fn load(&mut self, image: RgbImage, index: u64) {
+        if self.out.dimensions() != image.dimensions() {
+            self.out = RgbImage::new(image.width(), image.height());
         }
-        self.clean.copy_from_slice(rgb);
+        // The frame's own buffer: no copy of a whole frame per frame.
+        self.clean = image;
         self.index = index;
         if self.blur.is_some() {
             self.bound_tiles();
@@ -179,9 +182,9 @@ impl DisturbedFrame {
         for (c, b) in self.tiles.iter_mut().enumerate() {
             let keep = if c < 3 { u8::min } else { u8::max };
             for row in b.chunks_exact_mut(tx) {
-                widen(row, 1, reach, keep);
+                widen(row, 1, reach, keep, &mut self.scratch);
             }
-            widen(b, tx, reach, keep);
+            widen(b, tx, reach, keep, &mut self.scratch);
         }
         self.tiles_x = tx as u32;
     }
@@ -193,9 +196,12 @@ fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
     [0, 1, 2].map(|c| (i32::from(p[c]) + k[c]).clamp(0, 255) as u8)
 }
 
-/// `v[i] ← keep(v[i − d·stride], …, v[i + d·stride])` for `d ≤ reach`, within `v`.
-fn widen(v: &mut [u8], stride: usize, reach: usize, keep: fn(u8, u8) -> u8) {
-    let from = v.to_vec();
+/// `v[i] ← keep(v[i − d·stride], …, v[i + d·stride])` for `d ≤ reach`, within `v`; `from` is
+/// scratch space.
+fn widen(v: &mut [u8], stride: usize, reach: usize, keep: fn(u8, u8) -> u8, from: &mut Vec<u8>) {
+    from.clear();
+    from.extend_from_slice(v);
+    let from = &from[..];
     for d in 1..=reach {
         let shift = d * stride;
         if shift >= v.len() {
