@@ -587,7 +587,7 @@ fn a_frame_disturbed_where_read_gives_the_features_of_the_whole_disturbed_frame(
         for t in 0..12u64 {
             let t_f = t as f64;
             let clean = render(&moved(&base, 0.02 * t_f, 3.0 * t_f, -1.5 * t_f));
-            frame.load(clean.as_raw(), W, H, t);
+            frame.load(clean.clone(), t);
             let lazy = on_demand.extract_from(&mut frame);
             let mut full = clean.clone();
             d.apply(&mut full, t);
