@@ -17,8 +17,6 @@ const NOT_CUT_YET: &[(&str, usize)] = &[
     ("src/scene/compose.rs: file", 694),
     ("src/scene/compose.rs fn compose", 308),
     ("src/input/mjcf.rs fn check_file_tree", 161),
-    ("src/cli/bench.rs fn run", 153),
-    ("src/engine/camera.rs fn frame", 122),
 ];
 
 /// One source file: its module path (`["control", "tasks", "posture"]`) and its text with the
