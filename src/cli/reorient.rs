@@ -36,6 +36,10 @@ pub struct Args {
     /// The largest loop amplitude [rad].
     #[arg(long, default_value_t = ReorientSettings::default().max_amplitude)]
     max_amplitude: f64,
+    /// A model error: the controller's arm and leg link masses scaled by this (the physics
+    /// keeps the true ones); the cycles are re-planned from the measured attitude.
+    #[arg(long, default_value_t = 1.0)]
+    controller_limb_mass_scale: f64,
     /// Self-collisions: physical (the default) or detect.
     #[arg(long, value_enum, default_value_t = SelfCollision::Physical)]
     self_collision: SelfCollision,
@@ -86,7 +90,7 @@ pub fn run(a: Args) -> Result<()> {
         && (turn_angle - std::f64::consts::PI).abs() < 10f64.to_radians();
     let mut scenario = Scenario {
         stack: if half_turn {
-            "(VS / ATT / P) << (CMC + JOINTS + SCA)".into()
+            "(ATT / VS / P) << (CMC + JOINTS + SCA)".into()
         } else {
             "(ATT / P) << (CMC + JOINTS + SCA)".into()
         },
@@ -98,12 +102,19 @@ pub fn run(a: Args) -> Result<()> {
         },
         duration: a.duration,
         posture_gain: 10.0,
+        controller_mass_scale: floatsim::config::scenario::GroupScale {
+            arms: a.controller_limb_mass_scale,
+            legs: a.controller_limb_mass_scale,
+            ..Default::default()
+        },
         self_collision: Some(a.self_collision),
         images: !a.no_images,
         robot: a.robot.as_ref().map(std::path::absolute).transpose()?,
         reorient: Some(ReorientSettings {
             max_amplitude: a.max_amplitude,
-            correct_off_axis: half_turn,
+            // What a loop turns off the axis is cycled away too: left to ATT, it would bend the
+            // posture away from its nominal.
+            correct_off_axis: true,
             ..ReorientSettings::default()
         }),
         // A placeholder until the initial attitude is known (below).

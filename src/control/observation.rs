@@ -26,4 +26,8 @@ impl FeatureMeasurement {
 pub struct Observation {
     /// The matched features, if the camera sees all four dots.
     pub features: Option<FeatureMeasurement>,
+    /// The base's measured attitude (w x y z, world frame: an IMU's, here MuJoCo's ground
+    /// truth), for a supervisor that plans from it; None where no measurement reaches the
+    /// controller.
+    pub base_attitude: Option<[f64; 4]>,
 }

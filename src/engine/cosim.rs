@@ -277,6 +277,9 @@ impl Cosim {
             &mut self.physics,
             tick.is_multiple_of(clock.camera_every) || logged,
         );
+        // The base's attitude as an IMU measures it (a reorientation plans from it).
+        let b = &measured.base;
+        self.observation.base_attitude = Some([b[3], b[4], b[5], b[6]]);
         // Physics trouble ends the run with what was recorded so far.
         let trouble = self.truth.trouble(&self.physics, t);
         self.times.add(Stage::GroundTruth, started);

@@ -1,7 +1,10 @@
 //! The guide of a reorientation: cycles of the best loop primitive, each cycle's amplitude and
-//! direction chosen from the remaining attitude error (the controller's model as feedback),
-//! tracked as the posture reference of `(ATT / P) << (CMC + JOINTS + SCA)`; then `ATT` settles
-//! what is left (it sits out while the cycles run).
+//! direction re-planned from the remaining attitude error as measured (the base's IMU: MuJoCo's
+//! ground truth), tracked as the posture reference of `(ATT / P) << (CMC + JOINTS + SCA)`; then
+//! `ATT` settles what is left (it sits out while the cycles run), toward the target corrected by
+//! what the controller's model has drifted from the measured attitude, above `VS` when the stack
+//! has one (`(ATT / VS / P)`: the camera cannot trade the attitude away), the posture back at
+//! its nominal below both.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -13,6 +16,7 @@ use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::reorient::primitive::{ranked, search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
+use crate::robot::frames::quat_wxyz;
 
 /// One finished cycle.
 #[derive(Debug, Clone, Serialize)]
@@ -27,8 +31,10 @@ pub struct Cycle {
     pub direction: f64,
     /// The rotation the model predicted for it [deg].
     pub predicted_deg: f64,
-    /// The attitude error after it (controller's model) [deg].
+    /// The attitude error after it, measured [deg].
     pub error_after_deg: f64,
+    /// The attitude error after it on the controller's model [deg].
+    pub commanded_error_after_deg: f64,
 }
 
 /// What the guide did.
@@ -48,8 +54,10 @@ pub struct Record {
     pub cycles: Vec<Cycle>,
     /// When `ATT` took over [s] (None: the cycles never ended).
     pub settling_from_s: Option<f64>,
-    /// When `VS` took over, the pattern in view [s] (None: never, or no VS in the stack).
+    /// When `VS` joined `ATT`, the pattern in view [s] (None: never, or no VS in the stack).
     pub visual_from_s: Option<f64>,
+    /// The commanded posture's largest joint offset from its nominal at the last tick [rad].
+    pub posture_from_nominal_rad: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +77,8 @@ pub struct Guide {
     /// what the first leaves off its axis).
     loops: Vec<Scored>,
     q0: Vec<f64>,
+    /// The hinges' qpos indices.
+    hinges: Vec<usize>,
     target: UnitQuaternion<f64>,
     base: BodyId,
     speed: f64,
@@ -165,9 +175,11 @@ impl Guide {
             cycles: Vec::new(),
             settling_from_s: None,
             visual_from_s: None,
+            posture_from_nominal_rad: 0.0,
         };
         Ok(Guide {
             reference: q0.clone(),
+            hinges: robot.hinges.iter().map(|h| h.qpos).collect(),
             loops,
             q0,
             target,
@@ -194,17 +206,30 @@ impl Guide {
         (self.loops[loop_index].primitive.peak_speed(amplitude, 1.0) / self.speed).max(1.0)
     }
 
-    fn error(&self, cfg: &Configuration) -> Vector3<f64> {
-        (self.target * cfg.pose(FrameRef::Body(self.base)).rotation.inverse()).scaled_axis()
+    /// The base's attitude on the controller's model.
+    fn commanded(&self, cfg: &Configuration) -> UnitQuaternion<f64> {
+        cfg.pose(FrameRef::Body(self.base)).rotation
     }
 
-    /// The error in the base's frame, where the loops' rotations are.
-    fn error_in_base(&self, cfg: &Configuration) -> Vector3<f64> {
-        cfg.pose(FrameRef::Body(self.base)).rotation.inverse() * self.error(cfg)
+    /// The base's measured attitude (the controller's model where none is measured).
+    fn measured(&self, cfg: &Configuration, obs: &Observation) -> UnitQuaternion<f64> {
+        obs.base_attitude
+            .map_or_else(|| self.commanded(cfg), |q| quat_wxyz(&q))
+    }
+
+    /// The remaining rotation from `r` to the target (world, axis × angle [rad]).
+    fn error(&self, r: &UnitQuaternion<f64>) -> Vector3<f64> {
+        (self.target * r.inverse()).scaled_axis()
     }
 
     /// Sets this tick's posture reference and whether `ATT` and `VS` act.
     fn guide(&mut self, t: f64, cfg: &Configuration, obs: &Observation, s: &mut Supervision) {
+        let q = cfg.qpos();
+        self.record.posture_from_nominal_rad = self
+            .hinges
+            .iter()
+            .map(|&i| (q[i] - self.q0[i]).abs())
+            .fold(0.0, f64::max);
         if let Phase::Cycle {
             start,
             loop_index,
@@ -214,7 +239,10 @@ impl Guide {
         {
             if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 {
                 let l = &self.loops[loop_index];
-                let e = self.error(cfg);
+                // Re-planned from the measured attitude: what the model mispredicted, the next
+                // cycles make up for.
+                let r = self.measured(cfg, obs);
+                let e = self.error(&r);
                 self.record.cycles.push(Cycle {
                     start_s: start,
                     primitive: l.primitive.name.clone(),
@@ -223,8 +251,10 @@ impl Guide {
                     predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2))
                         .to_degrees(),
                     error_after_deg: e.norm().to_degrees(),
+                    commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
                 });
-                let (next, a, d, left) = best_cycle(&self.loops, &self.error_in_base(cfg));
+                // The loops' rotations are in the base's frame.
+                let (next, a, d, left) = best_cycle(&self.loops, &(r.inverse() * e));
                 // Stop when little is left, when no cycle would take a tenth of it off, or when
                 // the last cycle made it grow (the loops' a² law is least exact at small
                 // amplitudes).
@@ -273,12 +303,17 @@ impl Guide {
             }
             Phase::Settle => {
                 s.clear_reference("P");
-                // Hand over to VS once the pattern is in view; ATT until then.
+                // ATT acts on the controller's model: its target is moved by what the model has
+                // drifted from the measured attitude, so that the measured one ends on target.
+                let drift = self.measured(cfg, obs) * self.commanded(cfg).inverse();
+                let aim = drift.inverse() * self.target;
+                s.set_reference("ATT", &[aim.w, aim.i, aim.j, aim.k]);
+                s.set_active("ATT", true);
+                // VS joins once the pattern is in view, below ATT.
                 let seen = obs.features.is_some();
                 if seen && self.record.visual_from_s.is_none() {
                     self.record.visual_from_s = Some(t);
                 }
-                s.set_active("ATT", !seen);
                 s.set_active("VS", seen);
             }
         }

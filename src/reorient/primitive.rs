@@ -3,8 +3,9 @@
 //!
 //! A primitive moves two joints (and, on a humanoid, their mirror images on the other side) on
 //! an ellipse `q = q₀ + a (1 − cos φ) e₁ + s a sin φ e₂` that starts and ends at the posture
-//! `q₀`; `φ(τ) = 2π (τ − sin(2πτ)/2π)` over a cycle `τ ∈ [0, 1]` starts and stops at rest. The
-//! net rotation per cycle depends only on the path (not on the timing) and changes sign with
+//! `q₀`; over a cycle `τ ∈ [0, 1]` the phase `φ(τ)` starts and stops at rest and runs at a
+//! constant rate in between (smooth ramps over the first and last fifth), so that the joints
+//! spend the cycle near their speed limit, not only its middle. The net rotation per cycle depends only on the path (not on the timing) and changes sign with
 //! its direction `s`. It is predicted by integrating the base twist `v_b = −A_b⁻¹ A_j q̇_j` along
 //! the path on the controller's model, and measured by driving the path into the physics'
 //! servos.
@@ -32,10 +33,34 @@ pub struct Primitive {
     pub second: Vec<(usize, f64)>,
 }
 
-/// The phase of the loop at `tau ∈ [0, 1]`, and its rate dφ/dτ.
+/// The fraction of a cycle over which the phase speeds up from rest (and, at its end, slows
+/// down to rest).
+const RAMP: f64 = 0.2;
+
+/// The phase rate's peak, max dφ/dτ = 2π / (1 − RAMP).
+pub const PEAK_PHASE_RATE: f64 = std::f64::consts::TAU / (1.0 - RAMP);
+
+/// The phase of the loop at `tau ∈ [0, 1]`, and its rate dφ/dτ: a raised-cosine ramp from rest,
+/// the rate [`PEAK_PHASE_RATE`] in between, the mirror ramp to rest.
 pub fn phase(tau: f64) -> (f64, f64) {
-    let t = std::f64::consts::TAU;
-    (t * (tau - (t * tau).sin() / t), t * (1.0 - (t * tau).cos()))
+    use std::f64::consts::{PI, TAU};
+    // s(τ) with s(0) = 0, s(1) = 1 and s' = v g(τ), g the ramps' shape (∫ g = 1 − RAMP).
+    let v = 1.0 / (1.0 - RAMP);
+    let rising = |x: f64| {
+        (
+            v * (0.5 * x - RAMP / TAU * (PI * x / RAMP).sin()),
+            v * 0.5 * (1.0 - (PI * x / RAMP).cos()),
+        )
+    };
+    let (s, ds) = if tau < RAMP {
+        rising(tau)
+    } else if tau > 1.0 - RAMP {
+        let (s, ds) = rising(1.0 - tau);
+        (1.0 - s, ds)
+    } else {
+        (v * (0.5 * RAMP + tau - RAMP), v)
+    };
+    (TAU * s, TAU * ds)
 }
 
 impl Primitive {
@@ -53,7 +78,7 @@ impl Primitive {
     }
 
     /// The largest joint speed of a cycle of amplitude `a` lasting `period` [s] [rad/s]:
-    /// |dq/dt| ≤ a · dφ/dτ / T, and dφ/dτ peaks at 4π.
+    /// |dq/dt| ≤ a · dφ/dτ / T, and dφ/dτ peaks at [`PEAK_PHASE_RATE`].
     pub fn peak_speed(&self, a: f64, period: f64) -> f64 {
         let c = self
             .first
@@ -61,7 +86,7 @@ impl Primitive {
             .chain(&self.second)
             .map(|(_, c)| c.abs())
             .fold(0.0, f64::max);
-        a * c * 2.0 * std::f64::consts::TAU / period
+        a * c * PEAK_PHASE_RATE / period
     }
 
     /// Whether the loop of amplitude `a` stays `margin` inside every joint's range.
@@ -297,4 +322,29 @@ pub fn rank(
     max_amplitude: f64,
 ) -> Result<Vec<Scored>, MujocoError> {
     Ok(ranked(&search(model, robot, q0, max_amplitude)?, axis))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_phase_runs_from_rest_to_rest_once_round_within_its_peak_rate() {
+        let (p0, r0) = phase(0.0);
+        let (p1, r1) = phase(1.0);
+        assert!(p0.abs() < 1e-12 && r0.abs() < 1e-12 && r1.abs() < 1e-12);
+        assert!((p1 - std::f64::consts::TAU).abs() < 1e-12);
+        let n = 10_000;
+        let mut last = 0.0;
+        for k in 1..=n {
+            let tau = k as f64 / n as f64;
+            let (p, r) = phase(tau);
+            // Continuous, rising, its rate the derivative, never above the peak.
+            assert!(p >= last && p - last < 1e-3, "{tau}");
+            let (pm, _) = phase(tau - 1e-7);
+            assert!(((p - pm) / 1e-7 - r).abs() < 1e-4, "{tau}: {r}");
+            assert!(r <= PEAK_PHASE_RATE + 1e-12);
+            last = p;
+        }
+    }
 }

@@ -90,7 +90,16 @@ impl AttitudeTask {
 
     /// `J` = the frame's rotational world Jacobian (3 × nv), `v_r = λ log(R_d Rᵀ)`.
     pub fn terms(&self, cfg: &mut Configuration) -> Result<TaskTerm, ControlError> {
-        let e = self.error(cfg) * self.gain;
+        self.terms_toward(cfg, &self.target)
+    }
+
+    /// [`AttitudeTask::terms`] toward `target` instead of its own.
+    fn terms_toward(
+        &self,
+        cfg: &mut Configuration,
+        target: &UnitQuaternion<f64>,
+    ) -> Result<TaskTerm, ControlError> {
+        let e = (target * cfg.pose(self.frame).rotation.inverse()).scaled_axis() * self.gain;
         let j = cfg.jacobian(self.frame, Axes::World)?;
         Ok(TaskTerm {
             jacobian: j.rows(3, 3).into_owned(),
@@ -113,7 +122,14 @@ impl Task for AttitudeTask {
         if !ctx.supervision.is_active("ATT") {
             return Ok(false);
         }
-        *term = self.terms(ctx.cfg)?;
+        // A supervisor may feed the target (w x y z): a reorientation corrects it by what the
+        // controller's model has drifted from the measured attitude.
+        *term = match ctx.supervision.reference("ATT") {
+            Some(q) if q.len() == 4 => {
+                self.terms_toward(ctx.cfg, &crate::robot::frames::quat_wxyz(q))?
+            }
+            _ => self.terms(ctx.cfg)?,
+        };
         Ok(true)
     }
 }
