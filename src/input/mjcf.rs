@@ -130,12 +130,53 @@ fn without_comments(text: &str) -> String {
     out
 }
 
+/// Checks the file at `path` (found from `model_dir`, the main model's directory, with the
+/// compiler's directories `dirs` so far) and the files it includes; `seen` holds the files
+/// checked so far.
 fn check_file_tree(
     path: &Path,
     model_dir: &Path,
     dirs: &mut AssetDirs,
     seen: &mut Vec<PathBuf>,
 ) -> Result<(), BudgetError> {
+    note_file(path, seen)?;
+    let text = without_comments(&read_text(path, "model file", MODEL_BYTES)?);
+    let doc = roxmltree::Document::parse(&text).map_err(|e| BudgetError::Xml {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if let Some(c) = doc.descendants().find(|n| n.has_tag_name("compiler")) {
+        let set = |slot: &mut Option<String>, name| {
+            if let Some(v) = c.attribute(name) {
+                *slot = Some(v.to_string());
+            }
+        };
+        set(&mut dirs.asset, "assetdir");
+        set(&mut dirs.mesh, "meshdir");
+        set(&mut dirs.texture, "texturedir");
+    }
+    let file = ModelFile {
+        path,
+        model_dir,
+        dirs,
+        doc: &doc,
+    };
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        file.check_numbers(&node)?;
+        if node.has_tag_name("include") {
+            if let Some(included) = node.attribute("file") {
+                let mut inner = file.dirs.clone();
+                check_file_tree(&model_dir.join(included), model_dir, &mut inner, seen)?;
+            }
+        } else {
+            file.check_budget(&node)?;
+        }
+    }
+    Ok(())
+}
+
+/// Adds `path` to the files `seen`: each at most once, at most [`MAX_FILES`] of them.
+fn note_file(path: &Path, seen: &mut Vec<PathBuf>) -> Result<(), BudgetError> {
     let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     if seen.contains(&canonical) {
         return Err(BudgetError::Includes {
@@ -150,144 +191,148 @@ fn check_file_tree(
             message: format!("the scene spans more than {MAX_FILES} files"),
         });
     }
-    let text = without_comments(&read_text(path, "model file", MODEL_BYTES)?);
-    let doc = roxmltree::Document::parse(&text).map_err(|e| BudgetError::Xml {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let number = |node: &roxmltree::Node, name: &str| -> Option<f64> {
+    Ok(())
+}
+
+/// One file of a scene, parsed, with where its assets are looked for.
+struct ModelFile<'a, 'input> {
+    path: &'a Path,
+    model_dir: &'a Path,
+    dirs: &'a AssetDirs,
+    doc: &'a roxmltree::Document<'input>,
+}
+
+impl ModelFile<'_, '_> {
+    fn line(&self, node: &roxmltree::Node) -> u32 {
+        self.doc.text_pos_at(node.range().start).row
+    }
+
+    fn number(node: &roxmltree::Node, name: &str) -> Option<f64> {
         node.attribute(name)
             .and_then(|v| v.trim().parse::<f64>().ok())
-    };
-    let over = |node: &roxmltree::Node, attribute: &'static str, value: f64, limit: String| {
+    }
+
+    fn over(
+        &self,
+        node: &roxmltree::Node,
+        attribute: &'static str,
+        value: f64,
+        limit: String,
+    ) -> BudgetError {
         BudgetError::Element {
-            path: path.to_path_buf(),
-            line: doc.text_pos_at(node.range().start).row,
+            path: self.path.to_path_buf(),
+            line: self.line(node),
             element: node.tag_name().name().to_string(),
             attribute,
             value,
             limit,
         }
-    };
-    if let Some(c) = doc.descendants().find(|n| n.has_tag_name("compiler")) {
-        let set = |slot: &mut Option<String>, name| {
-            if let Some(v) = c.attribute(name) {
-                *slot = Some(v.to_string());
-            }
-        };
-        set(&mut dirs.asset, "assetdir");
-        set(&mut dirs.mesh, "meshdir");
-        set(&mut dirs.texture, "texturedir");
     }
-    // MuJoCo resolves files relative to the main model's directory, assets also through the
-    // compiler's directories. A file not found there is left to MuJoCo to report.
-    let asset = |file: &str, dir: &Option<String>| -> Option<PathBuf> {
-        let dir = dir.as_ref().or(dirs.asset.as_ref());
-        let p = model_dir
+
+    /// The asset file `file` on disk, if it is there. MuJoCo resolves files relative to the
+    /// main model's directory, assets also through the compiler's directories (`dir` for its
+    /// kind); a file not found there is left to MuJoCo to report.
+    fn asset(&self, file: &str, dir: &Option<String>) -> Option<PathBuf> {
+        let dir = dir.as_ref().or(self.dirs.asset.as_ref());
+        let p = self
+            .model_dir
             .join(dir.map_or(Path::new(""), Path::new))
             .join(file);
         p.exists().then_some(p)
-    };
-    for node in doc.descendants().filter(|n| n.is_element()) {
-        if let Some(a) = node
+    }
+
+    /// No attribute of numbers of `node` holds NaN or an infinity.
+    fn check_numbers(&self, node: &roxmltree::Node) -> Result<(), BudgetError> {
+        let Some(a) = node
             .attributes()
             .find(|a| is_non_finite_numbers(a.name(), a.value()))
-        {
-            let tag = node.tag_name().name();
-            return Err(BudgetError::NotFinite {
-                path: path.to_path_buf(),
-                line: doc.text_pos_at(node.range().start).row,
-                element: match node.attribute("name") {
-                    Some(n) => format!("{tag} name=\"{n}\""),
-                    None => tag.to_string(),
-                },
-                attribute: a.name().to_string(),
-                value: a.value().to_string(),
-            });
-        }
+        else {
+            return Ok(());
+        };
+        let tag = node.tag_name().name();
+        Err(BudgetError::NotFinite {
+            path: self.path.to_path_buf(),
+            line: self.line(node),
+            element: match node.attribute("name") {
+                Some(n) => format!("{tag} name=\"{n}\""),
+                None => tag.to_string(),
+            },
+            attribute: a.name().to_string(),
+            value: a.value().to_string(),
+        })
+    }
+
+    /// What `node` makes MuJoCo allocate is within its budget.
+    fn check_budget(&self, node: &roxmltree::Node) -> Result<(), BudgetError> {
+        let number = |name| Self::number(node, name);
         match node.tag_name().name() {
-            "include" => {
-                if let Some(file) = node.attribute("file") {
-                    let mut inner = dirs.clone();
-                    check_file_tree(&model_dir.join(file), model_dir, &mut inner, seen)?;
-                }
-            }
-            "texture" => {
-                let faces = match node.attribute("type") {
-                    Some("cube") | Some("skybox") => 6.0,
-                    _ => 1.0,
-                };
-                if let Some(file) = node.attribute("file").and_then(|f| asset(f, &dirs.texture)) {
-                    check_file(&file, "texture file", IMAGE_BYTES)?;
-                    if let Ok((w, h)) = image::image_dimensions(&file) {
-                        let pixels = w as f64 * h as f64;
-                        if pixels > MAX_PIXELS as f64 {
-                            return Err(over(
-                                &node,
-                                "file width × height",
-                                pixels,
-                                format!("{MAX_PIXELS} pixels"),
-                            ));
-                        }
-                    }
-                }
-                let (w, h) = (
-                    number(&node, "width").unwrap_or(0.0),
-                    number(&node, "height").unwrap_or(0.0),
-                );
-                let pixels = faces * w * h;
-                if pixels > MAX_PIXELS as f64 {
-                    return Err(over(
-                        &node,
-                        if faces > 1.0 {
-                            "6 faces × width × height"
-                        } else {
-                            "width × height"
-                        },
-                        pixels,
-                        format!("{MAX_PIXELS} pixels"),
-                    ));
-                }
-            }
+            "texture" => self.check_texture(node)?,
             "hfield" => {
-                let cells =
-                    number(&node, "nrow").unwrap_or(0.0) * number(&node, "ncol").unwrap_or(0.0);
+                let cells = number("nrow").unwrap_or(0.0) * number("ncol").unwrap_or(0.0);
                 if cells > MAX_PIXELS as f64 {
-                    return Err(over(
-                        &node,
-                        "nrow × ncol",
-                        cells,
-                        format!("{MAX_PIXELS} cells"),
-                    ));
+                    let limit = format!("{MAX_PIXELS} cells");
+                    return Err(self.over(node, "nrow × ncol", cells, limit));
                 }
             }
             "mesh" | "skin" => {
-                if let Some(file) = node.attribute("file").and_then(|f| asset(f, &dirs.mesh)) {
+                if let Some(file) = node
+                    .attribute("file")
+                    .and_then(|f| self.asset(f, &self.dirs.mesh))
+                {
                     check_file(&file, "mesh file", MODEL_BYTES)?;
                 }
             }
             "size" => {
-                if let Some(v) = number(&node, "nstack").filter(|v| *v > MAX_STACK) {
-                    return Err(over(&node, "nstack", v, format!("{MAX_STACK:e}")));
+                if let Some(v) = number("nstack").filter(|v| *v > MAX_STACK) {
+                    return Err(self.over(node, "nstack", v, format!("{MAX_STACK:e}")));
                 }
                 for attribute in ["njmax", "nconmax"] {
-                    if let Some(v) = number(&node, attribute).filter(|v| *v > MAX_CONSTRAINTS) {
-                        let attribute = if attribute == "njmax" {
-                            "njmax"
-                        } else {
-                            "nconmax"
-                        };
-                        return Err(over(&node, attribute, v, format!("{MAX_CONSTRAINTS:e}")));
+                    if let Some(v) = number(attribute).filter(|v| *v > MAX_CONSTRAINTS) {
+                        let limit = format!("{MAX_CONSTRAINTS:e}");
+                        return Err(self.over(node, attribute, v, limit));
                     }
                 }
             }
             "quality" => {
-                if let Some(v) = number(&node, "shadowsize").filter(|v| *v > MAX_SHADOW) {
-                    return Err(over(&node, "shadowsize", v, format!("{MAX_SHADOW} px")));
+                if let Some(v) = number("shadowsize").filter(|v| *v > MAX_SHADOW) {
+                    return Err(self.over(node, "shadowsize", v, format!("{MAX_SHADOW} px")));
                 }
             }
             _ => {}
         }
+        Ok(())
     }
-    Ok(())
+
+    /// A texture's file and the pixels it asks for are within their budgets.
+    fn check_texture(&self, node: &roxmltree::Node) -> Result<(), BudgetError> {
+        let faces = match node.attribute("type") {
+            Some("cube") | Some("skybox") => 6.0,
+            _ => 1.0,
+        };
+        let limit = || format!("{MAX_PIXELS} pixels");
+        if let Some(file) = node
+            .attribute("file")
+            .and_then(|f| self.asset(f, &self.dirs.texture))
+        {
+            check_file(&file, "texture file", IMAGE_BYTES)?;
+            if let Ok((w, h)) = image::image_dimensions(&file) {
+                let pixels = w as f64 * h as f64;
+                if pixels > MAX_PIXELS as f64 {
+                    return Err(self.over(node, "file width × height", pixels, limit()));
+                }
+            }
+        }
+        let w = Self::number(node, "width").unwrap_or(0.0);
+        let h = Self::number(node, "height").unwrap_or(0.0);
+        let pixels = faces * w * h;
+        if pixels > MAX_PIXELS as f64 {
+            let attribute = if faces > 1.0 {
+                "6 faces × width × height"
+            } else {
+                "width × height"
+            };
+            return Err(self.over(node, attribute, pixels, limit()));
+        }
+        Ok(())
+    }
 }
