@@ -14,9 +14,6 @@ const GENERATED: &[&str] = &["mujoco/sys.rs"];
 /// Not cut yet (issue 22's debt, each at most this long): the list may only shrink — an entry
 /// that grows, or is short now, fails as a new one would.
 const NOT_CUT_YET: &[(&str, usize)] = &[
-    ("src/scene/compose.rs: file", 694),
-    ("src/scene/compose.rs fn compose", 308),
-    ("src/input/mjcf.rs fn check_file_tree", 161),
     ("src/cli/bench.rs fn run", 153),
     ("src/cli/reproduce.rs fn run", 135),
     ("src/runs/export.rs fn write_mcap", 132),

@@ -9,7 +9,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::mujoco::{Data, JointId, JointType, Model, MujocoError, ObjectId, ObjectKind};
 use crate::robot::frames::isometry_from_mujoco;
@@ -20,14 +20,12 @@ use crate::vision::camera::mujoco_camera_from_optical;
 
 /// The camera floatsim mounts when a profile gives a `[camera]` table.
 pub const MOUNTED_CAMERA: &str = "floatsim_camera";
+/// The free joint floatsim adds to a base whose name a joint of the robot has.
+const FREE_JOINT: &str = "floatsim_free_joint";
 /// The scene's main file in the VFS.
 const MAIN: &str = "floatsim_scene.xml";
 /// The cabin's file in the VFS.
 const CABIN: &str = "cabin.xml";
-/// COMAN's pattern: a 0.3 m square 2 m away, seen with a 45° vertical field of view.
-const COMAN_PATTERN: (f64, f64, f64) = (0.3, 2.0, 45.0);
-/// Half the default yaw target: the pattern is centred on the half-way line of sight, as for COMAN.
-const HALF_TURN: f64 = 0.4;
 
 /// Why a scene cannot be built around a robot.
 #[derive(Debug, thiserror::Error)]
@@ -67,17 +65,31 @@ pub struct ComposedScene {
     pub notes: Vec<String>,
     /// Whether the feet are welded to the cabin.
     pub feet_held: bool,
+    /// The values of its initial keyframe.
+    initial: InitialState,
+}
+
+/// The initial keyframe's values.
+#[derive(Debug, Clone, PartialEq)]
+struct InitialState {
+    /// The configuration (nq).
+    qpos: Vec<f64>,
+    /// The servos' references (nu, one per hinge).
+    ctrl: Vec<f64>,
 }
 
 impl ComposedScene {
-    /// Loads it.
+    /// Loads it, with its initial keyframe.
     pub fn load(&self) -> Result<Model, MujocoError> {
         let files: Vec<(&str, &str)> = self
             .files
             .iter()
             .map(|(n, t)| (n.as_str(), t.as_str()))
             .collect();
-        Model::from_memory(MAIN, &files)
+        let mut model = Model::from_memory(MAIN, &files)?;
+        let key = model.key(&self.names.initial_key)?;
+        model.set_key(key, &self.initial.qpos, &self.initial.ctrl)?;
+        Ok(model)
     }
 }
 
@@ -95,14 +107,16 @@ impl Composer<'_> {
     }
 }
 
-fn num(v: f64) -> String {
+/// `v` as floatsim writes numbers into a scene: at most 9 decimals, no trailing zeros.
+pub(crate) fn num(v: f64) -> String {
     format!("{v:.9}")
         .trim_end_matches('0')
         .trim_end_matches('.')
         .to_string()
 }
 
-fn nums(v: &[f64]) -> String {
+/// [`num`] of each, separated by spaces.
+pub(crate) fn nums(v: &[f64]) -> String {
     v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" ")
 }
 
@@ -119,24 +133,93 @@ pub fn compose(
         file: path.display().to_string(),
     };
     let mut notes = Vec::new();
-    let text = if profile.is_urdf() {
-        urdf_text(&c, &path, &mut notes)?
-    } else {
-        crate::input::mjcf::check(&path)?;
-        crate::input::read_text(&path, "robot MJCF", crate::input::MODEL_BYTES)?
+    let mut root = read_robot(&c, &path, &mut notes)?;
+    // The posture of a keyframe, by joint name, read from the file as the user wrote it, with
+    // its asset paths resolved (its meshes must load to read the keyframe).
+    let posture = posture_angles(&c, &root.write())?;
+    keep_out_own_elements(&c, &mut root, &mut notes)?;
+    float_the_base(&c, &mut root)?;
+    let camera = mount_camera(&c, &mut root)?;
+    set_physics(&mut root, timestep);
+
+    // Pass 1: the robot alone, to check its joints and find where things are at the posture.
+    let alone = Arc::new(load_alone(&c, &path, &root)?);
+    let hinges = check_joints(&c, &alone)?;
+    let names = RobotNames {
+        base: profile.base_body.clone(),
+        camera: camera.clone(),
+        initial_key: crate::robot::coman::INITIAL_KEY.into(),
+        feet: profile.feet.clone(),
+        reported_joint: profile.reported_joint.clone(),
     };
-    let original = Element::parse(&text).map_err(|e| c.fail(format!("not XML: {e}")))?;
-    if original.name != "mujoco" {
+    check_names(&c, &alone, &names, &hinges)?;
+    let data = initial_state(&c, &alone, posture, &hinges)?;
+    let cam = alone.camera(&camera)?;
+    let optical = isometry_from_mujoco(
+        &data.cam_xpos()[3 * cam.index()..],
+        &data.cam_xmat()[9 * cam.index()..],
+    ) * mujoco_camera_from_optical();
+    let pattern =
+        crate::scene::pattern::place(&profile.pattern, &optical, alone.camera_fovy_deg(cam))
+            .map_err(|m| c.fail(m))?;
+    let cabin = crate::scene::cabin::around(&pattern, &profile.base_body);
+    check_cabin_names(&c, &root, &cabin)?;
+
+    // Pass 2: the scene.
+    let mut scene = root;
+    scene.children.push(Node::Element(Element::new(
+        "include",
+        &[("file", CABIN.into())],
+    )));
+    scene
+        .children
+        .push(Node::Element(servos(profile, &alone, &hinges)));
+    // The keyframe's values are set after compiling (ComposedScene::load): MJCF text caps an
+    // attribute's numbers, which a robot with many joints would exceed.
+    let mut keyframe = Element::new("keyframe", &[]);
+    keyframe.children.push(Node::Element(Element::new(
+        "key",
+        &[("name", names.initial_key.clone())],
+    )));
+    scene.children.push(Node::Element(keyframe));
+    let initial = initial_state_of(&alone, data.qpos(), &hinges);
+    if feet_held {
+        scene
+            .children
+            .push(Node::Element(foot_welds(&c, &alone, &data)?));
+    }
+    Ok(ComposedScene {
+        files: vec![(MAIN.into(), scene.write()), (CABIN.into(), cabin.write())],
+        names,
+        profile: profile.path.clone(),
+        notes,
+        feet_held,
+        initial,
+    })
+}
+
+/// The robot's file as a tree, checked to be one MJCF file (a URDF through MuJoCo's import),
+/// with its meshes found and its asset directories made absolute.
+fn read_robot(
+    c: &Composer,
+    path: &std::path::Path,
+    notes: &mut Vec<String>,
+) -> Result<Element, ComposeError> {
+    let profile = c.profile;
+    let text = if profile.is_urdf() {
+        urdf_text(c, path, notes)?
+    } else {
+        crate::input::mjcf::check(path)?;
+        crate::input::read_text(path, "robot MJCF", crate::input::MODEL_BYTES)?
+    };
+    let mut root = Element::parse(&text).map_err(|e| c.fail(format!("not XML: {e}")))?;
+    if root.name != "mujoco" {
         return Err(c.fail(format!(
             "the root element is <{}>: a profile's model is MJCF (<mujoco>) or URDF (.urdf)",
-            original.name
+            root.name
         )));
     }
-    if let Some(inc) = original
-        .descendants()
-        .into_iter()
-        .find(|e| e.name == "include")
-    {
+    if let Some(inc) = root.descendants().into_iter().find(|e| e.name == "include") {
         return Err(c.fail(format!(
             "<include> at line {}: a profile's model must be one file (merge the included files into it)",
             inc.line
@@ -146,33 +229,91 @@ pub fn compose(
         .parent()
         .unwrap_or(std::path::Path::new("."))
         .to_path_buf();
-    let mut root = original.clone();
     if !profile.is_urdf() {
-        crate::scene::meshes::prepare_mjcf(
-            &mut root,
-            &robot_dir,
-            &profile.package_dirs(),
-            &mut notes,
-        )
-        .map_err(|e| c.fail(e.to_string()))?;
+        crate::scene::meshes::prepare_mjcf(&mut root, &robot_dir, &profile.package_dirs(), notes)
+            .map_err(|e| c.fail(e.to_string()))?;
     }
     // Assets on disk stay where the file says: relative to the robot's own directory.
-    {
-        let compiler = root.child_or_insert("compiler");
-        for key in ["meshdir", "texturedir"] {
-            let dir = match compiler.attr(key).or(compiler.attr("assetdir")) {
-                Some(d) if std::path::Path::new(d).is_absolute() => d.to_string(),
-                Some(d) => robot_dir.join(d).display().to_string(),
-                None => robot_dir.display().to_string(),
-            };
-            compiler.attributes.retain(|(k, _)| k != key);
-            compiler.attributes.push((key.into(), dir));
-        }
-        compiler.attributes.retain(|(k, _)| k != "assetdir");
+    let compiler = root.child_or_insert("compiler");
+    for key in ["meshdir", "texturedir"] {
+        let dir = match compiler.attr(key).or(compiler.attr("assetdir")) {
+            Some(d) if std::path::Path::new(d).is_absolute() => d.to_string(),
+            Some(d) => robot_dir.join(d).display().to_string(),
+            None => robot_dir.display().to_string(),
+        };
+        compiler.attributes.retain(|(k, _)| k != key);
+        compiler.attributes.push((key.into(), dir));
     }
-    // The posture of a keyframe, by joint name, read from the file as the user wrote it, with
-    // its asset paths resolved (its meshes must load to read the keyframe).
-    let posture = posture_angles(&c, &root.write())?;
+    compiler.attributes.retain(|(k, _)| k != "assetdir");
+    Ok(root)
+}
+
+/// The robot alone, as floatsim rewrote it. MuJoCo's messages name lines of the text it reads:
+/// when it refuses the rewritten text, the file as the user wrote it is loaded, so that a
+/// defect of the file is reported at its own lines.
+fn load_alone(c: &Composer, path: &std::path::Path, root: &Element) -> Result<Model, ComposeError> {
+    let refused = match Model::from_memory(MAIN, &[(MAIN, &root.write())]) {
+        Ok(model) => return Ok(model),
+        Err(MujocoError::Load { message, .. }) => message,
+        Err(other) => return Err(other.into()),
+    };
+    if !c.profile.is_urdf() {
+        Model::from_xml_file(path)?;
+    }
+    // Floatsim's own edit is refused: MuJoCo's line is one of floatsim's text, not the user's.
+    let what = refused
+        .lines()
+        .map(|l| l.trim().trim_start_matches("Error:").trim())
+        .find(|l| !l.is_empty() && !l.starts_with("Element"))
+        .unwrap_or("")
+        .to_string();
+    Err(c.fail(format!(
+        "MuJoCo loads the file, but not with the free joint, camera and options floatsim adds to it ({what}); please report it with the file"
+    )))
+}
+
+/// No element of the robot has the name of the cabin's element of its kind (MuJoCo would refuse
+/// the scene, naming a line of floatsim's text).
+fn check_cabin_names(c: &Composer, robot: &Element, cabin: &Element) -> Result<(), ComposeError> {
+    let kind = |tag: &str| if tag == "freejoint" { "joint" } else { tag }.to_string();
+    let taken = crate::scene::cabin::names(cabin);
+    for (tag, name, e) in crate::scene::cabin::names(robot) {
+        if taken
+            .iter()
+            .any(|(t, n, _)| kind(t) == kind(tag) && *n == name)
+        {
+            let what = if tag == "default" {
+                "default class".to_string()
+            } else {
+                kind(tag)
+            };
+            let at = if c.profile.is_urdf() || e.line == 0 {
+                String::new()
+            } else {
+                format!(" at line {}", e.line)
+            };
+            return Err(c.fail(format!(
+                "{what} '{name}'{at} has the name of a {what} of floatsim's cabin (its names: {}): rename it",
+                taken
+                    .iter()
+                    .filter(|(t, _, _)| kind(t) == kind(tag))
+                    .map(|(_, n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Takes out what floatsim sets itself (actuators, keyframes, sensors, options) and what its
+/// cabin replaces (the world's own geoms, lights, sites and cameras), each listed in the notes;
+/// refuses equality constraints.
+fn keep_out_own_elements(
+    c: &Composer,
+    root: &mut Element,
+    notes: &mut Vec<String>,
+) -> Result<(), ComposeError> {
     for tag in ["actuator", "keyframe", "sensor", "option"] {
         for e in root.remove_children(|e| e.name == tag) {
             if tag != "option" || !e.attributes.is_empty() || !e.children.is_empty() {
@@ -197,56 +338,73 @@ pub fn compose(
         )));
     }
     root.remove_children(|e| e.name == "equality");
+    let world = root.child_or_insert("worldbody");
+    for e in
+        world.remove_children(|e| matches!(e.name.as_str(), "geom" | "light" | "site" | "camera"))
     {
-        let world = root.child_or_insert("worldbody");
-        for e in world
-            .remove_children(|e| matches!(e.name.as_str(), "geom" | "light" | "site" | "camera"))
-        {
-            notes.push(format!(
-                "world {} {}at line {} (kept out of the physics: floatsim's cabin replaces it)",
-                e.name,
-                e.attr("name")
-                    .map(|n| format!("'{n}' "))
-                    .unwrap_or_default(),
-                e.line
-            ));
-        }
-        let bodies: Vec<(String, u32)> = world
-            .elements()
-            .filter(|e| e.name == "body")
-            .map(|e| (e.attr("name").unwrap_or("").to_string(), e.line))
-            .collect();
-        if !bodies.iter().any(|(n, _)| *n == profile.base_body) {
-            return Err(c.fail(format!(
-                "base_body '{}' is not a body at the world level (<worldbody><body name=\"{0}\">); the world-level bodies are: {}",
-                profile.base_body,
-                bodies.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
-            )));
-        }
-        if let Some((other, line)) = bodies.iter().find(|(n, _)| *n != profile.base_body) {
-            return Err(c.fail(format!(
-                "body '{other}' at line {line} is a second body at the world level: the robot must be one tree under base_body '{}'",
-                profile.base_body
-            )));
-        }
-        let base = world
-            .elements_mut()
-            .find(|e| e.name == "body")
-            .expect("the base body was found above");
-        let has_free = base.elements().any(|e| {
-            e.name == "freejoint" || (e.name == "joint" && e.attr("type") == Some("free"))
-        });
-        if !has_free {
-            base.children.insert(
-                0,
-                Node::Element(Element::new(
-                    "freejoint",
-                    &[("name", profile.base_body.clone())],
-                )),
-            );
-        }
+        notes.push(format!(
+            "world {} {}at line {} (kept out of the physics: floatsim's cabin replaces it)",
+            e.name,
+            e.attr("name")
+                .map(|n| format!("'{n}' "))
+                .unwrap_or_default(),
+            e.line
+        ));
     }
-    let camera = match &profile.camera {
+    Ok(())
+}
+
+/// Checks that the robot is one tree under the profile's base body, and gives the base a free
+/// joint if it has none.
+fn float_the_base(c: &Composer, root: &mut Element) -> Result<(), ComposeError> {
+    let base_body = &c.profile.base_body;
+    // The free joint floatsim adds is named after the base, unless a joint of the robot is.
+    let free_name = if root
+        .descendants()
+        .iter()
+        .any(|e| e.name == "joint" && e.attr("name") == Some(base_body))
+    {
+        FREE_JOINT.to_string()
+    } else {
+        base_body.clone()
+    };
+    let world = root.child_or_insert("worldbody");
+    let bodies: Vec<(String, u32)> = world
+        .elements()
+        .filter(|e| e.name == "body")
+        .map(|e| (e.attr("name").unwrap_or("").to_string(), e.line))
+        .collect();
+    if !bodies.iter().any(|(n, _)| n == base_body) {
+        return Err(c.fail(format!(
+            "base_body '{}' is not a body at the world level (<worldbody><body name=\"{0}\">); the world-level bodies are: {}",
+            base_body,
+            bodies.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    if let Some((other, line)) = bodies.iter().find(|(n, _)| n != base_body) {
+        return Err(c.fail(format!(
+            "body '{other}' at line {line} is a second body at the world level: the robot must be one tree under base_body '{base_body}'"
+        )));
+    }
+    let base = world
+        .elements_mut()
+        .find(|e| e.name == "body")
+        .expect("the base body was found above");
+    let has_free = base
+        .elements()
+        .any(|e| e.name == "freejoint" || (e.name == "joint" && e.attr("type") == Some("free")));
+    if !has_free {
+        base.children.insert(
+            0,
+            Node::Element(Element::new("freejoint", &[("name", free_name)])),
+        );
+    }
+    Ok(())
+}
+
+/// The camera's name: the profile's, or the one floatsim mounts where the profile says.
+fn mount_camera(c: &Composer, root: &mut Element) -> Result<String, ComposeError> {
+    Ok(match &c.profile.camera {
         CameraSpec::Named(n) => n.clone(),
         CameraSpec::Mounted {
             body,
@@ -268,7 +426,11 @@ pub fn compose(
             )));
             MOUNTED_CAMERA.into()
         }
-    };
+    })
+}
+
+/// Zero gravity and RK4 at `timestep` [s]; no multisampling of offscreen frames.
+fn set_physics(root: &mut Element, timestep: f64) {
     root.children.push(Node::Element(Element::new(
         "option",
         &[
@@ -281,20 +443,18 @@ pub fn compose(
         .child_or_insert("quality")
         .attributes
         .push(("offsamples".into(), "0".into()));
+}
 
-    // Pass 1: the robot alone, to check its joints and find where things are at the posture.
-    let alone = Arc::new(Model::from_memory(MAIN, &[(MAIN, &root.write())])?);
-    let hinges = check_joints(&c, &alone)?;
-    let names = RobotNames {
-        base: profile.base_body.clone(),
-        camera: camera.clone(),
-        initial_key: crate::robot::coman::INITIAL_KEY.into(),
-        feet: profile.feet.clone(),
-        reported_joint: profile.reported_joint.clone(),
-    };
-    check_names(&c, &alone, &names, &hinges)?;
+/// The robot alone at its initial posture (the profile's angles or keyframe, else the model's
+/// rest configuration), moved so that its CoM is at the cabin's centre.
+fn initial_state(
+    c: &Composer,
+    alone: &Arc<Model>,
+    posture: Posture,
+    hinges: &[String],
+) -> Result<Data, ComposeError> {
     let mut data = Data::new(alone.clone());
-    let angles: Vec<(String, f64)> = match &profile.posture {
+    let angles: Vec<(String, f64)> = match &c.profile.posture {
         Some(PostureSpec::Key(_)) => posture.angles,
         Some(PostureSpec::Angles(a)) => a.iter().map(|(k, v)| (k.clone(), *v)).collect(),
         // The model's rest configuration: qpos0, as Data starts.
@@ -314,7 +474,7 @@ pub fn compose(
         data.qpos_mut()[alone.joint_qposadr(id)] = *angle;
     }
     data.forward();
-    let base = alone.body(&profile.base_body)?;
+    let base = alone.body(&c.profile.base_body)?;
     let base_joint = (0..alone.njnt())
         .map(|j| alone.checked::<JointId>(j).expect("index below njnt"))
         .find(|&j| alone.joint_body(j) == base)
@@ -334,87 +494,71 @@ pub fn compose(
         }
         data.forward();
     }
-    let qpos = data.qpos().to_vec();
+    Ok(data)
+}
 
-    let cam = alone.camera(&camera)?;
-    let optical = isometry_from_mujoco(
-        &data.cam_xpos()[3 * cam.index()..],
-        &data.cam_xmat()[9 * cam.index()..],
-    ) * mujoco_camera_from_optical();
-    let pattern = place_pattern(&c, &optical, alone.camera_fovy_deg(cam))?;
-    let cabin = cabin_text(&pattern, &profile.base_body);
-
-    // Pass 2: the scene.
-    let mut scene = root;
-    scene.children.push(Node::Element(Element::new(
-        "include",
-        &[("file", CABIN.into())],
-    )));
+/// A position servo on every hinge, with the profile's gains.
+fn servos(profile: &Profile, alone: &Model, hinges: &[String]) -> Element {
     let mut actuator = Element::new("actuator", &[]);
-    for h in &hinges {
+    for h in hinges {
         let g = profile.servo.gains(h);
         let range = alone.joint(h).ok().and_then(|j| alone.joint_range(j));
         actuator
             .children
             .push(Node::Element(servo(h, g.kp, g.kv, range)));
     }
-    scene.children.push(Node::Element(actuator));
-    let ctrl: Vec<f64> = hinges
+    actuator
+}
+
+/// The scene's start: the configuration `qpos` of the robot alone, and the servos' references
+/// holding the hinges there; each to the 9 decimals the scene's keyframe was written with
+/// before it was set after compiling, so that runs of a profile repeat.
+fn initial_state_of(alone: &Model, qpos: &[f64], hinges: &[String]) -> InitialState {
+    let written = |v: f64| num(v).parse().unwrap_or(v);
+    let ctrl = hinges
         .iter()
-        .map(|h| qpos[alone.joint_qposadr(alone.joint(h).expect("checked"))])
+        .map(|h| written(qpos[alone.joint_qposadr(alone.joint(h).expect("checked"))]))
         .collect();
-    let mut keyframe = Element::new("keyframe", &[]);
-    keyframe.children.push(Node::Element(Element::new(
-        "key",
-        &[
-            ("name", names.initial_key.clone()),
-            ("qpos", nums(&qpos)),
-            ("ctrl", nums(&ctrl)),
-        ],
-    )));
-    scene.children.push(Node::Element(keyframe));
-    if feet_held {
-        if profile.feet.is_empty() {
-            return Err(c.fail(
-                "CONT holds the feet, and the profile names none: add feet = [\"…\", \"…\"]".into(),
-            ));
-        }
-        let mut equality = Element::new("equality", &[]);
-        for (i, foot) in profile.feet.iter().enumerate() {
-            let b = alone.body(foot)?;
-            let p = &data.xpos()[3 * b.index()..3 * b.index() + 3];
-            let q = UnitQuaternion::from_matrix(&nalgebra::Matrix3::from_row_slice(
-                &data.xmat()[9 * b.index()..9 * b.index() + 9],
-            ));
-            let name = if i == 0 {
-                "foot_restraint_left".to_string()
-            } else if i == 1 {
-                "foot_restraint_right".to_string()
-            } else {
-                format!("foot_restraint_{i}")
-            };
-            equality.children.push(Node::Element(Element::new(
-                "weld",
-                &[
-                    ("name", name),
-                    ("body1", "world".into()),
-                    ("body2", foot.clone()),
-                    (
-                        "relpose",
-                        format!("{} {}", nums(p), nums(&[q.w, q.i, q.j, q.k])),
-                    ),
-                ],
-            )));
-        }
-        scene.children.push(Node::Element(equality));
+    InitialState {
+        qpos: qpos.iter().map(|&v| written(v)).collect(),
+        ctrl,
     }
-    Ok(ComposedScene {
-        files: vec![(MAIN.into(), scene.write()), (CABIN.into(), cabin)],
-        names,
-        profile: profile.path.clone(),
-        notes,
-        feet_held,
-    })
+}
+
+/// For `CONT`: a weld of each of the profile's feet to the cabin where it is at the start.
+fn foot_welds(c: &Composer, alone: &Model, data: &Data) -> Result<Element, ComposeError> {
+    let profile = c.profile;
+    if profile.feet.is_empty() {
+        return Err(c.fail(
+            "CONT holds the feet, and the profile names none: add feet = [\"…\", \"…\"]".into(),
+        ));
+    }
+    let mut equality = Element::new("equality", &[]);
+    for (i, foot) in profile.feet.iter().enumerate() {
+        let b = alone.body(foot)?;
+        let p = &data.xpos()[3 * b.index()..3 * b.index() + 3];
+        let q = UnitQuaternion::from_matrix(&nalgebra::Matrix3::from_row_slice(
+            &data.xmat()[9 * b.index()..9 * b.index() + 9],
+        ));
+        let name = match i {
+            0 => "foot_restraint_left".to_string(),
+            1 => "foot_restraint_right".to_string(),
+            _ => format!("foot_restraint_{i}"),
+        };
+        equality.children.push(Node::Element(Element::new(
+            "weld",
+            &[
+                ("name", name),
+                ("body1", "world".into()),
+                ("body2", foot.clone()),
+                (
+                    "relpose",
+                    format!("{} {}", nums(p), nums(&[q.w, q.i, q.j, q.k])),
+                ),
+            ],
+        )));
+    }
+    Ok(equality)
 }
 
 /// The position servo `ctrl = q_ref` on hinge `joint`: torque `kp (q_ref − q) − kv q̇`. Every
@@ -591,6 +735,12 @@ fn check_joints(c: &Composer, model: &Model) -> Result<Vec<String>, ComposeError
             }
         }
     }
+    if hinges.is_empty() {
+        return Err(c.fail(format!(
+            "the robot has no hinge for the controller to move (floatsim turns a floating robot by moving its hinges; base_body '{}' has only its free joint)",
+            c.profile.base_body
+        )));
+    }
     if let Some(listed) = &c.profile.joints {
         if listed != &hinges {
             return Err(c.fail(format!(
@@ -637,145 +787,4 @@ fn check_names(
         }
     }
     Ok(())
-}
-
-/// The pattern's pose (local x right and y up as the camera sees it, z towards the camera) and
-/// its square's side [m].
-struct Pattern {
-    pose: Isometry3<f64>,
-    side: f64,
-    /// A placement given in the profile, written as given.
-    explicit: Option<([f64; 3], [f64; 6])>,
-}
-
-fn place_pattern(
-    c: &Composer,
-    optical: &Isometry3<f64>,
-    fovy_deg: f64,
-) -> Result<Pattern, ComposeError> {
-    let (side0, distance0, fovy0) = COMAN_PATTERN;
-    let side_at = |distance: f64| {
-        c.profile.pattern.size.unwrap_or(
-            side0 * (distance / distance0) * (fovy_deg.to_radians() / 2.0).tan()
-                / (fovy0.to_radians() / 2.0).tan(),
-        )
-    };
-    if let (Some(pos), Some(axes)) = (c.profile.pattern.pos, c.profile.pattern.xyaxes) {
-        let distance = c.profile.pattern.distance.unwrap_or(distance0);
-        return Ok(Pattern {
-            pose: Isometry3::identity(),
-            side: side_at(distance),
-            explicit: Some((pos, axes)),
-        });
-    }
-    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), HALF_TURN);
-    let camera = Isometry3::from_parts(
-        (turn * optical.translation.vector).into(),
-        turn * optical.rotation,
-    );
-    let forward = camera.rotation * Vector3::z();
-    // Optical x right, y down: the panel's x is the camera's x, its y the camera's −y.
-    let rotation =
-        camera.rotation * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    let at = |distance: f64| {
-        Isometry3::from_parts(
-            (camera.translation.vector + distance * forward).into(),
-            rotation,
-        )
-    };
-    // COMAN's 2 m unless it does not fit: then nearer, by 5 cm steps down to 1 m, with the
-    // pattern scaled to cover the same share of the image.
-    let tries: Vec<f64> = match c.profile.pattern.distance {
-        Some(d) => vec![d],
-        None => (0..=20).map(|k| distance0 - 0.05 * k as f64).collect(),
-    };
-    let mut last = None;
-    for d in tries {
-        match check_fits(c, &at(d), side_at(d), d) {
-            Ok(()) => {
-                return Ok(Pattern {
-                    pose: at(d),
-                    side: side_at(d),
-                    explicit: None,
-                })
-            }
-            Err(e) => last = Some(e),
-        }
-    }
-    Err(last.expect("at least one distance was tried"))
-}
-
-fn check_fits(
-    c: &Composer,
-    pose: &Isometry3<f64>,
-    side: f64,
-    distance: f64,
-) -> Result<(), ComposeError> {
-    let half = 0.25 / 0.3 * side;
-    for (x, y) in [(-half, -half), (half, -half), (half, half), (-half, half)] {
-        let p = pose * Point3::new(x, y, 0.0);
-        if p.x.abs() > 1.97 || p.y.abs() > 1.97 || p.z.abs() > 1.47 {
-            return Err(c.fail(format!(
-                "the pattern, {distance} m in front of the camera, does not fit in the 4 × 4 × 3 m cabin (a corner at {:.2} {:.2} {:.2} m): set a smaller [pattern] distance",
-                p.x, p.y, p.z
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// The built-in cabin with the pattern at `pattern` and the external views aimed at `base`.
-fn cabin_text(pattern: &Pattern, base: &str) -> String {
-    let text = include_str!("../../mjcf/cabin.xml");
-    let start = text
-        .find("    <body name=\"pattern\"")
-        .expect("the cabin has the pattern");
-    let end = text[start..].find("</body>").expect("closed") + start + "</body>".len();
-    let r = pattern.pose.rotation.to_rotation_matrix();
-    let (x, y) = (r.matrix().column(0), r.matrix().column(1));
-    let h = pattern.side / 2.0;
-    let scale = pattern.side / 0.3;
-    let t = pattern.pose.translation.vector;
-    let (pos, xyaxes) = match pattern.explicit {
-        Some((p, a)) => (nums(&p), nums(&a)),
-        None => (
-            nums(t.as_slice()),
-            format!("{} {}", nums(x.as_slice()), nums(y.as_slice())),
-        ),
-    };
-    let mut body = format!(
-        "    <body name=\"pattern\" childclass=\"floatsim_pattern\" pos=\"{pos}\" xyaxes=\"{xyaxes}\">\n      <inertial pos=\"0 0 0\" mass=\"1e-9\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n      <geom name=\"pattern_panel\" type=\"box\" pos=\"0 0 -0.005\" size=\"{} {} 0.005\" material=\"pattern_panel\" rgba=\"0.97 0.97 0.97 1\"/>\n",
-        num(0.25 * scale),
-        num(0.25 * scale)
-    );
-    let corners = [(-h, h), (h, h), (h, -h), (-h, -h)];
-    for (i, (u, v)) in corners.iter().enumerate() {
-        body.push_str(&format!(
-            "      <geom name=\"dot{i}\" type=\"cylinder\" pos=\"{} {} 0.002\" size=\"{} 0.002\" material=\"pattern_dot\" rgba=\"0.1 0.8 0.1 1\"/>\n",
-            num(*u),
-            num(*v),
-            num(0.0225 * scale)
-        ));
-    }
-    for (i, (u, v)) in corners.iter().enumerate() {
-        body.push_str(&format!(
-            "      <site name=\"dot{i}\" pos=\"{} {} 0.002\"/>\n",
-            num(*u),
-            num(*v)
-        ));
-    }
-    body.push_str("    </body>");
-    let mut out = String::new();
-    out.push_str(&text[..start]);
-    out.push_str(&body);
-    out.push_str(&text[end..]);
-    // Class names of floatsim's own, so that a robot's defaults never clash with them.
-    // Explicit colours: a robot file's default geom rgba would otherwise override the materials.
-    out.replace(
-        "<geom type=\"box\" contype=\"0\" conaffinity=\"0\" material=\"cabin_wall\"/>",
-        "<geom type=\"box\" contype=\"0\" conaffinity=\"0\" material=\"cabin_wall\" rgba=\"0.86 0.86 0.88 1\"/>",
-    )
-    .replace("class=\"cabin\"", "class=\"floatsim_cabin\"")
-        .replace("class=\"pattern\"", "class=\"floatsim_pattern\"")
-        .replace("target=\"Waist\"", &format!("target=\"{base}\""))
 }

@@ -5,9 +5,11 @@ use std::sync::Arc;
 
 use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
 
+pub mod cabin;
 pub mod compose;
 pub mod contact_probe;
 pub mod meshes;
+pub mod pattern;
 pub mod urdf_options;
 pub mod xml;
 
@@ -180,7 +182,7 @@ impl SceneSource {
                 Model::from_memory("space_vehicle_feet_held.xml", BUILTIN)?
             }
             SceneSource::CabinPatternBehind => {
-                let cabin = pattern_behind();
+                let cabin = cabin::pattern_behind();
                 let files: Vec<(&str, &str)> = BUILTIN
                     .iter()
                     .map(|&(n, t)| {
@@ -254,49 +256,6 @@ impl SceneSource {
             SceneSource::File(p) => p.display().to_string(),
         }
     }
-}
-
-/// The half-way line of sight the built-in pattern is centred on: the 0.8 rad task's, 0.4 rad.
-const PATTERN_TURN: f64 = 0.4;
-
-/// `cabin.xml` with the pattern turned about the vertical through the cabin's centre (where the
-/// CoM starts) from the 0.4 rad line of sight to the 180° one, 1.85 m away: it faces the camera
-/// after a half turn.
-fn pattern_behind() -> String {
-    let text = include_str!("../../mjcf/cabin.xml");
-    let key = "<body name=\"pattern\" childclass=\"pattern\" pos=\"";
-    let start = text.find(key).expect("the cabin has the pattern") + key.len();
-    let end = start + text[start..].find('>').expect("closed");
-    let attrs = &text[start..end];
-    let numbers = |s: &str| -> Vec<f64> {
-        s.split_whitespace()
-            .filter_map(|v| v.parse().ok())
-            .collect()
-    };
-    let pos = numbers(attrs.split('"').next().expect("pos"));
-    let axes = numbers(
-        attrs
-            .split("xyaxes=\"")
-            .nth(1)
-            .expect("xyaxes")
-            .split('"')
-            .next()
-            .expect("closed"),
-    );
-    let (s, c) = (std::f64::consts::PI - PATTERN_TURN).sin_cos();
-    let turn = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
-    // 2 m from the camera along the diagonal of the front fits; straight back it would be in the
-    // back wall (x = −2 m): 1.85 m from the centre, as far as the front pattern is in x.
-    let (px, py) = turn(pos[0], pos[1]);
-    let shrink = 1.85 / (px * px + py * py).sqrt();
-    let (px, py) = (px * shrink, py * shrink);
-    let (ax, ay) = turn(axes[0], axes[1]);
-    let (bx, by) = turn(axes[3], axes[4]);
-    let replaced = format!(
-        "{px:.6} {py:.6} {}\" xyaxes=\"{ax:.6} {ay:.6} {} {bx:.6} {by:.6} {}\"",
-        pos[2], axes[2], axes[5]
-    );
-    format!("{}{}{}", &text[..start], replaced, &text[end..])
 }
 
 /// Whether any of the model's contacts can exert force: false when every colliding geom's gap is

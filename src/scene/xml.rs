@@ -78,6 +78,22 @@ impl Element {
             .map(|(_, v)| v.as_str())
     }
 
+    /// Sets attribute `key` to `value`: in its place if the element has it, else at the end.
+    pub fn set_attr(&mut self, key: &str, value: String) {
+        match self.attributes.iter_mut().find(|(k, _)| k == key) {
+            Some((_, v)) => *v = value,
+            None => self.attributes.push((key.into(), value)),
+        }
+    }
+
+    /// Calls `f` on every element of the subtree (this one first), depth first.
+    pub fn visit_mut(&mut self, f: &mut impl FnMut(&mut Element)) {
+        f(self);
+        for e in self.elements_mut() {
+            e.visit_mut(f);
+        }
+    }
+
     /// The element children.
     pub fn elements(&self) -> impl Iterator<Item = &Element> {
         self.children.iter().filter_map(|c| match c {

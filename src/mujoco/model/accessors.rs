@@ -476,6 +476,32 @@ impl Model {
         Ok(())
     }
 
+    /// Sets keyframe `key`'s configuration (length nq) and controls (length nu); only while
+    /// the model is not shared yet (`&mut`). A keyframe so set holds any number of values,
+    /// where MJCF text caps an attribute's.
+    pub fn set_key(&mut self, key: KeyId, qpos: &[f64], ctrl: &[f64]) -> Result<(), MujocoError> {
+        let key = self.checked::<KeyId>(key.index())?;
+        let (nq, nu, nkey) = (self.nq(), self.nu(), self.nkey());
+        self.check_len("keyframe qpos", qpos.len(), nq)?;
+        self.check_len("keyframe ctrl", ctrl.len(), nu)?;
+        // SAFETY: &mut self is the only handle to this model; key_qpos has nkey·nq entries and
+        // key_ctrl nkey·nu, the index was checked and the lengths above.
+        unsafe {
+            let raw = self.raw.as_mut();
+            if nq > 0 {
+                std::slice::from_raw_parts_mut(raw.key_qpos, nkey * nq)
+                    [key.index() * nq..(key.index() + 1) * nq]
+                    .copy_from_slice(qpos);
+            }
+            if nu > 0 {
+                std::slice::from_raw_parts_mut(raw.key_ctrl, nkey * nu)
+                    [key.index() * nu..(key.index() + 1) * nu]
+                    .copy_from_slice(ctrl);
+            }
+        }
+        Ok(())
+    }
+
     /// Whether collision detection runs (`mjDSBL_CONTACT` clear).
     pub fn contacts_enabled(&self) -> bool {
         self.raw().opt.disableflags & CONTACT_DISABLE_BIT == 0
