@@ -158,3 +158,35 @@ pub fn names(tree: &Element) -> Vec<(&str, &str, &Element)> {
         })
         .collect()
 }
+
+/// The first element of `robot` named like an element of its kind of `cabin` (MuJoCo would
+/// refuse the scene, naming a line of floatsim's text), as a message; with the element's line
+/// in the robot's file if `lines`.
+pub fn first_clash(robot: &Element, cabin: &Element, lines: bool) -> Option<String> {
+    let kind = |tag: &str| if tag == "freejoint" { "joint" } else { tag }.to_string();
+    let taken = names(cabin);
+    let (tag, name, e) = names(robot).into_iter().find(|(tag, name, _)| {
+        taken
+            .iter()
+            .any(|(t, n, _)| kind(t) == kind(tag) && n == name)
+    })?;
+    let what = if tag == "default" {
+        "default class".to_string()
+    } else {
+        kind(tag)
+    };
+    let at = if lines && e.line > 0 {
+        format!(" at line {}", e.line)
+    } else {
+        String::new()
+    };
+    let same_kind: Vec<&str> = taken
+        .iter()
+        .filter(|(t, _, _)| kind(t) == kind(tag))
+        .map(|(_, n, _)| *n)
+        .collect();
+    Some(format!(
+        "{what} '{name}'{at} has the name of a {what} of floatsim's cabin (its names: {}): rename it",
+        same_kind.join(", ")
+    ))
+}

@@ -15,6 +15,8 @@ use crate::mujoco::{Data, JointId, JointType, Model, MujocoError, ObjectId, Obje
 use crate::robot::frames::isometry_from_mujoco;
 use crate::robot::parts::RobotNames;
 use crate::robot::profile::{CameraSpec, PostureSpec, Profile};
+use crate::scene::servo::servos;
+pub(crate) use crate::scene::xml::{num, nums};
 use crate::scene::xml::{Element, Node};
 use crate::vision::camera::mujoco_camera_from_optical;
 
@@ -107,19 +109,6 @@ impl Composer<'_> {
     }
 }
 
-/// `v` as floatsim writes numbers into a scene: at most 9 decimals, no trailing zeros.
-pub(crate) fn num(v: f64) -> String {
-    format!("{v:.9}")
-        .trim_end_matches('0')
-        .trim_end_matches('.')
-        .to_string()
-}
-
-/// [`num`] of each, separated by spaces.
-pub(crate) fn nums(v: &[f64]) -> String {
-    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" ")
-}
-
 /// Builds the scene around `profile`'s robot, with the feet welded if `feet_held`, at the
 /// physics step `timestep` [s].
 pub fn compose(
@@ -163,7 +152,9 @@ pub fn compose(
         crate::scene::pattern::place(&profile.pattern, &optical, alone.camera_fovy_deg(cam))
             .map_err(|m| c.fail(m))?;
     let cabin = crate::scene::cabin::around(&pattern, &profile.base_body);
-    check_cabin_names(&c, &root, &cabin)?;
+    if let Some(clash) = crate::scene::cabin::first_clash(&root, &cabin, !profile.is_urdf()) {
+        return Err(c.fail(clash));
+    }
 
     // Pass 2: the scene.
     let mut scene = root;
@@ -270,40 +261,6 @@ fn load_alone(c: &Composer, path: &std::path::Path, root: &Element) -> Result<Mo
     Err(c.fail(format!(
         "MuJoCo loads the file, but not with the free joint, camera and options floatsim adds to it ({what}); please report it with the file"
     )))
-}
-
-/// No element of the robot has the name of the cabin's element of its kind (MuJoCo would refuse
-/// the scene, naming a line of floatsim's text).
-fn check_cabin_names(c: &Composer, robot: &Element, cabin: &Element) -> Result<(), ComposeError> {
-    let kind = |tag: &str| if tag == "freejoint" { "joint" } else { tag }.to_string();
-    let taken = crate::scene::cabin::names(cabin);
-    for (tag, name, e) in crate::scene::cabin::names(robot) {
-        if taken
-            .iter()
-            .any(|(t, n, _)| kind(t) == kind(tag) && *n == name)
-        {
-            let what = if tag == "default" {
-                "default class".to_string()
-            } else {
-                kind(tag)
-            };
-            let at = if c.profile.is_urdf() || e.line == 0 {
-                String::new()
-            } else {
-                format!(" at line {}", e.line)
-            };
-            return Err(c.fail(format!(
-                "{what} '{name}'{at} has the name of a {what} of floatsim's cabin (its names: {}): rename it",
-                taken
-                    .iter()
-                    .filter(|(t, _, _)| kind(t) == kind(tag))
-                    .map(|(_, n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// Takes out what floatsim sets itself (actuators, keyframes, sensors, options) and what its
@@ -497,19 +454,6 @@ fn initial_state(
     Ok(data)
 }
 
-/// A position servo on every hinge, with the profile's gains.
-fn servos(profile: &Profile, alone: &Model, hinges: &[String]) -> Element {
-    let mut actuator = Element::new("actuator", &[]);
-    for h in hinges {
-        let g = profile.servo.gains(h);
-        let range = alone.joint(h).ok().and_then(|j| alone.joint_range(j));
-        actuator
-            .children
-            .push(Node::Element(servo(h, g.kp, g.kv, range)));
-    }
-    actuator
-}
-
 /// The scene's start: the configuration `qpos` of the robot alone, and the servos' references
 /// holding the hinges there; each to the 9 decimals the scene's keyframe was written with
 /// before it was set after compiling, so that runs of a profile repeat.
@@ -559,39 +503,6 @@ fn foot_welds(c: &Composer, alone: &Model, data: &Data) -> Result<Element, Compo
         )));
     }
     Ok(equality)
-}
-
-/// The position servo `ctrl = q_ref` on hinge `joint`: torque `kp (q_ref − q) − kv q̇`. Every
-/// attribute is written out, so that none comes from the robot file's `<default>` (a default
-/// `gear`, `ctrlrange` or `forcerange` would make the joint settle elsewhere than the reference,
-/// and the controller would be blamed for the gap); the control range is the joint's own.
-fn servo(joint: &str, kp: f64, kv: f64, range: Option<(f64, f64)>) -> Element {
-    let (limited, ctrlrange) = match range {
-        Some((lo, hi)) => ("true", format!("{} {}", num(lo), num(hi))),
-        None => ("false", "0 0".to_string()),
-    };
-    Element::new(
-        "general",
-        &[
-            ("name", joint.to_string()),
-            ("joint", joint.to_string()),
-            ("group", "0".into()),
-            ("gear", "1 0 0 0 0 0".into()),
-            ("ctrllimited", limited.into()),
-            ("ctrlrange", ctrlrange),
-            ("forcelimited", "false".into()),
-            ("forcerange", "0 0".into()),
-            ("actlimited", "false".into()),
-            ("actrange", "0 0".into()),
-            ("lengthrange", "0 0".into()),
-            ("dyntype", "none".into()),
-            ("dynprm", "1 0 0".into()),
-            ("gaintype", "fixed".into()),
-            ("gainprm", num(kp)),
-            ("biastype", "affine".into()),
-            ("biasprm", format!("0 {} {}", num(-kp), num(-kv))),
-        ],
-    )
 }
 
 /// A URDF as MJCF, through MuJoCo's import, with its meshes found first (MuJoCo's import keeps

@@ -10,6 +10,7 @@ pub mod compose;
 pub mod contact_probe;
 pub mod meshes;
 pub mod pattern;
+pub mod servo;
 pub mod urdf_options;
 pub mod xml;
 

@@ -190,6 +190,19 @@ impl Element {
     }
 }
 
+/// `v` as floatsim writes numbers into a scene: at most 9 decimals, no trailing zeros.
+pub fn num(v: f64) -> String {
+    format!("{v:.9}")
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .to_string()
+}
+
+/// [`num`] of each, separated by spaces.
+pub fn nums(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" ")
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
