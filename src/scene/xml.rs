@@ -78,6 +78,22 @@ impl Element {
             .map(|(_, v)| v.as_str())
     }
 
+    /// Sets attribute `key` to `value`: in its place if the element has it, else at the end.
+    pub fn set_attr(&mut self, key: &str, value: String) {
+        match self.attributes.iter_mut().find(|(k, _)| k == key) {
+            Some((_, v)) => *v = value,
+            None => self.attributes.push((key.into(), value)),
+        }
+    }
+
+    /// Calls `f` on every element of the subtree (this one first), depth first.
+    pub fn visit_mut(&mut self, f: &mut impl FnMut(&mut Element)) {
+        f(self);
+        for e in self.elements_mut() {
+            e.visit_mut(f);
+        }
+    }
+
     /// The element children.
     pub fn elements(&self) -> impl Iterator<Item = &Element> {
         self.children.iter().filter_map(|c| match c {
@@ -172,6 +188,19 @@ impl Element {
         }
         let _ = writeln!(out, "{pad}</{}>", self.name);
     }
+}
+
+/// `v` as floatsim writes numbers into a scene: at most 9 decimals, no trailing zeros.
+pub fn num(v: f64) -> String {
+    format!("{v:.9}")
+        .trim_end_matches('0')
+        .trim_end_matches('.')
+        .to_string()
+}
+
+/// [`num`] of each, separated by spaces.
+pub fn nums(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(" ")
 }
 
 fn escape(s: &str) -> String {
