@@ -417,7 +417,7 @@ fn initial_state(
         // The model's rest configuration: qpos0, as Data starts.
         None => Vec::new(),
     };
-    for (joint, angle) in profile.check_against(&alone, &hinges, &angles)? {
+    for (joint, angle) in c.profile.check_against(alone, hinges, &angles)? {
         let id = alone
             .joint(joint)
             .ok()
