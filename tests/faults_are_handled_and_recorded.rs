@@ -137,13 +137,18 @@ fn features_lost_mid_run_drop_vs_and_servoing_resumes_when_they_are_back() {
 
 /// The arguments of a stack whose QP is infeasible from the first tick: the legs start 3–5 cm
 /// apart, SCA with d_s = 5 cm demands they separate, and 1 µrad/s joints cannot.
-const INFEASIBLE: [&str; 8] = [
+/// Feet held by `CONT`, a base that must turn (CMC keeps the momentum of its initial twist) and
+/// joints that cannot move: no command satisfies level 0.
+const INFEASIBLE: [&str; 11] = [
     "--stack",
-    "VS << (CMC + JOINTS + SCA)",
-    "--sca-safety-distance",
-    "0.05",
-    "--sca-influence-distance",
-    "0.08",
+    "VS << (CMC + CONT + JOINTS)",
+    "--initial-base-twist",
+    "0",
+    "0",
+    "0",
+    "0",
+    "0",
+    "0.1",
     "--max-joint-velocity",
     "1e-6",
 ];
@@ -151,8 +156,7 @@ const INFEASIBLE: [&str; 8] = [
 fn infeasible_scenario() -> Scenario {
     Scenario {
         stack: INFEASIBLE[1].into(),
-        sca_safety_distance: 0.05,
-        sca_influence_distance: 0.08,
+        initial_base_twist: [0.0, 0.0, 0.0, 0.0, 0.0, 0.1],
         max_joint_velocity: 1e-6,
         ..Scenario::default()
     }
@@ -191,7 +195,7 @@ fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_lev
     let result = stdout.lines().nth(1).unwrap_or_default();
     assert!(
         result.starts_with(
-            "VS << (CMC + JOINTS + SCA): ⚠ QP failed at 500 control ticks, the first at 0.0 s (held still); "
+            "VS << (CMC + CONT + JOINTS): ⚠ QP failed at 500 control ticks, the first at 0.0 s (held still); "
         ),
         "the result line names the failures and when, first: {stdout}"
     );
@@ -205,10 +209,15 @@ fn a_qp_that_fails_at_every_tick_holds_still_and_ends_in_an_error_naming_the_lev
     // Holding: the commanded posture stays the initial one.
     let (header, rows) = common::timeseries(&out);
     let status = column(&header, "qp_status_level0");
-    let first_joint = column(&header, "commanded_RHipSag_rad");
+    let commanded: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].starts_with("commanded_") && header[i].ends_with("_rad"))
+        .collect();
+    assert!(commanded.len() > 20, "{header:?}");
     for r in &rows[1..] {
         assert_eq!(r[status], "hold");
-        assert_eq!(r[first_joint..], rows[0][first_joint..]);
+        for &i in &commanded {
+            assert_eq!(r[i], rows[0][i], "{} moved", header[i]);
+        }
     }
 }
 

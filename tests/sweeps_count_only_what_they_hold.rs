@@ -14,7 +14,9 @@ fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
     p
 }
 
-const ONE_INFEASIBLE: &str = "[base]\nstack = \"VS << (CMC + JOINTS + SCA)\"\nsca_influence_distance = 0.08\nduration = 0.3\nimages = false\n[axes]\nsca_safety_distance = [0.02, 0.05]\n";
+/// Feet held, a base that must turn (CMC keeps its initial twist's momentum) and, in the second
+/// run, joints that cannot move: its level 0 is infeasible at every tick.
+const ONE_INFEASIBLE: &str = "[base]\nstack = \"VS << (CMC + CONT + JOINTS)\"\ninitial_base_twist = [0.0, 0.0, 0.0, 0.0, 0.0, 0.1]\nduration = 0.3\nimages = false\n[axes]\nmax_joint_velocity = [1.0, 1e-6]\n";
 
 #[test]
 fn a_run_whose_qp_failed_at_every_tick_is_failed_with_its_reason_and_the_sweep_exits_1() {
