@@ -75,7 +75,16 @@ fn primitive(model: &Model, id: GeomId) -> Result<Primitive, MujocoError> {
 }
 
 impl Primitive {
-    /// The radius of the sphere about the geom's centre that holds the primitive [m]: for a
+    /// The centre of the sphere that holds the primitive, in the geom's frame (None: the geom's
+    /// origin).
+    fn centre(&self) -> Option<[f64; 3]> {
+        match self {
+            Primitive::Hull(hull) => Some(hull.centre),
+            _ => None,
+        }
+    }
+
+    /// The radius of the sphere about [`Primitive::centre`] that holds the primitive [m]: for a
     /// cylinder's capsule `r + h`, more than MuJoCo's cylinder bound `√(r² + h²)`, which would
     /// prune a pair whose capsules already overlap.
     fn reach(&self) -> f64 {
@@ -104,7 +113,9 @@ struct Geom {
     id: GeomId,
     body: BodyId,
     primitive: Primitive,
-    /// The primitive's bounding radius about the geom's centre [m].
+    /// The centre of the primitive's bounding sphere in the geom's frame (None: its origin).
+    centre: Option<[f64; 3]>,
+    /// The primitive's bounding radius about that centre [m].
     reach: f64,
 }
 
@@ -150,6 +161,24 @@ struct Samples {
     rigid_distance: f64,
 }
 
+/// The world position of `g`'s bounding-sphere centre at `data`.
+fn sphere_centre(data: &Data, g: &Geom) -> [f64; 3] {
+    let k = g.id.index();
+    let x = &data.geom_xpos()[3 * k..3 * k + 3];
+    match g.centre {
+        None => [x[0], x[1], x[2]],
+        Some(c) => {
+            // geom_xmat is row-major: world = x + R c.
+            let r = &data.geom_xmat()[9 * k..9 * k + 9];
+            [
+                x[0] + r[0] * c[0] + r[1] * c[1] + r[2] * c[2],
+                x[1] + r[3] * c[0] + r[4] * c[1] + r[5] * c[2],
+                x[2] + r[6] * c[0] + r[7] * c[1] + r[8] * c[2],
+            ]
+        }
+    }
+}
+
 /// Robot geom `id` with the bounding sphere of the primitive its distance uses.
 fn geom(model: &Model, id: GeomId) -> Result<Geom, MujocoError> {
     let primitive = primitive(model, id)?;
@@ -157,6 +186,7 @@ fn geom(model: &Model, id: GeomId) -> Result<Geom, MujocoError> {
         id,
         body: model.geom_body(id),
         reach: primitive.reach(),
+        centre: primitive.centre(),
         primitive,
     })
 }
@@ -404,9 +434,8 @@ impl CollisionPairs {
     fn lower_bound(&self, data: &Data, k: usize) -> f64 {
         let (i, j) = self.pairs[k];
         let (a, b) = (&self.geoms[i], &self.geoms[j]);
-        let x = data.geom_xpos();
-        let (ia, ib) = (3 * a.id.index(), 3 * b.id.index());
-        let d2 = (0..3).map(|c| (x[ia + c] - x[ib + c]).powi(2)).sum::<f64>();
+        let (ca, cb) = (sphere_centre(data, a), sphere_centre(data, b));
+        let d2 = (0..3).map(|c| (ca[c] - cb[c]).powi(2)).sum::<f64>();
         d2.sqrt() - a.reach - b.reach
     }
 

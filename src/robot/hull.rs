@@ -16,7 +16,10 @@ const FAR: f64 = 1e3;
 #[derive(Debug, Clone)]
 pub struct Hull {
     shape: Arc<ConvexPolyhedron>,
-    /// The largest distance of a vertex from the geom's origin [m].
+    /// The centre of the vertices' bounding box, in the geom's frame [m]: a mesh's origin is
+    /// often at one end of its link (a URDF link's frame sits on its joint).
+    pub centre: [f64; 3],
+    /// The largest distance of a vertex from `centre` [m].
     pub reach: f64,
 }
 
@@ -24,14 +27,24 @@ impl Hull {
     /// The hull of `vertices`, or `None` if they span no volume (fewer than 4, or flat).
     pub fn new(vertices: &[[f64; 3]]) -> Option<Self> {
         let points: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(*v)).collect();
-        let reach = points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
         if points.len() < 4 {
             return None;
         }
+        let (mut lo, mut hi) = (points[0].coords, points[0].coords);
+        for p in &points {
+            lo = lo.inf(&p.coords);
+            hi = hi.sup(&p.coords);
+        }
+        let centre = (lo + hi) * 0.5;
+        let reach = points
+            .iter()
+            .map(|p| (p.coords - centre).norm())
+            .fold(0.0, f64::max);
         // parry's fallible hull: None for flat or degenerate vertex sets.
         let shape = ConvexPolyhedron::from_convex_hull(&points)?;
         Some(Hull {
             shape: Arc::new(shape),
+            centre: centre.into(),
             reach,
         })
     }
@@ -127,6 +140,31 @@ mod tests {
             }
         }
         Hull::new(&v).unwrap()
+    }
+
+    #[test]
+    fn a_hull_off_its_origin_is_bounded_about_its_own_centre() {
+        // A 0.3 m link drawn from its joint at the origin down to z = -0.3.
+        let mut v = Vec::new();
+        for x in [-0.02, 0.02] {
+            for y in [-0.02, 0.02] {
+                for z in [0.0, -0.3] {
+                    v.push([x, y, z]);
+                }
+            }
+        }
+        let hull = Hull::new(&v).unwrap();
+        assert_eq!(hull.centre, [0.0, 0.0, -0.15]);
+        let corner = (0.02f64 * 0.02 * 2.0 + 0.15 * 0.15).sqrt();
+        assert!((hull.reach - corner).abs() < 1e-15, "{}", hull.reach);
+        // Every vertex is within reach of the centre, so the sphere holds the hull.
+        for p in &v {
+            let d = ((p[0] - hull.centre[0]).powi(2)
+                + (p[1] - hull.centre[1]).powi(2)
+                + (p[2] - hull.centre[2]).powi(2))
+            .sqrt();
+            assert!(d <= hull.reach + 1e-15);
+        }
     }
 
     #[test]
