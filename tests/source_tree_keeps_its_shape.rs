@@ -13,8 +13,7 @@ const LARGEST_FILE: usize = 600;
 const GENERATED: &[&str] = &["mujoco/sys.rs"];
 /// Not cut yet (issue 22's debt, each at most this long): the list may only shrink — an entry
 /// that grows, or is short now, fails as a new one would.
-const NOT_CUT_YET: &[(&str, usize)] = &[
-];
+const NOT_CUT_YET: &[(&str, usize)] = &[];
 
 /// One source file: its module path (`["control", "tasks", "posture"]`) and its text with the
 /// comments and literals blanked out (line breaks kept, so line numbers hold).

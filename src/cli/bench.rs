@@ -49,7 +49,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut report = run_suite(a.samples, (!a.quick).then_some(exe.as_path()))?;
     // The lockstep protocol's own cost: one tick's message to a client process and back.
     let setup = floatsim::config::setup::Setup::new(Default::default())?;
-    let trip = floatsim::lockstep::bench::round_trip(&exe, &setup, a.samples)?;
+    let trip = floatsim::runs::bench::lockstep::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
     report.ratios.sweep = Some(sweep_scaling()?);
     let python = super::python_bench::measure();

@@ -116,7 +116,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Features(a) => features::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Cmm(a) => cmm::run(a),
-        Command::LockstepEcho => Ok(floatsim::lockstep::bench::echo()?),
+        Command::LockstepEcho => Ok(floatsim::runs::bench::lockstep::echo()?),
     }
 }
 

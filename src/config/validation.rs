@@ -2,8 +2,8 @@
 //! `[task.NAME]` table against its task's own parameters; the first problem is named by its key.
 
 use crate::config::scenario::{
-    flat_key, Scenario, ScenarioError, MAX_CONTROLLER_DEADLINE_S, MAX_DURATION_S,
-    MAX_JOINT_SPEED, MAX_LOG_ROWS, MAX_POSITION, MAX_WEIGHT, TASK_KEYS,
+    flat_key, Scenario, ScenarioError, MAX_CONTROLLER_DEADLINE_S, MAX_DURATION_S, MAX_JOINT_SPEED,
+    MAX_LOG_ROWS, MAX_POSITION, MAX_WEIGHT, TASK_KEYS,
 };
 use crate::input::shown;
 

@@ -22,7 +22,6 @@
 //! floatsim's. A client that exits, stalls past the deadline, or answers something else ends
 //! the run (status 1) with the reason and the line it sent.
 
-pub mod bench;
 pub mod message;
 pub mod process;
 

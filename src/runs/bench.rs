@@ -1,5 +1,6 @@
 //! Benchmarks of the pieces of a run (`floatsim bench`, `cargo bench`): one workload per name.
 
+pub mod lockstep;
 pub mod ratios;
 pub mod robot;
 

@@ -7,8 +7,8 @@ use crate::config::setup::Setup;
 use crate::control::command_source::{TickInput, TickRecord};
 use crate::control::context::Observation;
 use crate::control::user::CommandClient;
-use crate::lockstep::message::Hello;
-use crate::lockstep::process::{LockstepClient, LockstepError};
+use crate::lockstep::Hello;
+use crate::lockstep::{LockstepClient, LockstepError};
 use crate::runs::bench::{time, Stats};
 
 /// The echo client: reads the handshake and the ticks from standard input, answers each tick
