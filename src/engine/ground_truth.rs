@@ -422,7 +422,10 @@ impl GroundTruth {
                 });
             a.final_error_deg = measured;
             a.final_error_commanded_deg = commanded;
-            if measured < 2.0 && a.reached_at_s.is_none() {
+            // As `converged_at_s`: from when on it stays below, not a pass through 2° mid-cycle.
+            if measured >= 2.0 {
+                a.reached_at_s = None;
+            } else if a.reached_at_s.is_none() {
                 a.reached_at_s = Some(t);
             }
         }

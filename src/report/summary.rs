@@ -69,7 +69,7 @@ pub struct AttitudeFigures {
     pub final_error_deg: f64,
     /// At the end, the controller's model [deg].
     pub final_error_commanded_deg: f64,
-    /// When the ground-truth error first fell below 2° [s].
+    /// First time after which the ground-truth error stays below 2° [s] (null if never).
     pub reached_at_s: Option<f64>,
 }
 
