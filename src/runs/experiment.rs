@@ -59,6 +59,15 @@ pub fn external_controller(
     Ok(Some(Box::new(setup.user_controller(client)?)))
 }
 
+/// The checked setup of `scenario` and the controller it names in its stack's place.
+type Checked = (Setup, Option<Box<dyn CommandSource>>);
+
+fn checked(scenario: Scenario) -> Result<Checked, ExperimentError> {
+    let setup = Setup::new(scenario)?;
+    let source = external_controller(&setup)?;
+    Ok((setup, source))
+}
+
 /// A run ready to go: its setup checked, its controller started and its directory made, in
 /// that order, so that bad input (a stack, a model, a client that cannot start) leaves nothing
 /// behind, which would also block that `out` next time.
@@ -74,8 +83,7 @@ pub struct PreparedRun {
 impl PreparedRun {
     /// Prepares `scenario` for a run into `out` (new or empty; None: the next free name).
     pub fn new(scenario: Scenario, out: Option<&std::path::Path>) -> Result<Self, ExperimentError> {
-        let setup = Setup::new(scenario)?;
-        let source = external_controller(&setup)?;
+        let (setup, source) = checked(scenario)?;
         let name = match source {
             Some(_) => "external".to_string(),
             None => crate::report::run_dir::slug(&setup.scenario.stack),
@@ -118,10 +126,7 @@ pub fn run_experiment(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    let prepared = Setup::new(scenario)
-        .map_err(ExperimentError::from)
-        .and_then(|setup| external_controller(&setup).map(|source| (setup, source)));
-    match prepared {
+    match checked(scenario) {
         Ok((setup, source)) => run_setup_with(setup, source, dir, interrupt, progress),
         Err(e) => {
             dir.release();

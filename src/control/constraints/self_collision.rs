@@ -137,17 +137,17 @@ impl SelfCollisionAvoidance {
     /// Lowers the floor of each pair closer than `d_s` at `start` to its distance there.
     pub fn floor_at_start(&mut self, start: &crate::mujoco::Data) {
         let d_s = self.settings.safety_distance;
-        for k in 0..self.pairs.len() {
-            let d = self.pairs.distance(start, k).closest.distance;
-            if d < d_s {
-                self.floors[k] = d;
-                self.started_inside.push(format!(
-                    "SCA: {} start {:.1} mm apart, inside the safety distance d_s = {:.1} mm: they are kept from coming closer, and their floor follows them out to d_s",
-                    self.pairs.name(k),
-                    d * 1e3,
-                    d_s * 1e3
-                ));
-            }
+        let mut inside = Vec::new();
+        self.pairs.within(start, d_s, &mut inside);
+        for near in inside {
+            let (k, d) = (near.pair, near.closest.distance);
+            self.floors[k] = d;
+            self.started_inside.push(format!(
+                "SCA: {} start {:.1} mm apart, inside the safety distance d_s = {:.1} mm: they are kept from coming closer, and their floor follows them out to d_s",
+                self.pairs.name(k),
+                d * 1e3,
+                d_s * 1e3
+            ));
         }
     }
 }
