@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use floatsim::robot::state::{MomentumReport, State};
-use floatsim::scene::SceneSource;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -21,7 +20,11 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
+    let source = floatsim::config::model_choice::ModelChoice::from_flags(
+        a.mjcf.as_deref(),
+        a.robot.as_deref(),
+    )
+    .scene_source(false)?;
     let model = source.load()?;
     let state = State::from_file(&a.state, &model)?;
     let report = MomentumReport::new(&model, &source.robot_names(), &state)?;

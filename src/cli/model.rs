@@ -21,7 +21,11 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
+    let source = floatsim::config::model_choice::ModelChoice::from_flags(
+        a.mjcf.as_deref(),
+        a.robot.as_deref(),
+    )
+    .scene_source(false)?;
     let model = source.load()?;
     let mut summary = ModelSummary::new(&model, &source.describe(), &source.robot_names())?;
     if let SceneSource::Composed(scene) = &source {

@@ -10,7 +10,6 @@ use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
 use floatsim::runs::replay::LoggedRun;
 use floatsim::runs::view::render_initial;
 use floatsim::runs::view::{LoggedRenderer, Viewpoint};
-use floatsim::scene::SceneSource;
 use floatsim::vision::camera::IMAGE_SIZE;
 
 #[derive(Debug, clap::Args)]
@@ -96,7 +95,11 @@ pub fn run(a: Args) -> Result<()> {
         return write(&a, &frame_rgb(&frame), &frame);
     }
     let offscreen = (a.width * scale as usize, a.height * scale as usize);
-    let source = SceneSource::from_options(a.mjcf.as_deref(), a.robot.as_deref())?;
+    let source = floatsim::config::model_choice::ModelChoice::from_flags(
+        a.mjcf.as_deref(),
+        a.robot.as_deref(),
+    )
+    .scene_source(false)?;
     let model = std::sync::Arc::new(source.load_sized(None, offscreen)?);
     let rendered = render_initial(
         &model,

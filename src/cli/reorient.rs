@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use nalgebra::{UnitQuaternion, Vector3};
 
+use floatsim::config::model_choice::ModelChoice;
+use floatsim::config::scenario::SceneChoice;
 use floatsim::robot::frames::quat_wxyz;
 
 use floatsim::config::scenario::{ReorientSettings, Scenario};
@@ -85,7 +87,11 @@ pub fn run(a: Args) -> Result<()> {
     let (turn_axis, turn_angle) = turn
         .axis_angle()
         .map_or((Vector3::z(), 0.0), |(a, t)| (a.into_inner(), t));
-    let half_turn = a.robot.is_none()
+    let model = a
+        .robot
+        .as_deref()
+        .map_or_else(ModelChoice::default, ModelChoice::robot);
+    let half_turn = model.is_builtin()
         && turn_axis.z.abs() > 1.0 - 1e-9
         && (turn_angle - std::f64::consts::PI).abs() < 10f64.to_radians();
     let mut scenario = Scenario {
@@ -94,7 +100,6 @@ pub fn run(a: Args) -> Result<()> {
         } else {
             "(ATT / P) << (CMC + JOINTS + SCA)".into()
         },
-        scene: half_turn.then_some(floatsim::config::scenario::SceneChoice::CabinPatternBehind),
         yaw_target: if half_turn {
             turn_angle * turn_axis.z.signum()
         } else {
@@ -109,7 +114,6 @@ pub fn run(a: Args) -> Result<()> {
         },
         self_collision: Some(a.self_collision),
         images: !a.no_images,
-        robot: a.robot.as_ref().map(std::path::absolute).transpose()?,
         reorient: Some(ReorientSettings {
             max_amplitude: a.max_amplitude,
             // What a loop turns off the axis is cycled away too: left to ATT, it would bend the
@@ -121,6 +125,11 @@ pub fn run(a: Args) -> Result<()> {
         attitude_target: Some([1.0, 0.0, 0.0, 0.0]),
         ..Scenario::default()
     };
+    scenario.set_model(if half_turn {
+        ModelChoice::Builtin(Some(SceneChoice::CabinPatternBehind))
+    } else {
+        model.map_path(|p| std::path::absolute(p))?
+    });
     // The target is the turn applied to the base's initial attitude, in the world frame: the
     // scene's initial state is enough to know it (no controller yet).
     let stack = floatsim::control::stack::Stack::parse(

@@ -3,6 +3,7 @@
 
 pub mod clock;
 pub mod goal;
+pub mod model_choice;
 pub mod options;
 pub mod scenario;
 pub mod setup;

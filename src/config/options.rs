@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::config::model_choice::ModelChoice;
 use crate::config::scenario::{Scenario, ScenarioError, Solver};
 use crate::mujoco::RenderQuality;
 use crate::scene::SelfCollision;
@@ -206,35 +207,16 @@ pub fn config_from_text(
 }
 
 /// Makes a scenario's file paths absolute, relative to `base` (the directory of the file that
-/// gave them), so that its config.toml repeats the run from anywhere; `coman` stays the
-/// built-in robot.
+/// gave them), so that its config.toml repeats the run from anywhere.
 pub fn resolve_paths(s: &mut Scenario, base: &Path) -> Result<(), OptionsError> {
-    for path in [
-        &mut s.mjcf,
-        &mut s.controller_mjcf,
-        &mut s.robot,
-        &mut s.controller_robot,
-    ]
-    .into_iter()
-    .flatten()
-    {
-        if path.as_os_str() != crate::robot::profile::BUILTIN_COMAN {
-            *path = absolute(&base.join(&*path))?;
-        }
-    }
-    normalize_robot(s);
+    let in_base = |p: &Path| absolute(&base.join(p));
+    s.set_model(s.model().map_path(in_base)?);
+    s.set_controller_model(
+        s.controller_model()
+            .map(|m| m.map_path(in_base))
+            .transpose()?,
+    );
     Ok(())
-}
-
-/// `coman` names the built-in robot, which is what no profile means.
-fn normalize_robot(s: &mut Scenario) {
-    for p in [&mut s.robot, &mut s.controller_robot] {
-        if p.as_ref()
-            .is_some_and(|p| p.as_os_str() == crate::robot::profile::BUILTIN_COMAN)
-        {
-            *p = None;
-        }
-    }
 }
 
 impl RunOptions {
@@ -313,37 +295,19 @@ impl RunOptions {
         if self.log_rate.is_some() {
             s.log_rate = self.log_rate;
         }
-        if let Some(p) = &self.mjcf {
-            s.mjcf = Some(absolute(p)?);
-            // The command line's MJCF replaces the file's built-in scene (its alternative).
-            s.scene = None;
+        // The command line's model replaces the file's (its alternatives).
+        if self.mjcf.is_some() || self.robot.is_some() {
+            let m = ModelChoice::from_flags(self.mjcf.as_deref(), self.robot.as_deref());
+            s.set_model(m.map_path(absolute)?);
         }
         if let Some(p) = &self.controller_mjcf {
-            s.controller_mjcf = Some(absolute(p)?);
-            s.controller_robot = None;
-        }
-        if let Some(p) = &self.robot {
-            s.robot = Some(if p.as_os_str() == crate::robot::profile::BUILTIN_COMAN {
-                p.clone()
-            } else {
-                absolute(p)?
-            });
-            // The command line's robot replaces the file's scene (its alternatives).
-            s.mjcf = None;
-            s.scene = None;
-        }
-        if self.mjcf.is_some() {
-            s.robot = None;
+            s.set_controller_model(Some(ModelChoice::Mjcf(absolute(p)?)));
         }
         if let Some(p) = &self.controller_robot {
-            s.controller_robot = Some(if p.as_os_str() == crate::robot::profile::BUILTIN_COMAN {
-                p.clone()
-            } else {
-                absolute(p)?
-            });
-            s.controller_mjcf = None;
+            s.set_controller_model(Some(ModelChoice::robot(p).map_path(absolute)?));
         }
-        normalize_robot(&mut s);
+        // `coman` for the controller of the built-in COMAN is no model of its own.
+        s.set_controller_model(s.controller_model());
         if self.self_collision.is_some() {
             s.self_collision = self.self_collision;
         }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::model_choice::{ModelChoice, BUILTIN_COMAN};
 use crate::control::constraints::self_collision::SelfCollisionSettings;
 use crate::vision::interaction::DepthChoice;
 
@@ -68,13 +69,18 @@ pub struct Scenario {
     pub sca_influence_distance: f64,
     /// `SCA`'s gain ξ [1/s]: how fast a pair may close in on d_s.
     pub sca_gain: f64,
-    /// Scene of the physics; `None`: the cabin, or the feet-held cabin when the stack uses CONT.
+    // The physics model and the controller's are one choice each ([`ModelChoice`]); these
+    // are their keys in the file, read through `model()` and `controller_model()` and set
+    // through `set_model()` and `set_controller_model()`.
+    /// The built-in cabin of the physics; `None`: the cabin, or the feet-held cabin when the
+    /// stack uses CONT. An alternative to `mjcf` and `robot`.
     pub scene: Option<SceneChoice>,
     /// An MJCF file for the physics instead of the built-in scene.
     pub mjcf: Option<PathBuf>,
     /// An MJCF file for the controller's own model (model-mismatch studies); default: the physics model.
     pub controller_mjcf: Option<PathBuf>,
-    /// A robot profile (TOML) instead of the built-in COMAN: floatsim builds the cabin around it.
+    /// A robot profile (TOML) instead of the built-in COMAN (`coman`): floatsim builds the
+    /// cabin around it.
     pub robot: Option<PathBuf>,
     /// A robot profile for the controller's own model (model-mismatch studies); default: `robot`.
     pub controller_robot: Option<PathBuf>,
@@ -386,25 +392,60 @@ impl Scenario {
         self.task_tables().read()
     }
 
-    /// The physics scene: the MJCF if one is given, else the built-in cabin chosen, else the
-    /// cabin with the feet held when `stack` holds them (`CONT`).
+    /// The physics model: `robot` (a profile, or `coman`), else `mjcf`, else the built-in
+    /// COMAN in the `scene` chosen.
+    pub fn model(&self) -> ModelChoice {
+        match (&self.robot, &self.mjcf) {
+            (Some(r), _) => match ModelChoice::robot(r) {
+                ModelChoice::Builtin(_) => ModelChoice::Builtin(self.scene.clone()),
+                m => m,
+            },
+            (None, Some(m)) => ModelChoice::Mjcf(m.clone()),
+            (None, None) => ModelChoice::Builtin(self.scene.clone()),
+        }
+    }
+
+    /// Sets the physics model: the one of the keys `scene`, `mjcf` and `robot` it names, the
+    /// other two cleared (they are alternatives).
+    pub fn set_model(&mut self, m: ModelChoice) {
+        (self.scene, self.mjcf, self.robot) = match m {
+            ModelChoice::Builtin(scene) => (scene, None, None),
+            ModelChoice::Mjcf(p) => (None, Some(p), None),
+            ModelChoice::Robot(p) => (None, None, Some(p)),
+        };
+    }
+
+    /// The controller's own model, if it is not the physics model (`controller_robot`, else
+    /// `controller_mjcf`).
+    pub fn controller_model(&self) -> Option<ModelChoice> {
+        match (&self.controller_robot, &self.controller_mjcf) {
+            (Some(r), _) => match ModelChoice::robot(r) {
+                ModelChoice::Builtin(_) if self.model().is_builtin() => None,
+                m => Some(m),
+            },
+            (None, Some(p)) => Some(ModelChoice::Mjcf(p.clone())),
+            (None, None) => None,
+        }
+    }
+
+    /// Sets the controller's own model (`None`: the physics model's).
+    pub fn set_controller_model(&mut self, m: Option<ModelChoice>) {
+        (self.controller_robot, self.controller_mjcf) = match m {
+            None => (None, None),
+            Some(ModelChoice::Builtin(_)) => (Some(BUILTIN_COMAN.into()), None),
+            Some(ModelChoice::Mjcf(p)) => (None, Some(p)),
+            Some(ModelChoice::Robot(p)) => (Some(p), None),
+        };
+    }
+
+    /// The physics scene of [`Self::model`]; the built-in cabin with the feet held when `stack`
+    /// holds them (`CONT`) and no scene is chosen.
     pub fn scene_source(
         &self,
         stack: &crate::control::stack::Stack,
     ) -> Result<crate::scene::SceneSource, crate::scene::compose::ComposeError> {
-        use crate::scene::SceneSource;
-        let uses_contact = crate::control::constraints::hold_feet(&stack.constraints);
-        if let Some(profile) = &self.robot {
-            return Self::composed(profile, uses_contact);
-        }
-        Ok(match (&self.mjcf, &self.scene) {
-            (Some(p), _) => SceneSource::File(p.clone()),
-            (None, Some(SceneChoice::Cabin)) => SceneSource::Cabin,
-            (None, Some(SceneChoice::CabinFeetHeld)) => SceneSource::CabinFeetHeld,
-            (None, Some(SceneChoice::CabinPatternBehind)) => SceneSource::CabinPatternBehind,
-            (None, None) if uses_contact => SceneSource::CabinFeetHeld,
-            (None, None) => SceneSource::Cabin,
-        })
+        self.model()
+            .scene_source(crate::control::constraints::hold_feet(&stack.constraints))
     }
 
     /// The scene of the controller's own model, if it is not the physics model.
@@ -412,22 +453,10 @@ impl Scenario {
         &self,
         stack: &crate::control::stack::Stack,
     ) -> Result<Option<crate::scene::SceneSource>, crate::scene::compose::ComposeError> {
-        let uses_contact = crate::control::constraints::hold_feet(&stack.constraints);
-        Ok(match (&self.controller_robot, &self.controller_mjcf) {
-            (Some(p), _) => Some(Self::composed(p, uses_contact)?),
-            (None, Some(p)) => Some(crate::scene::SceneSource::File(p.clone())),
-            (None, None) => None,
-        })
-    }
-
-    fn composed(
-        profile: &std::path::Path,
-        feet_held: bool,
-    ) -> Result<crate::scene::SceneSource, crate::scene::compose::ComposeError> {
-        let p = crate::robot::profile::Profile::read(profile)?;
-        Ok(crate::scene::SceneSource::Composed(std::sync::Arc::new(
-            crate::scene::compose::compose(&p, feet_held, PHYSICS_STEP)?,
-        )))
+        let feet_held = crate::control::constraints::hold_feet(&stack.constraints);
+        self.controller_model()
+            .map(|m| m.scene_source(feet_held))
+            .transpose()
     }
 
     /// This scenario with every default that depends on others written out: the self-collision
@@ -437,17 +466,17 @@ impl Scenario {
         let mut s = self.clone();
         s.self_collision = Some(self.self_collision_mode());
         s.log_rate = Some(self.log_rate.unwrap_or(self.camera_rate));
-        if s.scene.is_none() && s.mjcf.is_none() && s.robot.is_none() {
+        if s.model() == ModelChoice::Builtin(None) {
             let holds_feet = crate::control::stack::Stack::parse(
                 &s.stack,
                 &crate::control::controller::vocabulary(),
             )
             .is_ok_and(|stack| crate::control::constraints::hold_feet(&stack.constraints));
-            s.scene = Some(if holds_feet {
+            s.set_model(ModelChoice::Builtin(Some(if holds_feet {
                 SceneChoice::CabinFeetHeld
             } else {
                 SceneChoice::Cabin
-            });
+            })));
         }
         s
     }

@@ -183,8 +183,7 @@ fn causes(s: &Summary, scenario: &Scenario) -> Vec<Cause> {
         };
         out.push(Cause::SelfContact(with_sca));
     }
-    if scenario.controller_mjcf.is_some()
-        || scenario.controller_robot.is_some()
+    if scenario.controller_model().is_some()
         || !scenario.controller_mass_scale.is_identity()
         || !scenario.controller_inertia_scale.is_identity()
     {

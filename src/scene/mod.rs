@@ -1,6 +1,6 @@
 //! The cabin scene: the MJCF files built into the binary (MuJoCo's VFS) or a user's file on disk.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::mujoco::{BodyId, GeomId, Model, MujocoError};
@@ -124,30 +124,6 @@ pub enum SceneSource {
 }
 
 impl SceneSource {
-    /// `--mjcf PATH` if given, else the built-in cabin.
-    pub fn from_option(path: Option<&Path>) -> Self {
-        path.map_or(SceneSource::Cabin, |p| SceneSource::File(p.to_path_buf()))
-    }
-
-    /// A command's scene: `--robot` (a profile, or `coman`), else `--mjcf`, else the built-in
-    /// cabin.
-    pub fn from_options(
-        mjcf: Option<&Path>,
-        robot: Option<&Path>,
-    ) -> Result<Self, compose::ComposeError> {
-        match robot {
-            Some(p) if p.as_os_str() != crate::robot::profile::BUILTIN_COMAN => {
-                let profile = crate::robot::profile::Profile::read(p)?;
-                Ok(SceneSource::Composed(Arc::new(compose::compose(
-                    &profile,
-                    false,
-                    PHYSICS_STEP,
-                )?)))
-            }
-            _ => Ok(Self::from_option(mjcf)),
-        }
-    }
-
     /// Loads the model.
     pub fn load(&self) -> Result<Arc<Model>, SceneError> {
         self.load_with(None)

@@ -136,17 +136,15 @@ fn per_point(counts: &[usize], what: &str) -> String {
 
 /// Which model a run's config simulates, in words.
 fn model_of(config: &str) -> String {
-    let t: toml::Table = config.parse().unwrap_or_default();
-    let path = |k: &str| t.get(k).and_then(|v| v.as_str()).map(str::to_string);
-    let builtin = crate::robot::profile::BUILTIN_COMAN;
-    let physics = match (path("robot"), path("mjcf")) {
-        (Some(p), _) if p != builtin => format!("the robot of profile {p}"),
-        (_, Some(p)) => format!("the model in {p}"),
-        _ => "the built-in COMAN".to_string(),
-    };
-    match (path("controller_robot"), path("controller_mjcf")) {
-        (Some(p), _) | (None, Some(p)) => format!("{physics}, the controller's model {p}"),
-        _ => physics,
+    let s = crate::config::scenario::Scenario::from_toml(config).unwrap_or_default();
+    let physics = s.model().describe();
+    match s.controller_model() {
+        Some(c) => format!(
+            "{physics}, the controller's model {}",
+            c.path()
+                .map_or_else(|| c.describe(), |p| p.display().to_string())
+        ),
+        None => physics,
     }
 }
 
