@@ -56,8 +56,10 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<()> {
-    let turn = match &a.quat {
+/// The turn `--quat`, or `--yaw/--pitch/--roll` (z-y-x, degrees) asks for; a half turn about
+/// the vertical when none is given.
+fn turn_of(a: &Args) -> Result<UnitQuaternion<f64>> {
+    Ok(match &a.quat {
         Some(q) => {
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 1e-6) {
@@ -82,7 +84,11 @@ pub fn run(a: Args) -> Result<()> {
                 * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), deg(a.pitch))
                 * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg(a.roll))
         }
-    };
+    })
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let turn = turn_of(&a)?;
     // A half turn about the vertical ends with VS on the pattern behind the robot (built-in cabin).
     let (turn_axis, turn_angle) = turn
         .axis_angle()
