@@ -6,9 +6,9 @@ mod common;
 use floatsim::config::goal::camera_optical_pose;
 use floatsim::mujoco::{ObjectId, OffscreenRenderer, RenderQuality, View};
 use floatsim::report::image_io::{frame_rgb, write_png};
-use floatsim::vision::camera::CameraModel;
-use floatsim::vision::camera::IMAGE_SIZE;
 use floatsim::vision::features::{detect_blobs, extract_full_frame, FeatureSettings};
+use floatsim::vision::pinhole::CameraModel;
+use floatsim::vision::pinhole::IMAGE_SIZE;
 use nalgebra::Point3;
 
 #[test]

@@ -54,7 +54,7 @@ fn observation(setup: &Setup, tick: usize) -> Observation {
     let shift = 1e-4 * tick as f64;
     Observation {
         features: Some(FeatureMeasurement {
-            points: points.map(|p| floatsim::vision::camera::ImagePoint {
+            points: points.map(|p| floatsim::vision::pinhole::ImagePoint {
                 x: p.0.x + shift,
                 y: p.0.y,
             }),

@@ -9,8 +9,8 @@ use floatsim::mujoco::ObjectId;
 use floatsim::robot::configuration::Configuration;
 use floatsim::robot::finite_difference::directional_derivative;
 use floatsim::robot::frames::isometry_from_pos_quat;
-use floatsim::vision::camera::{mujoco_camera_from_optical, CameraModel};
 use floatsim::vision::interaction::DepthChoice;
+use floatsim::vision::pinhole::{mujoco_camera_from_optical, CameraModel};
 use nalgebra::{DVector, Point3};
 use rand::{Rng, SeedableRng};
 

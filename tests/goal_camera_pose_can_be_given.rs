@@ -5,7 +5,7 @@ mod common;
 
 use floatsim::config::scenario::Scenario;
 use floatsim::config::setup::Setup;
-use floatsim::vision::camera::mujoco_camera_from_optical;
+use floatsim::vision::pinhole::mujoco_camera_from_optical;
 
 #[test]
 fn the_goal_pose_of_a_yaw_target_gives_the_same_desired_features() {

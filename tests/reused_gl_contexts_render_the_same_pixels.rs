@@ -5,7 +5,7 @@
 mod common;
 
 use floatsim::mujoco::{OffscreenRenderer, RenderQuality, View};
-use floatsim::vision::camera::IMAGE_SIZE;
+use floatsim::vision::pinhole::IMAGE_SIZE;
 
 #[test]
 fn reused_and_shadowless_renderers_give_the_fresh_renderers_bytes() {

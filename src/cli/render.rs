@@ -10,7 +10,7 @@ use floatsim::report::image_io::{frame_rgb, write_depth_png, write_png};
 use floatsim::runs::replay::LoggedRun;
 use floatsim::runs::view::render_initial;
 use floatsim::runs::view::{LoggedRenderer, Viewpoint};
-use floatsim::vision::camera::IMAGE_SIZE;
+use floatsim::vision::pinhole::IMAGE_SIZE;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

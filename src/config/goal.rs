@@ -8,8 +8,8 @@ use crate::mujoco::{Data, ObjectId};
 use crate::robot::coman;
 use crate::robot::frames::isometry_from_mujoco;
 use crate::robot::parts::Robot;
-use crate::vision::camera::{mujoco_camera_from_optical, CameraModel, ImagePoint};
 use crate::vision::features::angle_order;
+use crate::vision::pinhole::{mujoco_camera_from_optical, CameraModel, ImagePoint};
 use crate::vision::pixel::PixelPoint;
 
 /// The task's geometry: where the camera starts, where it should end, and what it should see there.

@@ -12,7 +12,7 @@ use crate::mujoco::{Data, Model, MujocoError, ObjectId};
 use crate::robot::parts::Robot;
 use crate::scene::contact_probe::ContactProbe;
 use crate::scene::SceneSource;
-use crate::vision::camera::{CameraModel, IMAGE_SIZE};
+use crate::vision::pinhole::{CameraModel, IMAGE_SIZE};
 
 /// What can go wrong before a run starts.
 #[derive(Debug, thiserror::Error)]

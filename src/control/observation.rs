@@ -3,7 +3,7 @@
 
 use nalgebra::DVector;
 
-use crate::vision::camera::ImagePoint;
+use crate::vision::pinhole::ImagePoint;
 
 /// What the camera measured: four normalized points (matched to the desired ones) and their depths Z [m].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,11 +8,11 @@ use crate::control::tasks::visual_servo::FeatureMeasurement;
 use crate::mujoco::{CameraId, Data, Frame, MujocoError, OffscreenRenderer, RenderQuality, View};
 use crate::report::summary::SummaryBuilder;
 use crate::timing::{Stage, StageTimes};
-use crate::vision::camera::CameraModel;
 use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::disturbed_frame::DisturbedFrame;
 use crate::vision::features::{Blob, FeatureExtractor, FeatureSettings, VisionError};
 use crate::vision::overlay::draw_features;
+use crate::vision::pinhole::CameraModel;
 use crate::vision::pixel::PixelPoint;
 
 /// At most this many frames in the animation (a 60 s run at 10 Hz keeps every other one).

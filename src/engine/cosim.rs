@@ -93,7 +93,7 @@ pub struct Cosim {
     /// The joint encoders at the current control tick (positions, velocities), hinge order.
     encoder_q: Vec<f64>,
     encoder_qdot: Vec<f64>,
-    intrinsics: crate::vision::camera::CameraModel,
+    intrinsics: crate::vision::pinhole::CameraModel,
     hinges: Vec<crate::robot::parts::Hinge>,
     tick: u64,
     times: StageTimes,
@@ -515,7 +515,7 @@ fn tick_input<'a>(
     qdot: &'a [f64],
     camera: &'a CameraStage,
     observation: &'a Observation,
-    intrinsics: &crate::vision::camera::CameraModel,
+    intrinsics: &crate::vision::pinhole::CameraModel,
 ) -> TickInput<'a> {
     TickInput {
         t,

@@ -161,7 +161,7 @@ impl GroundTruth {
             heading0: 0.0,
             camera_yaw_deg: 0.0,
             camera_goal: goal.world_from_optical_goal
-                * crate::vision::camera::mujoco_camera_from_optical().inverse(),
+                * crate::vision::pinhole::mujoco_camera_from_optical().inverse(),
             // A robot with shapes the distances do not cover has no distances to report; SCA
             // refuses it with the reason when it is in the stack.
             physics_pairs: CollisionPairs::new(physics.model_arc(), robot.base).ok(),

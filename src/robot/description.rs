@@ -200,14 +200,14 @@ impl ModelSummary {
         for c in 0..model.ncam() {
             let id: CameraId = model.checked(c)?;
             // MuJoCo 2.2 cameras carry no resolution: every camera renders at floatsim's size.
-            let (w, h) = crate::vision::camera::IMAGE_SIZE;
+            let (w, h) = crate::vision::pinhole::IMAGE_SIZE;
             let fovy = model.camera_fovy_deg(id);
             let fovx = 2.0
                 * ((w as f64 / h as f64) * (fovy.to_radians() / 2.0).tan())
                     .atan()
                     .to_degrees();
             let body: BodyId = model.camera_body(id);
-            let pinhole = crate::vision::camera::CameraModel::from_fovy(fovy, w, h);
+            let pinhole = crate::vision::pinhole::CameraModel::from_fovy(fovy, w, h);
             let pose = isometry_from_mujoco(&data.cam_xpos()[3 * c..], &data.cam_xmat()[9 * c..]);
             let q = pose.rotation;
             let t = pose.translation.vector;

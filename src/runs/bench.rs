@@ -20,8 +20,8 @@ use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 use crate::runs::experiment::{run_experiment, ExperimentError};
 use crate::timing::TickStats;
-use crate::vision::camera::IMAGE_SIZE;
 use crate::vision::features::{FeatureExtractor, FeatureSettings};
+use crate::vision::pinhole::IMAGE_SIZE;
 
 /// Everything the benchmarks time, set up once on the default `S_VS-P-CMC` experiment at t = 0.
 pub struct Workloads {

@@ -13,7 +13,7 @@ use crate::robot::collision_pairs::CollisionPairs;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 use crate::robot::frames::isometry_from_pos_quat;
 use crate::robot::parts::Robot;
-use crate::vision::camera::{mujoco_camera_from_optical, CameraModel};
+use crate::vision::pinhole::{mujoco_camera_from_optical, CameraModel};
 use crate::vision::pixel::PixelPoint;
 
 /// A query the model cannot answer, with what would be valid.

@@ -19,7 +19,7 @@ use crate::report::atomic::WriteError;
 use crate::robot::frames::isometry_from_mujoco;
 use crate::runs::replay::{LoggedRun, ReplayError};
 use crate::runs::view::{LoggedRenderer, ViewError, Viewpoint};
-use crate::vision::camera::CameraModel;
+use crate::vision::pinhole::CameraModel;
 
 /// Topics of the file.
 pub mod topic {
@@ -379,7 +379,7 @@ fn write_mcap<W: Write + std::io::Seek>(
     } else {
         RenderQuality::Fast
     };
-    let (w, h) = crate::vision::camera::IMAGE_SIZE;
+    let (w, h) = crate::vision::pinhole::IMAGE_SIZE;
     let mut renderer = LoggedRenderer::new(run, Viewpoint::Camera(None), w, h, quality)?;
     let model = renderer.data().model_arc().clone();
     let names = renderer.names().clone();

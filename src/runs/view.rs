@@ -14,9 +14,9 @@ use crate::mujoco::{
 use crate::report::image_io::frame_rgb;
 use crate::robot::coman;
 use crate::robot::parts::Robot;
-use crate::vision::camera::CameraModel;
 use crate::vision::features::{extract_full_frame, match_to, FeatureSettings};
 use crate::vision::overlay::draw_features;
+use crate::vision::pinhole::CameraModel;
 
 /// The farthest an orbit camera may be from the CoM [m], as far as goal positions may be:
 /// much farther, the robot is below a pixel or past the far clipping plane.

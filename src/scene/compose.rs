@@ -18,7 +18,7 @@ use crate::robot::profile::{CameraSpec, PostureSpec, Profile};
 use crate::scene::servo::servos;
 pub(crate) use crate::scene::xml::{num, nums};
 use crate::scene::xml::{Element, Node};
-use crate::vision::camera::mujoco_camera_from_optical;
+use crate::vision::pinhole::mujoco_camera_from_optical;
 
 /// The camera floatsim mounts when a profile gives a `[camera]` table.
 pub const MOUNTED_CAMERA: &str = "floatsim_camera";

@@ -73,8 +73,8 @@ impl SelfCollision {
 
 /// The offscreen buffer of a run's renderer [px]: the camera image, twice for supersampling.
 pub const OFFSCREEN: (usize, usize) = (
-    2 * crate::vision::camera::IMAGE_SIZE.0,
-    2 * crate::vision::camera::IMAGE_SIZE.1,
+    2 * crate::vision::pinhole::IMAGE_SIZE.0,
+    2 * crate::vision::pinhole::IMAGE_SIZE.1,
 );
 
 /// Why a scene cannot be loaded.

@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, Vector6};
 
-use crate::vision::camera::ImagePoint;
+use crate::vision::pinhole::ImagePoint;
 
 /// Which depth `Z` and features `L` is evaluated at (as ViSP's `vpServo` offers).
 #[derive(

@@ -11,8 +11,8 @@ use crate::control::task::{Task, TaskTerm};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 use crate::robot::frames::{isometry_from_pos_quat, twist_transform};
-use crate::vision::camera::mujoco_camera_from_optical;
 use crate::vision::interaction::{interaction_matrix, DepthChoice};
+use crate::vision::pinhole::mujoco_camera_from_optical;
 
 pub use crate::control::observation::FeatureMeasurement;
 

@@ -9,7 +9,7 @@ use crate::config::scenario::Scenario;
 use crate::config::setup::{Setup, SetupError};
 use crate::control::context::Observation;
 use crate::control::tasks::visual_servo::FeatureMeasurement;
-use crate::vision::camera::ImagePoint;
+use crate::vision::pinhole::ImagePoint;
 
 use super::{time, BenchError, Stats, SCA_STACK};
 
