@@ -1,5 +1,5 @@
-//! The protocol's own cost: an echo client (`floatsim lockstep-echo`, which parses each
-//! observation and answers zero joint velocities) and the round trip of one tick's message.
+//! The protocol's own cost: an echo client (`floatsim lockstep-echo`, which answers every
+//! observation at once with zero joint velocities) and the round trip of one tick's message.
 
 use std::io::{BufRead, Write};
 
@@ -13,25 +13,40 @@ use crate::runs::bench::{time, Stats};
 
 /// The echo client: reads the handshake and the ticks from standard input, answers each tick
 /// with n zero joint velocities, and returns at the end message or the end of the input.
+///
+/// It parses the handshake (for n) but not the observations: a tick is known by its line's
+/// start (`{"type":"tick"`, the order floatsim writes), read whole and answered at once. So
+/// the bench times the protocol (floatsim's writing and parsing, the pipes, the wake-ups),
+/// not a JSON parser in the client; a client's own parse of an observation is its work.
 pub fn echo() -> std::io::Result<()> {
-    let stdin = std::io::stdin().lock();
+    let mut stdin = std::io::stdin().lock();
+    // Stdout's LineWriter writes each reply line in one call.
     let mut out = std::io::stdout().lock();
-    let mut zeros = String::new();
-    for line in stdin.lines() {
-        let message: serde_json::Value = serde_json::from_str(&line?)
-            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
-        match message["type"].as_str() {
-            Some("hello") => {
-                let n = message["joints"].as_array().map_or(0, Vec::len);
-                zeros = format!("{{\"qdot\":[{}]}}\n", vec!["0"; n].join(","));
-                out.write_all(b"{\"images\":false}\n")?;
-            }
-            Some("tick") => out.write_all(zeros.as_bytes())?,
-            _ => return Ok(()),
+    let invalid = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
+    let mut zeros = Vec::new();
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        if stdin.read_until(b'\n', &mut line)? == 0 {
+            return Ok(());
         }
-        out.flush()?;
+        if line.starts_with(b"{\"type\":\"tick\"") {
+            if zeros.is_empty() {
+                return Err(invalid("a tick before the handshake".into()));
+            }
+            out.write_all(&zeros)?;
+        } else if line.starts_with(b"{\"type\":\"hello\"") {
+            let hello: Hello = serde_json::from_slice(&line).map_err(|e| invalid(e.to_string()))?;
+            zeros = format!(
+                "{{\"qdot\":[{}]}}\n",
+                vec!["0"; hello.joints.len()].join(",")
+            )
+            .into_bytes();
+            out.write_all(b"{\"images\":false}\n")?;
+        } else {
+            return Ok(());
+        }
     }
-    Ok(())
 }
 
 /// The round trip of one tick's message of the default run's first tick (observation out,
