@@ -159,6 +159,9 @@ fn numbers(key: &str, raw: &[&serde_json::value::RawValue]) -> Result<Vec<f64>, 
 
 /// What a reply line commands, or why it is not a command.
 pub fn parse_reply(line: &str) -> Result<JointCommand, String> {
+    if let Some(command) = plain_reply(line.as_bytes()) {
+        return Ok(command);
+    }
     let reply: Reply = serde_json::from_str(line).map_err(|e| e.to_string())?;
     match (reply.qdot, reply.q) {
         (Some(v), None) => Ok(JointCommand::Velocity(numbers("qdot", &v)?)),
@@ -166,6 +169,94 @@ pub fn parse_reply(line: &str) -> Result<JointCommand, String> {
         (Some(_), Some(_)) => Err("both \"qdot\" and \"q\": a command is one of them".into()),
         (None, None) => Err("neither \"qdot\" nor \"q\"".into()),
     }
+}
+
+/// The command of a reply in its plain form, `{"qdot":[…]}` or `{"q":[…]}` with JSON numbers
+/// and any JSON whitespace, read without serde (a third of the round trip's own work went
+/// to serde's parse); None for anything else, which [`parse_reply`] then reads with serde
+/// (the same command, or the error). Each number is read by the same exact parser.
+fn plain_reply(line: &[u8]) -> Option<JointCommand> {
+    let mut rest = skip_space(line).strip_prefix(b"{")?;
+    rest = skip_space(rest);
+    let (velocity, after) = if let Some(r) = rest.strip_prefix(b"\"qdot\"") {
+        (true, r)
+    } else {
+        (false, rest.strip_prefix(b"\"q\"")?)
+    };
+    rest = skip_space(skip_space(after).strip_prefix(b":")?);
+    rest = skip_space(rest.strip_prefix(b"[")?);
+    let mut values = Vec::with_capacity(64);
+    if let Some(r) = rest.strip_prefix(b"]") {
+        rest = r;
+    } else {
+        loop {
+            let end = rest
+                .iter()
+                .position(|&b| matches!(b, b',' | b']' | b' ' | b'\t' | b'\n' | b'\r'))?;
+            let number = &rest[..end];
+            if !is_json_number(number) {
+                return None;
+            }
+            // A JSON number is ASCII, so this is a str.
+            values.push(std::str::from_utf8(number).ok()?.parse::<f64>().ok()?);
+            rest = skip_space(&rest[end..]);
+            match rest.split_first()? {
+                (b',', r) => rest = skip_space(r),
+                (b']', r) => {
+                    rest = r;
+                    break;
+                }
+                _ => return None,
+            }
+        }
+    }
+    let rest = skip_space(skip_space(rest).strip_prefix(b"}")?);
+    if !rest.is_empty() {
+        return None;
+    }
+    Some(if velocity {
+        JointCommand::Velocity(values)
+    } else {
+        JointCommand::Position(values)
+    })
+}
+
+/// `bytes` after its leading JSON whitespace.
+fn skip_space(bytes: &[u8]) -> &[u8] {
+    let start = bytes
+        .iter()
+        .position(|b| !matches!(b, b' ' | b'\t' | b'\n' | b'\r'))
+        .unwrap_or(bytes.len());
+    &bytes[start..]
+}
+
+/// Whether `token` is a number by JSON's grammar: `-?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?`
+/// (Rust's parser also takes `inf`, `+1`, `.5` and `1.`, which JSON does not).
+fn is_json_number(token: &[u8]) -> bool {
+    let digits = |t: &[u8]| t.iter().take_while(|b| b.is_ascii_digit()).count();
+    let mut t = token.strip_prefix(b"-").unwrap_or(token);
+    match digits(t) {
+        0 => return false,
+        n if n > 1 && t[0] == b'0' => return false,
+        n => t = &t[n..],
+    }
+    if let Some(r) = t.strip_prefix(b".") {
+        match digits(r) {
+            0 => return false,
+            n => t = &r[n..],
+        }
+    }
+    if let Some(r) = t.strip_prefix(b"e").or_else(|| t.strip_prefix(b"E")) {
+        let r = r
+            .strip_prefix(b"+")
+            .or_else(|| r.strip_prefix(b"-"))
+            .unwrap_or(r);
+        match digits(r) {
+            0 => return false,
+            n => t = &r[n..],
+        }
+    }
+    t.is_empty()
 }
 
 #[cfg(test)]
@@ -198,5 +289,62 @@ mod tests {
             parse_reply(r#"{"qdot":[0.30000000000000004, 2.2250738585072014e-308]}"#),
             Ok(JointCommand::Velocity(vec![0.1 + 0.2, f64::MIN_POSITIVE]))
         );
+    }
+
+    /// What serde alone reads from `line` (the path before the plain form was read by hand).
+    fn by_serde(line: &str) -> Result<JointCommand, String> {
+        let reply: Reply = serde_json::from_str(line).map_err(|e| e.to_string())?;
+        match (reply.qdot, reply.q) {
+            (Some(v), None) => Ok(JointCommand::Velocity(numbers("qdot", &v)?)),
+            (None, Some(q)) => Ok(JointCommand::Position(numbers("q", &q)?)),
+            _ => Err("not one command".into()),
+        }
+    }
+
+    #[test]
+    fn the_plain_form_is_read_as_serde_reads_it() {
+        let plain = [
+            r#"{"qdot":[0,0,0]}"#,
+            r#"{"qdot":[]}"#,
+            r#"{ "q" : [ -0.0 , 1e-3,2E+2, 0.30000000000000004 ] } "#,
+            "{\"qdot\":[1.5,\t-2.25e-308]}\r",
+            r#"{"qdot":[1e400,-1e400,123456789012345678901234567890]}"#,
+        ];
+        for line in plain {
+            let hand = plain_reply(line.as_bytes());
+            assert!(hand.is_some(), "{line} is plain");
+            let (hand, serde) = (hand.map(|c| format!("{c:?}")), by_serde(line));
+            assert_eq!(hand, serde.map(|c| format!("{c:?}")).ok(), "{line}");
+        }
+        // Not JSON numbers, or not the plain form: left to serde, which says why.
+        let other = [
+            r#"{"qdot":[inf]}"#,
+            r#"{"qdot":[+1]}"#,
+            r#"{"qdot":[.5]}"#,
+            r#"{"qdot":[1.]}"#,
+            r#"{"qdot":[01]}"#,
+            r#"{"qdot":[1e]}"#,
+            r#"{"qdot":[-]}"#,
+            r#"{"qdot":[NaN]}"#,
+            r#"{"qdot":[1,]}"#,
+            r#"{"qdot":[1 2]}"#,
+            r#"{"qdot":[1],"q":[1]}"#,
+            r#"{"qdot":[1]}x"#,
+            r#"{"qdot":[1]"#,
+            r#"{"\u0071":[1]}"#,
+            r#"{"qd":[1]}"#,
+        ];
+        for line in other {
+            assert_eq!(
+                plain_reply(line.as_bytes()),
+                None,
+                "{line} is left to serde"
+            );
+        }
+        assert_eq!(
+            parse_reply(r#"{"\u0071":[0.5]}"#),
+            Ok(JointCommand::Position(vec![0.5]))
+        );
+        assert!(parse_reply(r#"{"qdot":[1,]}"#).is_err());
     }
 }
