@@ -80,14 +80,14 @@ fn extraction(c: &mut Criterion) {
         b.iter(|| {
             next = 1 - next;
             index += 1;
-            disturbed.load(frames[next].as_raw(), 640, 480, index);
+            disturbed.load(frames[next].clone(), index);
             extractor.extract_from(black_box(&mut disturbed))
         })
     });
     c.bench_function("disturb_whole_640x480", |b| {
         b.iter(|| {
             index += 1;
-            disturbed.load(frames[0].as_raw(), 640, 480, index);
+            disturbed.load(frames[0].clone(), index);
             disturbed.full().as_raw()[0]
         })
     });

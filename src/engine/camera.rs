@@ -292,8 +292,12 @@ impl CameraStage {
             Some(image) => image,
             None => {
                 self.last_disturbed = Some((t, detected));
+                // Only the report shows the kept frames: without its images, none is disturbed
+                // whole.
                 match &mut self.disturbed {
-                    Some(disturbed) if keeps_first || animates => disturbed.full().clone(),
+                    Some(disturbed) if (keeps_first && self.images) || animates => {
+                        disturbed.full().clone()
+                    }
                     _ => return,
                 }
             }
@@ -362,10 +366,11 @@ impl CameraStage {
         self.frames.external.len()
     }
 
-    /// The frames kept for the report, and the time spent rendering and finding the dots.
+    /// The frames kept for the report, and the time spent rendering and finding the dots (with
+    /// disturbances and without the report's images, no first and last frame).
     pub fn into_frames(mut self) -> (Frames, StageTimes) {
-        if let (Some(disturbed), Some((time, detected))) =
-            (&mut self.disturbed, self.last_disturbed)
+        if let (true, Some(disturbed), Some((time, detected))) =
+            (self.images, &mut self.disturbed, self.last_disturbed)
         {
             self.frames.last = Some(Snapshot {
                 time,

@@ -11,12 +11,15 @@ use std::ops::Range;
 use image::RgbImage;
 
 use super::blur::BlurKernel;
-use super::philox::philox4x32;
+use super::philox::{philox4x32, philox4x32_lanes};
 use super::pixel_source::PixelSource;
 use super::rounded_gaussian::RoundedGaussian;
 
 /// Side of the tiles whose channel ranges bound a blurred pixel [px].
 const TILE: u32 = 4;
+
+/// Pixels whose Philox blocks are drawn side by side.
+const LANES: usize = 8;
 
 /// One camera frame under a run's disturbances.
 #[derive(Debug, Clone)]
@@ -93,6 +96,29 @@ impl DisturbedFrame {
         )
     }
 
+    /// [`draws`](Self::draws) of the pixels with raster indices `pixels`, side by side.
+    #[inline]
+    fn draws_lanes(&self, pixels: [u32; LANES]) -> [[u32; 4]; LANES] {
+        let (lo, hi) = (self.index as u32, (self.index >> 32) as u32);
+        philox4x32_lanes(pixels.map(|p| [p, lo, hi, 0]), self.key)
+    }
+
+    /// For each `x` of `xs`, `f(x, block of (x, y))`: the blocks drawn [`LANES`] at a time.
+    #[inline]
+    fn each_draw(&self, xs: &[u32], y: u32, mut f: impl FnMut(u32, [u32; 4])) {
+        let row = y * self.clean.width();
+        for chunk in xs.chunks(LANES) {
+            // A short last chunk draws for pixel 0 in its empty lanes, and ignores them.
+            let mut pixels = [row; LANES];
+            for (p, &x) in pixels.iter_mut().zip(chunk) {
+                *p += x;
+            }
+            for (&x, d) in chunk.iter().zip(self.draws_lanes(pixels)) {
+                f(x, d);
+            }
+        }
+    }
+
     /// The salt or pepper that replaces the pixel, if its draw says so.
     #[inline]
     fn salt(&self, draw: u32) -> Option<[u8; 3]> {
@@ -127,6 +153,32 @@ impl DisturbedFrame {
             }
             None => self.clean.get_pixel(x, y).0,
         }
+    }
+
+    /// Bounds of pixel `(x, y)` whose Philox block is `d` (unread without sensor noise).
+    #[inline]
+    fn bounds_with(&self, x: u32, y: u32, d: [u32; 4]) -> ([u8; 3], [u8; 3]) {
+        let (lo, hi) = match &self.blur {
+            // A blurred value is a weighted mean of the pixels within the radius.
+            Some(_) => {
+                let at = ((y / TILE) * self.tiles_x + x / TILE) as usize;
+                let b = |c: usize| self.tiles[c][at];
+                ([b(0), b(1), b(2)], [b(3), b(4), b(5)])
+            }
+            None => {
+                let p = self.clean.get_pixel(x, y).0;
+                (p, p)
+            }
+        };
+        if !self.senses() {
+            return (lo, hi);
+        }
+        if let Some(s) = self.salt(d[3]) {
+            return (s, s);
+        }
+        // Adding an offset and clamping keeps the order of values.
+        let k = self.offsets(d);
+        (shifted(lo, k), shifted(hi, k))
     }
 
     fn senses(&self) -> bool {
@@ -180,14 +232,28 @@ impl DisturbedFrame {
         // Grow each tile's range by the tiles within the blur's radius, along x, then along y.
         let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as usize;
         for (c, b) in self.tiles.iter_mut().enumerate() {
-            let keep = if c < 3 { u8::min } else { u8::max };
-            for row in b.chunks_exact_mut(tx) {
-                widen(row, 1, reach, keep, &mut self.scratch);
+            if c < 3 {
+                widen_both(b, tx, reach, u8::min, &mut self.scratch);
+            } else {
+                widen_both(b, tx, reach, u8::max, &mut self.scratch);
             }
-            widen(b, tx, reach, keep, &mut self.scratch);
         }
         self.tiles_x = tx as u32;
     }
+}
+
+/// [`widen`] the rows of `tx` tiles of `b`, then its columns.
+fn widen_both(
+    b: &mut [u8],
+    tx: usize,
+    reach: usize,
+    keep: impl Fn(u8, u8) -> u8 + Copy,
+    scratch: &mut Vec<u8>,
+) {
+    for row in b.chunks_exact_mut(tx) {
+        widen(row, 1, reach, keep, scratch);
+    }
+    widen(b, tx, reach, keep, scratch);
 }
 
 /// `p + k` per channel, clamped to 0–255.
@@ -198,7 +264,15 @@ fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
 
 /// `v[i] ← keep(v[i − d·stride], …, v[i + d·stride])` for `d ≤ reach`, within `v`; `from` is
 /// scratch space.
-fn widen(v: &mut [u8], stride: usize, reach: usize, keep: fn(u8, u8) -> u8, from: &mut Vec<u8>) {
+/// Generic in `keep` so that it inlines and the loops vectorise (a function pointer cost a call
+/// per byte).
+fn widen(
+    v: &mut [u8],
+    stride: usize,
+    reach: usize,
+    keep: impl Fn(u8, u8) -> u8 + Copy,
+    from: &mut Vec<u8>,
+) {
     from.clear();
     from.extend_from_slice(v);
     let from = &from[..];
@@ -231,28 +305,21 @@ impl PixelSource for DisturbedFrame {
     }
 
     fn bounds(&self, x: u32, y: u32) -> ([u8; 3], [u8; 3]) {
-        let (lo, hi) = match &self.blur {
-            // A blurred value is a weighted mean of the pixels within the radius.
-            Some(_) => {
-                let at = ((y / TILE) * self.tiles_x + x / TILE) as usize;
-                let b = |c: usize| self.tiles[c][at];
-                ([b(0), b(1), b(2)], [b(3), b(4), b(5)])
-            }
-            None => {
-                let p = self.clean.get_pixel(x, y).0;
-                (p, p)
-            }
+        let d = if self.senses() {
+            self.draws(x, y)
+        } else {
+            [0; 4]
         };
-        if !self.senses() {
-            return (lo, hi);
+        self.bounds_with(x, y, d)
+    }
+
+    fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
+        out.clear();
+        if self.senses() {
+            self.each_draw(xs, y, |x, d| out.push(self.bounds_with(x, y, d)));
+        } else {
+            out.extend(xs.iter().map(|&x| self.bounds_with(x, y, [0; 4])));
         }
-        let d = self.draws(x, y);
-        if let Some(s) = self.salt(d[3]) {
-            return (s, s);
-        }
-        // Adding an offset and clamping keeps the order of values.
-        let k = self.offsets(d);
-        (shifted(lo, k), shifted(hi, k))
     }
 
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>) {
@@ -294,16 +361,18 @@ impl PixelSource for DisturbedFrame {
             }
         }
         if self.senses() {
+            let columns: Vec<u32> = xs.clone().collect();
+            let mut out = std::mem::take(&mut self.out);
             for y in ys {
                 let at = (y as usize * w as usize + xs.start as usize) * 3;
-                for x in xs.clone() {
-                    let d = self.draws(x, y);
-                    let i = at + (x - xs.start) as usize * 3;
-                    let px = &self.out.as_raw()[i..i + 3];
+                let row = &mut out.as_mut()[at..at + cw * 3];
+                self.each_draw(&columns, y, |x, d| {
+                    let px = &mut row[(x - xs.start) as usize * 3..][..3];
                     let noisy = self.sensor([px[0], px[1], px[2]], d);
-                    self.out.as_mut()[i..i + 3].copy_from_slice(&noisy);
-                }
+                    px.copy_from_slice(&noisy);
+                });
             }
+            self.out = out;
         }
     }
 

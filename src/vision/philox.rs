@@ -29,6 +29,28 @@ pub fn philox4x32(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     [c0, c1, c2, c3]
 }
 
+/// [`philox4x32`] of `N` counters under one key, computed side by side: the lanes' multiplies
+/// are independent, so the processor overlaps them instead of waiting on one chain of ten rounds.
+#[inline]
+pub fn philox4x32_lanes<const N: usize>(counters: [[u32; 4]; N], key: [u32; 2]) -> [[u32; 4]; N] {
+    let mut c = counters;
+    let [mut k0, mut k1] = key;
+    for round in 0..10 {
+        if round > 0 {
+            k0 = k0.wrapping_add(W0);
+            k1 = k1.wrapping_add(W1);
+        }
+        for lane in c.iter_mut() {
+            let p0 = u64::from(M0) * u64::from(lane[0]);
+            let p1 = u64::from(M1) * u64::from(lane[2]);
+            let (hi0, lo0) = ((p0 >> 32) as u32, p0 as u32);
+            let (hi1, lo1) = ((p1 >> 32) as u32, p1 as u32);
+            *lane = [hi1 ^ lane[1] ^ k0, lo1, hi0 ^ lane[3] ^ k1, lo0];
+        }
+    }
+    c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,5 +73,18 @@ mod tests {
             ),
             [0xd16c_fe09, 0x94fd_cceb, 0x5001_e420, 0x2412_6ea1]
         );
+    }
+
+    #[test]
+    fn side_by_side_lanes_give_the_blocks_of_one_counter_at_a_time() {
+        let key = [0xa409_3822, 0x299f_31d0];
+        let counters: [[u32; 4]; 8] = std::array::from_fn(|i| {
+            let i = i as u32;
+            [i.wrapping_mul(0x9e37_79b9), 7 + i, u32::MAX - i, i << 20]
+        });
+        let lanes = philox4x32_lanes(counters, key);
+        for (c, got) in counters.iter().zip(lanes) {
+            assert_eq!(got, philox4x32(*c, key), "counter {c:?}");
+        }
     }
 }

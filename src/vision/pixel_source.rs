@@ -24,6 +24,14 @@ pub trait PixelSource {
         (p, p)
     }
 
+    /// [`bounds`](Self::bounds) of the pixels `(x, y)` for each `x` of `xs`, into `out` (cleared
+    /// first): the grid scan reads a row of samples at once, which a disturbed frame draws side
+    /// by side.
+    fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
+        out.clear();
+        out.extend(xs.iter().map(|&x| self.bounds(x, y)));
+    }
+
     /// Makes the pixels of `xs × ys` readable through [`image`](Self::image).
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>);
 

@@ -143,10 +143,11 @@ impl Pipeline {
     /// every blob contains a hit, and a crop that keeps all hits where its opening is exact misses no blob.
     fn scan<P: PixelSource>(&self, image: &P, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
+        let mut row = Vec::with_capacity(xs.len());
         for (j, &y) in ys.iter().enumerate() {
-            for (i, &x) in xs.iter().enumerate() {
-                // Bounds first: a disturbed frame then computes few pixels exactly.
-                let (lo, hi) = image.bounds(x, y);
+            // Bounds first: a disturbed frame then computes few pixels exactly.
+            image.bounds_row(xs, y, &mut row);
+            for (i, (&x, &(lo, hi))) in xs.iter().zip(&row).enumerate() {
                 if !self.may_be_green(lo, hi) {
                     continue;
                 }
