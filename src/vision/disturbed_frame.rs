@@ -380,3 +380,58 @@ impl PixelSource for DisturbedFrame {
         &self.out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The grid scan's rows of bounds, drawn [`LANES`] pixels at a time (with a short last
+    /// chunk), are the bounds of each pixel alone, and hold the pixel.
+    #[test]
+    fn a_row_of_bounds_drawn_side_by_side_is_each_pixels_bounds() {
+        let image = RgbImage::from_fn(53, 7, |x, y| {
+            image::Rgb([(x * 5) as u8, (y * 30 + x) as u8, (200 - x * 3) as u8])
+        });
+        for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (10.0, 0.0, 0.0), (0.0, 0.05, 2.0)] {
+            let mut frame = DisturbedFrame::new(9, sigma, salt, blur);
+            frame.load(image.clone(), 4);
+            // Every third column, as the scan reads them: 18 samples, two chunks and a short one.
+            let xs: Vec<u32> = (0..53).step_by(3).collect();
+            let mut row = Vec::new();
+            for y in 0..7 {
+                frame.bounds_row(&xs, y, &mut row);
+                assert_eq!(row.len(), xs.len());
+                for (&x, &(lo, hi)) in xs.iter().zip(&row) {
+                    assert_eq!((lo, hi), frame.bounds(x, y), "σ {sigma}, ({x}, {y})");
+                    let p = frame.pixel(x, y);
+                    assert!((0..3).all(|c| lo[c] <= p[c] && p[c] <= hi[c]), "({x}, {y})");
+                }
+            }
+        }
+    }
+
+    /// A prepared region, its noise drawn [`LANES`] pixels at a time, holds each pixel's value
+    /// drawn alone.
+    #[test]
+    fn a_prepared_region_holds_each_pixel_drawn_alone() {
+        let image = RgbImage::from_fn(40, 12, |x, y| {
+            image::Rgb([(x * 6) as u8, (y * 20 + x) as u8, (250 - x * 5) as u8])
+        });
+        for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (25.0, 0.03, 0.0)] {
+            let mut frame = DisturbedFrame::new(5, sigma, salt, blur);
+            frame.load(image.clone(), 11);
+            // 13 columns: one chunk of lanes and a short one.
+            frame.prepare(3..16, 2..9);
+            for y in 2..9 {
+                for x in 3..16 {
+                    let want = frame.pixel(x, y);
+                    assert_eq!(
+                        frame.image().get_pixel(x, y).0,
+                        want,
+                        "σ {sigma}, ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
+}
