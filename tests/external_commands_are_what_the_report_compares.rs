@@ -1,12 +1,12 @@
 //! A user's controller in the loop: what it commands, integrated on the controller's model, is
 //! the "commanded" of the time series (velocity and position commands alike), and the camera
-//! frames reach it once each when it asks for them.
+//! frames reach it once each when it asks for them, disturbed as the features are.
 
 mod common;
 
 /// A Python client: `velocity` sends 0.1 rad/s on WaistYaw, `position` sends the initial
 /// posture with WaistYaw 0.1 rad further; `images` asks for frames, checks and counts them into
-/// the file argv[2].
+/// the file argv[2] (and the first frame's bytes into argv[2].first).
 const CLIENT: &str = r#"
 import json, sys
 mode = sys.argv[1]
@@ -24,6 +24,8 @@ for line in stdin:
         image = stdin.read(tick["image_bytes"])
         assert len(image) == hello["image_width"] * hello["image_height"] * 3, len(image)
         assert len(set(image[::997])) > 10, "a uniform image"
+        if frames == 0:
+            open(sys.argv[2] + ".first", "wb").write(image)
         frames += 1
     elif mode == "images":
         assert tick["tick"] > 0, "no frame with the first tick"
@@ -40,6 +42,16 @@ if mode == "images":
 "#;
 
 fn run(mode: &str, tmp: &std::path::Path, duration: &str) -> std::path::PathBuf {
+    run_with(mode, tmp, duration, &[])
+}
+
+/// [`run`] with more options for `floatsim run`.
+fn run_with(
+    mode: &str,
+    tmp: &std::path::Path,
+    duration: &str,
+    more: &[&str],
+) -> std::path::PathBuf {
     let client = tmp.join("client.py");
     std::fs::write(&client, CLIENT).unwrap();
     let dir = tmp.join(mode);
@@ -48,7 +60,7 @@ fn run(mode: &str, tmp: &std::path::Path, duration: &str) -> std::path::PathBuf 
         client.display(),
         tmp.join("frames").display()
     );
-    let o = common::floatsim(&[
+    let mut args = vec![
         "run",
         "--duration",
         duration,
@@ -59,7 +71,9 @@ fn run(mode: &str, tmp: &std::path::Path, duration: &str) -> std::path::PathBuf 
         &command,
         "--out",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(more);
+    let o = common::floatsim(&args);
     assert_eq!(common::exit_code(&o), 0, "{mode}: {}", common::stderr(&o));
     dir
 }
@@ -124,5 +138,37 @@ fn frames_reach_a_client_that_asks_once_each() {
     assert_eq!(
         std::fs::read_to_string(tmp.path().join("frames")).unwrap(),
         "3"
+    );
+}
+
+#[test]
+fn disturbed_frames_reach_a_client_that_asks_disturbed() {
+    let (clean, noisy) = (common::tempdir(), common::tempdir());
+    run("images", clean.path(), "0.25");
+    run_with(
+        "images",
+        noisy.path(),
+        "0.25",
+        &["--camera-noise-sigma", "10", "--seed", "3"],
+    );
+    // Every frame reaches it under the disturbances too, once each ...
+    assert_eq!(
+        std::fs::read_to_string(noisy.path().join("frames")).unwrap(),
+        "3"
+    );
+    // ... and it is the noisy frame: the rendered one with N(0, 10²) per channel, clamped to
+    // 0..255 (mean |offset| 10·√(2/π) ≈ 8 where nothing clamps).
+    let first = |d: &tempfile::TempDir| std::fs::read(d.path().join("frames.first")).unwrap();
+    let (a, b) = (first(&clean), first(&noisy));
+    assert_eq!(a.len(), b.len());
+    let mean_abs = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (*x as f64 - *y as f64).abs())
+        .sum::<f64>()
+        / a.len() as f64;
+    assert!(
+        (5.0..9.0).contains(&mean_abs),
+        "mean |noisy − clean| = {mean_abs}"
     );
 }

@@ -87,6 +87,11 @@ pub trait CommandSource {
     fn round_trips(&self) -> Option<crate::timing::TickStats> {
         None
     }
+    /// Whether it reads the camera's frames ([`TickInput::frame`]), not only the features: a
+    /// disturbed frame is then made whole at every camera frame, for it.
+    fn reads_frames(&self) -> bool {
+        false
+    }
 }
 
 /// How a level's last solve is named in `timeseries.csv`.

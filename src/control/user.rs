@@ -69,6 +69,10 @@ pub trait CommandClient {
     fn round_trips(&self) -> Option<crate::timing::TickStats> {
         None
     }
+    /// Whether it reads the camera's frames ([`TickInput::frame`]).
+    fn reads_frames(&self) -> bool {
+        false
+    }
 }
 
 /// A user's controller driving the commanded configuration `q` on the controller's model.
@@ -207,5 +211,9 @@ impl<C: CommandClient> CommandSource for UserController<C> {
 
     fn round_trips(&self) -> Option<crate::timing::TickStats> {
         self.client.round_trips()
+    }
+
+    fn reads_frames(&self) -> bool {
+        self.client.reads_frames()
     }
 }

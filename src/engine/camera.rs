@@ -108,6 +108,8 @@ pub struct CameraStage {
     disturbed: Option<DisturbedFrame>,
     /// With `disturbed`, the time and detection of the last frame, whose image is made at the end.
     last_disturbed: Option<(f64, Option<[PixelPoint; 4]>)>,
+    /// Whether the controller reads the frames: then every disturbed frame is made whole.
+    frames_read: bool,
     seen: Seen,
     frames: Frames,
     animation_stride: u64,
@@ -143,6 +145,7 @@ impl CameraStage {
             images,
             disturbed: disturbance.changes_pixels().then(|| disturbance.frame()),
             last_disturbed: None,
+            frames_read: false,
             disturbance,
             seen: Seen {
                 features: None,
@@ -165,6 +168,13 @@ impl CameraStage {
     /// The last frame rendered, with what was detected in it.
     pub fn latest(&self) -> Option<&Snapshot> {
         self.frames.last.as_ref()
+    }
+
+    /// Makes [`latest`](Self::latest) the last frame at every frame, disturbed as the features
+    /// are, for a controller that reads the frames (otherwise a disturbed frame is made whole
+    /// only for the report).
+    pub fn read_by_controller(&mut self, reads: bool) {
+        self.frames_read = reads;
     }
 
     /// The desired features `s_d` [px].
@@ -295,7 +305,9 @@ impl CameraStage {
                 // Only the report shows the kept frames: without its images, none is disturbed
                 // whole.
                 match &mut self.disturbed {
-                    Some(disturbed) if (keeps_first && self.images) || animates => {
+                    Some(disturbed)
+                        if (keeps_first && self.images) || animates || self.frames_read =>
+                    {
                         disturbed.full().clone()
                     }
                     _ => return,
@@ -325,8 +337,8 @@ impl CameraStage {
                 self.animation_stride *= 2;
             }
         }
-        // A disturbed last frame is made once, at the end.
-        if self.disturbed.is_none() {
+        // A disturbed last frame is made once, at the end, unless the controller reads each.
+        if self.disturbed.is_none() || self.frames_read {
             self.frames.last = Some(Snapshot {
                 time: t,
                 image,

@@ -143,7 +143,7 @@ impl Cosim {
         // The camera's GL context is made once per run: part of what the camera costs.
         let started = std::time::Instant::now();
         let camera_model = camera;
-        let camera = CameraStage::new(
+        let mut camera = CameraStage::new(
             &physics,
             robot.camera,
             camera,
@@ -158,6 +158,7 @@ impl Cosim {
                 drop_probability: scenario.camera_drop_probability,
             },
         )?;
+        camera.read_by_controller(source.reads_frames());
         times.add(Stage::Render, started);
         let total_ticks = clock.ticks(scenario.duration);
         let latency_ticks = clock.ticks(scenario.camera_latency);

@@ -304,6 +304,10 @@ impl CommandClient for LockstepClient {
         format!("external controller `{}`", self.command)
     }
 
+    fn reads_frames(&self) -> bool {
+        self.images
+    }
+
     fn command(
         &mut self,
         input: &TickInput<'_>,

@@ -116,4 +116,9 @@ impl CommandSource for CallerSource {
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError> {
         self.inner.tick(input, record)
     }
+
+    // The caller's observation holds the frame (Python's `obs.image`).
+    fn reads_frames(&self) -> bool {
+        true
+    }
 }
