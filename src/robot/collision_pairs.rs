@@ -15,8 +15,9 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Point3, Vector3};
 
 use crate::mujoco::{BodyId, Data, GeomId, GeomType, Model, MujocoError, ObjectId, ObjectKind};
+use crate::robot::distance_bound::{DistanceMemory, RelativePose};
 use crate::robot::geometry::{closest, Closest, Core, Cuboid, Shape};
-use crate::robot::hull::{self, Hull, Solid};
+use crate::robot::hull::{self, Hull, Solid, Trail};
 
 /// What the reports say when a mesh is among the collision geoms.
 pub const MESH_DISTANCES: &str = "meshes by their convex hulls, GJK/EPA (parry3d), as MuJoCo collides them; primitives in closed form";
@@ -442,6 +443,12 @@ impl CollisionPairs {
     /// The exact distance of pair `k` at `data`: in closed form for two primitives, by
     /// GJK/EPA between convex hulls when a mesh is in the pair.
     pub fn distance(&self, data: &Data, k: usize) -> PairDistance {
+        self.distance_from(data, k, &mut Default::default())
+    }
+
+    /// As [`CollisionPairs::distance`], the hulls' support points climbing from the ends of the
+    /// last query's in `trails`, left with this query's (see [`crate::robot::hull`]).
+    fn distance_from(&self, data: &Data, k: usize, trails: &mut [Trail; 2]) -> PairDistance {
         let (i, j) = self.pairs[k];
         let (a, b) = (&self.geoms[i], &self.geoms[j]);
         let closest = if matches!(a.primitive, Primitive::Hull(_))
@@ -455,11 +462,12 @@ impl CollisionPairs {
                     &Matrix3::from_row_slice(&data.geom_xmat()[9 * k..9 * k + 9]),
                 )
             };
-            hull::closest(
+            hull::closest_from(
                 &a.primitive.solid(),
                 &pose(a),
                 &b.primitive.solid(),
                 &pose(b),
+                trails,
             )
         } else {
             closest(&self.shape(data, i), &self.shape(data, j))
@@ -477,6 +485,46 @@ impl CollisionPairs {
                 if d.closest.distance < within {
                     out.push(d);
                 }
+            }
+        }
+    }
+
+    /// The pairs closer than `within` [m] at `data`, as [`CollisionPairs::within`] finds them, for
+    /// a caller that measures them tick after tick: a pair with a mesh in it whose distance
+    /// cannot have come below `within` since `memory` last saw it (the bound of
+    /// [`crate::robot::distance_bound`]) skips GJK. The pairs and distances are the same.
+    pub fn within_remembering(
+        &self,
+        data: &Data,
+        within: f64,
+        memory: &mut DistanceMemory,
+        out: &mut Vec<PairDistance>,
+    ) {
+        out.clear();
+        for k in 0..self.pairs.len() {
+            if self.lower_bound(data, k) >= within {
+                continue;
+            }
+            let (i, j) = self.pairs[k];
+            let (a, b) = (&self.geoms[i], &self.geoms[j]);
+            // Closed forms cost less than the bound.
+            if !(matches!(a.primitive, Primitive::Hull(_))
+                || matches!(b.primitive, Primitive::Hull(_)))
+            {
+                let d = self.distance(data, k);
+                if d.closest.distance < within {
+                    out.push(d);
+                }
+                continue;
+            }
+            let pose = RelativePose::between(data, a.id, b.id, sphere_centre(data, b));
+            if memory.lower_bound(k, &pose, b.reach) >= within {
+                continue;
+            }
+            let d = self.distance_from(data, k, memory.trails(k));
+            memory.remember(k, d.closest.distance, pose);
+            if d.closest.distance < within {
+                out.push(d);
             }
         }
     }

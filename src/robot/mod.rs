@@ -5,6 +5,7 @@ pub mod collision_pairs;
 pub mod coman;
 pub mod configuration;
 pub mod description;
+pub mod distance_bound;
 pub mod finite_difference;
 pub mod frames;
 pub mod geometry;

@@ -16,6 +16,7 @@ use crate::control::context::{BuildContext, TickContext};
 use crate::control::error::ControlError;
 use crate::control::parameter::ParameterError;
 use crate::robot::collision_pairs::{CollisionPairs, PairDistance};
+use crate::robot::distance_bound::DistanceMemory;
 
 /// The distances and gain of the damper.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -87,6 +88,8 @@ pub struct SelfCollisionAvoidance {
     pairs: CollisionPairs,
     settings: SelfCollisionSettings,
     near: Vec<PairDistance>,
+    /// The pairs' last exact distances: pairs that provably stayed beyond `d_i` skip GJK.
+    memory: DistanceMemory,
     jac1: Vec<f64>,
     jac2: Vec<f64>,
     /// Rows written at the last tick (the ones to free if fewer pairs are near now).
@@ -124,6 +127,7 @@ impl SelfCollisionAvoidance {
         settings.validate()?;
         Ok(SelfCollisionAvoidance {
             near: Vec::with_capacity(pairs.len()),
+            memory: DistanceMemory::default(),
             jac1: vec![0.0; 3 * nv],
             jac2: vec![0.0; 3 * nv],
             used: 0,
@@ -164,8 +168,12 @@ impl Constraint for SelfCollisionAvoidance {
         out: &mut LinearConstraint,
     ) -> Result<(), ControlError> {
         let s = self.settings;
-        self.pairs
-            .within(ctx.cfg.data(), s.influence_distance, &mut self.near);
+        self.pairs.within_remembering(
+            ctx.cfg.data(),
+            s.influence_distance,
+            &mut self.memory,
+            &mut self.near,
+        );
         let nv = out.matrix.ncols();
         for (row, near) in self.near.iter().enumerate() {
             let c = &near.closest;
