@@ -501,12 +501,19 @@ impl CollisionPairs {
         out: &mut Vec<PairDistance>,
     ) {
         out.clear();
+        // Each geom's bounding-sphere centre once, not once per pair it is in.
+        let mut centres = memory.take_centres();
+        centres.clear();
+        centres.extend(self.geoms.iter().map(|g| sphere_centre(data, g)));
         for k in 0..self.pairs.len() {
-            if self.lower_bound(data, k) >= within {
-                continue;
-            }
             let (i, j) = self.pairs[k];
             let (a, b) = (&self.geoms[i], &self.geoms[j]);
+            // The sum lower_bound takes, in its order.
+            let (ca, cb) = (centres[i], centres[j]);
+            let d2 = (0..3).map(|c| (ca[c] - cb[c]).powi(2)).sum::<f64>();
+            if d2.sqrt() - a.reach - b.reach >= within {
+                continue;
+            }
             // Closed forms cost less than the bound.
             if !(matches!(a.primitive, Primitive::Hull(_))
                 || matches!(b.primitive, Primitive::Hull(_)))
@@ -517,7 +524,7 @@ impl CollisionPairs {
                 }
                 continue;
             }
-            let pose = RelativePose::between(data, a.id, b.id, sphere_centre(data, b));
+            let pose = RelativePose::between(data, a.id, b.id, cb);
             if memory.lower_bound(k, &pose, b.reach) >= within {
                 continue;
             }
@@ -527,6 +534,7 @@ impl CollisionPairs {
                 out.push(d);
             }
         }
+        memory.keep_centres(centres);
     }
 
     /// The nearest pair at `data` (exact; the pairs whose bounding spheres are farther than the

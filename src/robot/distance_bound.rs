@@ -80,6 +80,8 @@ struct Measured {
 pub struct DistanceMemory {
     measured: Vec<Option<Measured>>,
     trails: Vec<[Trail; 2]>,
+    /// Room for the geoms' bounding-sphere centres of one call [m].
+    centres: Vec<[f64; 3]>,
 }
 
 impl DistanceMemory {
@@ -98,6 +100,17 @@ impl DistanceMemory {
             self.trails.resize(k + 1, Default::default());
         }
         &mut self.trails[k]
+    }
+
+    /// The room for one call's bounding-sphere centres (handed back by
+    /// [`DistanceMemory::keep_centres`], so that no tick allocates).
+    pub fn take_centres(&mut self) -> Vec<[f64; 3]> {
+        std::mem::take(&mut self.centres)
+    }
+
+    /// Hands back the room [`DistanceMemory::take_centres`] gave.
+    pub fn keep_centres(&mut self, centres: Vec<[f64; 3]>) {
+        self.centres = centres;
     }
 
     /// Keeps pair `k`'s exact `distance` at `pose`.
