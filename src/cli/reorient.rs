@@ -54,8 +54,9 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> Result<()> {
-    let turn = match &a.quat {
+/// The turn `a` asks for (world frame): `--quat`, or yaw, pitch and roll (a half yaw by default).
+fn turn_of(a: &Args) -> Result<UnitQuaternion<f64>> {
+    Ok(match &a.quat {
         Some(q) => {
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 1e-6) {
@@ -80,7 +81,11 @@ pub fn run(a: Args) -> Result<()> {
                 * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), deg(a.pitch))
                 * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg(a.roll))
         }
-    };
+    })
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let turn = turn_of(&a)?;
     // A half turn about the vertical ends with VS on the pattern behind the robot (built-in cabin).
     let (turn_axis, turn_angle) = turn
         .axis_angle()
@@ -102,6 +107,13 @@ pub fn run(a: Args) -> Result<()> {
         },
         duration: a.duration,
         posture_gain: 10.0,
+        // The camera's error closes in a few seconds once the pattern is in view (at the
+        // default 0.2 it takes 20 s after the attitude is on target).
+        vs_gain: if half_turn {
+            1.0
+        } else {
+            Scenario::default().vs_gain
+        },
         controller_mass_scale: floatsim::config::scenario::GroupScale {
             arms: a.controller_limb_mass_scale,
             legs: a.controller_limb_mass_scale,
@@ -159,6 +171,7 @@ pub fn run(a: Args) -> Result<()> {
         s.max_commanded_momentum,
         s.final_visual_error_px
     );
+    print_rates(&rows, &searched, &turn_axis, scenario.max_joint_velocity)?;
     for r in &rows {
         super::outln!(
             "  {}: amplitude {:.2} rad, {:.2}° per cycle predicted, {:.2}° measured, {:.1} s, peak {:.2} rad/s",
@@ -168,5 +181,33 @@ pub fn run(a: Args) -> Result<()> {
     if s.interrupted {
         return super::interrupted(s.sim_time_s, dir.path());
     }
+    Ok(())
+}
+
+/// The rate about the turn's axis: the chosen loop's, predicted and measured at its largest
+/// amplitude, beside the family's bound at the joint speed limit `max_speed` [rad/s].
+fn print_rates(
+    rows: &[table::Row],
+    searched: &[floatsim::reorient::primitive::Scored],
+    axis: &Vector3<f64>,
+    max_speed: f64,
+) -> Result<()> {
+    let Some(r) = rows
+        .iter()
+        .take(3)
+        .max_by(|x, y| x.amplitude_rad.total_cmp(&y.amplitude_rad))
+    else {
+        return Ok(());
+    };
+    let bound = floatsim::reorient::primitive::bound_rate(searched, axis, max_speed);
+    super::outln!(
+        "  rotation rate about the turn's axis: {:.2}°/s predicted, {:.2}°/s measured ({}, {:.1} s a cycle); the loops' bound at {:.1} rad/s: {:.2}°/s",
+        r.predicted_deg.abs() / r.period_s,
+        r.measured_deg.abs() / r.period_s,
+        r.primitive,
+        r.period_s,
+        max_speed,
+        bound.to_degrees()
+    );
     Ok(())
 }

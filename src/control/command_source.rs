@@ -129,7 +129,7 @@ impl CommandSource for Controller {
     }
 
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError> {
-        self.supervise(input.t, input.observation);
+        self.supervise(input.t, input.observation)?;
         let cmd = self.step(input.observation)?;
         for (word, report) in record.status.iter_mut().zip(&cmd.levels) {
             *word = report

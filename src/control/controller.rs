@@ -191,11 +191,19 @@ impl Controller {
         self.supervisor.as_deref()
     }
 
-    /// Lets the supervisor, if any, set the switches and references of the tick at `t` [s].
-    pub fn supervise(&mut self, t: f64, obs: &Observation) {
+    /// Lets the supervisor, if any, set the switches and references of the tick at `t` [s],
+    /// and re-anchor the model's base attitude on a measured one.
+    pub fn supervise(&mut self, t: f64, obs: &Observation) -> Result<(), ControlError> {
         if let Some(s) = &mut self.supervisor {
             s.supervise(t, &self.cfg, obs, &mut self.supervision);
         }
+        if let Some(attitude) = self.supervision.take_base_anchor() {
+            let b = self.robot.base_qpos + 3;
+            let mut q = self.cfg.qpos().to_vec();
+            q[b..b + 4].copy_from_slice(&attitude);
+            self.cfg.set_qpos(&q)?;
+        }
+        Ok(())
     }
 
     /// h₀, the momentum `CMC` keeps (linear, angular about the CoM).

@@ -10,6 +10,7 @@ use crate::robot::configuration::Configuration;
 pub struct Supervision {
     inactive: Vec<&'static str>,
     references: Vec<(&'static str, Vec<f64>)>,
+    base_anchor: Option<[f64; 4]>,
 }
 
 impl Supervision {
@@ -47,6 +48,18 @@ impl Supervision {
             }
             None => self.references.push((name, value.to_vec())),
         }
+    }
+
+    /// Re-anchors the controller's model on a measured base attitude (w x y z, world frame)
+    /// before this tick's step: its base, integrated open loop from the commanded velocities,
+    /// drifts from the physics' as the servos lag.
+    pub fn anchor_base(&mut self, attitude: [f64; 4]) {
+        self.base_anchor = Some(attitude);
+    }
+
+    /// The attitude to re-anchor the base on, once (see [`Supervision::anchor_base`]).
+    pub fn take_base_anchor(&mut self) -> Option<[f64; 4]> {
+        self.base_anchor.take()
     }
 
     /// `name` goes back to its own target.
@@ -94,5 +107,10 @@ mod tests {
         assert_eq!(s.reference("P"), Some(&[3.0][..]));
         s.clear_reference("P");
         assert_eq!(s.reference("P"), None);
+        // A re-anchoring is taken once.
+        assert_eq!(s.take_base_anchor(), None);
+        s.anchor_base([0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(s.take_base_anchor(), Some([0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(s.take_base_anchor(), None);
     }
 }

@@ -253,6 +253,12 @@ impl Guide {
                     error_after_deg: e.norm().to_degrees(),
                     commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
                 });
+                // The controller's model re-anchored on the measured attitude at rest between
+                // cycles: its base, integrated from the commanded velocities, drifts as the
+                // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
+                if let Some(q) = obs.base_attitude {
+                    s.anchor_base(q);
+                }
                 // The loops' rotations are in the base's frame.
                 let (next, a, d, left) = best_cycle(&self.loops, &(r.inverse() * e));
                 // Stop when little is left, when no cycle would take a tenth of it off, or when

@@ -306,6 +306,23 @@ pub fn search(
     Ok(scored)
 }
 
+/// The highest rotation rate about `axis` (unit, world frame) [rad/s] any loop of the family
+/// reaches with joints no faster than `max_speed` [rad/s]: a loop's rotation grows with the
+/// area it encloses (about `a²`), its shortest cycle with its perimeter at the speed limit
+/// throughout (`2π a c / max_speed`, no ramps from rest), so the rate grows with `a` and peaks
+/// at the largest amplitude that fits; the best of the searched loops there.
+pub fn bound_rate(searched: &[Scored], axis: &Vector3<f64>, max_speed: f64) -> f64 {
+    searched
+        .iter()
+        .map(|l| {
+            let shortest = l.primitive.peak_speed(l.amplitude, 1.0) / PEAK_PHASE_RATE
+                * std::f64::consts::TAU
+                / max_speed;
+            l.rotation.dot(axis).abs() / shortest
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The searched candidates scored for `axis` (unit, world frame), best first.
 pub fn ranked(searched: &[Scored], axis: &Vector3<f64>) -> Vec<Scored> {
     let mut scored = searched.to_vec();

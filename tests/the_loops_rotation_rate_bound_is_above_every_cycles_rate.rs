@@ -1,0 +1,46 @@
+//! Large reorientations: the bound printed beside the rate achieved (the highest rotation rate
+//! about an axis any loop of the family reaches at the joint speed limit) is above the rate of
+//! every loop's cycle as the guide runs it, and scales with the speed limit.
+
+use floatsim::config::scenario::{ReorientSettings, Scenario};
+use floatsim::config::setup::Setup;
+use floatsim::reorient::primitive::{bound_rate, search};
+use floatsim::robot::parts::Robot;
+use nalgebra::Vector3;
+
+#[test]
+fn the_bound_is_above_every_cycles_rate_and_scales_with_the_speed_limit() {
+    let setup = Setup::new(Scenario {
+        images: false,
+        ..Scenario::default()
+    })
+    .unwrap();
+    let model = setup.controller.model().clone();
+    let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    let searched = search(&model, &robot, &q0, 0.5).unwrap();
+    let limit = setup.scenario.max_joint_velocity;
+    let speed = limit * ReorientSettings::default().speed_fraction;
+    for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+        let bound = bound_rate(&searched, &axis, limit);
+        assert!(bound.to_degrees() > 1.0, "{axis:?}: {bound}");
+        let mut best: f64 = 0.0;
+        for l in &searched {
+            // The guide's cycle: its peak joint speed at the allowed fraction of the limit.
+            let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+            let rate = l.rotation.dot(&axis).abs() / period;
+            assert!(
+                rate <= bound,
+                "{}: {:.2}°/s above the bound {:.2}°/s",
+                l.primitive.name,
+                rate.to_degrees(),
+                bound.to_degrees()
+            );
+            best = best.max(rate);
+        }
+        // The fastest cycle runs at the speed fraction and ramps from rest: not far below.
+        assert!(best > 0.5 * bound, "{axis:?}: {best} against {bound}");
+        let half = bound_rate(&searched, &axis, 0.5 * limit);
+        assert!((half - 0.5 * bound).abs() < 1e-12 * bound, "{half} {bound}");
+    }
+}
