@@ -261,8 +261,9 @@ impl Guide {
                 }
                 // The loops' rotations are in the base's frame.
                 let (next, a, d, left) = best_cycle(&self.loops, &(r.inverse() * e));
-                // Stop when little is left, when no cycle would take a tenth of it off, or when
-                // the last cycle made it grow (the loops' a² law is least exact at small
+                // Stop when little is left, when no cycle would take half a degree off (a
+                // tenth of what is left stopped a 90° pitch after one cycle of a 4° loop), or
+                // when the last cycle made it grow (the loops' a² law is least exact at small
                 // amplitudes).
                 let before = self
                     .record
@@ -272,7 +273,7 @@ impl Guide {
                     .nth(1)
                     .map(|c| c.error_after_deg.to_radians());
                 self.phase = if e.norm().to_degrees() < self.settings.settle_below_deg
-                    || left.norm() > 0.9 * e.norm()
+                    || e.norm() - left.norm() < 0.5f64.to_radians()
                     || a < 0.05
                     || before.is_some_and(|b| e.norm() > b)
                 {
