@@ -253,10 +253,17 @@ impl Guide {
                     error_after_deg: e.norm().to_degrees(),
                     commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
                 });
+                // The controller's model re-anchored on the measured attitude at rest between
+                // cycles: its base, integrated from the commanded velocities, drifts as the
+                // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
+                if let Some(q) = obs.base_attitude {
+                    s.anchor_base(q);
+                }
                 // The loops' rotations are in the base's frame.
                 let (next, a, d, left) = best_cycle(&self.loops, &(r.inverse() * e));
-                // Stop when little is left, when no cycle would take a tenth of it off, or when
-                // the last cycle made it grow (the loops' a² law is least exact at small
+                // Stop when little is left, when no cycle would take half a degree off (a
+                // tenth of what is left stopped a 90° pitch after one cycle of a 4° loop), or
+                // when the last cycle made it grow (the loops' a² law is least exact at small
                 // amplitudes).
                 let before = self
                     .record
@@ -266,7 +273,7 @@ impl Guide {
                     .nth(1)
                     .map(|c| c.error_after_deg.to_radians());
                 self.phase = if e.norm().to_degrees() < self.settings.settle_below_deg
-                    || left.norm() > 0.9 * e.norm()
+                    || e.norm() - left.norm() < 0.5f64.to_radians()
                     || a < 0.05
                     || before.is_some_and(|b| e.norm() > b)
                 {
