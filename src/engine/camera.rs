@@ -302,8 +302,8 @@ impl CameraStage {
             Some(image) => image,
             None => {
                 self.last_disturbed = Some((t, detected));
-                // Only the report shows the kept frames: without its images, none is disturbed
-                // whole.
+                // A disturbed frame is made whole only for who shows it: the report (its first
+                // frame and the animation) or a controller that reads the frames.
                 match &mut self.disturbed {
                     Some(disturbed)
                         if (keeps_first && self.images) || animates || self.frames_read =>
