@@ -24,6 +24,7 @@
 
 pub mod message;
 pub mod process;
+pub mod reply_reader;
 
 pub use message::Hello;
 pub use process::{LockstepClient, LockstepError};

@@ -1,8 +1,8 @@
 //! LockstepClient: a controller process driven over the lockstep protocol, with a deadline
 //! on every reply.
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::io::Write;
+use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -11,10 +11,11 @@ use crate::control::command_source::{TickInput, TickRecord};
 use crate::control::error::ControlError;
 use crate::control::user::{CommandClient, JointCommand};
 use crate::lockstep::message::{end, parse_reply, write_tick, Hello, HelloReply};
+use crate::lockstep::reply_reader::ReplyReader;
 use crate::timing::{DurationHistogram, TickStats};
 
 /// The longest reply line read [bytes]: a command of nv numbers is a few kB.
-const MAX_LINE: u64 = 1 << 20;
+const MAX_LINE: usize = 1 << 20;
 /// How much of an offending line a message quotes [chars].
 const QUOTED: usize = 200;
 /// The handshake gets at least this long (an interpreter's start-up).
@@ -99,7 +100,7 @@ pub struct LockstepClient {
     command: String,
     child: Arc<Mutex<Child>>,
     stdin: Option<std::io::BufWriter<ChildStdin>>,
-    stdout: BufReader<ChildStdout>,
+    stdout: ReplyReader,
     watchdog: Arc<Watchdog>,
     deadline: Duration,
     images: bool,
@@ -136,6 +137,16 @@ impl LockstepClient {
             })?;
         let stdin = child.stdin.take().expect("piped");
         let stdout = child.stdout.take().expect("piped");
+        let stdout = match ReplyReader::new(stdout) {
+            Ok(r) => r,
+            Err(source) => {
+                let _ = child.kill();
+                return Err(LockstepError::Spawn {
+                    command: command.into(),
+                    source,
+                });
+            }
+        };
         let child = Arc::new(Mutex::new(child));
         let watchdog = Arc::new(Watchdog {
             epoch: Instant::now(),
@@ -152,7 +163,7 @@ impl LockstepClient {
             command: command.into(),
             child,
             stdin: Some(std::io::BufWriter::with_capacity(1 << 16, stdin)),
-            stdout: BufReader::with_capacity(1 << 16, stdout),
+            stdout,
             watchdog,
             deadline: Duration::from_secs_f64(deadline_s),
             images: false,
@@ -228,16 +239,13 @@ impl LockstepClient {
             return Ok(None);
         }
         self.line.clear();
-        match (&mut self.stdout)
-            .take(MAX_LINE)
-            .read_until(b'\n', &mut self.line)
-        {
+        match self.stdout.read_line(&mut self.line, MAX_LINE) {
             Ok(0) | Err(_) => return Ok(None),
             Ok(_) => {}
         }
         if self.line.last() == Some(&b'\n') {
             self.line.pop();
-        } else if self.line.len() as u64 >= MAX_LINE {
+        } else if self.line.len() >= MAX_LINE {
             return Err(format!("sent a line longer than {MAX_LINE} bytes"));
         }
         match std::str::from_utf8(&self.line) {
