@@ -11,6 +11,7 @@
 
 pub mod config;
 pub mod control;
+pub mod cores;
 pub mod engine;
 pub mod input;
 pub mod lockstep;

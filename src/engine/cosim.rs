@@ -104,6 +104,8 @@ pub struct Cosim {
         u64,
         Option<crate::control::tasks::visual_servo::FeatureMeasurement>,
     )>,
+    /// The core this run keeps busy (others may help it only when a core is spare).
+    _core: crate::cores::Claim,
 }
 
 impl Cosim {
@@ -200,6 +202,7 @@ impl Cosim {
             latency_ticks,
             in_flight,
             times,
+            _core: crate::cores::Claim::new(),
         })
     }
 

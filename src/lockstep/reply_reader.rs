@@ -3,13 +3,11 @@
 //!
 //! A reply that arrives while the run's thread spins needs no wake-up of that thread. That is
 //! one of the round trip's two process wake-ups, each several µs under a hypervisor. The spin
-//! only pays when the client has a core of its own, so it is skipped when the process's clients
-//! outnumber half the cores (a sweep of lockstep runs, one per core).
+//! only pays when the client has a core of its own, so it is skipped when the process's runs and
+//! clients outnumber the cores (a sweep of lockstep runs, one per core).
 
 use std::io;
 use std::process::ChildStdout;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use rustix::event::{poll, PollFd, PollFlags};
@@ -20,15 +18,6 @@ use rustix::io::Errno;
 /// trips of a client that answers at once.
 pub const SPIN: Duration = Duration::from_micros(100);
 
-/// Lockstep clients alive in this process.
-static CLIENTS: AtomicUsize = AtomicUsize::new(0);
-
-/// The cores this process may use.
-fn cores() -> usize {
-    static CORES: OnceLock<usize> = OnceLock::new();
-    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-}
-
 /// Lines from a client's standard output.
 pub struct ReplyReader {
     pipe: ChildStdout,
@@ -36,6 +25,8 @@ pub struct ReplyReader {
     /// The unread bytes of `buffer`.
     start: usize,
     end: usize,
+    /// The client process's core.
+    _core: crate::cores::Claim,
 }
 
 impl ReplyReader {
@@ -43,18 +34,18 @@ impl ReplyReader {
     pub fn new(pipe: ChildStdout) -> io::Result<Self> {
         let flags = fcntl_getfl(&pipe)?;
         fcntl_setfl(&pipe, flags | OFlags::NONBLOCK)?;
-        CLIENTS.fetch_add(1, Ordering::Relaxed);
         Ok(ReplyReader {
             pipe,
             buffer: vec![0; 1 << 16],
             start: 0,
             end: 0,
+            _core: crate::cores::Claim::new(),
         })
     }
 
-    /// Whether a wait may spin: a core for this thread and one for each client.
+    /// Whether a wait may spin: a core for this thread and one for the client.
     fn spins() -> bool {
-        2 * CLIENTS.load(Ordering::Relaxed) <= cores()
+        !crate::cores::oversubscribed()
     }
 
     /// Appends to `line` up to and including the next `\n`, or at most `max` bytes in all;
@@ -92,12 +83,6 @@ impl ReplyReader {
                 Err(e) => return Err(e.into()),
             }
         }
-    }
-}
-
-impl Drop for ReplyReader {
-    fn drop(&mut self) {
-        CLIENTS.fetch_sub(1, Ordering::Relaxed);
     }
 }
 

@@ -322,6 +322,10 @@ impl PixelSource for DisturbedFrame {
         }
     }
 
+    fn computed(&self) -> bool {
+        self.senses() || self.blur.is_some()
+    }
+
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>) {
         let (w, h) = self.clean.dimensions();
         if xs.is_empty() || ys.is_empty() {

@@ -32,6 +32,12 @@ pub trait PixelSource {
         out.extend(xs.iter().map(|&x| self.bounds(x, y)));
     }
 
+    /// Whether reading a pixel computes it (a disturbed frame): a scan of such a frame is worth
+    /// splitting across cores.
+    fn computed(&self) -> bool {
+        false
+    }
+
     /// Makes the pixels of `xs × ys` readable through [`image`](Self::image).
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>);
 

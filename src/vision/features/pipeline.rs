@@ -12,6 +12,8 @@ use crate::vision::pixel_source::{Clean, PixelSource};
 
 /// Above this many candidate regions one full-frame crop is cheaper than many small ones.
 const MAX_CROPS: usize = 64;
+/// Fewest grid rows per half of a split scan: below it a thread costs more than it saves.
+const SPLIT_ROWS: usize = 16;
 
 /// Which search produced the last result; only speed differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,7 +100,7 @@ impl Pipeline {
     }
 
     /// [`run`](Self::run) on a frame whose pixels may be computed on demand.
-    pub(super) fn run_on<P: PixelSource>(
+    pub(super) fn run_on<P: PixelSource + Sync>(
         &self,
         image: &mut P,
         windows: &[Rect],
@@ -141,10 +143,40 @@ impl Pipeline {
     /// Every component of the opened mask contains a full `(2k+1)²` square of green pixels (clipped by the image
     /// border), and a grid of step `2k+1` that includes the last row and column samples every such square. So
     /// every blob contains a hit, and a crop that keeps all hits where its opening is exact misses no blob.
-    fn scan<P: PixelSource>(&self, image: &P, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
+    fn scan<P: PixelSource + Sync>(
+        &self,
+        image: &P,
+        xs: &[u32],
+        ys: &[u32],
+    ) -> Vec<(usize, usize)> {
+        // A computed frame's rows split in two when a core is spare: the hits come in the
+        // same order as from one thread.
+        if image.computed() && ys.len() >= 2 * SPLIT_ROWS && crate::cores::spare() > 0 {
+            let half = ys.len() / 2;
+            let (top, bottom) = std::thread::scope(|s| {
+                let bottom = s.spawn(|| self.scan_rows(image, xs, ys, half..ys.len()));
+                let top = self.scan_rows(image, xs, ys, 0..half);
+                (top, bottom.join())
+            });
+            if let Ok(bottom) = bottom {
+                return [top, bottom].concat();
+            }
+        }
+        self.scan_rows(image, xs, ys, 0..ys.len())
+    }
+
+    /// [`scan`](Self::scan) of the grid rows `rows`.
+    fn scan_rows<P: PixelSource>(
+        &self,
+        image: &P,
+        xs: &[u32],
+        ys: &[u32],
+        rows: std::ops::Range<usize>,
+    ) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
         let mut row = Vec::with_capacity(xs.len());
-        for (j, &y) in ys.iter().enumerate() {
+        for j in rows {
+            let y = ys[j];
             // Bounds first: a disturbed frame then computes few pixels exactly.
             image.bounds_row(xs, y, &mut row);
             for (i, (&x, &(lo, hi))) in xs.iter().zip(&row).enumerate() {
@@ -379,4 +411,47 @@ fn grid(len: u32, step: u32) -> Vec<u32> {
         samples.push(len - 1);
     }
     samples
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vision::disturbed_frame::DisturbedFrame;
+    use image::{Rgb, RgbImage};
+
+    /// A split scan finds the hits of a scan in one piece, in the same order, on disturbed frames
+    /// with green squares scattered over a grey ground.
+    #[test]
+    fn a_scan_split_in_two_finds_the_hits_of_one_scan_in_order() {
+        let pipeline = Pipeline::new(FeatureSettings::default()).expect("valid");
+        let mut image = RgbImage::from_pixel(320, 240, Rgb([120, 124, 118]));
+        for s in 0..40u32 {
+            let (x0, y0) = ((s * 71) % 300, (s * 37) % 220);
+            for y in y0..y0 + 12 {
+                for x in x0..x0 + 12 {
+                    image.put_pixel(x, y, Rgb([30, 200, 40]));
+                }
+            }
+        }
+        let xs = grid(320, pipeline.step);
+        let ys = grid(240, pipeline.step);
+        for (index, (sigma, salt, blur)) in [(10.0, 0.01, 1.0), (25.0, 0.0, 0.0)]
+            .into_iter()
+            .enumerate()
+        {
+            let mut frame = DisturbedFrame::new(7, sigma, salt, blur);
+            frame.load(image.clone(), index as u64);
+            assert!(frame.computed());
+            let whole = pipeline.scan_rows(&frame, &xs, &ys, 0..ys.len());
+            assert!(whole.len() > 40, "σ {sigma}: {} hits", whole.len());
+            let half = ys.len() / 2;
+            let split = [
+                pipeline.scan_rows(&frame, &xs, &ys, 0..half),
+                pipeline.scan_rows(&frame, &xs, &ys, half..ys.len()),
+            ]
+            .concat();
+            assert_eq!(split, whole, "σ {sigma}");
+            assert_eq!(pipeline.scan(&frame, &xs, &ys), whole, "σ {sigma}");
+        }
+    }
 }
