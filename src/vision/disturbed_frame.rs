@@ -186,9 +186,6 @@ impl DisturbedFrame {
     }
 
     /// Per tile, the channel ranges of the clean pixels within the blur's reach of the tile.
-    ///
-    /// Written as whole-row minima and maxima of bytes, which the compiler vectorises: the pass
-    /// costs a fraction of what blurring the frame would.
     fn bound_tiles(&mut self) {
         let (w, h) = self.clean.dimensions();
         let (tx, ty) = (w.div_ceil(TILE) as usize, h.div_ceil(TILE) as usize);
@@ -198,36 +195,27 @@ impl DisturbedFrame {
             b.clear();
             b.resize(tx * ty, 0);
         }
-        let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
-        for (j, band) in self.clean.as_raw().chunks(row_bytes * tile).enumerate() {
-            // Down the band's rows, byte by byte.
-            lo.copy_from_slice(&band[..row_bytes]);
-            hi.copy_from_slice(&band[..row_bytes]);
-            for row in band.chunks_exact(row_bytes).skip(1) {
-                for ((l, u), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
-                    *l = (*l).min(v);
-                    *u = (*u).max(v);
-                }
+        let raw = self.clean.as_raw();
+        let [a, b, c, d, e, f] = &mut self.tiles;
+        let tiles = [a, b, c, d, e, f].map(|t| &mut t[..]);
+        let band_bytes = row_bytes * tile;
+        // The bands are independent: split in two when a core is spare.
+        if ty >= 2 * SPLIT_BANDS && crate::cores::spare() > 0 {
+            let half = ty / 2;
+            let (top, bottom) = raw.split_at(half * band_bytes);
+            let mut first = Vec::with_capacity(6);
+            let mut second = Vec::with_capacity(6);
+            for t in tiles {
+                let (x, y) = t.split_at_mut(half * tx);
+                first.push(x);
+                second.push(y);
             }
-            // Across each tile's pixels, channel by channel.
-            for t in 0..tx {
-                let bytes = t * tile * 3..((t + 1) * tile * 3).min(row_bytes);
-                let (mut l, mut u) = ([255u8; 3], [0u8; 3]);
-                for (pl, pu) in lo[bytes.clone()]
-                    .chunks_exact(3)
-                    .zip(hi[bytes].chunks_exact(3))
-                {
-                    for c in 0..3 {
-                        l[c] = l[c].min(pl[c]);
-                        u[c] = u[c].max(pu[c]);
-                    }
-                }
-                let at = j * tx + t;
-                for c in 0..3 {
-                    self.tiles[c][at] = l[c];
-                    self.tiles[c + 3][at] = u[c];
-                }
-            }
+            std::thread::scope(|s| {
+                s.spawn(|| bound_bands(bottom, row_bytes, tx, second));
+                bound_bands(top, row_bytes, tx, first);
+            });
+        } else {
+            bound_bands(raw, row_bytes, tx, tiles.into());
         }
         // Grow each tile's range by the tiles within the blur's radius, along x, then along y.
         let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as usize;
@@ -239,6 +227,50 @@ impl DisturbedFrame {
             }
         }
         self.tiles_x = tx as u32;
+    }
+}
+
+/// Fewest bands of tiles per half of a split [`DisturbedFrame::bound_tiles`].
+const SPLIT_BANDS: usize = 16;
+
+/// The channel ranges of the clean pixels of each tile of the bands of `raw` (rows of
+/// `row_bytes`, [`TILE`] rows a band, `tx` tiles a band) into `tiles` (`r, g, b` minima, then
+/// maxima).
+///
+/// Written as whole-row minima and maxima of bytes, which the compiler vectorises: the pass
+/// costs a fraction of what blurring the frame would.
+fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]>) {
+    let tile = TILE as usize;
+    let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+    for (j, band) in raw.chunks(row_bytes * tile).enumerate() {
+        // Down the band's rows, byte by byte.
+        lo.copy_from_slice(&band[..row_bytes]);
+        hi.copy_from_slice(&band[..row_bytes]);
+        for row in band.chunks_exact(row_bytes).skip(1) {
+            for ((l, u), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(row) {
+                *l = (*l).min(v);
+                *u = (*u).max(v);
+            }
+        }
+        // Across each tile's pixels, channel by channel.
+        for t in 0..tx {
+            let bytes = t * tile * 3..((t + 1) * tile * 3).min(row_bytes);
+            let (mut l, mut u) = ([255u8; 3], [0u8; 3]);
+            for (pl, pu) in lo[bytes.clone()]
+                .chunks_exact(3)
+                .zip(hi[bytes].chunks_exact(3))
+            {
+                for c in 0..3 {
+                    l[c] = l[c].min(pl[c]);
+                    u[c] = u[c].max(pu[c]);
+                }
+            }
+            let at = j * tx + t;
+            for c in 0..3 {
+                tiles[c][at] = l[c];
+                tiles[c + 3][at] = u[c];
+            }
+        }
     }
 }
 
@@ -388,6 +420,38 @@ impl PixelSource for DisturbedFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, on a
+    /// frame whose last band is short.
+    #[test]
+    fn bands_bounded_in_two_halves_give_the_ranges_of_one_pass() {
+        let (w, h) = (97u32, 155u32);
+        let image = RgbImage::from_fn(w, h, |x, y| {
+            image::Rgb([(x * 7 + y) as u8, (y * 13) as u8, (x * y) as u8])
+        });
+        let (tx, ty) = (w.div_ceil(TILE) as usize, h.div_ceil(TILE) as usize);
+        let row_bytes = w as usize * 3;
+        let mut whole = vec![vec![0u8; tx * ty]; 6];
+        bound_bands(
+            image.as_raw(),
+            row_bytes,
+            tx,
+            whole.iter_mut().map(|t| &mut t[..]).collect(),
+        );
+        let mut halves = vec![vec![0u8; tx * ty]; 6];
+        let half = ty / 2;
+        let (top, bottom) = image.as_raw().split_at(half * row_bytes * TILE as usize);
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        for t in halves.iter_mut() {
+            let (a, b) = t.split_at_mut(half * tx);
+            first.push(a);
+            second.push(b);
+        }
+        bound_bands(top, row_bytes, tx, first);
+        bound_bands(bottom, row_bytes, tx, second);
+        assert_eq!(halves, whole);
+        assert!(whole[3].iter().zip(&whole[0]).all(|(hi, lo)| hi >= lo));
+    }
 
     /// The grid scan's rows of bounds, drawn [`LANES`] pixels at a time (with a short last
     /// chunk), are the bounds of each pixel alone, and hold the pixel.
