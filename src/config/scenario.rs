@@ -179,8 +179,9 @@ pub struct ReorientSettings {
     pub max_amplitude: f64,
     /// Fraction of the joint velocity limit a loop may reach at its peak.
     pub speed_fraction: f64,
-    /// Below this attitude error [deg] the cycles stop and `ATT` (or `VS`, the pattern in view)
-    /// settles the rest reactively.
+    /// Below this attitude error [deg] the cycles stop and `ATT` (with `VS`, the pattern in
+    /// view) settles the rest reactively, by bending the posture (with CMC the attitude changes
+    /// only through it): the smaller, the nearer its nominal the posture ends.
     pub settle_below_deg: f64,
     /// Cycle away the rotation off the turn's axis too, with the best loops about the base's
     /// axes (slower; for a turn that ends with VS, whose camera must face the pattern), instead
@@ -193,7 +194,7 @@ impl Default for ReorientSettings {
         ReorientSettings {
             max_amplitude: 0.5,
             speed_fraction: 0.8,
-            settle_below_deg: 2.0,
+            settle_below_deg: 0.5,
             correct_off_axis: false,
         }
     }

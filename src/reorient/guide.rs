@@ -5,6 +5,16 @@
 //! what the controller's model has drifted from the measured attitude, above `VS` when the stack
 //! has one (`(ATT / VS / P)`: the camera cannot trade the attitude away), the posture back at
 //! its nominal below both.
+//!
+//! The end of the turn: with CMC the attitude changes only through the posture, so what the
+//! cycles leave `ATT` takes by bending the posture away from its nominal (about 0.03 rad a
+//! degree on COMAN). The cycles therefore run down to `settle_below_deg` (0.5° by default),
+//! each planned with every loop's rotation in each direction as the last cycle of it measured
+//! (the servos' lag, the SCA and a wrong model make the prediction miss, least exactly at
+//! small amplitudes; a loop the SCA bends turns about another axis; so a loop's first cycle is
+//! a probe at half its amplitude), and stop earlier when the next cycle would take off less
+//! than [`MIN_RATE_DEG_S`], or the last two did: `ATT` then takes the rest faster than the
+//! loops would.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
@@ -58,7 +68,22 @@ pub struct Record {
     pub visual_from_s: Option<f64>,
     /// The commanded posture's largest joint offset from its nominal at the last tick [rad].
     pub posture_from_nominal_rad: f64,
+    /// Why the cycles stopped (None: they never did).
+    pub stopped_because: Option<String>,
 }
+
+/// The cycles stop when the next would take off less than this per second of its duration, or
+/// the last two did [deg/s].
+pub const MIN_RATE_DEG_S: f64 = 0.25;
+
+/// A cycle's measured rotation is learnt for its loop only above this share of the loop's
+/// full-amplitude rotation (below it the servos' lag dominates what is measured).
+const LEARN_SHARE: f64 = 0.05;
+
+/// A loop's first cycle turns at most this share of its predicted full-amplitude rotation (half
+/// its amplitude): a probe, whose measured rotation then plans the next (a loop the SCA bends
+/// can turn about another axis altogether).
+const PROBE_SHARE: f64 = 0.25;
 
 #[derive(Debug, Clone, Copy)]
 enum Phase {
@@ -86,6 +111,13 @@ pub struct Guide {
     phase: Phase,
     reference: Vec<f64>,
     record: Record,
+    /// The measured attitude at the current cycle's start.
+    cycle_start: UnitQuaternion<f64>,
+    /// Each loop's rotation at full amplitude in the direction +1 and −1 as its last cycle that
+    /// way measured it (base frame, axis × angle [rad]); None until one ran.
+    measured_rotation: Vec<[Option<Vector3<f64>>; 2]>,
+    /// Cycles in a row that took off less than [`MIN_RATE_DEG_S`].
+    slow: usize,
 }
 
 /// A cycle of `l` that turns along its axis by the error's component at most: (amplitude,
@@ -176,8 +208,12 @@ impl Guide {
             settling_from_s: None,
             visual_from_s: None,
             posture_from_nominal_rad: 0.0,
+            stopped_because: None,
         };
         Ok(Guide {
+            cycle_start: r0,
+            measured_rotation: vec![[None; 2]; loops.len()],
+            slow: 0,
             reference: q0.clone(),
             hinges: robot.hinges.iter().map(|h| h.qpos).collect(),
             loops,
@@ -199,6 +235,12 @@ impl Guide {
     /// What it did so far.
     pub fn record(&self) -> &Record {
         &self.record
+    }
+
+    /// The loops the cycles may use, as [`Record::loops`] names them: the one about the turn's
+    /// axis first; their rotations in the base's frame, as predicted on the controller's model.
+    pub fn loops(&self) -> &[Scored] {
+        &self.loops
     }
 
     /// A cycle's duration: its peak joint speed at the allowed fraction of the limit.
@@ -259,33 +301,24 @@ impl Guide {
                 if let Some(q) = obs.base_attitude {
                     s.anchor_base(q);
                 }
+                self.learn(loop_index, amplitude, direction, &r, t - start);
                 // The loops' rotations are in the base's frame.
-                let (next, a, d, left) = best_cycle(&self.loops, &(r.inverse() * e));
-                // Stop when little is left, when no cycle would take half a degree off (a
-                // tenth of what is left stopped a 90° pitch after one cycle of a 4° loop), or
-                // when the last cycle made it grow (the loops' a² law is least exact at small
-                // amplitudes).
-                let before = self
-                    .record
-                    .cycles
-                    .iter()
-                    .rev()
-                    .nth(1)
-                    .map(|c| c.error_after_deg.to_radians());
-                self.phase = if e.norm().to_degrees() < self.settings.settle_below_deg
-                    || e.norm() - left.norm() < 0.5f64.to_radians()
-                    || a < 0.05
-                    || before.is_some_and(|b| e.norm() > b)
-                {
-                    self.record.settling_from_s = Some(t);
-                    Phase::Settle
-                } else {
-                    Phase::Cycle {
+                let (next, a, d, left) = self.measured_cycle(&(r.inverse() * e));
+                let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
+                let stop = self.why_stop(e.norm(), a, rate);
+                self.cycle_start = r;
+                self.phase = match stop {
+                    Some(why) => {
+                        self.record.settling_from_s = Some(t);
+                        self.record.stopped_because = Some(why);
+                        Phase::Settle
+                    }
+                    None => Phase::Cycle {
                         start: t,
                         loop_index: next,
                         amplitude: a,
                         direction: d,
-                    }
+                    },
                 };
             }
         }
@@ -324,6 +357,77 @@ impl Guide {
                 s.set_active("VS", seen);
             }
         }
+    }
+}
+
+impl Guide {
+    /// Learns loop `i`'s rotation from the cycle of amplitude `a`, direction `d` and duration
+    /// `period` [s] that just ended at the measured attitude `r`: what it turned the base by in
+    /// the base's frame, scaled to a full-amplitude cycle by the a² law; and counts it if it
+    /// took off less than [`MIN_RATE_DEG_S`].
+    fn learn(&mut self, i: usize, a: f64, d: f64, r: &UnitQuaternion<f64>, period: f64) {
+        let share = (a / self.loops[i].amplitude).powi(2);
+        if share >= LEARN_SHARE {
+            let turned = (self.cycle_start.inverse() * r).scaled_axis();
+            self.measured_rotation[i][usize::from(d < 0.0)] = Some(turned / share);
+        }
+        let took = (self.error(&self.cycle_start).norm() - self.error(r).norm()).to_degrees();
+        self.slow = if took / period < MIN_RATE_DEG_S {
+            self.slow + 1
+        } else {
+            0
+        };
+    }
+
+    /// Why the cycles stop with the error `e` [rad] left, the next cycle's amplitude `a` [rad]
+    /// and the rate it would take the error off at [deg/s]; None: they go on.
+    fn why_stop(&self, e: f64, a: f64, rate: f64) -> Option<String> {
+        let finish = self.settings.settle_below_deg;
+        if e.to_degrees() < finish {
+            Some(format!("the error is below {finish}°"))
+        } else if a < 0.05 {
+            Some("the next cycle's loop would be below 0.05 rad".into())
+        } else if rate < MIN_RATE_DEG_S {
+            Some(format!(
+                "the next cycle would take off {rate:.3}°/s, below {MIN_RATE_DEG_S}°/s"
+            ))
+        } else if self.slow >= 2 {
+            Some(format!(
+                "the last two cycles took off less than {MIN_RATE_DEG_S}°/s"
+            ))
+        } else {
+            None
+        }
+    }
+
+    /// The loop and cycle that leave the smallest error `e` (base frame), each loop's rotation
+    /// each way as measured (a loop measured the other way only: the opposite of that; neither
+    /// way: as predicted, in a probe cycle of at most [`PROBE_SHARE`] of it, since the
+    /// prediction can be far off): (loop, amplitude, direction, error left).
+    fn measured_cycle(&self, e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
+        let mut best = (0, 0.0, 1.0, *e);
+        for (i, l) in self.loops.iter().enumerate() {
+            let [plus, minus] = self.measured_rotation[i];
+            for (d, this, other) in [(1.0, plus, minus), (-1.0, minus, plus)] {
+                let (r, cap) = match (this, other) {
+                    (Some(r), _) => (r, 1.0),
+                    (None, Some(r)) => (-r, 1.0),
+                    (None, None) => (d * l.rotation, PROBE_SHARE),
+                };
+                let r_max = r.norm();
+                let needed = e.dot(&r) / r_max;
+                if !(needed > 0.0 && r_max > 0.0) {
+                    continue;
+                }
+                // The rotation of a loop grows with the area it encloses, about a².
+                let f = (needed / r_max).min(cap);
+                let left = e - f * r;
+                if left.norm() < best.3.norm() {
+                    best = (i, l.amplitude * f.sqrt(), d, left);
+                }
+            }
+        }
+        best
     }
 }
 
