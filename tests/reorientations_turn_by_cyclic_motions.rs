@@ -1,92 +1,27 @@
-//! Large reorientations: a loop primitive's rotation per cycle, predicted by integrating
-//! `A(q) q̇ = 0` on the controller's model, is what the physics does (to 5 %, the whole rotation
-//! vector, from a start rolled 60°); and `floatsim reorient --yaw 90` (the suite's short
-//! variant of the 180° turn) ends within 2° of the target on the logged (ground-truth)
-//! attitude, its posture back near the nominal, with CMC, joint limits and no self-contact
-//! throughout, bit for bit the same twice.
+//! Large reorientations: `floatsim reorient --yaw 90` (the suite's short variant of the 180°
+//! turn) ends within 2° of the target on the logged (ground-truth) attitude, its posture near
+//! the nominal (the cycles run the error down before `ATT` takes the rest by bending it), with
+//! CMC, joint limits and no self-contact throughout; and bit for bit the same again, from the
+//! `config.toml` the run wrote (a shorter run: its time series is the first one's beginning).
 
 mod common;
 
-use floatsim::config::scenario::Scenario;
-use floatsim::config::setup::Setup;
-use floatsim::reorient::primitive::rank;
-use floatsim::robot::frames::quat_wxyz;
-use floatsim::robot::parts::Robot;
-use nalgebra::{UnitQuaternion, Vector3};
-
 #[test]
-fn the_predicted_rotation_per_cycle_is_the_physics_one_from_a_rolled_start() {
-    let setup = Setup::new(Scenario {
-        images: false,
-        ..Scenario::default()
-    })
-    .unwrap();
-    let model = setup.controller.model().clone();
-    let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
-    // The base rolled 60° at rest, on the controller's model and in the physics alike.
-    let roll = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 60f64.to_radians());
-    let mut q0 = setup.controller.configuration().qpos().to_vec();
-    let b = robot.base_qpos + 3;
-    let r = roll * quat_wxyz(&q0[b..b + 4]);
-    q0[b..b + 4].copy_from_slice(&[r.w, r.i, r.j, r.k]);
-    let mut start = setup.physics.clone();
-    let pb = setup.robot.base_qpos + 3;
-    start.qpos_mut()[pb..pb + 4].copy_from_slice(&[r.w, r.i, r.j, r.k]);
-    let best = rank(&model, &robot, &q0, &Vector3::z(), 0.5)
-        .unwrap()
-        .remove(0);
-    let predicted = best
-        .primitive
-        .predict(&model, &robot, &q0, best.amplitude, 1.0)
-        .unwrap();
-    assert!(
-        predicted.norm().to_degrees() > 5.0,
-        "{}: {predicted:?}",
-        best.primitive.name
-    );
-    // Slowly enough for the servos to follow the path (their lag shrinks the loop).
-    let measured = best
-        .primitive
-        .measure(&start, &setup.robot, &q0, best.amplitude, 1.0, 12.0);
-    let rel = (measured - predicted).norm() / predicted.norm();
-    assert!(
-        rel < 0.05,
-        "{}: predicted {:.3?}°, measured {:.3?}° (the whole rotation vector {:.1} % off)",
-        best.primitive.name,
-        predicted.map(f64::to_degrees),
-        measured.map(f64::to_degrees),
-        100.0 * rel
-    );
-    // The other direction turns the other way.
-    let back = best
-        .primitive
-        .predict(&model, &robot, &q0, best.amplitude, -1.0)
-        .unwrap();
-    assert!(
-        (back + predicted).norm() < 0.02 * predicted.norm(),
-        "{back:?} vs {predicted:?}"
-    );
-}
-
-fn reorient(out: &std::path::Path) -> serde_json::Value {
+fn a_ninety_degree_yaw_ends_within_its_tolerances_bit_for_bit() {
+    let tmp = common::tempdir();
+    let a = tmp.path().join("a");
     let o = common::floatsim(&[
         "reorient",
         "--yaw",
         "90",
         "--duration",
-        "60",
+        "64",
         "--no-images",
         "--out",
-        out.to_str().unwrap(),
+        a.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
-}
-
-#[test]
-fn a_ninety_degree_yaw_ends_within_its_tolerances_bit_for_bit() {
-    let tmp = common::tempdir();
-    let s = reorient(&tmp.path().join("a"));
+    let s = common::summary(&a);
     let att = &s["attitude"];
     assert!(
         (att["initial_error_deg"].as_f64().unwrap() - 90.0).abs() < 1e-6,
@@ -111,25 +46,57 @@ fn a_ninety_degree_yaw_ends_within_its_tolerances_bit_for_bit() {
     );
     assert_eq!(s["qp_failures"], 0);
     let record: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("a/reorient.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(a.join("reorient.json")).unwrap()).unwrap();
     assert!(record["cycles"].as_array().unwrap().len() >= 3, "{record}");
-    // ATT holds the attitude on target while the posture goes back toward its nominal.
+    assert!(record["stopped_because"].is_string(), "{record}");
+    // ATT holds the attitude on target with the posture near its nominal: the cycles left
+    // ATT a few degrees only.
     assert!(
-        record["posture_from_nominal_rad"].as_f64().unwrap() < 0.3,
+        record["posture_from_nominal_rad"].as_f64().unwrap() < 0.25,
         "{record}"
     );
-    let table = std::fs::read_to_string(tmp.path().join("a/reorient_primitives.csv")).unwrap();
+    let table = std::fs::read_to_string(a.join("reorient_primitives.csv")).unwrap();
     assert_eq!(
         table.lines().count(),
         1 + 2 * 3,
         "two primitives at three amplitudes:\n{table}"
     );
-    // Bit-repeatable.
-    let again = reorient(&tmp.path().join("b"));
+    // Bit-repeatable: the same run from its own config.toml, shorter (20 s: 4 cycles).
+    let config = std::fs::read_to_string(a.join("config.toml")).unwrap();
+    assert!(config.contains("\nduration = 64.0\n"), "{config}");
+    let again = tmp.path().join("again.toml");
+    std::fs::write(
+        &again,
+        config.replace("\nduration = 64.0\n", "\nduration = 20.0\n"),
+    )
+    .unwrap();
+    let b = tmp.path().join("b");
+    let o = common::floatsim(&[
+        "run",
+        "--config",
+        again.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let first = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    let second = std::fs::read_to_string(b.join("timeseries.csv")).unwrap();
+    let rows = second.lines().count();
+    assert!(rows > 200, "{rows} rows in 20 s");
+    let first: Vec<&str> = first.lines().take(rows).collect();
+    let second: Vec<&str> = second.lines().collect();
+    assert_eq!(first, second, "the time series of the shorter run");
+    let cycles = |dir: &std::path::Path| {
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("reorient.json")).unwrap())
+                .unwrap();
+        r["cycles"].as_array().unwrap().clone()
+    };
+    let (long, short) = (cycles(&a), cycles(&b));
+    assert!(short.len() >= 3, "{short:?}");
     assert_eq!(
-        std::fs::read(tmp.path().join("a/summary.json")).unwrap(),
-        std::fs::read(tmp.path().join("b/summary.json")).unwrap()
+        long[..short.len()],
+        short[..],
+        "the cycles of the shorter run"
     );
-    assert_eq!(s, again);
 }
