@@ -400,35 +400,45 @@ impl Guide {
         }
     }
 
-    /// The loop and cycle that leave the smallest error `e` (base frame), each loop's rotation
-    /// each way as measured (a loop measured the other way only: the opposite of that; neither
-    /// way: as predicted, in a probe cycle of at most [`PROBE_SHARE`] of it, since the
-    /// prediction can be far off): (loop, amplitude, direction, error left).
+    /// The loop and cycle that leave the smallest error `e` (base frame), with the rotations
+    /// measured so far (see the function `measured_cycle`).
     fn measured_cycle(&self, e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
-        let mut best = (0, 0.0, 1.0, *e);
-        for (i, l) in self.loops.iter().enumerate() {
-            let [plus, minus] = self.measured_rotation[i];
-            for (d, this, other) in [(1.0, plus, minus), (-1.0, minus, plus)] {
-                let (r, cap) = match (this, other) {
-                    (Some(r), _) => (r, 1.0),
-                    (None, Some(r)) => (-r, 1.0),
-                    (None, None) => (d * l.rotation, PROBE_SHARE),
-                };
-                let r_max = r.norm();
-                let needed = e.dot(&r) / r_max;
-                if !(needed > 0.0 && r_max > 0.0) {
-                    continue;
-                }
-                // The rotation of a loop grows with the area it encloses, about a².
-                let f = (needed / r_max).min(cap);
-                let left = e - f * r;
-                if left.norm() < best.3.norm() {
-                    best = (i, l.amplitude * f.sqrt(), d, left);
-                }
+        measured_cycle(&self.loops, &self.measured_rotation, e)
+    }
+}
+
+/// The loop and cycle that leave the smallest error `e` (base frame), each loop's rotation each
+/// way as `measured` (full amplitude, direction +1 then −1; a loop measured the other way only:
+/// the opposite of that; neither way: as predicted, in a probe cycle of at most
+/// [`PROBE_SHARE`] of it, since the prediction can be far off): (loop, amplitude, direction,
+/// error left).
+fn measured_cycle(
+    loops: &[Scored],
+    measured: &[[Option<Vector3<f64>>; 2]],
+    e: &Vector3<f64>,
+) -> (usize, f64, f64, Vector3<f64>) {
+    let mut best = (0, 0.0, 1.0, *e);
+    for (i, (l, &[plus, minus])) in loops.iter().zip(measured).enumerate() {
+        for (d, this, other) in [(1.0, plus, minus), (-1.0, minus, plus)] {
+            let (r, cap) = match (this, other) {
+                (Some(r), _) => (r, 1.0),
+                (None, Some(r)) => (-r, 1.0),
+                (None, None) => (d * l.rotation, PROBE_SHARE),
+            };
+            let r_max = r.norm();
+            let needed = e.dot(&r) / r_max;
+            if !(needed > 0.0 && r_max > 0.0) {
+                continue;
+            }
+            // The rotation of a loop grows with the area it encloses, about a².
+            let f = (needed / r_max).min(cap);
+            let left = e - f * r;
+            if left.norm() < best.3.norm() {
+                best = (i, l.amplitude * f.sqrt(), d, left);
             }
         }
-        best
     }
+    best
 }
 
 impl Supervisor for Guide {
@@ -448,5 +458,48 @@ impl Supervisor for Guide {
             "reorient.json",
             serde_json::to_string_pretty(self.record()).expect("serializes") + "\n",
         )]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reorient::primitive::Primitive;
+
+    fn about(name: &str, rotation: Vector3<f64>) -> Scored {
+        Scored {
+            primitive: Primitive {
+                name: name.into(),
+                first: vec![(7, 1.0)],
+                second: vec![(8, 1.0)],
+            },
+            amplitude: 0.5,
+            rotation,
+        }
+    }
+
+    #[test]
+    fn an_unmeasured_loop_is_probed_at_half_its_amplitude() {
+        let loops = [about("z", Vector3::new(0.0, 0.0, 0.2))];
+        let (i, a, d, left) = measured_cycle(&loops, &[[None, None]], &Vector3::new(0.0, 0.0, 0.3));
+        assert_eq!((i, d), (0, 1.0));
+        assert!((a - 0.25).abs() < 1e-12, "{a}");
+        assert!((left.z - 0.25).abs() < 1e-12, "{left:?}");
+    }
+
+    #[test]
+    fn a_loop_is_planned_with_what_it_was_measured_to_turn() {
+        // Predicted about x, measured about −z: the error about z is taken off the other way.
+        let loops = [about("bent", Vector3::new(0.1, 0.0, 0.0))];
+        let measured = [[Some(Vector3::new(0.0, 0.0, -0.2)), None]];
+        let (_, a, d, left) = measured_cycle(&loops, &measured, &Vector3::new(0.0, 0.0, 0.05));
+        // Measured one way only: the other way turns the opposite, a full cycle allowed.
+        assert_eq!(d, -1.0);
+        assert!((a - 0.25).abs() < 1e-12, "{a}");
+        assert!(left.norm() < 1e-12, "{left:?}");
+        // Nothing to take off about x with it: it is left alone.
+        let (_, a, _, left) = measured_cycle(&loops, &measured, &Vector3::new(0.05, 0.0, 0.0));
+        assert_eq!(a, 0.0);
+        assert!((left.x - 0.05).abs() < 1e-12);
     }
 }
