@@ -1,9 +1,11 @@
 //! Large reorientations: the bound printed beside the rate achieved (the highest rotation rate
-//! about an axis any loop of the family reaches at the joint speed limit) is above the rate of
-//! every loop's cycle as the guide runs it, and scales with the speed limit.
+//! about an axis the loops reach at the joint speed limit: every ellipse searched and the
+//! Fourier loop optimised about the axis) is above the rate of every loop's cycle as the guide
+//! runs it, and scales with the speed limit.
 
 use floatsim::config::scenario::{ReorientSettings, Scenario};
 use floatsim::config::setup::Setup;
+use floatsim::reorient::fourier::{optimise_axes, Limits};
 use floatsim::reorient::primitive::{bound_rate, search};
 use floatsim::robot::parts::Robot;
 use nalgebra::Vector3;
@@ -18,10 +20,19 @@ fn the_bound_is_above_every_cycles_rate_and_scales_with_the_speed_limit() {
     let model = setup.controller.model().clone();
     let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
     let q0 = setup.controller.configuration().qpos().to_vec();
-    let searched = search(&model, &robot, &q0, 0.5).unwrap();
+    let ellipses = search(&model, &robot, &q0, 0.5).unwrap();
     let limit = setup.scenario.max_joint_velocity;
     let speed = limit * ReorientSettings::default().speed_fraction;
-    for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+    let limits = Limits {
+        speed,
+        max_amplitude: 0.5,
+        safety_distance: setup.scenario.sca_safety_distance,
+    };
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let optimised = optimise_axes(&model, &robot, &q0, &ellipses, &axes, limits).unwrap();
+    for (axis, o) in axes.into_iter().zip(optimised) {
+        let mut searched = ellipses.clone();
+        searched.push(o.scored.clone());
         let bound = bound_rate(&searched, &axis, limit);
         assert!(bound.to_degrees() > 1.0, "{axis:?}: {bound}");
         let mut best: f64 = 0.0;

@@ -161,10 +161,16 @@ pub fn run(a: Args) -> Result<()> {
         None => RunDir::next_free(Path::new("runs"), "reorient")?,
     };
     super::install_interrupt();
-    // The primitive table: the two best loops about the turn's axis at three amplitudes.
+    // The primitive table: the optimised loop about the turn's axis and the fastest ellipse it
+    // started from, at three amplitudes.
     let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
     let searched = table::search_of(&setup, a.max_amplitude)?;
-    let rows = table::table(&setup, &searched, 2, speed)?;
+    let optimised = table::optimised_of(&setup, &searched, speed, a.max_amplitude)?;
+    let mut loops = vec![optimised.scored.clone()];
+    if optimised.ellipse.primitive != optimised.scored.primitive {
+        loops.push(optimised.ellipse.clone());
+    }
+    let rows = table::table(&setup, &loops, speed)?;
     table::write(dir.path(), &rows)?;
     let outcome = super::run_with_bar(setup, None, &dir, "reorient")?;
     let s = &outcome.summary;
@@ -181,7 +187,9 @@ pub fn run(a: Args) -> Result<()> {
         s.max_commanded_momentum,
         s.final_visual_error_px
     );
-    print_rates(&rows, &searched, &turn_axis, scenario.max_joint_velocity)?;
+    let mut family = searched.clone();
+    family.extend(loops.iter().cloned());
+    print_rates(&rows, &family, &turn_axis, scenario.max_joint_velocity)?;
     for r in &rows {
         super::outln!(
             "  {}: amplitude {:.2} rad, {:.2}° per cycle predicted, {:.2}° measured, {:.1} s, peak {:.2} rad/s",
@@ -194,30 +202,27 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-/// The rate about the turn's axis: the chosen loop's, predicted and measured at its largest
-/// amplitude, beside the family's bound at the joint speed limit `max_speed` [rad/s].
+/// The rate about the turn's axis of each loop of the table (the optimised one first), predicted
+/// and measured at its largest amplitude, beside the family's bound at the joint speed limit
+/// `max_speed` [rad/s] (over `family`: every ellipse searched and the optimised loop).
 fn print_rates(
     rows: &[table::Row],
-    searched: &[floatsim::reorient::primitive::Scored],
+    family: &[floatsim::reorient::primitive::Scored],
     axis: &Vector3<f64>,
     max_speed: f64,
 ) -> Result<()> {
-    let Some(r) = rows
-        .iter()
-        .take(3)
-        .max_by(|x, y| x.amplitude_rad.total_cmp(&y.amplitude_rad))
-    else {
-        return Ok(());
-    };
-    let bound = floatsim::reorient::primitive::bound_rate(searched, axis, max_speed);
-    super::outln!(
-        "  rotation rate about the turn's axis: {:.2}°/s predicted, {:.2}°/s measured ({}, {:.1} s a cycle); the loops' bound at {:.1} rad/s: {:.2}°/s",
-        r.predicted_deg.abs() / r.period_s,
-        r.measured_deg.abs() / r.period_s,
-        r.primitive,
-        r.period_s,
-        max_speed,
-        bound.to_degrees()
-    );
+    let bound = floatsim::reorient::primitive::bound_rate(family, axis, max_speed);
+    for r in rows.chunks(3).filter_map(|c| c.last()) {
+        super::outln!(
+            "  rotation rate about the turn's axis: {:.2}°/s predicted, {:.2}°/s measured ({:.2}° a cycle of {:.1} s: {}); the loops' bound at {:.1} rad/s: {:.2}°/s",
+            r.predicted_deg.abs() / r.period_s,
+            r.measured_deg.abs() / r.period_s,
+            r.predicted_deg.abs(),
+            r.period_s,
+            r.primitive,
+            max_speed,
+            bound.to_degrees()
+        );
+    }
     Ok(())
 }

@@ -14,7 +14,8 @@ use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
-use crate::reorient::primitive::{ranked, search, Scored};
+use crate::reorient::fourier::{optimise_axes, Limits};
+use crate::reorient::primitive::{search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
 
@@ -42,7 +43,8 @@ pub struct Cycle {
 pub struct Record {
     /// The primitive about the turn's axis.
     pub primitive: String,
-    /// Every loop the cycles may use: that one, then the best about world x, y and z.
+    /// Every loop the cycles may use: that one, then the fastest about world x, y and z (each
+    /// optimised from the fastest ellipse about its axis).
     pub loops: Vec<String>,
     /// Its largest amplitude [rad].
     pub max_amplitude: f64,
@@ -139,31 +141,38 @@ impl Guide {
             value: "no loop primitive fits the joint ranges".into(),
             valid: "a robot with two joints that can circle 0.1 rad around the posture",
         };
-        // One search serves every axis: a loop's rotation does not depend on the turn.
+        // One search serves every axis: a loop's rotation does not depend on the turn. The
+        // fastest ellipse about each axis starts the optimisation of its Fourier loop.
         let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
-        let best = ranked(&searched, &axis)
-            .into_iter()
-            .next()
-            .ok_or_else(none)?;
-        let mut loops = vec![best.clone()];
-        let axes = if settings.correct_off_axis {
-            vec![Vector3::x(), Vector3::y(), Vector3::z()]
-        } else {
-            Vec::new()
+        if searched.is_empty() {
+            return Err(none());
+        }
+        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
+        let limits = Limits {
+            speed,
+            max_amplitude: settings.max_amplitude,
+            safety_distance: setup.scenario.sca_safety_distance,
         };
-        for world in axes {
-            if let Some(l) = ranked(&searched, &world).into_iter().next() {
-                if loops.iter().all(|k| k.primitive != l.primitive) {
-                    loops.push(l);
+        let mut axes = vec![axis];
+        if settings.correct_off_axis {
+            for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                if axes.iter().all(|a| a.cross(&world).norm() > 1e-9) {
+                    axes.push(world);
                 }
             }
         }
+        let mut loops: Vec<Scored> = Vec::new();
+        for o in optimise_axes(&model, &robot, &q0, &searched, &axes, limits)? {
+            if loops.iter().all(|k| k.primitive != o.scored.primitive) {
+                loops.push(o.scored);
+            }
+        }
+        let best = loops[0].clone();
         // A loop turns the base the same way in the base's own frame whatever its attitude:
         // the rotations and errors are compared there.
         for l in &mut loops {
             l.rotation = r0.inverse() * l.rotation;
         }
-        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
         let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
         let (loop_index, amplitude, direction, _) = best_cycle(&loops, &(r0.inverse() * e0));
         let record = Record {

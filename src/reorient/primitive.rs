@@ -1,14 +1,17 @@
 //! Loop primitives: closed paths in joint space whose net base rotation (the geometric phase of
 //! `A(q) q̇ = 0`) turns a floating robot with zero angular momentum throughout.
 //!
-//! A primitive moves two joints (and, on a humanoid, their mirror images on the other side) on
-//! an ellipse `q = q₀ + a (1 − cos φ) e₁ + s a sin φ e₂` that starts and ends at the posture
-//! `q₀`; over a cycle `τ ∈ [0, 1]` the phase `φ(τ)` starts and stops at rest and runs at a
-//! constant rate in between (smooth ramps over the first and last fifth), so that the joints
-//! spend the cycle near their speed limit, not only its middle. The net rotation per cycle depends only on the path (not on the timing) and changes sign with
-//! its direction `s`. It is predicted by integrating the base twist `v_b = −A_b⁻¹ A_j q̇_j` along
-//! the path on the controller's model, and measured by driving the path into the physics'
-//! servos.
+//! A primitive is a truncated Fourier series per joint,
+//! `q_j(τ) = q₀_j + a Σ_{h=1..H} [c_jh (1 − cos hφ) + s d_jh sin hφ]`, that starts and ends at
+//! the posture `q₀`; over a cycle `τ ∈ [0, 1]` the phase `φ(τ)` starts and stops at rest and
+//! runs at a constant rate in between (smooth ramps over the first and last fifth), so that the
+//! joints spend the cycle near their speed limit, not only its middle. The two-hinge ellipse
+//! `q = q₀ + a (1 − cos φ) e₁ + s a sin φ e₂` (and its mirror joints on a humanoid) is the
+//! first harmonic on two joints ([`candidates`]); [`crate::reorient::fourier`] optimises the
+//! coefficients over several hinges and harmonics. The net rotation per cycle depends only on
+//! the path (not on the timing) and changes sign with its direction `s` (the loop run
+//! backwards). It is predicted by integrating the base twist `v_b = −A_b⁻¹ A_j q̇_j` along the
+//! path on the controller's model, and measured by driving the path into the physics' servos.
 
 use std::sync::Arc;
 
@@ -20,17 +23,57 @@ use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::parts::Robot;
 
 /// Steps per cycle of the prediction.
-const STEPS: usize = 400;
+pub const STEPS: usize = 400;
+
+/// One joint's part of a loop: its Fourier coefficients per unit amplitude.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Term {
+    /// The joint's qpos index.
+    pub qpos: usize,
+    /// `c_jh`, h = 1..H: the coefficients of `1 − cos hφ` (zero at the start and end).
+    pub cos: Vec<f64>,
+    /// `d_jh`, h = 1..H: the coefficients of `sin hφ` (their sign is the loop's direction).
+    pub sin: Vec<f64>,
+}
+
+impl Term {
+    /// `Σ_h [c_h (1 − cos hφ) + s d_h sin hφ]` and its derivative in φ.
+    fn at(&self, phi: f64, s: f64) -> (f64, f64) {
+        let (mut v, mut dv) = (0.0, 0.0);
+        for (k, (c, d)) in self.cos.iter().zip(&self.sin).enumerate() {
+            let h = (k + 1) as f64;
+            let (sn, cs) = ((h * phi).sin(), (h * phi).cos());
+            v += c * (1.0 - cs) + s * d * sn;
+            dv += h * (c * sn + s * d * cs);
+        }
+        (v, dv)
+    }
+
+    /// `max_φ |dq/dφ|` per unit amplitude: exact for one harmonic, sampled finely (and so
+    /// within 0.01 % of it) for more.
+    fn peak_slope(&self) -> f64 {
+        match (self.cos.as_slice(), self.sin.as_slice()) {
+            ([c], [d]) => c.hypot(*d),
+            _ => (0..PEAK_SAMPLES)
+                .map(|k| {
+                    let phi = std::f64::consts::TAU * k as f64 / PEAK_SAMPLES as f64;
+                    self.at(phi, 1.0).1.abs()
+                })
+                .fold(0.0, f64::max),
+        }
+    }
+}
+
+/// Phases sampled for the peak slope of a loop of several harmonics.
+const PEAK_SAMPLES: usize = 2048;
 
 /// A loop in joint space.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Primitive {
     /// A name from its joints, e.g. `RShSag+RShLat (mirrored)`.
     pub name: String,
-    /// (qpos index, coefficient) of the first direction `e₁`.
-    pub first: Vec<(usize, f64)>,
-    /// (qpos index, coefficient) of the second direction `e₂`.
-    pub second: Vec<(usize, f64)>,
+    /// The joints that move, each with its coefficients (all of one number of harmonics).
+    pub terms: Vec<Term>,
 }
 
 /// The fraction of a cycle over which the phase speeds up from rest (and, at its end, slows
@@ -64,28 +107,36 @@ pub fn phase(tau: f64) -> (f64, f64) {
 }
 
 impl Primitive {
+    /// The two-hinge ellipse `a (1 − cos φ) e₁ + s a sin φ e₂`, each direction given as (qpos
+    /// index, coefficient) pairs.
+    pub fn ellipse(name: String, first: &[(usize, f64)], second: &[(usize, f64)]) -> Self {
+        let term = |&(qpos, c): &(usize, f64), along_first: bool| Term {
+            qpos,
+            cos: vec![if along_first { c } else { 0.0 }],
+            sin: vec![if along_first { 0.0 } else { c }],
+        };
+        let terms = first
+            .iter()
+            .map(|t| term(t, true))
+            .chain(second.iter().map(|t| term(t, false)))
+            .collect();
+        Primitive { name, terms }
+    }
+
     /// The joint positions at `tau` of a cycle of amplitude `a` [rad] and direction `s` (±1),
     /// written over `q0` into `q`.
     pub fn posture(&self, q0: &[f64], a: f64, s: f64, tau: f64, q: &mut [f64]) {
         q.copy_from_slice(q0);
         let (phi, _) = phase(tau.clamp(0.0, 1.0));
-        for &(i, c) in &self.first {
-            q[i] += a * c * (1.0 - phi.cos());
-        }
-        for &(i, c) in &self.second {
-            q[i] += s * a * c * phi.sin();
+        for t in &self.terms {
+            q[t.qpos] += a * t.at(phi, s).0;
         }
     }
 
     /// The largest joint speed of a cycle of amplitude `a` lasting `period` [s] [rad/s]:
-    /// |dq/dt| ≤ a · dφ/dτ / T, and dφ/dτ peaks at [`PEAK_PHASE_RATE`].
+    /// |dq/dt| ≤ a · max_φ |dq/dφ| · dφ/dτ / T, and dφ/dτ peaks at [`PEAK_PHASE_RATE`].
     pub fn peak_speed(&self, a: f64, period: f64) -> f64 {
-        let c = self
-            .first
-            .iter()
-            .chain(&self.second)
-            .map(|(_, c)| c.abs())
-            .fold(0.0, f64::max);
+        let c = self.terms.iter().map(Term::peak_slope).fold(0.0, f64::max);
         a * c * PEAK_PHASE_RATE / period
     }
 
@@ -111,15 +162,31 @@ impl Primitive {
         a: f64,
         s: f64,
     ) -> Result<Vector3<f64>, MujocoError> {
+        self.predict_with(model, robot, q0, a, s, STEPS, |_| {})
+    }
+
+    /// [`Primitive::predict`] in `steps` steps, `visit` called on the configuration after each
+    /// (the base where the loop has turned it so far, the joints on the path).
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_with(
+        &self,
+        model: &Arc<Model>,
+        robot: &Robot,
+        q0: &[f64],
+        a: f64,
+        s: f64,
+        steps: usize,
+        mut visit: impl FnMut(&Configuration),
+    ) -> Result<Vector3<f64>, MujocoError> {
         let mut cfg = Configuration::new(model.clone(), q0)?;
         let mut cmm = CentroidalMomentum::new(robot.base);
         let r0 = cfg.pose(FrameRef::Body(robot.base)).rotation;
         let nv = model.nv();
         let (mut qa, mut qb) = (q0.to_vec(), q0.to_vec());
         let mut qdot = DVector::zeros(nv);
-        let dt = 1.0 / STEPS as f64;
+        let dt = 1.0 / steps as f64;
         let b = robot.base_dof;
-        for k in 0..STEPS {
+        for k in 0..steps {
             // Joint velocities by central differences of the path (its own joints, the base
             // coordinates of q0 unchanged), the base twist from CMC.
             let tau = (k as f64 + 0.5) * dt;
@@ -147,6 +214,7 @@ impl Primitive {
                 q[h.qpos] = qb[h.qpos];
             }
             cfg.set_qpos(&q)?;
+            visit(&cfg);
         }
         let r1 = cfg.pose(FrameRef::Body(robot.base)).rotation;
         Ok((r1 * r0.inverse()).scaled_axis())
@@ -231,11 +299,11 @@ pub fn candidates(model: &Model, robot: &Robot) -> Vec<Primitive> {
             let (Some(ia), Some(ib)) = (qpos(a), qpos(b)) else {
                 continue;
             };
-            out.push(Primitive {
-                name: format!("{a}+{b}"),
-                first: vec![(ia, 1.0)],
-                second: vec![(ib, 1.0)],
-            });
+            out.push(Primitive::ellipse(
+                format!("{a}+{b}"),
+                &[(ia, 1.0)],
+                &[(ib, 1.0)],
+            ));
             let (Some(ma), Some(mb)) = (mirror(a), mirror(b)) else {
                 continue;
             };
@@ -248,11 +316,11 @@ pub fn candidates(model: &Model, robot: &Robot) -> Vec<Primitive> {
             for (suffix, flip) in [("mirrored", 1.0), ("antisymmetric", -1.0)] {
                 let sa = if lateral(a) { -flip } else { flip };
                 let sb = if lateral(b) { -flip } else { flip };
-                out.push(Primitive {
-                    name: format!("{a}+{b} ({suffix})"),
-                    first: vec![(ia, 1.0), (ja, sa)],
-                    second: vec![(ib, 1.0), (jb, sb)],
-                });
+                out.push(Primitive::ellipse(
+                    format!("{a}+{b} ({suffix})"),
+                    &[(ia, 1.0), (ja, sa)],
+                    &[(ib, 1.0), (jb, sb)],
+                ));
             }
         }
     }
@@ -306,11 +374,12 @@ pub fn search(
     Ok(scored)
 }
 
-/// The highest rotation rate about `axis` (unit, world frame) [rad/s] any loop of the family
-/// reaches with joints no faster than `max_speed` [rad/s]: a loop's rotation grows with the
-/// area it encloses (about `a²`), its shortest cycle with its perimeter at the speed limit
-/// throughout (`2π a c / max_speed`, no ramps from rest), so the rate grows with `a` and peaks
-/// at the largest amplitude that fits; the best of the searched loops there.
+/// The highest rotation rate about `axis` (unit, world frame) [rad/s] that the loops `searched`
+/// (the ellipses and the optimised Fourier loops) reach with joints no faster than `max_speed`
+/// [rad/s]: a loop's rotation grows with the area it encloses (about `a²`), its shortest cycle
+/// with its length at the speed limit throughout (`2π a max_φ|dq/dφ| / max_speed`, no ramps from
+/// rest), so the rate grows with `a` and peaks at the largest amplitude that fits; the best of
+/// the loops there. No cycle the guide runs (ramped, at a fraction of the limit) is faster.
 pub fn bound_rate(searched: &[Scored], axis: &Vector3<f64>, max_speed: f64) -> f64 {
     searched
         .iter()

@@ -1,14 +1,16 @@
-//! The primitive table of a reorientation: for the best loop primitives about the turn's axis,
-//! at three amplitudes, the base rotation per cycle predicted on the controller's model and
-//! measured in the physics, the cycle period and the peak joint speed
-//! (`reorient_primitives.csv`, and a plot of rotation per cycle against amplitude).
+//! The primitive table of a reorientation: for the loops about the turn's axis (the optimised
+//! Fourier loop and the fastest two-hinge ellipse it started from), at three amplitudes, the
+//! base rotation per cycle predicted on the controller's model and measured in the physics, the
+//! cycle period and the peak joint speed (`reorient_primitives.csv`, and a plot of rotation per
+//! cycle against amplitude).
 
 use std::path::Path;
 
 use nalgebra::Vector3;
 
 use crate::config::setup::Setup;
-use crate::reorient::primitive::{ranked, search, Scored};
+use crate::reorient::fourier::{optimise_axes, Limits, Optimised};
+use crate::reorient::primitive::{search, Scored};
 use crate::report::atomic::{write_atomic_with, WriteError};
 use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
 use crate::robot::configuration::FrameRef;
@@ -46,18 +48,10 @@ pub fn search_of(
     )
 }
 
-/// The table for `setup` (at rest in its initial posture), the `primitives` best loops of
-/// `searched` ([`search_of`]) about the turn's axis, each at its largest amplitude and at ½
-/// and ¾ of it, cycles at `speed` [rad/s] peak.
-pub fn table(
-    setup: &Setup,
-    searched: &[Scored],
-    primitives: usize,
-    speed: f64,
-) -> Result<Vec<Row>, crate::mujoco::MujocoError> {
+/// The turn's axis of `setup` (unit, world frame; the vertical for no turn).
+pub fn turn_axis(setup: &Setup) -> Result<Vector3<f64>, crate::mujoco::MujocoError> {
     let model = setup.controller.model().clone();
-    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-    let q0 = setup.controller.configuration().qpos().to_vec();
+    let robot = crate::robot::parts::Robot::new(model, &setup.robot.names)?;
     let target = setup
         .scenario
         .attitude_target_rotation()
@@ -68,13 +62,52 @@ pub fn table(
         .pose(FrameRef::Body(robot.base))
         .rotation;
     let e0 = (target * r0.inverse()).scaled_axis();
-    let axis = if e0.norm() > 1e-9 {
+    Ok(if e0.norm() > 1e-9 {
         e0.normalize()
     } else {
         Vector3::z()
+    })
+}
+
+/// The Fourier loop about the turn's axis of `setup`, optimised from the fastest ellipse of
+/// `searched` ([`search_of`]) as the guide does, cycles peaking at `speed` [rad/s].
+pub fn optimised_of(
+    setup: &Setup,
+    searched: &[Scored],
+    speed: f64,
+    max_amplitude: f64,
+) -> Result<Optimised, crate::mujoco::MujocoError> {
+    let model = setup.controller.model().clone();
+    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    let limits = Limits {
+        speed,
+        max_amplitude,
+        safety_distance: setup.scenario.sca_safety_distance,
     };
+    let axis = turn_axis(setup)?;
+    optimise_axes(&model, &robot, &q0, searched, &[axis], limits)?
+        .pop()
+        .ok_or(crate::mujoco::MujocoError::Value {
+            what: "the loop optimisation".into(),
+            value: "no loop".into(),
+            valid: "one loop per axis",
+        })
+}
+
+/// The table for `setup` (at rest in its initial posture): each of `loops` at its largest
+/// amplitude and at ½ and ¾ of it, cycles at `speed` [rad/s] peak.
+pub fn table(
+    setup: &Setup,
+    loops: &[Scored],
+    speed: f64,
+) -> Result<Vec<Row>, crate::mujoco::MujocoError> {
+    let model = setup.controller.model().clone();
+    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    let axis = turn_axis(setup)?;
     let mut rows = Vec::new();
-    for best in ranked(searched, &axis).into_iter().take(primitives) {
+    for best in loops {
         for f in [0.5, 0.75, 1.0] {
             let a = best.amplitude * f;
             let period = (best.primitive.peak_speed(a, 1.0) / speed).max(1.0);
