@@ -19,7 +19,7 @@
 //! ellipses are not held to it, and turn about a third less in a run than predicted). The
 //! cycles are integrated in [`INNER_STEPS`] steps while searching; the loop found is then
 //! scaled toward the posture until it fits with the full steps, and kept only if its predicted
-//! rate beats the ellipse's (so the guide is never slower on paper than with the ellipses).
+//! rate beats that of the ellipse the guide chose before (the one that turns most per cycle).
 //!
 //! The optimiser is argmin's Nelder–Mead simplex: the cost is a numerical integration with
 //! penalty kinks (no gradient, and finite differences of it are noisy at the inner step count),
@@ -230,7 +230,8 @@ impl CostFunction for Problem<'_> {
 pub struct Optimised {
     /// The loop, scored at its amplitude (the largest joint offset from the posture, halved).
     pub scored: Scored,
-    /// The ellipse it started from (the fastest about the axis).
+    /// Today's ellipse about the axis (the one that turns most per cycle), kept where the
+    /// optimised loop is not faster.
     pub ellipse: Scored,
     /// Its cost's evaluations.
     pub evaluations: u64,
@@ -249,8 +250,8 @@ fn failed(e: impl std::fmt::Display) -> MujocoError {
 /// The loop that turns the base fastest about `axis` (unit, world frame, at the posture `q0`)
 /// on `model`, started from the fastest of the ellipses `ranked` about it
 /// ([`crate::reorient::primitive::ranked`]), on the channels of the fastest few, in
-/// [`RESTARTS`] Nelder–Mead runs of `iterations`; that ellipse itself where nothing faster
-/// fits.
+/// [`RESTARTS`] Nelder–Mead runs of `iterations`; the ellipse that turns most per cycle
+/// (`ranked`'s first) where nothing faster fits.
 pub fn optimise(
     model: &Arc<Model>,
     robot: &Robot,
@@ -264,10 +265,12 @@ pub fn optimise(
     // of the fastest few.
     let mut by_rate = ranked.to_vec();
     by_rate.sort_by(|x, y| rate(y, axis, limits.speed).total_cmp(&rate(x, axis, limits.speed)));
-    let ellipse = by_rate
+    let start = by_rate
         .first()
         .cloned()
         .ok_or_else(|| failed("no ellipse fits"))?;
+    // Today's choice: the ellipse that turns most per cycle about the axis.
+    let ellipse = ranked[0].clone();
     let pairs = CollisionPairs::new(model, robot.base)?;
     let loops: Vec<&Primitive> = by_rate
         .iter()
@@ -279,7 +282,7 @@ pub fn optimise(
     // channel 1's sine (the channels keep its joints' senses up to one sign each).
     let mut x0 = vec![0.0; 2 * HARMONICS * chans.len()];
     for (c, along_cos) in [(0, true), (1, false)] {
-        let t = ellipse.primitive.terms.iter().find(|t| {
+        let t = start.primitive.terms.iter().find(|t| {
             (if along_cos { t.cos[0] } else { t.sin[0] }) != 0.0
                 && chans[c].0.iter().any(|&(i, _)| i == t.qpos)
         });
@@ -293,10 +296,10 @@ pub fn optimise(
         };
         let v = if along_cos { t.cos[0] } else { t.sin[0] };
         let slot = 2 * HARMONICS * c + if along_cos { 0 } else { HARMONICS };
-        x0[slot] = ellipse.amplitude * v * sign;
+        x0[slot] = start.amplitude * v * sign;
     }
     // Turned to rotate along the axis: the sines' sign is the loop's direction.
-    if ellipse.rotation.dot(axis) < 0.0 {
+    if start.rotation.dot(axis) < 0.0 {
         for c in 0..chans.len() {
             for h in 0..HARMONICS {
                 x0[2 * HARMONICS * c + HARMONICS + h] *= -1.0;

@@ -15,7 +15,7 @@ use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::reorient::fourier::{optimise_axes, Limits};
-use crate::reorient::primitive::{search, Scored};
+use crate::reorient::primitive::{ranked, search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
 
@@ -43,8 +43,9 @@ pub struct Cycle {
 pub struct Record {
     /// The primitive about the turn's axis.
     pub primitive: String,
-    /// Every loop the cycles may use: that one, then the fastest about world x, y and z (each
-    /// optimised from the fastest ellipse about its axis).
+    /// Every loop the cycles may use: that one (the Fourier loop optimised about the turn's
+    /// axis, or the ellipse where it is not faster), then the best ellipses about world x, y
+    /// and z.
     pub loops: Vec<String>,
     /// Its largest amplitude [rad].
     pub max_amplitude: f64,
@@ -153,18 +154,20 @@ impl Guide {
             max_amplitude: settings.max_amplitude,
             safety_distance: setup.scenario.sca_safety_distance,
         };
-        let mut axes = vec![axis];
+        // The optimised loop about the turn's axis; for what it turns off the axis, the
+        // ellipses that turn most about the world's (optimised loops there, slower on paper
+        // than the ellipses, left the half turn 6° short at 90 s).
+        let first = optimise_axes(&model, &robot, &q0, &searched, &[axis], limits)?
+            .pop()
+            .ok_or_else(none)?;
+        let mut loops = vec![first.scored];
         if settings.correct_off_axis {
             for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                if axes.iter().all(|a| a.cross(&world).norm() > 1e-9) {
-                    axes.push(world);
+                if let Some(l) = ranked(&searched, &world).into_iter().next() {
+                    if loops.iter().all(|k| k.primitive != l.primitive) {
+                        loops.push(l);
+                    }
                 }
-            }
-        }
-        let mut loops: Vec<Scored> = Vec::new();
-        for o in optimise_axes(&model, &robot, &q0, &searched, &axes, limits)? {
-            if loops.iter().all(|k| k.primitive != o.scored.primitive) {
-                loops.push(o.scored);
             }
         }
         let best = loops[0].clone();
