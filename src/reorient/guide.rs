@@ -24,6 +24,7 @@ use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
+use crate::reorient::fourier::{optimise_axes, Limits};
 use crate::reorient::primitive::{ranked, search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
@@ -52,7 +53,9 @@ pub struct Cycle {
 pub struct Record {
     /// The primitive about the turn's axis.
     pub primitive: String,
-    /// Every loop the cycles may use: that one, then the best about world x, y and z.
+    /// Every loop the cycles may use: that one (the Fourier loop optimised about the turn's
+    /// axis, or the ellipse where it is not faster), then the best ellipses about world x, y
+    /// and z.
     pub loops: Vec<String>,
     /// Its largest amplitude [rad].
     pub max_amplitude: f64,
@@ -171,31 +174,40 @@ impl Guide {
             value: "no loop primitive fits the joint ranges".into(),
             valid: "a robot with two joints that can circle 0.1 rad around the posture",
         };
-        // One search serves every axis: a loop's rotation does not depend on the turn.
+        // One search serves every axis: a loop's rotation does not depend on the turn. The
+        // fastest ellipse about each axis starts the optimisation of its Fourier loop.
         let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
-        let best = ranked(&searched, &axis)
-            .into_iter()
-            .next()
-            .ok_or_else(none)?;
-        let mut loops = vec![best.clone()];
-        let axes = if settings.correct_off_axis {
-            vec![Vector3::x(), Vector3::y(), Vector3::z()]
-        } else {
-            Vec::new()
+        if searched.is_empty() {
+            return Err(none());
+        }
+        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
+        let limits = Limits {
+            speed,
+            max_amplitude: settings.max_amplitude,
+            safety_distance: setup.scenario.sca_safety_distance,
         };
-        for world in axes {
-            if let Some(l) = ranked(&searched, &world).into_iter().next() {
-                if loops.iter().all(|k| k.primitive != l.primitive) {
-                    loops.push(l);
+        // The optimised loop about the turn's axis; for what it turns off the axis, the
+        // ellipses that turn most about the world's (optimised loops there, slower on paper
+        // than the ellipses, left the half turn 6° short at 90 s).
+        let first = optimise_axes(&model, &robot, &q0, &searched, &[axis], limits)?
+            .pop()
+            .ok_or_else(none)?;
+        let mut loops = vec![first.scored];
+        if settings.correct_off_axis {
+            for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                if let Some(l) = ranked(&searched, &world).into_iter().next() {
+                    if loops.iter().all(|k| k.primitive != l.primitive) {
+                        loops.push(l);
+                    }
                 }
             }
         }
+        let best = loops[0].clone();
         // A loop turns the base the same way in the base's own frame whatever its attitude:
         // the rotations and errors are compared there.
         for l in &mut loops {
             l.rotation = r0.inverse() * l.rotation;
         }
-        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
         let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
         let (loop_index, amplitude, direction, _) = best_cycle(&loops, &(r0.inverse() * e0));
         let record = Record {
