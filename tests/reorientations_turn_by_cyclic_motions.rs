@@ -55,11 +55,15 @@ fn a_ninety_degree_yaw_ends_within_its_tolerances_bit_for_bit() {
         record["posture_from_nominal_rad"].as_f64().unwrap() < 0.25,
         "{record}"
     );
+    // The table: the guide's loop about the axis at three amplitudes (for a yaw the fastest
+    // ellipse, which the optimised loop does not beat; otherwise the ellipse follows it).
     let table = std::fs::read_to_string(a.join("reorient_primitives.csv")).unwrap();
-    assert_eq!(
-        table.lines().count(),
-        1 + 2 * 3,
-        "two primitives at three amplitudes:\n{table}"
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "one primitive at three amplitudes:\n{table}");
+    let primitive = record["primitive"].as_str().unwrap();
+    assert!(
+        rows.iter().all(|r| r.starts_with(&format!("{primitive},"))),
+        "the guide's loop {primitive}:\n{table}"
     );
     // Bit-repeatable: the same run from its own config.toml, shorter (20 s: 4 cycles).
     let config = std::fs::read_to_string(a.join("config.toml")).unwrap();

@@ -13,6 +13,7 @@ use floatsim::robot::frames::quat_wxyz;
 
 use floatsim::config::scenario::{ReorientSettings, Scenario};
 use floatsim::config::setup::Setup;
+use floatsim::reorient::guide::{plan_loops, Guide};
 use floatsim::reorient::table;
 use floatsim::report::run_dir::RunDir;
 use floatsim::report::verdict::Verdict;
@@ -155,7 +156,7 @@ pub fn run(a: Args) -> Result<()> {
     let initial = floatsim::runs::view::initial_data(&model);
     let target = turn * quat_wxyz(&initial.qpos()[base + 3..base + 7]);
     scenario.attitude_target = Some([target.w, target.i, target.j, target.k]);
-    let setup = Setup::new(scenario.clone())?;
+    let mut setup = Setup::new(scenario.clone())?;
     let dir = match &a.out {
         Some(p) => RunDir::create(p)?,
         None => RunDir::next_free(Path::new("runs"), "reorient")?,
@@ -163,15 +164,20 @@ pub fn run(a: Args) -> Result<()> {
     super::install_interrupt();
     // The primitive table: the optimised loop about the turn's axis and the fastest ellipse it
     // started from, at three amplitudes.
-    let speed = scenario.max_joint_velocity * ReorientSettings::default().speed_fraction;
-    let searched = table::search_of(&setup, a.max_amplitude)?;
-    let optimised = table::optimised_of(&setup, &searched, speed, a.max_amplitude)?;
+    // The loops are searched and optimised once, for the table and the guide.
+    let settings = scenario.reorient.expect("set above");
+    let speed = scenario.max_joint_velocity * settings.speed_fraction;
+    let planned = plan_loops(&setup, &settings)?;
+    let (searched, optimised) = (&planned.searched, &planned.optimised);
     let mut loops = vec![optimised.scored.clone()];
     if optimised.ellipse.primitive != optimised.scored.primitive {
         loops.push(optimised.ellipse.clone());
     }
     let rows = table::table(&setup, &loops, speed)?;
     table::write(dir.path(), &rows)?;
+    let guide = Guide::with_loops(&setup, settings, &planned)
+        .map_err(floatsim::config::setup::SetupError::from)?;
+    setup.controller.set_supervisor(Box::new(guide));
     let outcome = super::run_with_bar(setup, None, &dir, "reorient")?;
     let s = &outcome.summary;
     let att = s.attitude.unwrap_or_default();

@@ -24,7 +24,7 @@ use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
-use crate::reorient::fourier::{optimise_axes, Limits};
+use crate::reorient::fourier::{optimise_axes, Limits, Optimised};
 use crate::reorient::primitive::{ranked, search, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
@@ -151,47 +151,110 @@ fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f
         .expect("at least one loop")
 }
 
+/// The loops a guide plays, found once for a turn: every ellipse searched (each axis ranks
+/// them) and the Fourier loop optimised about the turn's axis, started from the fastest of them.
+#[derive(Debug, Clone)]
+pub struct GuideLoops {
+    /// The ellipse search at the initial posture.
+    pub searched: Vec<Scored>,
+    /// The loop optimised about the turn's axis.
+    pub optimised: Optimised,
+}
+
+/// The turn's axis on `setup`'s controller model (z when there is no turn), its target and
+/// its initial attitude.
+fn turn_of(
+    setup: &Setup,
+    base: BodyId,
+) -> (Vector3<f64>, UnitQuaternion<f64>, UnitQuaternion<f64>) {
+    let target = setup
+        .scenario
+        .attitude_target_rotation()
+        .expect("a reorientation has an attitude target (checked in Scenario::validate)");
+    let r0 = setup
+        .controller
+        .configuration()
+        .pose(FrameRef::Body(base))
+        .rotation;
+    let e0 = (target * r0.inverse()).scaled_axis();
+    let axis = if e0.norm() > 1e-9 {
+        e0.normalize()
+    } else {
+        Vector3::z()
+    };
+    (axis, target, r0)
+}
+
+/// No loop fits the robot.
+fn no_loop() -> MujocoError {
+    MujocoError::Value {
+        what: "reorientation".into(),
+        value: "no loop primitive fits the joint ranges".into(),
+        valid: "a robot with two joints that can circle 0.1 rad around the posture",
+    }
+}
+
+/// The loops of a turn of `setup` under `settings`: one search serves every axis (a loop's
+/// rotation does not depend on the turn), and the fastest ellipse about the turn's axis starts
+/// the optimisation of its Fourier loop.
+pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoops, MujocoError> {
+    let model = setup.controller.model().clone();
+    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    let (axis, _, _) = turn_of(setup, robot.base);
+    let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
+    if searched.is_empty() {
+        return Err(no_loop());
+    }
+    let optimised = optimise_axes(
+        &model,
+        &robot,
+        &q0,
+        &searched,
+        &[axis],
+        limits_of(setup, settings),
+    )?
+    .pop()
+    .ok_or_else(no_loop)?;
+    Ok(GuideLoops {
+        searched,
+        optimised,
+    })
+}
+
+/// The optimisation's limits for `setup` under `settings`.
+fn limits_of(setup: &Setup, settings: &ReorientSettings) -> Limits {
+    Limits {
+        speed: setup.scenario.max_joint_velocity * settings.speed_fraction,
+        max_amplitude: settings.max_amplitude,
+        safety_distance: setup.scenario.sca_safety_distance,
+    }
+}
+
 impl Guide {
     /// For `setup` (its controller's model, initial posture and attitude target).
     pub fn new(setup: &Setup, settings: ReorientSettings) -> Result<Self, MujocoError> {
-        let cfg = setup.controller.configuration();
+        let loops = plan_loops(setup, &settings)?;
+        Self::with_loops(setup, settings, &loops)
+    }
+
+    /// For `setup`, playing `planned` ([`plan_loops`] of the same setup and settings).
+    pub fn with_loops(
+        setup: &Setup,
+        settings: ReorientSettings,
+        planned: &GuideLoops,
+    ) -> Result<Self, MujocoError> {
         let model = setup.controller.model().clone();
         let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-        let q0 = cfg.qpos().to_vec();
-        let target = setup
-            .scenario
-            .attitude_target_rotation()
-            .expect("a reorientation has an attitude target (checked in Scenario::validate)");
-        let r0 = cfg.pose(FrameRef::Body(robot.base)).rotation;
+        let q0 = setup.controller.configuration().qpos().to_vec();
+        let (_, target, r0) = turn_of(setup, robot.base);
         let e0 = (target * r0.inverse()).scaled_axis();
-        let axis = if e0.norm() > 1e-9 {
-            e0.normalize()
-        } else {
-            Vector3::z()
-        };
-        let none = || MujocoError::Value {
-            what: "reorientation".into(),
-            value: "no loop primitive fits the joint ranges".into(),
-            valid: "a robot with two joints that can circle 0.1 rad around the posture",
-        };
-        // One search serves every axis: a loop's rotation does not depend on the turn. The
-        // fastest ellipse about each axis starts the optimisation of its Fourier loop.
-        let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
-        if searched.is_empty() {
-            return Err(none());
-        }
-        let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
-        let limits = Limits {
-            speed,
-            max_amplitude: settings.max_amplitude,
-            safety_distance: setup.scenario.sca_safety_distance,
-        };
+        let searched = &planned.searched;
+        let speed = limits_of(setup, &settings).speed;
         // The optimised loop about the turn's axis; for what it turns off the axis, the
         // ellipses that turn most about the world's (optimised loops there, slower on paper
         // than the ellipses, left the half turn 6° short at 90 s).
-        let first = optimise_axes(&model, &robot, &q0, &searched, &[axis], limits)?
-            .pop()
-            .ok_or_else(none)?;
+        let first = planned.optimised.clone();
         let mut loops = vec![first.scored];
         if settings.correct_off_axis {
             for world in [Vector3::x(), Vector3::y(), Vector3::z()] {

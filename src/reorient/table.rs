@@ -9,8 +9,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::config::setup::Setup;
-use crate::reorient::fourier::{optimise_axes, Limits, Optimised};
-use crate::reorient::primitive::{search, Scored};
+use crate::reorient::primitive::Scored;
 use crate::report::atomic::{write_atomic_with, WriteError};
 use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
 use crate::robot::configuration::FrameRef;
@@ -32,22 +31,6 @@ pub struct Row {
     pub peak_joint_speed: f64,
 }
 
-/// The primitive search of `setup` (its controller's model at its initial posture), amplitudes
-/// up to `max_amplitude` [rad]: what the table and the guide both rank.
-pub fn search_of(
-    setup: &Setup,
-    max_amplitude: f64,
-) -> Result<Vec<Scored>, crate::mujoco::MujocoError> {
-    let model = setup.controller.model().clone();
-    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-    search(
-        &model,
-        &robot,
-        setup.controller.configuration().qpos(),
-        max_amplitude,
-    )
-}
-
 /// The turn's axis of `setup` (unit, world frame; the vertical for no turn).
 pub fn turn_axis(setup: &Setup) -> Result<Vector3<f64>, crate::mujoco::MujocoError> {
     let model = setup.controller.model().clone();
@@ -67,32 +50,6 @@ pub fn turn_axis(setup: &Setup) -> Result<Vector3<f64>, crate::mujoco::MujocoErr
     } else {
         Vector3::z()
     })
-}
-
-/// The Fourier loop about the turn's axis of `setup`, optimised from the fastest ellipse of
-/// `searched` ([`search_of`]) as the guide does, cycles peaking at `speed` [rad/s].
-pub fn optimised_of(
-    setup: &Setup,
-    searched: &[Scored],
-    speed: f64,
-    max_amplitude: f64,
-) -> Result<Optimised, crate::mujoco::MujocoError> {
-    let model = setup.controller.model().clone();
-    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-    let q0 = setup.controller.configuration().qpos().to_vec();
-    let limits = Limits {
-        speed,
-        max_amplitude,
-        safety_distance: setup.scenario.sca_safety_distance,
-    };
-    let axis = turn_axis(setup)?;
-    optimise_axes(&model, &robot, &q0, searched, &[axis], limits)?
-        .pop()
-        .ok_or(crate::mujoco::MujocoError::Value {
-            what: "the loop optimisation".into(),
-            value: "no loop".into(),
-            valid: "one loop per axis",
-        })
 }
 
 /// The table for `setup` (at rest in its initial posture): each of `loops` at its largest

@@ -171,8 +171,9 @@ fn run_claimed(
     let plan = RunPlan::of(&setup, source.as_deref());
     plan.begin(dir)?;
     let recorder = Recorder::to_file(&dir.file("timeseries.csv"), &plan.layout)?;
-    // A reorientation's cyclic motions: a supervisor of the stack's tasks.
-    if let Some(settings) = plan.scenario.reorient {
+    // A reorientation's cyclic motions: a supervisor of the stack's tasks (unless the caller
+    // made it, with loops it had searched already).
+    if let (Some(settings), None) = (plan.scenario.reorient, setup.controller.supervisor()) {
         let guide = crate::reorient::guide::Guide::new(&setup, settings)
             .map_err(crate::config::setup::SetupError::from)?;
         setup.controller.set_supervisor(Box::new(guide));
