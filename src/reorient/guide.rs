@@ -543,11 +543,7 @@ mod tests {
 
     fn about(name: &str, rotation: Vector3<f64>) -> Scored {
         Scored {
-            primitive: Primitive {
-                name: name.into(),
-                first: vec![(7, 1.0)],
-                second: vec![(8, 1.0)],
-            },
+            primitive: Primitive::ellipse(name.into(), &[(7, 1.0)], &[(8, 1.0)]),
             amplitude: 0.5,
             rotation,
         }

@@ -12,7 +12,7 @@ use crate::vision::pixel_source::{Clean, PixelSource};
 
 /// Above this many candidate regions one full-frame crop is cheaper than many small ones.
 const MAX_CROPS: usize = 64;
-/// Fewest grid rows per half of a split scan: below it a thread costs more than it saves.
+/// Fewest grid rows per thread of a split scan: below it a thread costs more than it saves.
 const SPLIT_ROWS: usize = 16;
 
 /// Which search produced the last result; only speed differs.
@@ -151,15 +151,19 @@ impl Pipeline {
     ) -> Vec<(usize, usize)> {
         // A computed frame's rows split in two when a core is spare: the hits come in the
         // same order as from one thread.
+        // Alternate rows, so that each thread gets its share of the blobs (whose pixels cost
+        // most to read).
         if image.computed() && ys.len() >= 2 * SPLIT_ROWS && crate::cores::spare() > 0 {
-            let half = ys.len() / 2;
-            let (top, bottom) = std::thread::scope(|s| {
-                let bottom = s.spawn(|| self.scan_rows(image, xs, ys, half..ys.len()));
-                let top = self.scan_rows(image, xs, ys, 0..half);
-                (top, bottom.join())
+            let (even, odd) = std::thread::scope(|s| {
+                let odd = s.spawn(|| self.scan_rows(image, xs, ys, (1..ys.len()).step_by(2)));
+                let even = self.scan_rows(image, xs, ys, (0..ys.len()).step_by(2));
+                (even, odd.join())
             });
-            if let Ok(bottom) = bottom {
-                return [top, bottom].concat();
+            if let Ok(odd) = odd {
+                let mut hits = [even, odd].concat();
+                // Row by row as one thread finds them: stable, and a row is one thread's.
+                hits.sort_by_key(|&(_, j)| j);
+                return hits;
             }
         }
         self.scan_rows(image, xs, ys, 0..ys.len())
@@ -171,7 +175,7 @@ impl Pipeline {
         image: &P,
         xs: &[u32],
         ys: &[u32],
-        rows: std::ops::Range<usize>,
+        rows: impl Iterator<Item = usize>,
     ) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
         let mut row = Vec::with_capacity(xs.len());
@@ -419,10 +423,10 @@ mod tests {
     use crate::vision::disturbed_frame::DisturbedFrame;
     use image::{Rgb, RgbImage};
 
-    /// A split scan finds the hits of a scan in one piece, in the same order, on disturbed frames
+    /// A scan split over alternate rows finds the hits of a scan in one piece, in the same order, on disturbed frames
     /// with green squares scattered over a grey ground.
     #[test]
-    fn a_scan_split_in_two_finds_the_hits_of_one_scan_in_order() {
+    fn a_scan_split_over_alternate_rows_finds_the_hits_of_one_scan_in_order() {
         let pipeline = Pipeline::new(FeatureSettings::default()).expect("valid");
         let mut image = RgbImage::from_pixel(320, 240, Rgb([120, 124, 118]));
         for s in 0..40u32 {
@@ -444,12 +448,13 @@ mod tests {
             assert!(frame.computed());
             let whole = pipeline.scan_rows(&frame, &xs, &ys, 0..ys.len());
             assert!(whole.len() > 40, "σ {sigma}: {} hits", whole.len());
-            let half = ys.len() / 2;
-            let split = [
-                pipeline.scan_rows(&frame, &xs, &ys, 0..half),
-                pipeline.scan_rows(&frame, &xs, &ys, half..ys.len()),
+            let mut split = [
+                pipeline.scan_rows(&frame, &xs, &ys, (0..ys.len()).step_by(2)),
+                pipeline.scan_rows(&frame, &xs, &ys, (1..ys.len()).step_by(2)),
             ]
             .concat();
+            assert_ne!(split, whole, "σ {sigma}: the halves interleave");
+            split.sort_by_key(|&(_, j)| j);
             assert_eq!(split, whole, "σ {sigma}");
             assert_eq!(pipeline.scan(&frame, &xs, &ys), whole, "σ {sigma}");
         }
