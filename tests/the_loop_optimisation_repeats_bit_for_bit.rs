@@ -1,23 +1,16 @@
 //! Large reorientations: the loop optimisation is deterministic (fixed simplex, fixed iteration
 //! counts): the same inputs give the same loop, coefficient for coefficient, bit for bit.
 
-use floatsim::config::scenario::{ReorientSettings, Scenario};
-use floatsim::config::setup::Setup;
+mod common;
+
+use floatsim::config::scenario::ReorientSettings;
 use floatsim::reorient::fourier::{optimise, Limits};
 use floatsim::reorient::primitive::{ranked, search};
-use floatsim::robot::parts::Robot;
 use nalgebra::Vector3;
 
 #[test]
 fn two_optimisations_of_the_pitch_loop_give_the_same_bits() {
-    let setup = Setup::new(Scenario {
-        images: false,
-        ..Scenario::default()
-    })
-    .unwrap();
-    let model = setup.controller.model().clone();
-    let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
-    let q0 = setup.controller.configuration().qpos().to_vec();
+    let (setup, model, robot, q0) = common::controller_at_rest();
     let settings = ReorientSettings::default();
     let limits = Limits {
         speed: setup.scenario.max_joint_velocity * settings.speed_fraction,

@@ -3,23 +3,16 @@
 //! Fourier loop optimised about the axis) is above the rate of every loop's cycle as the guide
 //! runs it, and scales with the speed limit.
 
-use floatsim::config::scenario::{ReorientSettings, Scenario};
-use floatsim::config::setup::Setup;
+mod common;
+
+use floatsim::config::scenario::ReorientSettings;
 use floatsim::reorient::fourier::{optimise_axes, Limits};
 use floatsim::reorient::primitive::{bound_rate, search};
-use floatsim::robot::parts::Robot;
 use nalgebra::Vector3;
 
 #[test]
 fn the_bound_is_above_every_cycles_rate_and_scales_with_the_speed_limit() {
-    let setup = Setup::new(Scenario {
-        images: false,
-        ..Scenario::default()
-    })
-    .unwrap();
-    let model = setup.controller.model().clone();
-    let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
-    let q0 = setup.controller.configuration().qpos().to_vec();
+    let (setup, model, robot, q0) = common::controller_at_rest();
     let ellipses = search(&model, &robot, &q0, 0.5).unwrap();
     let limit = setup.scenario.max_joint_velocity;
     let speed = limit * ReorientSettings::default().speed_fraction;

@@ -4,24 +4,17 @@
 //! about one axis), it stays inside every joint's range (less the margin) and beyond the SCA
 //! safety distance at every step of its cycle, which the ellipses do not.
 
-use floatsim::config::scenario::{ReorientSettings, Scenario};
-use floatsim::config::setup::Setup;
+mod common;
+
+use floatsim::config::scenario::ReorientSettings;
 use floatsim::reorient::fourier::{optimise_axes, rate, Limits, RANGE_MARGIN};
 use floatsim::reorient::primitive::search;
 use floatsim::robot::collision_pairs::CollisionPairs;
-use floatsim::robot::parts::Robot;
 use nalgebra::Vector3;
 
 #[test]
 fn each_axis_loop_is_as_fast_as_its_ellipse_and_a_fourier_loop_keeps_ranges_and_sca() {
-    let setup = Setup::new(Scenario {
-        images: false,
-        ..Scenario::default()
-    })
-    .unwrap();
-    let model = setup.controller.model().clone();
-    let robot = Robot::new(model.clone(), &setup.robot.names).unwrap();
-    let q0 = setup.controller.configuration().qpos().to_vec();
+    let (setup, model, robot, q0) = common::controller_at_rest();
     let settings = ReorientSettings::default();
     let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
     let limits = Limits {

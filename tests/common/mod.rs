@@ -167,3 +167,17 @@ pub fn green_dots(w: u32, h: u32, seed: u8, discs: &[(f64, f64, f64)]) -> image:
         }
     })
 }
+
+/// The default scenario's setup (images off), its controller's model, robot and initial
+/// posture: what the loop searches of a reorientation start from.
+pub fn controller_at_rest() -> (floatsim::config::setup::Setup, Arc<Model>, Robot, Vec<f64>) {
+    let setup = floatsim::config::setup::Setup::new(floatsim::config::scenario::Scenario {
+        images: false,
+        ..Default::default()
+    })
+    .expect("the default scenario sets up");
+    let model = setup.controller.model().clone();
+    let robot = Robot::new(model.clone(), &setup.robot.names).expect("COMAN's names");
+    let q0 = setup.controller.configuration().qpos().to_vec();
+    (setup, model, robot, q0)
+}
