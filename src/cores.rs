@@ -47,3 +47,22 @@ impl Drop for Claim {
         BUSY.fetch_sub(1, Ordering::Relaxed);
     }
 }
+
+/// `(a(), b())`, with `b` on a second thread when a core is spare (else one after the other).
+/// A panic in either reaches the caller, as it would from one thread.
+pub fn join<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    if spare() == 0 {
+        return (a(), b());
+    }
+    std::thread::scope(|s| {
+        let b = s.spawn(b);
+        let a = a();
+        match b.join() {
+            Ok(b) => (a, b),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    })
+}

@@ -161,16 +161,16 @@ pub struct GuideLoops {
     pub optimised: Optimised,
 }
 
-/// The turn's axis on `setup`'s controller model (z when there is no turn), its target and
-/// its initial attitude.
-fn turn_of(
+/// The turn of `setup` on its controller's model, base `base`: its axis (unit, world frame;
+/// the vertical for no turn), its target and the initial attitude.
+pub fn turn_of(
     setup: &Setup,
     base: BodyId,
 ) -> (Vector3<f64>, UnitQuaternion<f64>, UnitQuaternion<f64>) {
     let target = setup
         .scenario
         .attitude_target_rotation()
-        .expect("a reorientation has an attitude target (checked in Scenario::validate)");
+        .unwrap_or_else(UnitQuaternion::identity);
     let r0 = setup
         .controller
         .configuration()

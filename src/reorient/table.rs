@@ -12,7 +12,6 @@ use crate::config::setup::Setup;
 use crate::reorient::primitive::Scored;
 use crate::report::atomic::{write_atomic_with, WriteError};
 use crate::report::plots::{draw, Figure, FigureInfo, Series, Stroke};
-use crate::robot::configuration::FrameRef;
 
 /// One row.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -35,21 +34,7 @@ pub struct Row {
 pub fn turn_axis(setup: &Setup) -> Result<Vector3<f64>, crate::mujoco::MujocoError> {
     let model = setup.controller.model().clone();
     let robot = crate::robot::parts::Robot::new(model, &setup.robot.names)?;
-    let target = setup
-        .scenario
-        .attitude_target_rotation()
-        .unwrap_or_else(nalgebra::UnitQuaternion::identity);
-    let r0 = setup
-        .controller
-        .configuration()
-        .pose(FrameRef::Body(robot.base))
-        .rotation;
-    let e0 = (target * r0.inverse()).scaled_axis();
-    Ok(if e0.norm() > 1e-9 {
-        e0.normalize()
-    } else {
-        Vector3::z()
-    })
+    Ok(crate::reorient::guide::turn_of(setup, robot.base).0)
 }
 
 /// The table for `setup` (at rest in its initial posture): each of `loops` at its largest

@@ -210,10 +210,10 @@ impl DisturbedFrame {
                 first.push(x);
                 second.push(y);
             }
-            std::thread::scope(|s| {
-                s.spawn(|| bound_bands(bottom, row_bytes, tx, second));
-                bound_bands(top, row_bytes, tx, first);
-            });
+            crate::cores::join(
+                || bound_bands(top, row_bytes, tx, first),
+                || bound_bands(bottom, row_bytes, tx, second),
+            );
         } else {
             bound_bands(raw, row_bytes, tx, tiles.into());
         }

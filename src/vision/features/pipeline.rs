@@ -154,17 +154,14 @@ impl Pipeline {
         // Alternate rows, so that each thread gets its share of the blobs (whose pixels cost
         // most to read).
         if image.computed() && ys.len() >= 2 * SPLIT_ROWS && crate::cores::spare() > 0 {
-            let (even, odd) = std::thread::scope(|s| {
-                let odd = s.spawn(|| self.scan_rows(image, xs, ys, (1..ys.len()).step_by(2)));
-                let even = self.scan_rows(image, xs, ys, (0..ys.len()).step_by(2));
-                (even, odd.join())
-            });
-            if let Ok(odd) = odd {
-                let mut hits = [even, odd].concat();
-                // Row by row as one thread finds them: stable, and a row is one thread's.
-                hits.sort_by_key(|&(_, j)| j);
-                return hits;
-            }
+            let (even, odd) = crate::cores::join(
+                || self.scan_rows(image, xs, ys, (0..ys.len()).step_by(2)),
+                || self.scan_rows(image, xs, ys, (1..ys.len()).step_by(2)),
+            );
+            let mut hits = [even, odd].concat();
+            // Row by row as one thread finds them: stable, and a row is one thread's.
+            hits.sort_by_key(|&(_, j)| j);
+            return hits;
         }
         self.scan_rows(image, xs, ys, 0..ys.len())
     }
