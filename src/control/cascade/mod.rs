@@ -338,11 +338,16 @@ impl CascadeWorkspace {
     fn level_cost(&mut self, level: &CascadeLevel, eps: f64) {
         let h = &mut self.problem.hessian;
         let g = &mut self.problem.gradient;
-        h.fill_with_identity();
-        *h *= eps;
+        // ε I, written directly (the same numbers as `I · ε`: ε is finite and not negative).
+        let n = h.nrows();
+        let hs = h.as_mut_slice();
+        hs.fill(0.0);
+        for i in 0..n {
+            hs[i + i * n] = eps;
+        }
         g.fill(0.0);
         for term in level.active_terms() {
-            if term.jacobian.is_square() && term.jacobian.is_identity(0.0) {
+            if term.jacobian.is_square() && is_identity(&term.jacobian) {
                 // A posture task (J = I): JᵀWJ is diag(W) and JᵀWv is W∘v, no products needed.
                 for (i, w) in term.weight.iter().enumerate() {
                     h[(i, i)] += w;
@@ -374,10 +379,10 @@ impl CascadeWorkspace {
         }
         // The upper triangle from the lower: Cholesky reads one triangle and Clarabel the other,
         // so both must hold the same numbers.
-        let n = h.nrows();
+        let hs = h.as_mut_slice();
         for c in 0..n {
             for i in c + 1..n {
-                h[(c, i)] = h[(i, c)];
+                hs[c + i * n] = hs[i + c * n];
             }
         }
     }
@@ -394,6 +399,28 @@ impl CascadeWorkspace {
             .position(|v| !v.is_finite())
             .map(|i| format!("gradient[{i}]"))
     }
+}
+
+/// `m.is_identity(0.0)` (entries within a relative `f64::EPSILON` of I's), checked over the
+/// storage: most entries are exactly I's, which settles them without the tolerance.
+fn is_identity(m: &nalgebra::DMatrix<f64>) -> bool {
+    let n = m.nrows();
+    m.as_slice().iter().enumerate().all(|(k, &v)| {
+        let e = if k % (n + 1) == 0 { 1.0 } else { 0.0 };
+        v == e || relative_eq(v, e)
+    })
+}
+
+/// approx's `relative_eq!(a, b, epsilon = 0.0)` for f64 (what `is_identity(0.0)` applies).
+fn relative_eq(a: f64, b: f64) -> bool {
+    if a == b {
+        return true;
+    }
+    if a.is_infinite() || b.is_infinite() {
+        return false;
+    }
+    let diff = (a - b).abs();
+    diff <= 0.0 || diff <= a.abs().max(b.abs()) * f64::EPSILON
 }
 
 /// Checks the terms' shapes and weights, and, with `entries`, that every number is finite.

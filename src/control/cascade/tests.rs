@@ -363,3 +363,31 @@ fn rejects_bad_tasks_constraints_and_eps() {
     );
     assert_eq!(ihqp.solve(3, &[], &[]).unwrap_err(), IhqpError::NoLevels);
 }
+
+#[test]
+fn the_identity_check_is_nalgebras_with_no_absolute_tolerance() {
+    let n = 5;
+    let mut cases = vec![DMatrix::<f64>::identity(n, n), DMatrix::zeros(n, n)];
+    for (i, j, v) in [
+        (0, 0, 1.0 + f64::EPSILON),
+        (2, 2, 1.0 + 4.0 * f64::EPSILON),
+        (1, 1, 1.0 - f64::EPSILON / 2.0),
+        (3, 1, 1e-300),
+        (1, 3, -0.0),
+        (4, 4, f64::NAN),
+        (0, 4, f64::INFINITY),
+        (2, 2, f64::INFINITY),
+    ] {
+        let mut m = DMatrix::<f64>::identity(n, n);
+        m[(i, j)] = v;
+        cases.push(m);
+    }
+    let verdicts: Vec<bool> = cases.iter().map(is_identity).collect();
+    let nalgebras: Vec<bool> = cases.iter().map(|m| m.is_identity(0.0)).collect();
+    assert_eq!(verdicts, nalgebras);
+    // Both kinds occur, so the comparison means something.
+    assert!(
+        verdicts.contains(&true) && verdicts.contains(&false),
+        "{verdicts:?}"
+    );
+}
