@@ -1,6 +1,7 @@
 //! Large reorientations: cyclic joint motions whose geometric phase turns the floating robot
 //! with zero momentum (as a falling cat or an astronaut does), then `ATT` for what is left.
 
+pub mod bound;
 pub mod fourier;
 pub mod guide;
 pub mod primitive;
