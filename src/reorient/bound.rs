@@ -13,9 +13,10 @@
 //!
 //! `ω_max = ½ κ R √k v`
 //!
-//! whatever its shape, harmonics or timing: a circle of radius R in the plane of largest
-//! curvature reaches it. κ is the largest over [`SAMPLES`] postures drawn in B (and B's centre),
-//! not a maximum proven over the continuum.
+//! whatever its shape, harmonics or timing. Only a circle of radius R run at √k v in the plane of
+//! largest curvature would reach it, which neither the box nor the per-joint limit allows: it is a
+//! ceiling, not a rate to aim for. κ is the largest over [`SAMPLES`] postures drawn in B (and B's
+//! centre), not a maximum proven over the continuum.
 
 use std::sync::Arc;
 
