@@ -97,14 +97,14 @@ impl DisturbedFrame {
     }
 
     /// [`draws`](Self::draws) of the pixels with raster indices `pixels`, side by side.
-    #[inline]
+    #[inline(always)]
     fn draws_lanes(&self, pixels: [u32; LANES]) -> [[u32; 4]; LANES] {
         let (lo, hi) = (self.index as u32, (self.index >> 32) as u32);
         philox4x32_lanes(pixels.map(|p| [p, lo, hi, 0]), self.key)
     }
 
     /// For each `x` of `xs`, `f(x, block of (x, y))`: the blocks drawn [`LANES`] at a time.
-    #[inline]
+    #[inline(always)]
     fn each_draw(&self, xs: &[u32], y: u32, mut f: impl FnMut(u32, [u32; 4])) {
         let row = y * self.clean.width();
         for chunk in xs.chunks(LANES) {
@@ -120,13 +120,13 @@ impl DisturbedFrame {
     }
 
     /// The salt or pepper that replaces the pixel, if its draw says so.
-    #[inline]
+    #[inline(always)]
     fn salt(&self, draw: u32) -> Option<[u8; 3]> {
         ((draw >> 1) < self.salt_pepper).then(|| if draw & 1 == 1 { [255; 3] } else { [0; 3] })
     }
 
     /// The three channels' noise offsets of the pixel whose block is `d`.
-    #[inline]
+    #[inline(always)]
     fn offsets(&self, d: [u32; 4]) -> [i32; 3] {
         match &self.noise {
             Some(g) => [g.sample(d[0]), g.sample(d[1]), g.sample(d[2])],
@@ -181,6 +181,19 @@ impl DisturbedFrame {
         (shifted(lo, k), shifted(hi, k))
     }
 
+    /// What bounds the blurred (or clean) pixels of row `y`.
+    fn row_optics(&self, y: u32) -> RowOptics<'_> {
+        let w = self.clean.width() as usize;
+        match &self.blur {
+            Some(_) => {
+                let tx = self.tiles_x as usize;
+                let at = (y / TILE) as usize * tx;
+                RowOptics::Tiles(std::array::from_fn(|c| &self.tiles[c][at..at + tx]))
+            }
+            None => RowOptics::Clean(&self.clean.as_raw()[y as usize * w * 3..][..w * 3]),
+        }
+    }
+
     fn senses(&self) -> bool {
         self.noise.is_some() || self.salt_pepper > 0
     }
@@ -230,6 +243,35 @@ impl DisturbedFrame {
     }
 }
 
+/// The channel ranges of one row's pixels before the sensor.
+enum RowOptics<'a> {
+    /// The row's tiles' ranges (`r, g, b` minima, then maxima), of a blurred frame.
+    Tiles([&'a [u8]; 6]),
+    /// The row's clean RGB bytes, exact.
+    Clean(&'a [u8]),
+}
+
+impl RowOptics<'_> {
+    /// The range of pixel `x` of the row.
+    #[inline(always)]
+    fn bounds(&self, x: u32) -> ([u8; 3], [u8; 3]) {
+        match self {
+            RowOptics::Tiles(t) => {
+                let at = (x / TILE) as usize;
+                (
+                    [t[0][at], t[1][at], t[2][at]],
+                    [t[3][at], t[4][at], t[5][at]],
+                )
+            }
+            RowOptics::Clean(row) => {
+                let p = &row[x as usize * 3..][..3];
+                let p = [p[0], p[1], p[2]];
+                (p, p)
+            }
+        }
+    }
+}
+
 /// Fewest bands of tiles per half of a split [`DisturbedFrame::bound_tiles`].
 const SPLIT_BANDS: usize = 16;
 
@@ -242,6 +284,10 @@ const SPLIT_BANDS: usize = 16;
 fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]>) {
     let tile = TILE as usize;
     let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+    let (mut lo2, mut hi2) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+    // Tiles with all their TILE pixels in the row; a short last one is bounded pixel by pixel.
+    let whole = (row_bytes / 3 / tile).min(tx);
+    let span = tile * 3;
     for (j, band) in raw.chunks(row_bytes * tile).enumerate() {
         // Down the band's rows, byte by byte.
         lo.copy_from_slice(&band[..row_bytes]);
@@ -252,9 +298,9 @@ fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]
                 *u = (*u).max(v);
             }
         }
-        // Across each tile's pixels, channel by channel.
-        for t in 0..tx {
-            let bytes = t * tile * 3..((t + 1) * tile * 3).min(row_bytes);
+        let at = j * tx;
+        for t in whole..tx {
+            let bytes = t * span..((t + 1) * span).min(row_bytes);
             let (mut l, mut u) = ([255u8; 3], [0u8; 3]);
             for (pl, pu) in lo[bytes.clone()]
                 .chunks_exact(3)
@@ -265,12 +311,41 @@ fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]
                     u[c] = u[c].max(pu[c]);
                 }
             }
-            let at = j * tx + t;
             for c in 0..3 {
-                tiles[c][at] = l[c];
-                tiles[c + 3][at] = u[c];
+                tiles[c][at + t] = l[c];
+                tiles[c + 3][at + t] = u[c];
             }
         }
+        // Across the pixels, as whole-row byte operations that vectorise: byte `i` becomes the
+        // range of channel `i mod 3` over the pixels `i/3 ..= i/3 + 3`, read at each tile's start.
+        across(&mut lo, &mut lo2, u8::min);
+        across(&mut hi, &mut hi2, u8::max);
+        for (c, plane) in tiles.iter_mut().enumerate() {
+            let (from, channel) = if c < 3 { (&lo, c) } else { (&hi, c - 3) };
+            let starts = from.chunks_exact(span).map(|tile| tile[channel]);
+            for (t, v) in plane[at..at + whole].iter_mut().zip(starts) {
+                *t = v;
+            }
+        }
+    }
+}
+
+/// `v[i] ← keep(v[i], v[i + 3], v[i + 6], v[i + 9])` (one channel over four pixels) wherever
+/// all four are in `v`; `pairs` is scratch space of `v`'s length.
+fn across(v: &mut [u8], pairs: &mut [u8], keep: impl Fn(u8, u8) -> u8 + Copy) {
+    let n = v.len();
+    if n < 12 {
+        return;
+    }
+    for ((p, &a), &b) in pairs[..n - 3].iter_mut().zip(&v[..n - 3]).zip(&v[3..]) {
+        *p = keep(a, b);
+    }
+    for ((o, &a), &b) in v[..n - 9]
+        .iter_mut()
+        .zip(&pairs[..n - 9])
+        .zip(&pairs[6..n - 3])
+    {
+        *o = keep(a, b);
     }
 }
 
@@ -289,7 +364,7 @@ fn widen_both(
 }
 
 /// `p + k` per channel, clamped to 0–255.
-#[inline]
+#[inline(always)]
 fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
     [0, 1, 2].map(|c| (i32::from(p[c]) + k[c]).clamp(0, 255) as u8)
 }
@@ -347,11 +422,23 @@ impl PixelSource for DisturbedFrame {
 
     fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
         out.clear();
-        if self.senses() {
-            self.each_draw(xs, y, |x, d| out.push(self.bounds_with(x, y, d)));
-        } else {
+        if !self.senses() {
             out.extend(xs.iter().map(|&x| self.bounds_with(x, y, [0; 4])));
+            return;
         }
+        // The row's tile ranges (or clean pixels) are looked up once, so that the loop over the
+        // samples holds only the draws and their shifts: the scan's cost per sample.
+        let optics = self.row_optics(y);
+        self.each_draw(xs, y, |x, d| {
+            let (lo, hi) = optics.bounds(x);
+            out.push(match self.salt(d[3]) {
+                Some(s) => (s, s),
+                None => {
+                    let k = self.offsets(d);
+                    (shifted(lo, k), shifted(hi, k))
+                }
+            });
+        });
     }
 
     fn computed(&self) -> bool {
@@ -421,8 +508,8 @@ impl PixelSource for DisturbedFrame {
 mod tests {
     use super::*;
 
-    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, on a
-    /// frame whose last band is short.
+    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, and
+    /// each tile's own, on a frame whose last band and last column of tiles are short.
     #[test]
     fn bands_bounded_in_two_halves_give_the_ranges_of_one_pass() {
         let (w, h) = (97u32, 155u32);
@@ -450,7 +537,23 @@ mod tests {
         bound_bands(top, row_bytes, tx, first);
         bound_bands(bottom, row_bytes, tx, second);
         assert_eq!(halves, whole);
-        assert!(whole[3].iter().zip(&whole[0]).all(|(hi, lo)| hi >= lo));
+        // Each tile's range is that of its own pixels, channel by channel.
+        for (t, (i, j)) in (0..ty)
+            .flat_map(|j| (0..tx).map(move |i| (i, j)))
+            .enumerate()
+        {
+            let pixels: Vec<[u8; 3]> = (0..TILE * TILE)
+                .map(|p| (i as u32 * TILE + p % TILE, j as u32 * TILE + p / TILE))
+                .filter(|&(x, y)| x < w && y < h)
+                .map(|(x, y)| image.get_pixel(x, y).0)
+                .collect();
+            for c in 0..3 {
+                let lo = pixels.iter().map(|p| p[c]).min();
+                let hi = pixels.iter().map(|p| p[c]).max();
+                assert_eq!(Some(whole[c][t]), lo, "tile ({i}, {j}), channel {c}");
+                assert_eq!(Some(whole[c + 3][t]), hi, "tile ({i}, {j}), channel {c}");
+            }
+        }
     }
 
     /// The grid scan's rows of bounds, drawn [`LANES`] pixels at a time (with a short last

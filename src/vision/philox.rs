@@ -31,7 +31,10 @@ pub fn philox4x32(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
 
 /// [`philox4x32`] of `N` counters under one key, computed side by side: the lanes' multiplies
 /// are independent, so the processor overlaps them instead of waiting on one chain of ten rounds.
-#[inline]
+///
+/// Kept out of line: inlined into a row loop, rustc 1.95 (LLVM 22) at opt-level 3 vectorised it
+/// with spills, slower, and on some shapes gave blocks that differ from [`philox4x32`]'s.
+#[inline(never)]
 pub fn philox4x32_lanes<const N: usize>(counters: [[u32; 4]; N], key: [u32; 2]) -> [[u32; 4]; N] {
     let mut c = counters;
     let [mut k0, mut k1] = key;

@@ -8,19 +8,27 @@
 /// Offsets at or beyond ±255 clamp alike on an 8-bit channel: the table stops there.
 const REACH: i32 = 255;
 
+/// Columns of the table, one per offset of `−REACH ..= REACH`.
+const COLUMNS: usize = (2 * REACH + 1) as usize;
+
+/// Bits of a column's entry that hold its threshold (at most 2³², so 33 bits).
+const THRESHOLD_BITS: u64 = (1 << 33) - 1;
+
+/// Where a column's entry keeps its alias.
+const ALIAS_SHIFT: u32 = 48;
+
 /// The law of `round(σ z)`, `z ~ N(0, 1)`, on `−255 ..= 255` (the tails folded onto the ends).
 #[derive(Debug, Clone)]
 pub struct RoundedGaussian {
-    /// `P(keep column i)` · 2³² for each column.
-    threshold: Vec<u64>,
-    /// The column's other outcome.
-    alias: Vec<u16>,
+    /// Per column, `P(keep column i)` · 2³² in the low bits and the column's other outcome
+    /// from bit [`ALIAS_SHIFT`]: one load per draw.
+    table: Box<[u64; COLUMNS]>,
 }
 
 impl RoundedGaussian {
     /// The offsets of Gaussian noise of standard deviation `sigma` > 0 [intensity levels].
     pub fn new(sigma: f64) -> Self {
-        let n = (2 * REACH + 1) as usize;
+        let n = COLUMNS;
         let mass: Vec<f64> = (0..n)
             .map(|i| {
                 let k = f64::from(i as i32 - REACH);
@@ -47,26 +55,29 @@ impl RoundedGaussian {
         for i in small.into_iter().chain(large) {
             scaled[i] = 1.0;
         }
-        let threshold = scaled
-            .iter()
-            .map(|&p| (p.clamp(0.0, 1.0) * 4_294_967_296.0).round() as u64)
-            .collect();
-        RoundedGaussian { threshold, alias }
+        let mut table = Box::new([0u64; COLUMNS]);
+        for ((entry, &p), &a) in table.iter_mut().zip(&scaled).zip(&alias) {
+            let threshold = (p.clamp(0.0, 1.0) * 4_294_967_296.0).round() as u64;
+            *entry = threshold | u64::from(a) << ALIAS_SHIFT;
+        }
+        RoundedGaussian { table }
     }
 
     /// The offset for the uniform 32-bit word `u`.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, u: u32) -> i32 {
         // The high half of u · n picks the column, the low half (uniform given the column) the side.
-        let m = u64::from(u) * self.threshold.len() as u64;
+        let m = u64::from(u) * COLUMNS as u64;
+        // Below COLUMNS: u < 2³².
         let column = (m >> 32) as usize;
         let side = m & 0xffff_ffff;
-        let k = if side < self.threshold[column] {
-            column
+        let entry = self.table[column];
+        let k = if side < entry & THRESHOLD_BITS {
+            column as i32
         } else {
-            usize::from(self.alias[column])
+            (entry >> ALIAS_SHIFT) as i32
         };
-        k as i32 - REACH
+        k - REACH
     }
 }
 
