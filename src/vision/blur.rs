@@ -86,6 +86,25 @@ impl BlurKernel {
             i64::from(height) - 1,
         );
         let mut sum = [0u32; 3];
+        let (x0, y0) = (i64::from(x) - r, i64::from(y) - r);
+        if x0 >= 0 && x0 + 2 * r <= last_x && y0 >= 0 && y0 + 2 * r <= last_y {
+            // Away from the borders the taps are contiguous runs: the same whole sums, without
+            // a clamp per tap.
+            let n = self.weights.len();
+            for (j, &wj) in self.weights.iter().enumerate() {
+                let at = (y0 as usize + j) * row_bytes + x0 as usize * 3;
+                let mut h = [0u32; 3];
+                for (&wi, p) in self.weights.iter().zip(rgb[at..at + n * 3].chunks_exact(3)) {
+                    h[0] += wi * u32::from(p[0]);
+                    h[1] += wi * u32::from(p[1]);
+                    h[2] += wi * u32::from(p[2]);
+                }
+                for c in 0..3 {
+                    sum[c] += wj * h[c];
+                }
+            }
+            return sum.map(Self::round);
+        }
         for (j, &wj) in self.weights.iter().enumerate() {
             let y = (i64::from(y) + j as i64 - r).clamp(0, last_y) as usize;
             let row = &rgb[y * row_bytes..(y + 1) * row_bytes];
@@ -119,5 +138,34 @@ mod tests {
         let w = k.weights();
         // e^(−1/2) between the centre and its neighbour, to the 10-bit rounding.
         assert!((f64::from(w[4]) / f64::from(w[3]) - (-0.5f64).exp()).abs() < 0.01);
+    }
+
+    /// A pixel blurred alone, away from the borders or near them, is the weighted sum over the
+    /// replicated-border image.
+    #[test]
+    fn a_pixel_blurred_alone_is_the_sum_over_the_replicated_image() {
+        let (w, h) = (23u32, 17u32);
+        let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 37 % 251) as u8).collect();
+        for sigma in [1.0, 2.0] {
+            let k = BlurKernel::new(sigma);
+            let r = i64::from(k.radius());
+            for y in 0..h {
+                for x in 0..w {
+                    let mut sum = [0u32; 3];
+                    for (j, &wj) in k.weights().iter().enumerate() {
+                        for (i, &wi) in k.weights().iter().enumerate() {
+                            let px = (i64::from(x) + i as i64 - r).clamp(0, i64::from(w) - 1);
+                            let py = (i64::from(y) + j as i64 - r).clamp(0, i64::from(h) - 1);
+                            let at = (py as usize * w as usize + px as usize) * 3;
+                            for c in 0..3 {
+                                sum[c] += wj * wi * u32::from(rgb[at + c]);
+                            }
+                        }
+                    }
+                    let want = sum.map(BlurKernel::round);
+                    assert_eq!(k.pixel(&rgb, w, h, x, y), want, "σ {sigma}, ({x}, {y})");
+                }
+            }
+        }
     }
 }

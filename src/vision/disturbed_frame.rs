@@ -35,6 +35,9 @@ pub struct DisturbedFrame {
     /// Per channel (`r, g, b` minima, then maxima) and tile, the range of every pixel the blur
     /// of a pixel of the tile reads.
     tiles: [Vec<u8>; 6],
+    /// The same ranges tile by tile (`lo`, then `hi`, then two bytes of padding): one load per
+    /// sample of the scan.
+    ranges: Vec<[u8; 8]>,
     tiles_x: u32,
     /// Horizontal blur sums of the region being prepared.
     sums: Vec<u32>,
@@ -55,6 +58,7 @@ impl DisturbedFrame {
             salt_pepper: (salt_pepper.clamp(0.0, 1.0) * f64::from(1u32 << 31)).round() as u32,
             blur: (blur > 0.0).then(|| BlurKernel::new(blur)),
             tiles: Default::default(),
+            ranges: Vec::new(),
             tiles_x: 0,
             sums: Vec::new(),
             scratch: Vec::new(),
@@ -161,9 +165,8 @@ impl DisturbedFrame {
         let (lo, hi) = match &self.blur {
             // A blurred value is a weighted mean of the pixels within the radius.
             Some(_) => {
-                let at = ((y / TILE) * self.tiles_x + x / TILE) as usize;
-                let b = |c: usize| self.tiles[c][at];
-                ([b(0), b(1), b(2)], [b(3), b(4), b(5)])
+                let r = self.ranges[((y / TILE) * self.tiles_x + x / TILE) as usize];
+                ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
             }
             None => {
                 let p = self.clean.get_pixel(x, y).0;
@@ -188,7 +191,7 @@ impl DisturbedFrame {
             Some(_) => {
                 let tx = self.tiles_x as usize;
                 let at = (y / TILE) as usize * tx;
-                RowOptics::Tiles(std::array::from_fn(|c| &self.tiles[c][at..at + tx]))
+                RowOptics::Tiles(&self.ranges[at..at + tx])
             }
             None => RowOptics::Clean(&self.clean.as_raw()[y as usize * w * 3..][..w * 3]),
         }
@@ -240,13 +243,24 @@ impl DisturbedFrame {
             }
         }
         self.tiles_x = tx as u32;
+        let [a, b, c, d, e, f] = &self.tiles;
+        self.ranges.clear();
+        self.ranges.extend(
+            a.iter()
+                .zip(b)
+                .zip(c)
+                .zip(d)
+                .zip(e)
+                .zip(f)
+                .map(|(((((&a, &b), &c), &d), &e), &f)| [a, b, c, d, e, f, 0, 0]),
+        );
     }
 }
 
 /// The channel ranges of one row's pixels before the sensor.
 enum RowOptics<'a> {
     /// The row's tiles' ranges (`r, g, b` minima, then maxima), of a blurred frame.
-    Tiles([&'a [u8]; 6]),
+    Tiles(&'a [[u8; 8]]),
     /// The row's clean RGB bytes, exact.
     Clean(&'a [u8]),
 }
@@ -257,11 +271,8 @@ impl RowOptics<'_> {
     fn bounds(&self, x: u32) -> ([u8; 3], [u8; 3]) {
         match self {
             RowOptics::Tiles(t) => {
-                let at = (x / TILE) as usize;
-                (
-                    [t[0][at], t[1][at], t[2][at]],
-                    [t[3][at], t[4][at], t[5][at]],
-                )
+                let r = t[(x / TILE) as usize];
+                ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
             }
             RowOptics::Clean(row) => {
                 let p = &row[x as usize * 3..][..3];
@@ -420,24 +431,41 @@ impl PixelSource for DisturbedFrame {
         self.bounds_with(x, y, d)
     }
 
-    fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
+    fn candidates_row(
+        &self,
+        xs: &[u32],
+        y: u32,
+        test: impl Fn([u8; 3], [u8; 3]) -> bool,
+        out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
+    ) {
         out.clear();
         if !self.senses() {
-            out.extend(xs.iter().map(|&x| self.bounds_with(x, y, [0; 4])));
+            for (i, &x) in xs.iter().enumerate() {
+                let (lo, hi) = self.bounds_with(x, y, [0; 4]);
+                if test(lo, hi) {
+                    out.push((i, lo, hi));
+                }
+            }
             return;
         }
         // The row's tile ranges (or clean pixels) are looked up once, so that the loop over the
-        // samples holds only the draws and their shifts: the scan's cost per sample.
+        // samples holds only the draws, their shifts and the test (inlined: what it does not
+        // read of the bounds is computed only for the samples kept).
         let optics = self.row_optics(y);
+        let mut i = 0;
         self.each_draw(xs, y, |x, d| {
             let (lo, hi) = optics.bounds(x);
-            out.push(match self.salt(d[3]) {
+            let (lo, hi) = match self.salt(d[3]) {
                 Some(s) => (s, s),
                 None => {
                     let k = self.offsets(d);
                     (shifted(lo, k), shifted(hi, k))
                 }
-            });
+            };
+            if test(lo, hi) {
+                out.push((i, lo, hi));
+            }
+            i += 1;
         });
     }
 
@@ -556,10 +584,11 @@ mod tests {
         }
     }
 
-    /// The grid scan's rows of bounds, drawn [`LANES`] pixels at a time (with a short last
-    /// chunk), are the bounds of each pixel alone, and hold the pixel.
+    /// The grid scan's rows of candidates, drawn [`LANES`] pixels at a time (with a short last
+    /// chunk), are the samples whose bounds, each pixel's alone, pass the test, and the bounds
+    /// hold the pixel.
     #[test]
-    fn a_row_of_bounds_drawn_side_by_side_is_each_pixels_bounds() {
+    fn a_row_of_candidates_drawn_side_by_side_is_each_pixels_bounds() {
         let image = RgbImage::from_fn(53, 7, |x, y| {
             image::Rgb([(x * 5) as u8, (y * 30 + x) as u8, (200 - x * 3) as u8])
         });
@@ -570,13 +599,28 @@ mod tests {
             let xs: Vec<u32> = (0..53).step_by(3).collect();
             let mut row = Vec::new();
             for y in 0..7 {
-                frame.bounds_row(&xs, y, &mut row);
+                frame.candidates_row(&xs, y, |_, _| true, &mut row);
                 assert_eq!(row.len(), xs.len());
-                for (&x, &(lo, hi)) in xs.iter().zip(&row) {
+                for (i, &(at, lo, hi)) in row.iter().enumerate() {
+                    let x = xs[i];
+                    assert_eq!(at, i);
                     assert_eq!((lo, hi), frame.bounds(x, y), "σ {sigma}, ({x}, {y})");
                     let p = frame.pixel(x, y);
                     assert!((0..3).all(|c| lo[c] <= p[c] && p[c] <= hi[c]), "({x}, {y})");
                 }
+                // A test that keeps some: the same samples as the pixels' own bounds pass.
+                let test = |lo: [u8; 3], hi: [u8; 3]| u32::from(hi[1]) + 20 > u32::from(lo[0]);
+                frame.candidates_row(&xs, y, test, &mut row);
+                let want: Vec<(usize, [u8; 3], [u8; 3])> = xs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &x)| {
+                        let (lo, hi) = frame.bounds(x, y);
+                        (i, lo, hi)
+                    })
+                    .filter(|&(_, lo, hi)| test(lo, hi))
+                    .collect();
+                assert_eq!(row, want, "σ {sigma}, row {y}");
             }
         }
     }

@@ -24,12 +24,24 @@ pub trait PixelSource {
         (p, p)
     }
 
-    /// [`bounds`](Self::bounds) of the pixels `(x, y)` for each `x` of `xs`, into `out` (cleared
-    /// first): the grid scan reads a row of samples at once, which a disturbed frame draws side
-    /// by side.
-    fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
+    /// The samples `(x, y)`, `x` of `xs`, whose [`bounds`](Self::bounds) pass `test`, as
+    /// `(index into xs, lo, hi)`, into `out` (cleared first): the grid scan reads a row of
+    /// samples at once, which a disturbed frame draws side by side, and keeps the few that may
+    /// be green.
+    fn candidates_row(
+        &self,
+        xs: &[u32],
+        y: u32,
+        test: impl Fn([u8; 3], [u8; 3]) -> bool,
+        out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
+    ) {
         out.clear();
-        out.extend(xs.iter().map(|&x| self.bounds(x, y)));
+        for (i, &x) in xs.iter().enumerate() {
+            let (lo, hi) = self.bounds(x, y);
+            if test(lo, hi) {
+                out.push((i, lo, hi));
+            }
+        }
     }
 
     /// Whether reading a pixel computes it (a disturbed frame): a scan of such a frame is worth

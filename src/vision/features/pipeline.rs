@@ -175,15 +175,13 @@ impl Pipeline {
         rows: impl Iterator<Item = usize>,
     ) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
-        let mut row = Vec::with_capacity(xs.len());
+        let mut row = Vec::new();
         for j in rows {
             let y = ys[j];
             // Bounds first: a disturbed frame then computes few pixels exactly.
-            image.bounds_row(xs, y, &mut row);
-            for (i, (&x, &(lo, hi))) in xs.iter().zip(&row).enumerate() {
-                if !self.may_be_green(lo, hi) {
-                    continue;
-                }
+            image.candidates_row(xs, y, |lo, hi| self.may_be_green(lo, hi), &mut row);
+            for &(i, lo, hi) in &row {
+                let x = xs[i];
                 let green = lo == hi || self.is_green(&image.pixel(x, y));
                 if green && self.has_green_runs(image, x, y) {
                     hits.push((i, j));
