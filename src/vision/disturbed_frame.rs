@@ -35,6 +35,9 @@ pub struct DisturbedFrame {
     /// Per channel (`r, g, b` minima, then maxima) and tile, the range of every pixel the blur
     /// of a pixel of the tile reads.
     tiles: [Vec<u8>; 6],
+    /// The same ranges tile by tile (`lo`, then `hi`, then two bytes of padding): one load per
+    /// sample of the scan.
+    ranges: Vec<[u8; 8]>,
     tiles_x: u32,
     /// Horizontal blur sums of the region being prepared.
     sums: Vec<u32>,
@@ -55,6 +58,7 @@ impl DisturbedFrame {
             salt_pepper: (salt_pepper.clamp(0.0, 1.0) * f64::from(1u32 << 31)).round() as u32,
             blur: (blur > 0.0).then(|| BlurKernel::new(blur)),
             tiles: Default::default(),
+            ranges: Vec::new(),
             tiles_x: 0,
             sums: Vec::new(),
             scratch: Vec::new(),
@@ -97,14 +101,14 @@ impl DisturbedFrame {
     }
 
     /// [`draws`](Self::draws) of the pixels with raster indices `pixels`, side by side.
-    #[inline]
+    #[inline(always)]
     fn draws_lanes(&self, pixels: [u32; LANES]) -> [[u32; 4]; LANES] {
         let (lo, hi) = (self.index as u32, (self.index >> 32) as u32);
         philox4x32_lanes(pixels.map(|p| [p, lo, hi, 0]), self.key)
     }
 
     /// For each `x` of `xs`, `f(x, block of (x, y))`: the blocks drawn [`LANES`] at a time.
-    #[inline]
+    #[inline(always)]
     fn each_draw(&self, xs: &[u32], y: u32, mut f: impl FnMut(u32, [u32; 4])) {
         let row = y * self.clean.width();
         for chunk in xs.chunks(LANES) {
@@ -120,13 +124,13 @@ impl DisturbedFrame {
     }
 
     /// The salt or pepper that replaces the pixel, if its draw says so.
-    #[inline]
+    #[inline(always)]
     fn salt(&self, draw: u32) -> Option<[u8; 3]> {
         ((draw >> 1) < self.salt_pepper).then(|| if draw & 1 == 1 { [255; 3] } else { [0; 3] })
     }
 
     /// The three channels' noise offsets of the pixel whose block is `d`.
-    #[inline]
+    #[inline(always)]
     fn offsets(&self, d: [u32; 4]) -> [i32; 3] {
         match &self.noise {
             Some(g) => [g.sample(d[0]), g.sample(d[1]), g.sample(d[2])],
@@ -161,9 +165,8 @@ impl DisturbedFrame {
         let (lo, hi) = match &self.blur {
             // A blurred value is a weighted mean of the pixels within the radius.
             Some(_) => {
-                let at = ((y / TILE) * self.tiles_x + x / TILE) as usize;
-                let b = |c: usize| self.tiles[c][at];
-                ([b(0), b(1), b(2)], [b(3), b(4), b(5)])
+                let r = self.ranges[((y / TILE) * self.tiles_x + x / TILE) as usize];
+                ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
             }
             None => {
                 let p = self.clean.get_pixel(x, y).0;
@@ -179,6 +182,19 @@ impl DisturbedFrame {
         // Adding an offset and clamping keeps the order of values.
         let k = self.offsets(d);
         (shifted(lo, k), shifted(hi, k))
+    }
+
+    /// What bounds the blurred (or clean) pixels of row `y`.
+    fn row_optics(&self, y: u32) -> RowOptics<'_> {
+        let w = self.clean.width() as usize;
+        match &self.blur {
+            Some(_) => {
+                let tx = self.tiles_x as usize;
+                let at = (y / TILE) as usize * tx;
+                RowOptics::Tiles(&self.ranges[at..at + tx])
+            }
+            None => RowOptics::Clean(&self.clean.as_raw()[y as usize * w * 3..][..w * 3]),
+        }
     }
 
     fn senses(&self) -> bool {
@@ -227,6 +243,43 @@ impl DisturbedFrame {
             }
         }
         self.tiles_x = tx as u32;
+        let [a, b, c, d, e, f] = &self.tiles;
+        self.ranges.clear();
+        self.ranges.extend(
+            a.iter()
+                .zip(b)
+                .zip(c)
+                .zip(d)
+                .zip(e)
+                .zip(f)
+                .map(|(((((&a, &b), &c), &d), &e), &f)| [a, b, c, d, e, f, 0, 0]),
+        );
+    }
+}
+
+/// The channel ranges of one row's pixels before the sensor.
+enum RowOptics<'a> {
+    /// The row's tiles' ranges (`r, g, b` minima, then maxima), of a blurred frame.
+    Tiles(&'a [[u8; 8]]),
+    /// The row's clean RGB bytes, exact.
+    Clean(&'a [u8]),
+}
+
+impl RowOptics<'_> {
+    /// The range of pixel `x` of the row.
+    #[inline(always)]
+    fn bounds(&self, x: u32) -> ([u8; 3], [u8; 3]) {
+        match self {
+            RowOptics::Tiles(t) => {
+                let r = t[(x / TILE) as usize];
+                ([r[0], r[1], r[2]], [r[3], r[4], r[5]])
+            }
+            RowOptics::Clean(row) => {
+                let p = &row[x as usize * 3..][..3];
+                let p = [p[0], p[1], p[2]];
+                (p, p)
+            }
+        }
     }
 }
 
@@ -242,6 +295,10 @@ const SPLIT_BANDS: usize = 16;
 fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]>) {
     let tile = TILE as usize;
     let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+    let (mut lo2, mut hi2) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
+    // Tiles with all their TILE pixels in the row; a short last one is bounded pixel by pixel.
+    let whole = (row_bytes / 3 / tile).min(tx);
+    let span = tile * 3;
     for (j, band) in raw.chunks(row_bytes * tile).enumerate() {
         // Down the band's rows, byte by byte.
         lo.copy_from_slice(&band[..row_bytes]);
@@ -252,9 +309,9 @@ fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]
                 *u = (*u).max(v);
             }
         }
-        // Across each tile's pixels, channel by channel.
-        for t in 0..tx {
-            let bytes = t * tile * 3..((t + 1) * tile * 3).min(row_bytes);
+        let at = j * tx;
+        for t in whole..tx {
+            let bytes = t * span..((t + 1) * span).min(row_bytes);
             let (mut l, mut u) = ([255u8; 3], [0u8; 3]);
             for (pl, pu) in lo[bytes.clone()]
                 .chunks_exact(3)
@@ -265,12 +322,41 @@ fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]
                     u[c] = u[c].max(pu[c]);
                 }
             }
-            let at = j * tx + t;
             for c in 0..3 {
-                tiles[c][at] = l[c];
-                tiles[c + 3][at] = u[c];
+                tiles[c][at + t] = l[c];
+                tiles[c + 3][at + t] = u[c];
             }
         }
+        // Across the pixels, as whole-row byte operations that vectorise: byte `i` becomes the
+        // range of channel `i mod 3` over the pixels `i/3 ..= i/3 + 3`, read at each tile's start.
+        across(&mut lo, &mut lo2, u8::min);
+        across(&mut hi, &mut hi2, u8::max);
+        for (c, plane) in tiles.iter_mut().enumerate() {
+            let (from, channel) = if c < 3 { (&lo, c) } else { (&hi, c - 3) };
+            let starts = from.chunks_exact(span).map(|tile| tile[channel]);
+            for (t, v) in plane[at..at + whole].iter_mut().zip(starts) {
+                *t = v;
+            }
+        }
+    }
+}
+
+/// `v[i] ← keep(v[i], v[i + 3], v[i + 6], v[i + 9])` (one channel over four pixels) wherever
+/// all four are in `v`; `pairs` is scratch space of `v`'s length.
+fn across(v: &mut [u8], pairs: &mut [u8], keep: impl Fn(u8, u8) -> u8 + Copy) {
+    let n = v.len();
+    if n < 12 {
+        return;
+    }
+    for ((p, &a), &b) in pairs[..n - 3].iter_mut().zip(&v[..n - 3]).zip(&v[3..]) {
+        *p = keep(a, b);
+    }
+    for ((o, &a), &b) in v[..n - 9]
+        .iter_mut()
+        .zip(&pairs[..n - 9])
+        .zip(&pairs[6..n - 3])
+    {
+        *o = keep(a, b);
     }
 }
 
@@ -289,7 +375,7 @@ fn widen_both(
 }
 
 /// `p + k` per channel, clamped to 0–255.
-#[inline]
+#[inline(always)]
 fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
     [0, 1, 2].map(|c| (i32::from(p[c]) + k[c]).clamp(0, 255) as u8)
 }
@@ -345,13 +431,42 @@ impl PixelSource for DisturbedFrame {
         self.bounds_with(x, y, d)
     }
 
-    fn bounds_row(&self, xs: &[u32], y: u32, out: &mut Vec<([u8; 3], [u8; 3])>) {
+    fn candidates_row(
+        &self,
+        xs: &[u32],
+        y: u32,
+        test: impl Fn([u8; 3], [u8; 3]) -> bool,
+        out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
+    ) {
         out.clear();
-        if self.senses() {
-            self.each_draw(xs, y, |x, d| out.push(self.bounds_with(x, y, d)));
-        } else {
-            out.extend(xs.iter().map(|&x| self.bounds_with(x, y, [0; 4])));
+        if !self.senses() {
+            for (i, &x) in xs.iter().enumerate() {
+                let (lo, hi) = self.bounds_with(x, y, [0; 4]);
+                if test(lo, hi) {
+                    out.push((i, lo, hi));
+                }
+            }
+            return;
         }
+        // The row's tile ranges (or clean pixels) are looked up once, so that the loop over the
+        // samples holds only the draws, their shifts and the test (inlined: what it does not
+        // read of the bounds is computed only for the samples kept).
+        let optics = self.row_optics(y);
+        let mut i = 0;
+        self.each_draw(xs, y, |x, d| {
+            let (lo, hi) = optics.bounds(x);
+            let (lo, hi) = match self.salt(d[3]) {
+                Some(s) => (s, s),
+                None => {
+                    let k = self.offsets(d);
+                    (shifted(lo, k), shifted(hi, k))
+                }
+            };
+            if test(lo, hi) {
+                out.push((i, lo, hi));
+            }
+            i += 1;
+        });
     }
 
     fn computed(&self) -> bool {
@@ -421,8 +536,8 @@ impl PixelSource for DisturbedFrame {
 mod tests {
     use super::*;
 
-    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, on a
-    /// frame whose last band is short.
+    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, and
+    /// each tile's own, on a frame whose last band and last column of tiles are short.
     #[test]
     fn bands_bounded_in_two_halves_give_the_ranges_of_one_pass() {
         let (w, h) = (97u32, 155u32);
@@ -450,13 +565,30 @@ mod tests {
         bound_bands(top, row_bytes, tx, first);
         bound_bands(bottom, row_bytes, tx, second);
         assert_eq!(halves, whole);
-        assert!(whole[3].iter().zip(&whole[0]).all(|(hi, lo)| hi >= lo));
+        // Each tile's range is that of its own pixels, channel by channel.
+        for (t, (i, j)) in (0..ty)
+            .flat_map(|j| (0..tx).map(move |i| (i, j)))
+            .enumerate()
+        {
+            let pixels: Vec<[u8; 3]> = (0..TILE * TILE)
+                .map(|p| (i as u32 * TILE + p % TILE, j as u32 * TILE + p / TILE))
+                .filter(|&(x, y)| x < w && y < h)
+                .map(|(x, y)| image.get_pixel(x, y).0)
+                .collect();
+            for c in 0..3 {
+                let lo = pixels.iter().map(|p| p[c]).min();
+                let hi = pixels.iter().map(|p| p[c]).max();
+                assert_eq!(Some(whole[c][t]), lo, "tile ({i}, {j}), channel {c}");
+                assert_eq!(Some(whole[c + 3][t]), hi, "tile ({i}, {j}), channel {c}");
+            }
+        }
     }
 
-    /// The grid scan's rows of bounds, drawn [`LANES`] pixels at a time (with a short last
-    /// chunk), are the bounds of each pixel alone, and hold the pixel.
+    /// The grid scan's rows of candidates, drawn [`LANES`] pixels at a time (with a short last
+    /// chunk), are the samples whose bounds, each pixel's alone, pass the test, and the bounds
+    /// hold the pixel.
     #[test]
-    fn a_row_of_bounds_drawn_side_by_side_is_each_pixels_bounds() {
+    fn a_row_of_candidates_drawn_side_by_side_is_each_pixels_bounds() {
         let image = RgbImage::from_fn(53, 7, |x, y| {
             image::Rgb([(x * 5) as u8, (y * 30 + x) as u8, (200 - x * 3) as u8])
         });
@@ -467,13 +599,28 @@ mod tests {
             let xs: Vec<u32> = (0..53).step_by(3).collect();
             let mut row = Vec::new();
             for y in 0..7 {
-                frame.bounds_row(&xs, y, &mut row);
+                frame.candidates_row(&xs, y, |_, _| true, &mut row);
                 assert_eq!(row.len(), xs.len());
-                for (&x, &(lo, hi)) in xs.iter().zip(&row) {
+                for (i, &(at, lo, hi)) in row.iter().enumerate() {
+                    let x = xs[i];
+                    assert_eq!(at, i);
                     assert_eq!((lo, hi), frame.bounds(x, y), "σ {sigma}, ({x}, {y})");
                     let p = frame.pixel(x, y);
                     assert!((0..3).all(|c| lo[c] <= p[c] && p[c] <= hi[c]), "({x}, {y})");
                 }
+                // A test that keeps some: the same samples as the pixels' own bounds pass.
+                let test = |lo: [u8; 3], hi: [u8; 3]| u32::from(hi[1]) + 20 > u32::from(lo[0]);
+                frame.candidates_row(&xs, y, test, &mut row);
+                let want: Vec<(usize, [u8; 3], [u8; 3])> = xs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &x)| {
+                        let (lo, hi) = frame.bounds(x, y);
+                        (i, lo, hi)
+                    })
+                    .filter(|&(_, lo, hi)| test(lo, hi))
+                    .collect();
+                assert_eq!(row, want, "σ {sigma}, row {y}");
             }
         }
     }
