@@ -94,6 +94,33 @@ fn main() -> anyhow::Result<()> {
                 (m - m.dot(&axis) * axis).norm().to_degrees()
             );
         }
+        if let Some(q) = floatsim::reorient::posture::ARMS_FORWARD.apply(&robot, &q0) {
+            let damper = floatsim::reorient::plan::damper_of(&setup);
+            if let Some(p) =
+                floatsim::reorient::plan::posture_loops(&model, &robot, &q, &axis, limits, &damper)?
+            {
+                let s = &p.optimised.scored;
+                show("at the loop posture", s, &axis);
+                let period = (s.primitive.peak_speed(s.amplitude, 1.0) / speed).max(1.0);
+                let c = floatsim::reorient::damper::clearance(
+                    &s.primitive,
+                    &model,
+                    &robot,
+                    &pairs,
+                    &q,
+                    s.amplitude,
+                    1.0,
+                    period,
+                    &damper,
+                )?;
+                println!(
+                    "  at the loop posture: nearest pair {:.1} mm ({}), closing {:.1} mm/s faster than SCA allows",
+                    1e3 * c.nearest,
+                    c.pair.as_deref().unwrap_or("none"),
+                    1e3 * c.excess_closing
+                );
+            }
+        }
     }
     Ok(())
 }

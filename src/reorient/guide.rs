@@ -24,8 +24,9 @@ use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
-use crate::reorient::fourier::{optimise_axes, Limits, Optimised};
-use crate::reorient::primitive::{ranked, search, Scored};
+use crate::reorient::plan::limits_of;
+pub use crate::reorient::plan::{plan_loops, GuideLoops};
+use crate::reorient::primitive::{ranked, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
 
@@ -73,6 +74,11 @@ pub struct Record {
     pub posture_from_nominal_rad: f64,
     /// Why the cycles stopped (None: they never did).
     pub stopped_because: Option<String>,
+    /// The posture the cycles were played around, when not the nominal.
+    pub loop_posture: Option<String>,
+    /// When the posture was back at its nominal after the cycles [s] (None: never left it, or
+    /// not yet back).
+    pub back_at_nominal_s: Option<f64>,
 }
 
 /// The cycles stop when the next would take off less than this per second of its duration, or
@@ -88,6 +94,17 @@ const LEARN_SHARE: f64 = 0.05;
 /// can turn about another axis altogether).
 const PROBE_SHARE: f64 = 0.25;
 
+/// A waypoint of the plan counts as reached within this [deg] (the next stage is planned from
+/// the measured attitude, so what is left is taken on the way).
+const WAYPOINT_DEG: f64 = 2.0;
+
+/// A loop whose axis is further than this from the turn's [deg] is played conjugated (see
+/// [`waypoints`]).
+const CONJUGATE_FROM_DEG: f64 = 10.0;
+
+/// How long a move to or from the loop posture holds its end for the servos to settle [s].
+const MOVE_HOLD_S: f64 = 0.5;
+
 #[derive(Debug, Clone, Copy)]
 enum Phase {
     Cycle {
@@ -95,6 +112,11 @@ enum Phase {
         loop_index: usize,
         amplitude: f64,
         direction: f64,
+    },
+    /// To the loop posture (`outward`) or back to the nominal, a raised-cosine ramp.
+    Move {
+        start: f64,
+        outward: bool,
     },
     Settle,
 }
@@ -104,7 +126,15 @@ pub struct Guide {
     /// The best loop about the turn's axis first, then the best about each world axis (for
     /// what the first leaves off its axis).
     loops: Vec<Scored>,
+    /// The nominal posture.
     q0: Vec<f64>,
+    /// The posture the cycles are played around (the nominal, or the loop posture).
+    center: Vec<f64>,
+    /// What the cycles aim for: the target, times the rotation the move to the loop posture
+    /// made (base frame), which the way back undoes.
+    aim: UnitQuaternion<f64>,
+    /// The aims after this one (see [`waypoints`]), nearest first.
+    waypoints: Vec<UnitQuaternion<f64>>,
     /// The hinges' qpos indices.
     hinges: Vec<usize>,
     target: UnitQuaternion<f64>,
@@ -138,6 +168,31 @@ fn cycle_for(l: &Scored, e: &Vector3<f64>) -> (f64, f64, Vector3<f64>) {
     )
 }
 
+/// The aims of a turn from the measured attitude `r` to `aim` whose main loop turns the base
+/// about `rotation` (base frame): `aim` alone when the loop's axis is the turn's (within
+/// [`CONJUGATE_FROM_DEG`]); otherwise the loop is played conjugated. With `C` the rotation
+/// that takes the loop's axis `u` onto the turn's `n` (about `u × n`, base frame), the turn
+/// `R(n, θ) = C R(u, θ) C⁻¹`: the base first turns by `C` (about an axis square to the loop's,
+/// taken by the other loops, a pitch for a roll loop that leans toward the vertical), then by
+/// `θ` about `u` (the loop), then by `C⁻¹`: the aims `r C`, `aim C` and `aim`.
+pub fn waypoints(
+    r: &UnitQuaternion<f64>,
+    aim: &UnitQuaternion<f64>,
+    rotation: &Vector3<f64>,
+) -> Vec<UnitQuaternion<f64>> {
+    let e = r.inverse() * (aim * r.inverse()).scaled_axis();
+    let (Some(n), Some(u)) = (e.try_normalize(1e-9), rotation.try_normalize(1e-9)) else {
+        return vec![*aim];
+    };
+    let u = if u.dot(&n) < 0.0 { -u } else { u };
+    let angle = u.angle(&n);
+    if angle.to_degrees() < CONJUGATE_FROM_DEG {
+        return vec![*aim];
+    }
+    let c = UnitQuaternion::rotation_between(&u, &n).unwrap_or_else(UnitQuaternion::identity);
+    vec![r * c, aim * c, *aim]
+}
+
 /// The loop and cycle that leave the smallest error: (loop, amplitude, direction, error left).
 fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
     loops
@@ -149,16 +204,6 @@ fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f
         })
         .min_by(|x, y| x.3.norm().total_cmp(&y.3.norm()))
         .expect("at least one loop")
-}
-
-/// The loops a guide plays, found once for a turn: every ellipse searched (each axis ranks
-/// them) and the Fourier loop optimised about the turn's axis, started from the fastest of them.
-#[derive(Debug, Clone)]
-pub struct GuideLoops {
-    /// The ellipse search at the initial posture.
-    pub searched: Vec<Scored>,
-    /// The loop optimised about the turn's axis.
-    pub optimised: Optimised,
 }
 
 /// The turn of `setup` on its controller's model, base `base`: its axis (unit, world frame;
@@ -185,52 +230,6 @@ pub fn turn_of(
     (axis, target, r0)
 }
 
-/// No loop fits the robot.
-fn no_loop() -> MujocoError {
-    MujocoError::Value {
-        what: "reorientation".into(),
-        value: "no loop primitive fits the joint ranges".into(),
-        valid: "a robot with two joints that can circle 0.1 rad around the posture",
-    }
-}
-
-/// The loops of a turn of `setup` under `settings`: one search serves every axis (a loop's
-/// rotation does not depend on the turn), and the fastest ellipse about the turn's axis starts
-/// the optimisation of its Fourier loop.
-pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoops, MujocoError> {
-    let model = setup.controller.model().clone();
-    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-    let q0 = setup.controller.configuration().qpos().to_vec();
-    let (axis, _, _) = turn_of(setup, robot.base);
-    let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
-    if searched.is_empty() {
-        return Err(no_loop());
-    }
-    let optimised = optimise_axes(
-        &model,
-        &robot,
-        &q0,
-        &searched,
-        &[axis],
-        limits_of(setup, settings),
-    )?
-    .pop()
-    .ok_or_else(no_loop)?;
-    Ok(GuideLoops {
-        searched,
-        optimised,
-    })
-}
-
-/// The optimisation's limits for `setup` under `settings`.
-fn limits_of(setup: &Setup, settings: &ReorientSettings) -> Limits {
-    Limits {
-        speed: setup.scenario.max_joint_velocity * settings.speed_fraction,
-        max_amplitude: settings.max_amplitude,
-        safety_distance: setup.scenario.sca_safety_distance,
-    }
-}
-
 impl Guide {
     /// For `setup` (its controller's model, initial posture and attitude target).
     pub fn new(setup: &Setup, settings: ReorientSettings) -> Result<Self, MujocoError> {
@@ -254,9 +253,18 @@ impl Guide {
         // The optimised loop about the turn's axis; for what it turns off the axis, the
         // ellipses that turn most about the world's (optimised loops there, slower on paper
         // than the ellipses, left the half turn 6° short at 90 s).
-        let first = planned.optimised.clone();
-        let mut loops = vec![first.scored];
-        if settings.correct_off_axis {
+        let (mut loops, center, loop_posture) = match &planned.at_posture {
+            // At the loop posture, its safe loops only (the nominal's are not safe there).
+            Some(p) => {
+                let mut l = vec![p.optimised.scored.clone()];
+                if settings.correct_off_axis {
+                    l.extend(p.corrections.iter().cloned());
+                }
+                (l, p.q.clone(), Some(p.name.clone()))
+            }
+            None => (vec![planned.optimised.scored.clone()], q0.clone(), None),
+        };
+        if settings.correct_off_axis && loop_posture.is_none() {
             for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
                 if let Some(l) = ranked(&searched, &world).into_iter().next() {
                     if loops.iter().all(|k| k.primitive != l.primitive) {
@@ -284,6 +292,21 @@ impl Guide {
             visual_from_s: None,
             posture_from_nominal_rad: 0.0,
             stopped_because: None,
+            loop_posture,
+            back_at_nominal_s: None,
+        };
+        let phase = if center == q0 {
+            Phase::Cycle {
+                start: 0.0,
+                loop_index,
+                amplitude,
+                direction,
+            }
+        } else {
+            Phase::Move {
+                start: 0.0,
+                outward: true,
+            }
         };
         Ok(Guide {
             cycle_start: r0,
@@ -293,16 +316,14 @@ impl Guide {
             hinges: robot.hinges.iter().map(|h| h.qpos).collect(),
             loops,
             q0,
+            center,
+            aim: target,
+            waypoints: Vec::new(),
             target,
             base: robot.base,
             speed,
             settings,
-            phase: Phase::Cycle {
-                start: 0.0,
-                loop_index,
-                amplitude,
-                direction,
-            },
+            phase,
             record,
         })
     }
@@ -334,9 +355,20 @@ impl Guide {
             .map_or_else(|| self.commanded(cfg), |q| quat_wxyz(&q))
     }
 
-    /// The remaining rotation from `r` to the target (world, axis × angle [rad]).
+    /// The remaining rotation from `r` to what the cycles aim for (world, axis × angle [rad]).
     fn error(&self, r: &UnitQuaternion<f64>) -> Vector3<f64> {
-        (self.target * r.inverse()).scaled_axis()
+        (self.aim * r.inverse()).scaled_axis()
+    }
+
+    /// A move's duration [s]: a raised cosine peaks at π/2 times its mean speed, held to the
+    /// allowed speed, then half a second for the servos to settle.
+    fn move_period(&self) -> f64 {
+        let widest = self
+            .hinges
+            .iter()
+            .map(|&i| (self.center[i] - self.q0[i]).abs())
+            .fold(0.0, f64::max);
+        (std::f64::consts::FRAC_PI_2 * widest / self.speed).max(1.0) + MOVE_HOLD_S
     }
 
     /// Sets this tick's posture reference and whether `ATT` and `VS` act.
@@ -347,56 +379,117 @@ impl Guide {
             .iter()
             .map(|&i| (q[i] - self.q0[i]).abs())
             .fold(0.0, f64::max);
-        if let Phase::Cycle {
-            start,
-            loop_index,
-            amplitude,
-            direction,
-        } = self.phase
-        {
-            if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 {
-                let l = &self.loops[loop_index];
-                // Re-planned from the measured attitude: what the model mispredicted, the next
-                // cycles make up for.
+        match self.phase {
+            Phase::Cycle {
+                start,
+                loop_index,
+                amplitude,
+                direction,
+            } if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 => {
+                self.end_cycle(t, cfg, obs, s, loop_index, amplitude, direction, start);
+            }
+            Phase::Move { start, outward } if t - start >= self.move_period() => {
                 let r = self.measured(cfg, obs);
-                let e = self.error(&r);
-                self.record.cycles.push(Cycle {
-                    start_s: start,
-                    primitive: l.primitive.name.clone(),
-                    amplitude,
-                    direction,
-                    predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2))
-                        .to_degrees(),
-                    error_after_deg: e.norm().to_degrees(),
-                    commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
-                });
-                // The controller's model re-anchored on the measured attitude at rest between
-                // cycles: its base, integrated from the commanded velocities, drifts as the
-                // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
                 if let Some(q) = obs.base_attitude {
                     s.anchor_base(q);
                 }
-                self.learn(loop_index, amplitude, direction, &r, t - start);
-                // The loops' rotations are in the base's frame.
-                let (next, a, d, left) = self.measured_cycle(&(r.inverse() * e));
-                let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
-                let stop = self.why_stop(e.norm(), a, rate);
-                self.cycle_start = r;
-                self.phase = match stop {
-                    Some(why) => {
-                        self.record.settling_from_s = Some(t);
-                        self.record.stopped_because = Some(why);
-                        Phase::Settle
-                    }
-                    None => Phase::Cycle {
+                if outward {
+                    // The way back undoes the move's rotation (base frame): aimed for.
+                    let aim = self.target * (self.cycle_start.inverse() * r);
+                    let mut plan = waypoints(&r, &aim, &self.loops[0].rotation);
+                    self.aim = plan.remove(0);
+                    self.waypoints = plan;
+                    self.cycle_start = r;
+                    let e = r.inverse() * self.error(&r);
+                    let (loop_index, amplitude, direction, _) = best_cycle(&self.loops, &e);
+                    self.phase = Phase::Cycle {
                         start: t,
-                        loop_index: next,
-                        amplitude: a,
-                        direction: d,
-                    },
-                };
+                        loop_index,
+                        amplitude,
+                        direction,
+                    };
+                } else {
+                    self.record.back_at_nominal_s = Some(t);
+                    self.phase = Phase::Settle;
+                }
             }
+            _ => {}
         }
+        self.act(t, obs, cfg, s);
+    }
+
+    /// The end of a cycle at `t`: recorded, learnt, and the next one planned from the measured
+    /// attitude, or the cycles stopped.
+    #[allow(clippy::too_many_arguments)]
+    fn end_cycle(
+        &mut self,
+        t: f64,
+        cfg: &Configuration,
+        obs: &Observation,
+        s: &mut Supervision,
+        loop_index: usize,
+        amplitude: f64,
+        direction: f64,
+        start: f64,
+    ) {
+        let l = &self.loops[loop_index];
+        // Re-planned from the measured attitude: what the model mispredicted, the next
+        // cycles make up for.
+        let r = self.measured(cfg, obs);
+        let e = self.error(&r);
+        self.record.cycles.push(Cycle {
+            start_s: start,
+            primitive: l.primitive.name.clone(),
+            amplitude,
+            direction,
+            predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2)).to_degrees(),
+            error_after_deg: e.norm().to_degrees(),
+            commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
+        });
+        // The controller's model re-anchored on the measured attitude at rest between
+        // cycles: its base, integrated from the commanded velocities, drifts as the
+        // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
+        if let Some(q) = obs.base_attitude {
+            s.anchor_base(q);
+        }
+        self.learn(loop_index, amplitude, direction, &r, t - start);
+        // The loops' rotations are in the base's frame.
+        let (mut next, mut a, mut d, left) = self.measured_cycle(&(r.inverse() * e));
+        let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
+        let mut stop = self.why_stop(e.norm(), a, rate);
+        // A waypoint reached (to its own tolerance): on to the next aim.
+        if !self.waypoints.is_empty() && (stop.is_some() || e.norm().to_degrees() < WAYPOINT_DEG) {
+            self.aim = self.waypoints.remove(0);
+            self.slow = 0;
+            let e = self.error(&r);
+            (next, a, d, _) = self.measured_cycle(&(r.inverse() * e));
+            stop = None;
+        }
+        self.cycle_start = r;
+        self.phase = match stop {
+            Some(why) => {
+                self.record.settling_from_s = Some(t);
+                self.record.stopped_because = Some(why);
+                if self.center == self.q0 {
+                    Phase::Settle
+                } else {
+                    Phase::Move {
+                        start: t,
+                        outward: false,
+                    }
+                }
+            }
+            None => Phase::Cycle {
+                start: t,
+                loop_index: next,
+                amplitude: a,
+                direction: d,
+            },
+        };
+    }
+
+    /// This tick's posture reference and tasks for the phase.
+    fn act(&mut self, t: f64, obs: &Observation, cfg: &Configuration, s: &mut Supervision) {
         match self.phase {
             Phase::Cycle {
                 start,
@@ -406,12 +499,24 @@ impl Guide {
             } => {
                 let tau = (t - start) / self.period_of(loop_index, amplitude);
                 self.loops[loop_index].primitive.posture(
-                    &self.q0,
+                    &self.center,
                     amplitude,
                     direction,
                     tau,
                     &mut self.reference,
                 );
+                s.set_reference("P", &self.reference);
+                s.set_active("ATT", false);
+                s.set_active("VS", false);
+            }
+            Phase::Move { start, outward } => {
+                let ramp = self.move_period() - MOVE_HOLD_S;
+                let x = ((t - start) / ramp).clamp(0.0, 1.0);
+                let f = 0.5 * (1.0 - (std::f64::consts::PI * x).cos());
+                let f = if outward { f } else { 1.0 - f };
+                for (k, r) in self.reference.iter_mut().enumerate() {
+                    *r = self.q0[k] + f * (self.center[k] - self.q0[k]);
+                }
                 s.set_reference("P", &self.reference);
                 s.set_active("ATT", false);
                 s.set_active("VS", false);

@@ -278,6 +278,46 @@ fn mirror(name: &str) -> Option<String> {
     None
 }
 
+/// Whether the hinge `name` turns about an axis that the sagittal plane's mirror reverses (a
+/// lateral or yaw joint): its mirror image moves it the other way.
+fn lateral(name: &str) -> bool {
+    let l = name.to_lowercase();
+    l.contains("lat")
+        || l.contains("roll")
+        || l.contains("yaw")
+        || l.contains("plate")
+        || l.contains("wrj1")
+}
+
+impl Primitive {
+    /// Its mirror image in the sagittal plane: each joint's part moved to its mirror joint (a
+    /// joint without one, on the midline, keeps it), reversed on the lateral and yaw joints. It
+    /// turns the base by the mirror image of the rotation, `(−x, y, −z)` for `(x, y, z)` in the
+    /// base's frame (rotations are axial vectors), so run backwards `(x, −y, z)`: a loop and its
+    /// mirror run backwards cancel each other's rotation about z and add about x. None when a
+    /// mirror joint is missing.
+    pub fn mirrored(&self, robot: &Robot) -> Option<Primitive> {
+        let mut terms = Vec::new();
+        for t in &self.terms {
+            let h = robot.hinges.iter().find(|h| h.qpos == t.qpos)?;
+            let other = match mirror(&h.name) {
+                Some(m) => robot.hinges.iter().find(|k| k.name == m)?,
+                None => h,
+            };
+            let sign = if lateral(&h.name) { -1.0 } else { 1.0 };
+            terms.push(Term {
+                qpos: other.qpos,
+                cos: t.cos.iter().map(|v| sign * v).collect(),
+                sin: t.sin.iter().map(|v| sign * v).collect(),
+            });
+        }
+        Some(Primitive {
+            name: format!("{} (mirror image)", self.name),
+            terms,
+        })
+    }
+}
+
 /// The candidate primitives of `robot`: every pair of hinges, mirrored onto the other side where
 /// the names have a mirror (the mirror's lateral and yaw joints in opposite sense, for a motion
 /// symmetric about the sagittal plane, with `antisymmetric` the other way).
@@ -285,14 +325,6 @@ pub fn candidates(model: &Model, robot: &Robot) -> Vec<Primitive> {
     let names: Vec<&str> = robot.hinges.iter().map(|h| h.name.as_str()).collect();
     let qpos = |n: &str| robot.hinges.iter().find(|h| h.name == n).map(|h| h.qpos);
     let _ = model;
-    let lateral = |n: &str| {
-        let l = n.to_lowercase();
-        l.contains("lat")
-            || l.contains("roll")
-            || l.contains("yaw")
-            || l.contains("plate")
-            || l.contains("wrj1")
-    };
     let mut out = Vec::new();
     for (i, a) in names.iter().enumerate() {
         for b in names.iter().skip(i + 1) {
