@@ -196,6 +196,17 @@ pub fn run(a: Args) -> Result<()> {
     let mut family = searched.clone();
     family.extend(loops.iter().cloned());
     print_rates(&rows, &family, &turn_axis, scenario.max_joint_velocity)?;
+    if let Some(p) = &planned.at_posture {
+        // Played there: its cycles' measured rotations are in reorient.json.
+        for l in std::iter::once(&p.optimised.scored).chain(&p.corrections) {
+            let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+            let r = l.rotation.map(f64::to_degrees);
+            super::outln!(
+                "  at the loop posture ({}): {}: amplitude {:.2} rad, ({:.2}, {:.2}, {:.2})° per cycle predicted, {:.1} s, {:.2}°/s",
+                p.name, l.primitive.name, l.amplitude, r.x, r.y, r.z, period, r.norm() / period
+            );
+        }
+    }
     for r in &rows {
         super::outln!(
             "  {}: amplitude {:.2} rad, {:.2}° per cycle predicted, {:.2}° measured, {:.1} s, peak {:.2} rad/s",

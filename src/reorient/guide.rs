@@ -25,7 +25,7 @@ use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
 use crate::reorient::plan::limits_of;
-pub use crate::reorient::plan::{plan_loops, GuideLoops};
+pub use crate::reorient::plan::{plan_loops, GuideLoops, TurnPlan};
 use crate::reorient::primitive::{ranked, Scored};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
@@ -113,10 +113,11 @@ enum Phase {
         amplitude: f64,
         direction: f64,
     },
-    /// To the loop posture (`outward`) or back to the nominal, a raised-cosine ramp.
+    /// From one posture to another (indices into the guide's postures), a raised-cosine ramp.
     Move {
         start: f64,
-        outward: bool,
+        from: usize,
+        to: usize,
     },
     Settle,
 }
@@ -128,13 +129,21 @@ pub struct Guide {
     loops: Vec<Scored>,
     /// The nominal posture.
     q0: Vec<f64>,
-    /// The posture the cycles are played around (the nominal, or the loop posture).
-    center: Vec<f64>,
-    /// What the cycles aim for: the target, times the rotation the move to the loop posture
-    /// made (base frame), which the way back undoes.
+    /// The postures the cycles are played around: the nominal, and the loop posture.
+    centers: Vec<Vec<f64>>,
+    /// Each loop's posture (an index into `centers`).
+    loop_center: Vec<usize>,
+    /// The posture the cycles are at now.
+    at: usize,
+    /// What the cycles aim for: this stage's aim, at the loop posture times the rotation the
+    /// move there made (base frame), which the way back undoes.
     aim: UnitQuaternion<f64>,
-    /// The aims after this one (see [`waypoints`]), nearest first.
-    waypoints: Vec<UnitQuaternion<f64>>,
+    /// This stage's aim, as the nominal posture would have it.
+    stage_aim: UnitQuaternion<f64>,
+    /// The stages after this one (posture, aim), nearest first.
+    stages: Vec<(usize, UnitQuaternion<f64>)>,
+    /// The rotation the last move to the loop posture made (base frame).
+    move_rotation: UnitQuaternion<f64>,
     /// The hinges' qpos indices.
     hinges: Vec<usize>,
     target: UnitQuaternion<f64>,
@@ -193,11 +202,66 @@ pub fn waypoints(
     vec![r * c, aim * c, *aim]
 }
 
+/// The stages (posture, aim) of a turn from `r0` to `target` under `plan`, its main loop turning
+/// the base about `rotation` (base frame): one at the nominal posture; at the loop posture,
+/// its [`waypoints`]; yaw, pitch and yaw ([`yaw_pitch_yaw`]) at the nominal, the loop posture
+/// and the nominal.
+pub fn stages_of(
+    plan: TurnPlan,
+    r0: &UnitQuaternion<f64>,
+    target: &UnitQuaternion<f64>,
+    rotation: &Vector3<f64>,
+) -> Vec<(usize, UnitQuaternion<f64>)> {
+    match plan {
+        TurnPlan::Nominal => vec![(0, *target)],
+        TurnPlan::AtPosture => waypoints(r0, target, rotation)
+            .into_iter()
+            .map(|a| (1, a))
+            .collect(),
+        TurnPlan::YawPitchYaw => {
+            // The yaws about the hip loop's own axis `u` (it leans about 10° from the base's
+            // z): the angles of the turn in a frame whose z is `u` (`Q z = u`), so that
+            // `E = R(u, α) R(Q y, β) R(u, γ)`, and the yaws leave nothing off their axis.
+            let u =
+                rotation
+                    .try_normalize(1e-9)
+                    .map_or(Vector3::z(), |u| if u.z < 0.0 { -u } else { u });
+            let q = UnitQuaternion::rotation_between(&Vector3::z(), &u)
+                .unwrap_or_else(UnitQuaternion::identity);
+            let (alpha, beta, _) = yaw_pitch_yaw(&(q.inverse() * r0.inverse() * target * q));
+            let yaw = q * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), alpha) * q.inverse();
+            let pitch = q * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), beta) * q.inverse();
+            vec![(0, r0 * yaw), (1, r0 * yaw * pitch), (0, *target)]
+        }
+    }
+}
+
+/// The z-y-z angles (α, β, γ) of `e`: `e = R_z(α) R_y(β) R_z(γ)`, β ∈ [0, π] [rad].
+pub fn yaw_pitch_yaw(e: &UnitQuaternion<f64>) -> (f64, f64, f64) {
+    let m = e.to_rotation_matrix();
+    let m = m.matrix();
+    let beta = m[(2, 2)].clamp(-1.0, 1.0).acos();
+    if beta.sin().abs() < 1e-9 {
+        // About z alone (or a half turn about a horizontal axis): all of it in α.
+        return (m[(1, 0)].atan2(m[(0, 0)]), beta, 0.0);
+    }
+    (
+        m[(1, 2)].atan2(m[(0, 2)]),
+        beta,
+        m[(2, 1)].atan2(-m[(2, 0)]),
+    )
+}
+
 /// The loop and cycle that leave the smallest error: (loop, amplitude, direction, error left).
-fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
+fn best_cycle(
+    loops: &[Scored],
+    allowed: &[bool],
+    e: &Vector3<f64>,
+) -> (usize, f64, f64, Vector3<f64>) {
     loops
         .iter()
         .enumerate()
+        .filter(|(i, _)| allowed[*i])
         .map(|(i, l)| {
             let (a, d, left) = cycle_for(l, e);
             (i, a, d, left)
@@ -247,32 +311,58 @@ impl Guide {
         let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
         let q0 = setup.controller.configuration().qpos().to_vec();
         let (_, target, r0) = turn_of(setup, robot.base);
-        let e0 = (target * r0.inverse()).scaled_axis();
         let searched = &planned.searched;
         let speed = limits_of(setup, &settings).speed;
         // The optimised loop about the turn's axis; for what it turns off the axis, the
         // ellipses that turn most about the world's (optimised loops there, slower on paper
         // than the ellipses, left the half turn 6° short at 90 s).
-        let (mut loops, center, loop_posture) = match &planned.at_posture {
-            // At the loop posture, its safe loops only (the nominal's are not safe there).
-            Some(p) => {
-                let mut l = vec![p.optimised.scored.clone()];
-                if settings.correct_off_axis {
-                    l.extend(p.corrections.iter().cloned());
-                }
-                (l, p.q.clone(), Some(p.name.clone()))
-            }
-            None => (vec![planned.optimised.scored.clone()], q0.clone(), None),
-        };
-        if settings.correct_off_axis && loop_posture.is_none() {
-            for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                if let Some(l) = ranked(&searched, &world).into_iter().next() {
-                    if loops.iter().all(|k| k.primitive != l.primitive) {
-                        loops.push(l);
+        let nominal_loops = |first: Scored| {
+            let mut loops = vec![first];
+            if settings.correct_off_axis {
+                for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                    if let Some(l) = ranked(searched, &world).into_iter().next() {
+                        if loops.iter().all(|k| k.primitive != l.primitive) {
+                            loops.push(l);
+                        }
                     }
                 }
             }
-        }
+            loops
+        };
+        let posture_loops = |p: &crate::reorient::plan::PostureLoops| {
+            let mut l = vec![p.optimised.scored.clone()];
+            if settings.correct_off_axis {
+                l.extend(p.corrections.iter().cloned());
+            }
+            l
+        };
+        let mut centers = vec![q0.clone()];
+        let mut loop_posture = None;
+        let (mut loops, loop_center) = match (&planned.at_posture, planned.plan) {
+            (Some(p), TurnPlan::AtPosture) => {
+                let loops = posture_loops(p);
+                centers.push(p.q.clone());
+                loop_posture = Some(p.name.clone());
+                let n = loops.len();
+                (loops, vec![1; n])
+            }
+            (Some(p), TurnPlan::YawPitchYaw) => {
+                let yaw = ranked(searched, &(r0 * Vector3::z())).into_iter().next();
+                let mut loops = nominal_loops(yaw.ok_or_else(crate::reorient::plan::no_loop)?);
+                let mut at = vec![0; loops.len()];
+                let more = posture_loops(p);
+                at.extend(std::iter::repeat_n(1, more.len()));
+                loops.extend(more);
+                centers.push(p.q.clone());
+                loop_posture = Some(p.name.clone());
+                (loops, at)
+            }
+            _ => {
+                let loops = nominal_loops(planned.optimised.scored.clone());
+                let n = loops.len();
+                (loops, vec![0; n])
+            }
+        };
         let best = loops[0].clone();
         // A loop turns the base the same way in the base's own frame whatever its attitude:
         // the rotations and errors are compared there.
@@ -280,7 +370,11 @@ impl Guide {
             l.rotation = r0.inverse() * l.rotation;
         }
         let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
-        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &(r0.inverse() * e0));
+        let stages = stages_of(planned.plan, &r0, &target, &loops[0].rotation);
+        let (first_at, stage_aim) = stages[0];
+        let e = r0.inverse() * (stage_aim * r0.inverse()).scaled_axis();
+        let allowed: Vec<bool> = loop_center.iter().map(|&c| c == first_at).collect();
+        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &allowed, &e);
         let record = Record {
             primitive: best.primitive.name.clone(),
             loops: loops.iter().map(|l| l.primitive.name.clone()).collect(),
@@ -295,7 +389,7 @@ impl Guide {
             loop_posture,
             back_at_nominal_s: None,
         };
-        let phase = if center == q0 {
+        let phase = if first_at == 0 {
             Phase::Cycle {
                 start: 0.0,
                 loop_index,
@@ -305,7 +399,8 @@ impl Guide {
         } else {
             Phase::Move {
                 start: 0.0,
-                outward: true,
+                from: 0,
+                to: first_at,
             }
         };
         Ok(Guide {
@@ -316,9 +411,13 @@ impl Guide {
             hinges: robot.hinges.iter().map(|h| h.qpos).collect(),
             loops,
             q0,
-            center,
-            aim: target,
-            waypoints: Vec::new(),
+            centers,
+            loop_center,
+            at: 0,
+            aim: stage_aim,
+            stage_aim,
+            stages: stages[1..].to_vec(),
+            move_rotation: UnitQuaternion::identity(),
             target,
             base: robot.base,
             speed,
@@ -362,11 +461,12 @@ impl Guide {
 
     /// A move's duration [s]: a raised cosine peaks at π/2 times its mean speed, held to the
     /// allowed speed, then half a second for the servos to settle.
-    fn move_period(&self) -> f64 {
+    fn move_period(&self, from: usize, to: usize) -> f64 {
+        let (a, b) = (&self.centers[from], &self.centers[to]);
         let widest = self
             .hinges
             .iter()
-            .map(|&i| (self.center[i] - self.q0[i]).abs())
+            .map(|&i| (a[i] - b[i]).abs())
             .fold(0.0, f64::max);
         (std::f64::consts::FRAC_PI_2 * widest / self.speed).max(1.0) + MOVE_HOLD_S
     }
@@ -388,29 +488,31 @@ impl Guide {
             } if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 => {
                 self.end_cycle(t, cfg, obs, s, loop_index, amplitude, direction, start);
             }
-            Phase::Move { start, outward } if t - start >= self.move_period() => {
+            Phase::Move { start, from, to } if t - start >= self.move_period(from, to) => {
                 let r = self.measured(cfg, obs);
                 if let Some(q) = obs.base_attitude {
                     s.anchor_base(q);
                 }
-                if outward {
+                if to != 0 {
                     // The way back undoes the move's rotation (base frame): aimed for.
-                    let aim = self.target * (self.cycle_start.inverse() * r);
-                    let mut plan = waypoints(&r, &aim, &self.loops[0].rotation);
-                    self.aim = plan.remove(0);
-                    self.waypoints = plan;
-                    self.cycle_start = r;
+                    self.move_rotation = self.cycle_start.inverse() * r;
+                }
+                self.at = to;
+                self.aim = self.aim_at();
+                self.cycle_start = r;
+                if self.record.settling_from_s.is_some() {
+                    self.record.back_at_nominal_s = Some(t);
+                    self.phase = Phase::Settle;
+                } else {
                     let e = r.inverse() * self.error(&r);
-                    let (loop_index, amplitude, direction, _) = best_cycle(&self.loops, &e);
+                    let (loop_index, amplitude, direction, _) =
+                        best_cycle(&self.loops, &self.allowed(), &e);
                     self.phase = Phase::Cycle {
                         start: t,
                         loop_index,
                         amplitude,
                         direction,
                     };
-                } else {
-                    self.record.back_at_nominal_s = Some(t);
-                    self.phase = Phase::Settle;
                 }
             }
             _ => {}
@@ -457,25 +559,36 @@ impl Guide {
         let (mut next, mut a, mut d, left) = self.measured_cycle(&(r.inverse() * e));
         let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
         let mut stop = self.why_stop(e.norm(), a, rate);
-        // A waypoint reached (to its own tolerance): on to the next aim.
-        if !self.waypoints.is_empty() && (stop.is_some() || e.norm().to_degrees() < WAYPOINT_DEG) {
-            self.aim = self.waypoints.remove(0);
+        self.cycle_start = r;
+        // A stage's aim reached (to its own tolerance): on to the next, at its posture.
+        if !self.stages.is_empty() && (stop.is_some() || e.norm().to_degrees() < WAYPOINT_DEG) {
+            let (at, aim) = self.stages.remove(0);
+            self.stage_aim = aim;
             self.slow = 0;
+            if at != self.at {
+                self.phase = Phase::Move {
+                    start: t,
+                    from: self.at,
+                    to: at,
+                };
+                return;
+            }
+            self.aim = self.aim_at();
             let e = self.error(&r);
             (next, a, d, _) = self.measured_cycle(&(r.inverse() * e));
             stop = None;
         }
-        self.cycle_start = r;
         self.phase = match stop {
             Some(why) => {
                 self.record.settling_from_s = Some(t);
                 self.record.stopped_because = Some(why);
-                if self.center == self.q0 {
+                if self.at == 0 {
                     Phase::Settle
                 } else {
                     Phase::Move {
                         start: t,
-                        outward: false,
+                        from: self.at,
+                        to: 0,
                     }
                 }
             }
@@ -499,7 +612,7 @@ impl Guide {
             } => {
                 let tau = (t - start) / self.period_of(loop_index, amplitude);
                 self.loops[loop_index].primitive.posture(
-                    &self.center,
+                    &self.centers[self.at],
                     amplitude,
                     direction,
                     tau,
@@ -509,13 +622,13 @@ impl Guide {
                 s.set_active("ATT", false);
                 s.set_active("VS", false);
             }
-            Phase::Move { start, outward } => {
-                let ramp = self.move_period() - MOVE_HOLD_S;
+            Phase::Move { start, from, to } => {
+                let ramp = self.move_period(from, to) - MOVE_HOLD_S;
                 let x = ((t - start) / ramp).clamp(0.0, 1.0);
                 let f = 0.5 * (1.0 - (std::f64::consts::PI * x).cos());
-                let f = if outward { f } else { 1.0 - f };
+                let (a, b) = (&self.centers[from], &self.centers[to]);
                 for (k, r) in self.reference.iter_mut().enumerate() {
-                    *r = self.q0[k] + f * (self.center[k] - self.q0[k]);
+                    *r = a[k] + f * (b[k] - a[k]);
                 }
                 s.set_reference("P", &self.reference);
                 s.set_active("ATT", false);
@@ -583,7 +696,36 @@ impl Guide {
     /// The loop and cycle that leave the smallest error `e` (base frame), with the rotations
     /// measured so far (see the function `measured_cycle`).
     fn measured_cycle(&self, e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
-        measured_cycle(&self.loops, &self.measured_rotation, e)
+        let allowed = self.allowed();
+        let (loops, measured): (Vec<Scored>, Vec<[Option<Vector3<f64>>; 2]>) = self
+            .loops
+            .iter()
+            .zip(&self.measured_rotation)
+            .zip(&allowed)
+            .filter(|(_, &ok)| ok)
+            .map(|((l, m), _)| (l.clone(), *m))
+            .unzip();
+        let (i, a, d, left) = measured_cycle(&loops, &measured, e);
+        let index = (0..self.loops.len())
+            .filter(|&k| allowed[k])
+            .nth(i)
+            .unwrap_or(0);
+        (index, a, d, left)
+    }
+
+    /// Which loops are played at the current posture.
+    fn allowed(&self) -> Vec<bool> {
+        self.loop_center.iter().map(|&c| c == self.at).collect()
+    }
+
+    /// This stage's aim at the current posture: at the loop posture, times the rotation the
+    /// move there made (the way back undoes it).
+    fn aim_at(&self) -> UnitQuaternion<f64> {
+        if self.at == 0 {
+            self.stage_aim
+        } else {
+            self.stage_aim * self.move_rotation
+        }
     }
 }
 
@@ -652,6 +794,45 @@ mod tests {
             amplitude: 0.5,
             rotation,
         }
+    }
+
+    #[test]
+    fn the_yaw_pitch_yaw_angles_compose_back_to_the_turn() {
+        let n = Vector3::new(1.0, 1.0, 1.0).normalize();
+        let e =
+            UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(n), 150f64.to_radians());
+        let (a, b, c) = yaw_pitch_yaw(&e);
+        let back = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), b)
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), c);
+        assert!(back.angle_to(&e) < 1e-9, "{a} {b} {c}");
+        // The pitch is the tilt of the base's z: 104° here.
+        assert!((b.to_degrees() - 104.1).abs() < 0.1, "{}", b.to_degrees());
+    }
+
+    #[test]
+    fn a_leaning_loop_is_played_between_two_turns_that_undo_each_other() {
+        // A roll loop leaning 30° toward −z: the middle stage turns about it, the first and the
+        // last undo each other, and the three make the roll.
+        let r = UnitQuaternion::identity();
+        let aim = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 90f64.to_radians());
+        let u = Vector3::new(30f64.to_radians().cos(), 0.0, -30f64.to_radians().sin());
+        let w = waypoints(&r, &aim, &u);
+        assert_eq!(w.len(), 3);
+        let (first, middle, last) = (w[0], w[1], w[2]);
+        let loop_turn = (first.inverse() * middle).scaled_axis();
+        assert!(
+            loop_turn.normalize().cross(&u).norm() < 1e-9,
+            "{loop_turn:?}"
+        );
+        assert!((loop_turn.norm().to_degrees() - 90.0).abs() < 1e-9);
+        assert!((middle.inverse() * last).angle_to(&first.inverse()) < 1e-9);
+        assert!(last.angle_to(&aim) < 1e-12);
+        // The first turns about an axis square to the loop's (a pitch).
+        let c = first.scaled_axis();
+        assert!(c.dot(&u).abs() < 1e-9 && (c.norm().to_degrees() - 30.0).abs() < 1e-9);
+        // A loop along the turn: one stage.
+        assert_eq!(waypoints(&r, &aim, &Vector3::x()).len(), 1);
     }
 
     #[test]

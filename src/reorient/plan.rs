@@ -49,9 +49,24 @@ pub struct GuideLoops {
     pub searched: Vec<Scored>,
     /// The loop optimised about the turn's axis.
     pub optimised: Optimised,
-    /// The loops at the loop posture, when they turn faster about the turn's axis than the
-    /// nominal posture's (the guide then plays the turn there).
+    /// The loops at the loop posture (about the turn's axis, or about the base's y for a
+    /// turn split into yaw, pitch and yaw), when the plan uses it.
     pub at_posture: Option<PostureLoops>,
+    /// How the turn is played.
+    pub plan: TurnPlan,
+}
+
+/// How a turn is played.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum TurnPlan {
+    /// At the nominal posture (a turn about an axis near the vertical).
+    Nominal,
+    /// At the loop posture, its loop about the turn's axis (conjugated when it leans off it).
+    AtPosture,
+    /// Split into yaw, pitch and yaw (z-y-z angles, base frame): the yaws at the nominal
+    /// posture with its hip loop, the fastest there, the pitch at the loop posture with its
+    /// arms' loop (an oblique axis, where no loop at either posture is faster).
+    YawPitchYaw,
 }
 
 /// No loop fits the robot.
@@ -100,20 +115,34 @@ pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoo
         .ok_or_else(no_loop)?;
     let vertical = r0 * Vector3::z();
     let leans = axis.dot(&vertical).abs() < POSTURE_FROM_VERTICAL_DEG.to_radians().cos();
-    let at_posture = match ARMS_FORWARD.apply(&robot, &q0) {
+    let (at_posture, plan) = match ARMS_FORWARD.apply(&robot, &q0) {
         Some(q) if leans => {
-            let p = posture_loops(&model, &robot, &q, &axis, limits, &damper_of(setup))?;
-            p.filter(|p| {
+            let damper = damper_of(setup);
+            let p = posture_loops(&model, &robot, &q, &axis, limits, &damper)?.filter(|p| {
                 rate(&p.optimised.scored, &axis, limits.speed)
                     > rate(&optimised.scored, &axis, limits.speed)
-            })
+            });
+            match p {
+                Some(p) => (Some(p), TurnPlan::AtPosture),
+                None => {
+                    let pitch = r0 * Vector3::y();
+                    let p = posture_loops(&model, &robot, &q, &pitch, limits, &damper)?;
+                    let plan = if p.is_some() {
+                        TurnPlan::YawPitchYaw
+                    } else {
+                        TurnPlan::Nominal
+                    };
+                    (p, plan)
+                }
+            }
         }
-        _ => None,
+        _ => (None, TurnPlan::Nominal),
     };
     Ok(GuideLoops {
         searched,
         optimised,
         at_posture,
+        plan,
     })
 }
 
