@@ -196,17 +196,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut family = searched.clone();
     family.extend(loops.iter().cloned());
     print_rates(&rows, &family, &turn_axis, scenario.max_joint_velocity)?;
-    if let Some(p) = &planned.at_posture {
-        // Played there: its cycles' measured rotations are in reorient.json.
-        for l in std::iter::once(&p.optimised.scored).chain(&p.corrections) {
-            let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
-            let r = l.rotation.map(f64::to_degrees);
-            super::outln!(
-                "  at the loop posture ({}): {}: amplitude {:.2} rad, ({:.2}, {:.2}, {:.2})° per cycle predicted, {:.1} s, {:.2}°/s",
-                p.name, l.primitive.name, l.amplitude, r.x, r.y, r.z, period, r.norm() / period
-            );
-        }
-    }
+    print_posture_loops(&planned, speed)?;
     for r in &rows {
         super::outln!(
             "  {}: amplitude {:.2} rad, {:.2}° per cycle predicted, {:.2}° measured, {:.1} s, peak {:.2} rad/s",
@@ -215,6 +205,23 @@ pub fn run(a: Args) -> Result<()> {
     }
     if s.interrupted {
         return super::interrupted(s.sim_time_s, dir.path());
+    }
+    Ok(())
+}
+
+/// The loops at the loop posture, when the plan plays there: predicted per cycle and per second
+/// at `speed` [rad/s] peak (their cycles' measured rotations are in reorient.json).
+fn print_posture_loops(planned: &floatsim::reorient::plan::GuideLoops, speed: f64) -> Result<()> {
+    let Some(p) = &planned.at_posture else {
+        return Ok(());
+    };
+    for l in std::iter::once(&p.optimised.scored).chain(&p.corrections) {
+        let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+        let r = l.rotation.map(f64::to_degrees);
+        super::outln!(
+            "  at the loop posture ({}): {}: amplitude {:.2} rad, ({:.2}, {:.2}, {:.2})° per cycle predicted, {:.1} s, {:.2}°/s",
+            p.name, l.primitive.name, l.amplitude, r.x, r.y, r.z, period, r.norm() / period
+        );
     }
     Ok(())
 }

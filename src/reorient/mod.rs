@@ -7,4 +7,5 @@ pub mod guide;
 pub mod plan;
 pub mod posture;
 pub mod primitive;
+pub mod stages;
 pub mod table;
