@@ -24,8 +24,10 @@ use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
-use crate::reorient::fourier::{optimise_axes, Limits, Optimised};
-use crate::reorient::primitive::{ranked, search, Scored};
+use crate::reorient::plan::limits_of;
+pub use crate::reorient::plan::{plan_loops, GuideLoops, TurnPlan};
+use crate::reorient::primitive::{ranked, Scored};
+use crate::reorient::stages::stages_of;
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
 
@@ -73,6 +75,11 @@ pub struct Record {
     pub posture_from_nominal_rad: f64,
     /// Why the cycles stopped (None: they never did).
     pub stopped_because: Option<String>,
+    /// The posture the cycles were played around, when not the nominal.
+    pub loop_posture: Option<String>,
+    /// When the posture was back at its nominal after the cycles [s] (None: never left it, or
+    /// not yet back).
+    pub back_at_nominal_s: Option<f64>,
 }
 
 /// The cycles stop when the next would take off less than this per second of its duration, or
@@ -88,6 +95,13 @@ const LEARN_SHARE: f64 = 0.05;
 /// can turn about another axis altogether).
 const PROBE_SHARE: f64 = 0.25;
 
+/// A waypoint of the plan counts as reached within this [deg] (the next stage is planned from
+/// the measured attitude, so what is left is taken on the way).
+const WAYPOINT_DEG: f64 = 2.0;
+
+/// How long a move to or from the loop posture holds its end for the servos to settle [s].
+const MOVE_HOLD_S: f64 = 0.5;
+
 #[derive(Debug, Clone, Copy)]
 enum Phase {
     Cycle {
@@ -95,6 +109,12 @@ enum Phase {
         loop_index: usize,
         amplitude: f64,
         direction: f64,
+    },
+    /// From one posture to another (indices into the guide's postures), a raised-cosine ramp.
+    Move {
+        start: f64,
+        from: usize,
+        to: usize,
     },
     Settle,
 }
@@ -104,7 +124,23 @@ pub struct Guide {
     /// The best loop about the turn's axis first, then the best about each world axis (for
     /// what the first leaves off its axis).
     loops: Vec<Scored>,
+    /// The nominal posture.
     q0: Vec<f64>,
+    /// The postures the cycles are played around: the nominal, and the loop posture.
+    centers: Vec<Vec<f64>>,
+    /// Each loop's posture (an index into `centers`).
+    loop_center: Vec<usize>,
+    /// The posture the cycles are at now.
+    at: usize,
+    /// What the cycles aim for: this stage's aim, at the loop posture times the rotation the
+    /// move there made (base frame), which the way back undoes.
+    aim: UnitQuaternion<f64>,
+    /// This stage's aim, as the nominal posture would have it.
+    stage_aim: UnitQuaternion<f64>,
+    /// The stages after this one (posture, aim), nearest first.
+    stages: Vec<(usize, UnitQuaternion<f64>)>,
+    /// The rotation the last move to the loop posture made (base frame).
+    move_rotation: UnitQuaternion<f64>,
     /// The hinges' qpos indices.
     hinges: Vec<usize>,
     target: UnitQuaternion<f64>,
@@ -139,26 +175,21 @@ fn cycle_for(l: &Scored, e: &Vector3<f64>) -> (f64, f64, Vector3<f64>) {
 }
 
 /// The loop and cycle that leave the smallest error: (loop, amplitude, direction, error left).
-fn best_cycle(loops: &[Scored], e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
+fn best_cycle(
+    loops: &[Scored],
+    allowed: &[bool],
+    e: &Vector3<f64>,
+) -> (usize, f64, f64, Vector3<f64>) {
     loops
         .iter()
         .enumerate()
+        .filter(|(i, _)| allowed[*i])
         .map(|(i, l)| {
             let (a, d, left) = cycle_for(l, e);
             (i, a, d, left)
         })
         .min_by(|x, y| x.3.norm().total_cmp(&y.3.norm()))
         .expect("at least one loop")
-}
-
-/// The loops a guide plays, found once for a turn: every ellipse searched (each axis ranks
-/// them) and the Fourier loop optimised about the turn's axis, started from the fastest of them.
-#[derive(Debug, Clone)]
-pub struct GuideLoops {
-    /// The ellipse search at the initial posture.
-    pub searched: Vec<Scored>,
-    /// The loop optimised about the turn's axis.
-    pub optimised: Optimised,
 }
 
 /// The turn of `setup` on its controller's model, base `base`: its axis (unit, world frame;
@@ -185,50 +216,65 @@ pub fn turn_of(
     (axis, target, r0)
 }
 
-/// No loop fits the robot.
-fn no_loop() -> MujocoError {
-    MujocoError::Value {
-        what: "reorientation".into(),
-        value: "no loop primitive fits the joint ranges".into(),
-        valid: "a robot with two joints that can circle 0.1 rad around the posture",
-    }
-}
-
-/// The loops of a turn of `setup` under `settings`: one search serves every axis (a loop's
-/// rotation does not depend on the turn), and the fastest ellipse about the turn's axis starts
-/// the optimisation of its Fourier loop.
-pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoops, MujocoError> {
-    let model = setup.controller.model().clone();
-    let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
-    let q0 = setup.controller.configuration().qpos().to_vec();
-    let (axis, _, _) = turn_of(setup, robot.base);
-    let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
-    if searched.is_empty() {
-        return Err(no_loop());
-    }
-    let optimised = optimise_axes(
-        &model,
-        &robot,
-        &q0,
-        &searched,
-        &[axis],
-        limits_of(setup, settings),
-    )?
-    .pop()
-    .ok_or_else(no_loop)?;
-    Ok(GuideLoops {
-        searched,
-        optimised,
-    })
-}
-
-/// The optimisation's limits for `setup` under `settings`.
-fn limits_of(setup: &Setup, settings: &ReorientSettings) -> Limits {
-    Limits {
-        speed: setup.scenario.max_joint_velocity * settings.speed_fraction,
-        max_amplitude: settings.max_amplitude,
-        safety_distance: setup.scenario.sca_safety_distance,
-    }
+/// The loops a guide plays under `planned`'s plan (the one about the turn's axis first), each
+/// one's posture (an index into the postures returned: the nominal `q0`, and the loop posture
+/// when the plan uses it), and the loop posture's name.
+#[allow(clippy::type_complexity)]
+fn loops_of(
+    planned: &GuideLoops,
+    settings: &ReorientSettings,
+    q0: &[f64],
+    r0: &UnitQuaternion<f64>,
+) -> Result<(Vec<Scored>, Vec<usize>, Vec<Vec<f64>>, Option<String>), MujocoError> {
+    let searched = &planned.searched;
+    let nominal_loops = |first: Scored| {
+        let mut loops = vec![first];
+        if settings.correct_off_axis {
+            for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                if let Some(l) = ranked(searched, &world).into_iter().next() {
+                    if loops.iter().all(|k| k.primitive != l.primitive) {
+                        loops.push(l);
+                    }
+                }
+            }
+        }
+        loops
+    };
+    let posture_loops = |p: &crate::reorient::plan::PostureLoops| {
+        let mut l = vec![p.optimised.scored.clone()];
+        if settings.correct_off_axis {
+            l.extend(p.corrections.iter().cloned());
+        }
+        l
+    };
+    let mut centers = vec![q0.to_vec()];
+    let mut loop_posture = None;
+    let (loops, loop_center) = match (&planned.at_posture, planned.plan) {
+        (Some(p), TurnPlan::AtPosture) => {
+            let loops = posture_loops(p);
+            centers.push(p.q.clone());
+            loop_posture = Some(p.name.clone());
+            let n = loops.len();
+            (loops, vec![1; n])
+        }
+        (Some(p), TurnPlan::YawPitchYaw) => {
+            let yaw = ranked(searched, &(*r0 * Vector3::z())).into_iter().next();
+            let mut loops = nominal_loops(yaw.ok_or_else(crate::reorient::plan::no_loop)?);
+            let mut at = vec![0; loops.len()];
+            let more = posture_loops(p);
+            at.extend(std::iter::repeat_n(1, more.len()));
+            loops.extend(more);
+            centers.push(p.q.clone());
+            loop_posture = Some(p.name.clone());
+            (loops, at)
+        }
+        _ => {
+            let loops = nominal_loops(planned.optimised.scored.clone());
+            let n = loops.len();
+            (loops, vec![0; n])
+        }
+    };
+    Ok((loops, loop_center, centers, loop_posture))
 }
 
 impl Guide {
@@ -248,23 +294,12 @@ impl Guide {
         let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
         let q0 = setup.controller.configuration().qpos().to_vec();
         let (_, target, r0) = turn_of(setup, robot.base);
-        let e0 = (target * r0.inverse()).scaled_axis();
-        let searched = &planned.searched;
         let speed = limits_of(setup, &settings).speed;
         // The optimised loop about the turn's axis; for what it turns off the axis, the
         // ellipses that turn most about the world's (optimised loops there, slower on paper
         // than the ellipses, left the half turn 6° short at 90 s).
-        let first = planned.optimised.clone();
-        let mut loops = vec![first.scored];
-        if settings.correct_off_axis {
-            for world in [Vector3::x(), Vector3::y(), Vector3::z()] {
-                if let Some(l) = ranked(&searched, &world).into_iter().next() {
-                    if loops.iter().all(|k| k.primitive != l.primitive) {
-                        loops.push(l);
-                    }
-                }
-            }
-        }
+        let (mut loops, loop_center, centers, loop_posture) =
+            loops_of(planned, &settings, &q0, &r0)?;
         let best = loops[0].clone();
         // A loop turns the base the same way in the base's own frame whatever its attitude:
         // the rotations and errors are compared there.
@@ -272,7 +307,11 @@ impl Guide {
             l.rotation = r0.inverse() * l.rotation;
         }
         let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
-        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &(r0.inverse() * e0));
+        let stages = stages_of(planned.plan, &r0, &target, &loops[0].rotation);
+        let (first_at, stage_aim) = stages[0];
+        let e = r0.inverse() * (stage_aim * r0.inverse()).scaled_axis();
+        let allowed: Vec<bool> = loop_center.iter().map(|&c| c == first_at).collect();
+        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &allowed, &e);
         let record = Record {
             primitive: best.primitive.name.clone(),
             loops: loops.iter().map(|l| l.primitive.name.clone()).collect(),
@@ -284,6 +323,22 @@ impl Guide {
             visual_from_s: None,
             posture_from_nominal_rad: 0.0,
             stopped_because: None,
+            loop_posture,
+            back_at_nominal_s: None,
+        };
+        let phase = if first_at == 0 {
+            Phase::Cycle {
+                start: 0.0,
+                loop_index,
+                amplitude,
+                direction,
+            }
+        } else {
+            Phase::Move {
+                start: 0.0,
+                from: 0,
+                to: first_at,
+            }
         };
         Ok(Guide {
             cycle_start: r0,
@@ -293,16 +348,18 @@ impl Guide {
             hinges: robot.hinges.iter().map(|h| h.qpos).collect(),
             loops,
             q0,
+            centers,
+            loop_center,
+            at: 0,
+            aim: stage_aim,
+            stage_aim,
+            stages: stages[1..].to_vec(),
+            move_rotation: UnitQuaternion::identity(),
             target,
             base: robot.base,
             speed,
             settings,
-            phase: Phase::Cycle {
-                start: 0.0,
-                loop_index,
-                amplitude,
-                direction,
-            },
+            phase,
             record,
         })
     }
@@ -334,9 +391,21 @@ impl Guide {
             .map_or_else(|| self.commanded(cfg), |q| quat_wxyz(&q))
     }
 
-    /// The remaining rotation from `r` to the target (world, axis × angle [rad]).
+    /// The remaining rotation from `r` to what the cycles aim for (world, axis × angle [rad]).
     fn error(&self, r: &UnitQuaternion<f64>) -> Vector3<f64> {
-        (self.target * r.inverse()).scaled_axis()
+        (self.aim * r.inverse()).scaled_axis()
+    }
+
+    /// A move's duration [s]: a raised cosine peaks at π/2 times its mean speed, held to the
+    /// allowed speed, then half a second for the servos to settle.
+    fn move_period(&self, from: usize, to: usize) -> f64 {
+        let (a, b) = (&self.centers[from], &self.centers[to]);
+        let widest = self
+            .hinges
+            .iter()
+            .map(|&i| (a[i] - b[i]).abs())
+            .fold(0.0, f64::max);
+        (std::f64::consts::FRAC_PI_2 * widest / self.speed).max(1.0) + MOVE_HOLD_S
     }
 
     /// Sets this tick's posture reference and whether `ATT` and `VS` act.
@@ -347,56 +416,130 @@ impl Guide {
             .iter()
             .map(|&i| (q[i] - self.q0[i]).abs())
             .fold(0.0, f64::max);
-        if let Phase::Cycle {
-            start,
-            loop_index,
-            amplitude,
-            direction,
-        } = self.phase
-        {
-            if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 {
-                let l = &self.loops[loop_index];
-                // Re-planned from the measured attitude: what the model mispredicted, the next
-                // cycles make up for.
+        match self.phase {
+            Phase::Cycle {
+                start,
+                loop_index,
+                amplitude,
+                direction,
+            } if (t - start) / self.period_of(loop_index, amplitude) >= 1.0 => {
+                self.end_cycle(t, cfg, obs, s, loop_index, amplitude, direction, start);
+            }
+            Phase::Move { start, from, to } if t - start >= self.move_period(from, to) => {
                 let r = self.measured(cfg, obs);
-                let e = self.error(&r);
-                self.record.cycles.push(Cycle {
-                    start_s: start,
-                    primitive: l.primitive.name.clone(),
-                    amplitude,
-                    direction,
-                    predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2))
-                        .to_degrees(),
-                    error_after_deg: e.norm().to_degrees(),
-                    commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
-                });
-                // The controller's model re-anchored on the measured attitude at rest between
-                // cycles: its base, integrated from the commanded velocities, drifts as the
-                // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
                 if let Some(q) = obs.base_attitude {
                     s.anchor_base(q);
                 }
-                self.learn(loop_index, amplitude, direction, &r, t - start);
-                // The loops' rotations are in the base's frame.
-                let (next, a, d, left) = self.measured_cycle(&(r.inverse() * e));
-                let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
-                let stop = self.why_stop(e.norm(), a, rate);
+                if to != 0 {
+                    // The way back undoes the move's rotation (base frame): aimed for.
+                    self.move_rotation = self.cycle_start.inverse() * r;
+                }
+                self.at = to;
+                self.aim = self.aim_at();
                 self.cycle_start = r;
-                self.phase = match stop {
-                    Some(why) => {
-                        self.record.settling_from_s = Some(t);
-                        self.record.stopped_because = Some(why);
-                        Phase::Settle
-                    }
-                    None => Phase::Cycle {
+                if self.record.settling_from_s.is_some() {
+                    self.record.back_at_nominal_s = Some(t);
+                    self.phase = Phase::Settle;
+                } else {
+                    let e = r.inverse() * self.error(&r);
+                    let (loop_index, amplitude, direction, _) =
+                        best_cycle(&self.loops, &self.allowed(), &e);
+                    self.phase = Phase::Cycle {
                         start: t,
-                        loop_index: next,
-                        amplitude: a,
-                        direction: d,
-                    },
-                };
+                        loop_index,
+                        amplitude,
+                        direction,
+                    };
+                }
             }
+            _ => {}
         }
+        self.act(t, obs, cfg, s);
+    }
+
+    /// The end of a cycle at `t`: recorded, learnt, and the next one planned from the measured
+    /// attitude, or the cycles stopped.
+    #[allow(clippy::too_many_arguments)]
+    fn end_cycle(
+        &mut self,
+        t: f64,
+        cfg: &Configuration,
+        obs: &Observation,
+        s: &mut Supervision,
+        loop_index: usize,
+        amplitude: f64,
+        direction: f64,
+        start: f64,
+    ) {
+        let l = &self.loops[loop_index];
+        // Re-planned from the measured attitude: what the model mispredicted, the next
+        // cycles make up for.
+        let r = self.measured(cfg, obs);
+        let e = self.error(&r);
+        self.record.cycles.push(Cycle {
+            start_s: start,
+            primitive: l.primitive.name.clone(),
+            amplitude,
+            direction,
+            predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2)).to_degrees(),
+            error_after_deg: e.norm().to_degrees(),
+            commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
+        });
+        // The controller's model re-anchored on the measured attitude at rest between
+        // cycles: its base, integrated from the commanded velocities, drifts as the
+        // servos lag (about 0.2° a cycle), and ATT and VS then start from the truth.
+        if let Some(q) = obs.base_attitude {
+            s.anchor_base(q);
+        }
+        self.learn(loop_index, amplitude, direction, &r, t - start);
+        // The loops' rotations are in the base's frame.
+        let (mut next, mut a, mut d, left) = self.measured_cycle(&(r.inverse() * e));
+        let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
+        let mut stop = self.why_stop(e.norm(), a, rate);
+        self.cycle_start = r;
+        // A stage's aim reached (to its own tolerance): on to the next, at its posture.
+        if !self.stages.is_empty() && (stop.is_some() || e.norm().to_degrees() < WAYPOINT_DEG) {
+            let (at, aim) = self.stages.remove(0);
+            self.stage_aim = aim;
+            self.slow = 0;
+            if at != self.at {
+                self.phase = Phase::Move {
+                    start: t,
+                    from: self.at,
+                    to: at,
+                };
+                return;
+            }
+            self.aim = self.aim_at();
+            let e = self.error(&r);
+            (next, a, d, _) = self.measured_cycle(&(r.inverse() * e));
+            stop = None;
+        }
+        self.phase = match stop {
+            Some(why) => {
+                self.record.settling_from_s = Some(t);
+                self.record.stopped_because = Some(why);
+                if self.at == 0 {
+                    Phase::Settle
+                } else {
+                    Phase::Move {
+                        start: t,
+                        from: self.at,
+                        to: 0,
+                    }
+                }
+            }
+            None => Phase::Cycle {
+                start: t,
+                loop_index: next,
+                amplitude: a,
+                direction: d,
+            },
+        };
+    }
+
+    /// This tick's posture reference and tasks for the phase.
+    fn act(&mut self, t: f64, obs: &Observation, cfg: &Configuration, s: &mut Supervision) {
         match self.phase {
             Phase::Cycle {
                 start,
@@ -406,12 +549,24 @@ impl Guide {
             } => {
                 let tau = (t - start) / self.period_of(loop_index, amplitude);
                 self.loops[loop_index].primitive.posture(
-                    &self.q0,
+                    &self.centers[self.at],
                     amplitude,
                     direction,
                     tau,
                     &mut self.reference,
                 );
+                s.set_reference("P", &self.reference);
+                s.set_active("ATT", false);
+                s.set_active("VS", false);
+            }
+            Phase::Move { start, from, to } => {
+                let ramp = self.move_period(from, to) - MOVE_HOLD_S;
+                let x = ((t - start) / ramp).clamp(0.0, 1.0);
+                let f = 0.5 * (1.0 - (std::f64::consts::PI * x).cos());
+                let (a, b) = (&self.centers[from], &self.centers[to]);
+                for (k, r) in self.reference.iter_mut().enumerate() {
+                    *r = a[k] + f * (b[k] - a[k]);
+                }
                 s.set_reference("P", &self.reference);
                 s.set_active("ATT", false);
                 s.set_active("VS", false);
@@ -478,7 +633,36 @@ impl Guide {
     /// The loop and cycle that leave the smallest error `e` (base frame), with the rotations
     /// measured so far (see the function `measured_cycle`).
     fn measured_cycle(&self, e: &Vector3<f64>) -> (usize, f64, f64, Vector3<f64>) {
-        measured_cycle(&self.loops, &self.measured_rotation, e)
+        let allowed = self.allowed();
+        let (loops, measured): (Vec<Scored>, Vec<[Option<Vector3<f64>>; 2]>) = self
+            .loops
+            .iter()
+            .zip(&self.measured_rotation)
+            .zip(&allowed)
+            .filter(|(_, &ok)| ok)
+            .map(|((l, m), _)| (l.clone(), *m))
+            .unzip();
+        let (i, a, d, left) = measured_cycle(&loops, &measured, e);
+        let index = (0..self.loops.len())
+            .filter(|&k| allowed[k])
+            .nth(i)
+            .unwrap_or(0);
+        (index, a, d, left)
+    }
+
+    /// Which loops are played at the current posture.
+    fn allowed(&self) -> Vec<bool> {
+        self.loop_center.iter().map(|&c| c == self.at).collect()
+    }
+
+    /// This stage's aim at the current posture: at the loop posture, times the rotation the
+    /// move there made (the way back undoes it).
+    fn aim_at(&self) -> UnitQuaternion<f64> {
+        if self.at == 0 {
+            self.stage_aim
+        } else {
+            self.stage_aim * self.move_rotation
+        }
     }
 }
 
