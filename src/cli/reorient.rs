@@ -227,25 +227,27 @@ fn print_posture_loops(planned: &floatsim::reorient::plan::GuideLoops, speed: f6
 }
 
 /// The rate about the turn's axis of each loop of the table (the optimised one first), predicted
-/// and measured at its largest amplitude, beside the family's bound at the joint speed limit
-/// `max_speed` [rad/s] (over `family`: every ellipse searched and the optimised loop).
+/// and measured at its largest amplitude, beside the bound on any loop over its hinges at the
+/// joint speed limit `max_speed` [rad/s], and the best loop found at that limit (over `family`:
+/// every ellipse searched and the optimised loop).
 fn print_rates(
     rows: &[table::Row],
     family: &[floatsim::reorient::primitive::Scored],
     axis: &Vector3<f64>,
     max_speed: f64,
 ) -> Result<()> {
-    let bound = floatsim::reorient::primitive::bound_rate(family, axis, max_speed);
+    let best = floatsim::reorient::primitive::bound_rate(family, axis, max_speed);
     for r in rows.chunks(3).filter_map(|c| c.last()) {
         super::outln!(
-            "  rotation rate about the turn's axis: {:.2}°/s predicted, {:.2}°/s measured ({:.2}° a cycle of {:.1} s: {}); the loops' bound at {:.1} rad/s: {:.2}°/s",
+            "  rotation rate about the turn's axis: {:.2}°/s predicted, {:.2}°/s measured ({:.2}° a cycle of {:.1} s: {}); at {:.1} rad/s the best loop found turns {:.2}°/s, and no loop over its hinges more than {:.2}°/s (curvature bound)",
             r.predicted_deg.abs() / r.period_s,
             r.measured_deg.abs() / r.period_s,
             r.predicted_deg.abs(),
             r.period_s,
             r.primitive,
             max_speed,
-            bound.to_degrees()
+            best.to_degrees(),
+            r.bound_deg_per_s
         );
     }
     Ok(())

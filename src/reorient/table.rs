@@ -28,6 +28,10 @@ pub struct Row {
     pub period_s: f64,
     /// Peak joint speed [rad/s].
     pub peak_joint_speed: f64,
+    /// The curvature bound on any loop over its hinges (within the family's reach of the
+    /// posture, ranges less their margin) at the joint speed limit, about the turn's axis
+    /// [deg/s] ([`crate::reorient::bound`]).
+    pub bound_deg_per_s: f64,
 }
 
 /// The turn's axis of `setup` (unit, world frame; the vertical for no turn).
@@ -48,8 +52,26 @@ pub fn table(
     let robot = crate::robot::parts::Robot::new(model.clone(), &setup.robot.names)?;
     let q0 = setup.controller.configuration().qpos().to_vec();
     let axis = turn_axis(setup)?;
+    // The bound takes the axis in the base's frame: a turn about it leaves it there.
+    let base = crate::robot::configuration::Configuration::new(model.clone(), &q0)?
+        .pose(crate::robot::configuration::FrameRef::Body(robot.base))
+        .rotation;
+    let reach = 2.0
+        * setup
+            .scenario
+            .reorient
+            .unwrap_or_default()
+            .max_amplitude;
     let mut rows = Vec::new();
     for best in loops {
+        let bound = family_bound(
+            setup,
+            &robot,
+            &q0,
+            &best.primitive,
+            &(base.inverse() * axis),
+            reach,
+        )?;
         for f in [0.5, 0.75, 1.0] {
             let a = best.amplitude * f;
             let period = (best.primitive.peak_speed(a, 1.0) / speed).max(1.0);
@@ -64,10 +86,48 @@ pub fn table(
                 measured_deg: measured.dot(&axis).to_degrees(),
                 period_s: period,
                 peak_joint_speed: best.primitive.peak_speed(a, period),
+                bound_deg_per_s: bound.rate.to_degrees(),
             });
         }
     }
     Ok(rows)
+}
+
+/// The curvature bound on the loops over `primitive`'s hinges that stay within `reach` [rad] of
+/// `q0` and [`RANGE_MARGIN`](crate::reorient::fourier::RANGE_MARGIN) inside the ranges, about
+/// `axis` (base frame), at the joint speed limit.
+pub fn family_bound(
+    setup: &Setup,
+    robot: &crate::robot::parts::Robot,
+    q0: &[f64],
+    primitive: &crate::reorient::primitive::Primitive,
+    axis: &Vector3<f64>,
+    reach: f64,
+) -> Result<crate::reorient::bound::CurvatureBound, crate::mujoco::MujocoError> {
+    let margin = crate::reorient::fourier::RANGE_MARGIN;
+    let hinges: Vec<usize> = primitive
+        .terms
+        .iter()
+        .filter_map(|t| robot.hinges.iter().position(|h| h.qpos == t.qpos))
+        .collect();
+    let (lo, hi): (Vec<f64>, Vec<f64>) = hinges
+        .iter()
+        .map(|&i| {
+            let h = &robot.hinges[i];
+            let q = q0[h.qpos];
+            ((q - reach).max(h.range.0 + margin), (q + reach).min(h.range.1 - margin))
+        })
+        .unzip();
+    crate::reorient::bound::curvature_bound(
+        setup.controller.model(),
+        robot,
+        q0,
+        &hinges,
+        &lo,
+        &hi,
+        axis,
+        setup.scenario.max_joint_velocity,
+    )
 }
 
 /// Writes `reorient_primitives.csv` and its plot into `dir`.
