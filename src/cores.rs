@@ -14,22 +14,8 @@ pub fn available() -> usize {
     *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
-thread_local! {
-    /// Whether the runs on this thread keep to their own core (a sweep's worker: its pool's
-    /// size is the cores the user gave the sweep).
-    static ONE_CORE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Keeps the runs on this thread to their own core from now on: [`spare`] is 0 here.
-pub fn keep_to_one_core() {
-    ONE_CORE.with(|c| c.set(true));
-}
-
-/// Cores no run or client keeps busy (none for a thread kept to one core).
+/// Cores no run or client keeps busy.
 pub fn spare() -> usize {
-    if ONE_CORE.with(|c| c.get()) {
-        return 0;
-    }
     available().saturating_sub(BUSY.load(Ordering::Relaxed))
 }
 

@@ -158,11 +158,6 @@ impl StageTimes {
         now
     }
 
-    /// Adds `seconds` spent in `stage` (on another thread, say).
-    pub fn add_seconds(&mut self, stage: Stage, seconds: f64) {
-        self.seconds[stage as usize] += seconds;
-    }
-
     /// Adds `other`'s times.
     pub fn merge(&mut self, other: &StageTimes) {
         for (a, b) in self.seconds.iter_mut().zip(other.seconds) {
@@ -233,10 +228,6 @@ pub struct Timing {
     /// tick's message, observation out to command in [µs].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller_round_trip_us: Option<TickStats>,
-    /// Physics steps that ran on a second core while the controller computed the next command
-    /// (so the stages' times add up to more than the wall time).
-    #[serde(default)]
-    pub physics_steps_on_second_core: u64,
 }
 
 #[cfg(test)]

@@ -92,12 +92,6 @@ pub trait CommandSource {
     fn reads_frames(&self) -> bool {
         false
     }
-    /// Whether its command at a tick depends on nothing but its own state, the time and the
-    /// features (not the encoders, a frame or the measured attitude): the loop may then compute
-    /// it while the physics steps to that tick.
-    fn commands_from_features_alone(&self) -> bool {
-        false
-    }
 }
 
 /// How a level's last solve is named in `timeseries.csv`.
@@ -137,11 +131,6 @@ impl CommandSource for Controller {
 
     fn files(&self) -> Vec<(&'static str, String)> {
         self.supervisor().map_or_else(Vec::new, |s| s.files())
-    }
-
-    fn commands_from_features_alone(&self) -> bool {
-        // A supervisor plans from the measured attitude; the tasks read only the features.
-        self.supervisor().is_none()
     }
 
     fn tick(&mut self, input: &TickInput<'_>, record: &mut TickRecord) -> Result<(), ControlError> {

@@ -34,30 +34,10 @@ pub struct CollisionSteps {
     pub skipped: u64,
 }
 
-/// One physics step as planned: MuJoCo's own, or on the model without collisions.
-#[derive(Clone, Default)]
-pub enum Step {
-    /// `mj_step`.
-    #[default]
-    Full,
-    /// `mj_step` on the collision-free twin (no contact can occur within it).
-    WithoutCollisions(Arc<CollisionFreeTwin>),
-}
-
-impl Step {
-    /// Steps `physics`.
-    pub fn run(&self, physics: &mut Data) {
-        match self {
-            Step::Full => physics.step(),
-            Step::WithoutCollisions(twin) => physics.step_without_collisions(twin),
-        }
-    }
-}
-
 /// Decides, step by step, whether MuJoCo's collision pass can be left out.
 pub struct CollisionSkip {
     /// None: every step collides (contacts off anyway, or a contact the distances miss).
-    twin: Option<Arc<CollisionFreeTwin>>,
+    twin: Option<CollisionFreeTwin>,
     /// Per robot collision geom, its dofs and their levers [m].
     levers: Vec<Vec<(usize, f64)>>,
     /// The largest distance at which MuJoCo reports a contact [m].
@@ -95,7 +75,7 @@ impl CollisionSkip {
             .chain(model.override_margin())
             .fold(0.0, f64::max);
         let twin = (crate::scene::contacts_can_push(model) && on_robot)
-            .then(|| Arc::new(CollisionFreeTwin::of(model)));
+            .then(|| CollisionFreeTwin::of(model));
         CollisionSkip {
             levers: candidates.iter().map(|&g| levers(model, g)).collect(),
             twin,
@@ -125,22 +105,16 @@ impl CollisionSkip {
     /// One `mj_step` of `physics`, without the collision pass when `nearest` (a bound from
     /// below on every pair's distance at this state [m], None if unknown) rules out a contact.
     pub fn step(&mut self, physics: &mut Data, nearest: Option<f64>) {
-        self.plan(physics, nearest).run(physics);
-    }
-
-    /// How the next `mj_step` of `physics` runs (counted as run), as [`CollisionSkip::step`]
-    /// decides it.
-    pub fn plan(&mut self, physics: &Data, nearest: Option<f64>) -> Step {
         let clear = self.can_skip()
             && nearest.is_some_and(|d| d - self.margin - SLACK > 2.0 * self.reach(physics));
         match self.twin.as_ref().filter(|_| clear) {
             Some(twin) => {
+                physics.step_without_collisions(twin);
                 self.steps.skipped += 1;
-                Step::WithoutCollisions(Arc::clone(twin))
             }
             None => {
+                physics.step();
                 self.steps.full += 1;
-                Step::Full
             }
         }
     }

@@ -16,9 +16,8 @@ use crate::control::command_source::{CommandSource, Frame, TickInput};
 use crate::control::context::Observation;
 use crate::engine::camera::{CameraStage, Frames};
 use crate::engine::collision_skip::{CollisionSkip, CollisionSteps};
-use crate::engine::control::{Ahead, ControlStage};
+use crate::engine::control::ControlStage;
 use crate::engine::ground_truth::GroundTruth;
-use crate::engine::physics_core::{Helper, StepAhead};
 use crate::engine::recorder::Recorder;
 use crate::mujoco::{Data, MujocoError, RenderQuality};
 use crate::report::atomic::WriteError;
@@ -48,8 +47,6 @@ pub struct RunResult {
     pub round_trips: Option<crate::timing::TickStats>,
     /// Physics steps with and without MuJoCo's collision pass.
     pub collision_steps: CollisionSteps,
-    /// Physics steps a second core ran while the controller computed the next command.
-    pub helper_steps: u64,
 }
 
 /// Trouble that ends a run early (the files written so far stay valid).
@@ -107,10 +104,6 @@ pub struct Cosim {
         u64,
         Option<crate::control::tasks::visual_servo::FeatureMeasurement>,
     )>,
-    /// The next tick's command, computed while the physics stepped to it, and the core that
-    /// stepped it (made at the first such step).
-    ahead: Option<Ahead>,
-    helper: Helper,
     /// The core this run keeps busy (others may help it only when a core is spare).
     _core: crate::cores::Claim,
 }
@@ -209,8 +202,6 @@ impl Cosim {
             latency_ticks,
             in_flight,
             times,
-            ahead: None,
-            helper: Helper::default(),
             _core: crate::cores::Claim::new(),
         })
     }
@@ -271,7 +262,7 @@ impl Cosim {
         interrupted: bool,
         observer: &mut dyn Observer,
     ) -> Result<bool, RunError> {
-        Ok(self.sense(interrupted, observer)? && self.act_then(observer, true)?)
+        Ok(self.sense(interrupted, observer)? && self.act(observer)?)
     }
 
     /// The first half of tick k: measure, camera, record. Returns false when the run is over
@@ -364,36 +355,24 @@ impl Cosim {
     /// source commands on its own configuration and the joint references go to the servos; then
     /// `mj_step` to t_k+1. Returns false when the source's error ended the run (recorded in the
     /// summary).
-    pub fn act(&mut self, observer: &mut dyn Observer) -> Result<bool, RunError> {
-        self.act_then(observer, false)
-    }
-
-    /// [`Cosim::act`]; with `ahead`, the next tick's command is computed during the physics
-    /// step where it cannot depend on what the step produces.
-    fn act_then(&mut self, _observer: &mut dyn Observer, ahead: bool) -> Result<bool, RunError> {
+    pub fn act(&mut self, _observer: &mut dyn Observer) -> Result<bool, RunError> {
         let t = self.clock.time(self.tick);
         if self.at_control_tick() {
             if self.camera.seen().lost {
                 self.builder.summary.features_lost_ticks += 1;
             }
             let started = std::time::Instant::now();
-            let command = match self.ahead.take() {
-                Some(a) if a.tick == self.tick => {
-                    crate::mujoco::keep_warnings(a.warnings);
-                    a.command
-                }
-                _ => self.control.command(&tick_input(
-                    t,
-                    &self.encoder_q,
-                    &self.encoder_qdot,
-                    &self.camera,
-                    &self.observation,
-                    &self.intrinsics,
-                )),
-            };
+            let input = tick_input(
+                t,
+                &self.encoder_q,
+                &self.encoder_qdot,
+                &self.camera,
+                &self.observation,
+                &self.intrinsics,
+            );
             let ticked = self
                 .control
-                .apply(command, &mut self.physics, &mut self.builder);
+                .tick(&input, &mut self.physics, &mut self.builder);
             self.times.add(Stage::Control, started);
             if let Err(e) = ticked {
                 self.builder.summary.stopped_early =
@@ -407,77 +386,10 @@ impl Cosim {
             Some((tick, bound)) if tick == self.tick => bound,
             _ => self.truth.nearest_bound(&self.physics),
         };
-        if ahead && self.can_command_ahead() {
-            self.times.add(Stage::Physics, started);
-            self.step_commanding_ahead(nearest);
-        } else {
-            let stepping = self.times.add(Stage::Physics, started);
-            self.collision_skip.step(&mut self.physics, nearest);
-            let stepped = self.times.add(Stage::Physics, stepping);
-            self.helper.stepped_here((stepped - stepping).as_secs_f64());
-        }
+        self.collision_skip.step(&mut self.physics, nearest);
+        self.times.add(Stage::Physics, started);
         self.tick += 1;
         Ok(true)
-    }
-
-    /// Whether the next tick's command may be computed now: it is a control tick that neither
-    /// renders, logs nor delivers features, before the end, for a source that commands from
-    /// the features alone; and a core is spare for the step.
-    fn can_command_ahead(&self) -> bool {
-        let (next, clock) = (self.tick + 1, &self.clock);
-        next < self.total_ticks
-            && next.is_multiple_of(clock.control_every)
-            && !next.is_multiple_of(clock.camera_every)
-            && !next.is_multiple_of(clock.log_every)
-            && self.in_flight.front().is_none_or(|(due, _)| *due > next)
-            && self.control.source().commands_from_features_alone()
-            && self.helper.wanted(next)
-    }
-
-    /// When this run steps its physics on a helper core while it computes the next command.
-    pub fn set_step_ahead(&mut self, when: StepAhead) {
-        self.helper = Helper::new(when);
-    }
-
-    /// Physics steps a helper core ran so far.
-    pub fn helper_steps(&self) -> u64 {
-        self.helper.steps()
-    }
-
-    /// `mj_step` to the next tick on a spare core while this thread computes that tick's
-    /// command (from the same inputs it would see then: the features do not change in between).
-    fn step_commanding_ahead(&mut self, nearest: Option<f64>) {
-        let next = self.tick + 1;
-        let commanded = self.truth.commanded(self.control.source());
-        let qpos = self.control.source().configuration().qpos().to_vec();
-        let input = tick_input(
-            self.clock.time(next),
-            &self.encoder_q,
-            &self.encoder_qdot,
-            &self.camera,
-            &self.observation,
-            &self.intrinsics,
-        );
-        let step = self.collision_skip.plan(&self.physics, nearest);
-        let control = &mut self.control;
-        let ((command, warnings), step_s) =
-            self.helper
-                .step_meanwhile(&mut self.physics, step, next, || {
-                    let before = crate::mujoco::take_warnings();
-                    let command = control.command(&input);
-                    let during = crate::mujoco::take_warnings();
-                    crate::mujoco::keep_warnings(before);
-                    (command, during)
-                });
-        self.times.add_seconds(Stage::Physics, step_s);
-        self.times.add_seconds(Stage::Control, command.seconds());
-        self.ahead = Some(Ahead {
-            tick: next,
-            commanded,
-            qpos,
-            command,
-            warnings,
-        });
     }
 
     /// Ground truth against command (summary and contacts) at a control tick, and the row if
@@ -491,21 +403,11 @@ impl Cosim {
         let started = std::time::Instant::now();
         let controller = self.control.source();
         let logged = self.tick.is_multiple_of(self.clock.log_every) || last;
-        // A command computed ahead has moved the commanded configuration past this tick's.
-        let ahead = self.ahead.as_ref().filter(|a| a.tick == self.tick);
-        let (commanded, commanded_q, controller_data) = match ahead {
-            Some(a) => (a.commanded, a.qpos.as_slice(), None),
-            None => (
-                self.truth.commanded(controller),
-                controller.configuration().qpos(),
-                Some(controller.configuration().data()),
-            ),
-        };
         let c = self
             .truth
-            .compare(&self.physics, measured, commanded, controller_data, logged);
+            .compare(&self.physics, measured, controller, logged);
         self.truth
-            .summarize(&c, &self.physics, t, &mut self.builder);
+            .summarize(&c, &self.physics, controller, t, &mut self.builder);
         let compared = self.times.add(Stage::GroundTruth, started);
         let nearest = c
             .measured_nearest
@@ -528,6 +430,7 @@ impl Cosim {
         self.truth.log_pairs(&self.physics, &mut self.builder);
         let logged = self.times.add(Stage::GroundTruth, probed);
         let robot_q = self.physics.qpos();
+        let commanded_q = controller.configuration().qpos();
         let hinges = controller.robot().hinges.iter();
         for ((h, m), cmd) in hinges
             .zip(&mut self.measured_joints)
@@ -604,7 +507,6 @@ impl Cosim {
             stages: self.times,
             round_trips,
             collision_steps: self.collision_skip.steps(),
-            helper_steps: self.helper.steps(),
         })
     }
 }
@@ -679,9 +581,6 @@ mod tests {
         let hinges = setup.robot.hinges.clone();
         let layout = crate::report::record::Layout::of(&setup);
         let mut cosim = Cosim::new(setup, Recorder::discard(&layout)).unwrap();
-        // After `advance` the source shows the command of tick k only if it computed none
-        // ahead; that the helper core changes nothing is tests/stepping_on_a_second_core_*.
-        cosim.set_step_ahead(StepAhead::Never);
         let mut changed = 0;
         for k in 0..40u64 {
             let before = cosim.physics().clone();

@@ -60,18 +60,6 @@ pub struct Comparison {
     pub measured_nearest: Option<(f64, usize)>,
     /// The nearest distance between links in the controller's model [m] (at logged rows).
     pub commanded_nearest: Option<f64>,
-    /// The controller's centre of mass [m].
-    pub commanded_com: Vector3<f64>,
-}
-
-/// What the ground truth compares of the commanded configuration at a tick, taken before the
-/// tick's command moves it (which may be computed early, while the physics steps).
-#[derive(Debug, Clone, Copy)]
-pub struct Commanded {
-    /// The controller's base pose (position [m], quaternion w x y z).
-    pub base: [f64; 7],
-    /// The controller's centre of mass [m].
-    pub com: Vector3<f64>,
 }
 
 /// Keeps an angle continuous across ±π.
@@ -297,28 +285,17 @@ impl GroundTruth {
             })
     }
 
-    /// The commanded configuration of `controller` as [`GroundTruth::compare`] reads it.
-    pub fn commanded(&self, controller: &dyn CommandSource) -> Commanded {
-        let cfg = controller.configuration();
-        let q = cfg.qpos();
-        Commanded {
-            base: std::array::from_fn(|i| q[self.base_qpos + i]),
-            com: cfg.com(self.base),
-        }
-    }
-
     /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick);
-    /// the nearest links of the controller's model (`controller`, its kinematics current) only at
-    /// a `logged` row.
+    /// the controller model's nearest links only at a `logged` row.
     pub fn compare(
         &mut self,
         physics: &Data,
         measured: Measured,
-        commanded: Commanded,
-        controller: Option<&Data>,
+        controller: &dyn CommandSource,
         logged: bool,
     ) -> Comparison {
-        let commanded_base = commanded.base;
+        let cfg_q = controller.configuration().qpos();
+        let commanded_base: [f64; 7] = std::array::from_fn(|i| cfg_q[self.base_qpos + i]);
         let (qc, qm) = (quat(&commanded_base), quat(&measured.base));
         let commanded_base_yaw_deg = self.commanded_yaw.update(yaw(&qc)).to_degrees();
         let measured_base_yaw_deg = self.measured_yaw.update(yaw(&qm)).to_degrees();
@@ -352,8 +329,8 @@ impl GroundTruth {
         let commanded_nearest = self
             .controller_pairs
             .as_mut()
-            .zip(controller.filter(|_| logged))
-            .and_then(|(p, data)| p.nearest(data))
+            .filter(|_| logged)
+            .and_then(|p| p.nearest(controller.configuration().data()))
             .map(|d| d.closest.distance);
         Comparison {
             measured,
@@ -366,7 +343,6 @@ impl GroundTruth {
             feet_drift_mm,
             measured_nearest,
             commanded_nearest,
-            commanded_com: commanded.com,
         }
     }
 
@@ -416,7 +392,14 @@ impl GroundTruth {
     }
 
     /// Folds a comparison at time `t` into the summary's final values and maxima.
-    pub fn summarize(&self, c: &Comparison, physics: &Data, t: f64, builder: &mut SummaryBuilder) {
+    pub fn summarize(
+        &self,
+        c: &Comparison,
+        physics: &Data,
+        controller: &dyn CommandSource,
+        t: f64,
+        builder: &mut SummaryBuilder,
+    ) {
         let s = &mut builder.summary;
         s.sim_time_s = t;
         SummaryBuilder::max(
@@ -461,7 +444,7 @@ impl GroundTruth {
         );
         SummaryBuilder::max(
             &mut s.commanded_com_drift_mm,
-            (c.commanded_com - self.commanded_com0).norm() * 1000.0,
+            (controller.configuration().com(self.base) - self.commanded_com0).norm() * 1000.0,
         );
         SummaryBuilder::max(&mut s.max_linear_momentum, c.measured.linear);
         SummaryBuilder::max(&mut s.max_angular_momentum, c.measured.angular);

@@ -6,5 +6,4 @@ pub mod collision_skip;
 pub mod control;
 pub mod cosim;
 pub mod ground_truth;
-pub mod physics_core;
 pub mod recorder;

@@ -98,14 +98,6 @@ pub fn take_warnings() -> Vec<String> {
     WARNINGS.with(|w| std::mem::take(&mut *w.borrow_mut()))
 }
 
-/// Adds `warnings` (taken on another thread, or set aside) to this thread's, for the next
-/// [`take_warnings`] here.
-pub fn keep_warnings(warnings: Vec<String>) {
-    if !warnings.is_empty() {
-        WARNINGS.with(|w| w.borrow_mut().extend(warnings));
-    }
-}
-
 fn message(msg: *const c_char) -> String {
     if msg.is_null() {
         return String::from("(no message)");

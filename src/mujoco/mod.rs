@@ -14,7 +14,7 @@ mod sys;
 
 pub use collision_free::CollisionFreeTwin;
 pub use data::{Contact, Data};
-pub use error::{keep_warnings, take_warnings, version, MujocoError};
+pub use error::{take_warnings, version, MujocoError};
 pub use ids::{
     ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
 };

@@ -266,7 +266,6 @@ impl RunPlan {
             max_control_tick_after_1s_us: result.slowest_tick_after_1s_us,
             breakdown: result.stages.breakdown(wall, result.summary.sim_time_s),
             controller_round_trip_us: result.round_trips.clone(),
-            physics_steps_on_second_core: result.helper_steps,
         };
         let (figures, snapshots) = write_results(
             dir,

@@ -511,8 +511,6 @@ pub fn run_local(
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1).min(plan.runs.len().max(1)) {
             s.spawn(|| loop {
-                // Each run on one core: `--jobs` is how many the sweep takes.
-                crate::cores::keep_to_one_core();
                 if interrupt.load(Ordering::SeqCst) {
                     break;
                 }
