@@ -56,12 +56,7 @@ pub fn table(
     let base = crate::robot::configuration::Configuration::new(model.clone(), &q0)?
         .pose(crate::robot::configuration::FrameRef::Body(robot.base))
         .rotation;
-    let reach = 2.0
-        * setup
-            .scenario
-            .reorient
-            .unwrap_or_default()
-            .max_amplitude;
+    let reach = 2.0 * setup.scenario.reorient.unwrap_or_default().max_amplitude;
     let mut rows = Vec::new();
     for best in loops {
         let bound = family_bound(
@@ -115,7 +110,10 @@ pub fn family_bound(
         .map(|&i| {
             let h = &robot.hinges[i];
             let q = q0[h.qpos];
-            ((q - reach).max(h.range.0 + margin), (q + reach).min(h.range.1 - margin))
+            (
+                (q - reach).max(h.range.0 + margin),
+                (q + reach).min(h.range.1 - margin),
+            )
         })
         .unzip();
     crate::reorient::bound::curvature_bound(
