@@ -5,9 +5,8 @@
 
 mod common;
 
-use floatsim::config::scenario::ReorientSettings;
 use floatsim::reorient::bound::{curvature, curvature_bound};
-use floatsim::reorient::fourier::{optimise_axes, Limits};
+use floatsim::reorient::fourier::optimise_axes;
 use floatsim::reorient::primitive::{search, Primitive, Scored};
 use floatsim::robot::configuration::{Configuration, FrameRef};
 use nalgebra::Vector3;
@@ -84,11 +83,7 @@ fn no_loop_turns_faster_than_the_bound_for_its_hinges_and_box() {
     let (setup, model, robot, q0) = common::controller_at_rest();
     let ellipses = search(&model, &robot, &q0, 0.5).unwrap();
     let limit = setup.scenario.max_joint_velocity;
-    let limits = Limits {
-        speed: limit * ReorientSettings::default().speed_fraction,
-        max_amplitude: 0.5,
-        safety_distance: setup.scenario.sca_safety_distance,
-    };
+    let limits = common::default_loop_limits(&setup);
     let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
     let optimised = optimise_axes(&model, &robot, &q0, &ellipses, &axes, limits).unwrap();
     for (axis, o) in axes.iter().zip(&optimised) {

@@ -8,7 +8,7 @@ mod common;
 
 use floatsim::config::scenario::ReorientSettings;
 use floatsim::reorient::damper::clearance;
-use floatsim::reorient::fourier::{rate, Limits, SCA_MARGIN};
+use floatsim::reorient::fourier::{rate, SCA_MARGIN};
 use floatsim::reorient::plan::{damper_of, posture_loops};
 use floatsim::reorient::posture::ARMS_FORWARD;
 use floatsim::reorient::primitive::{ranked, search};
@@ -20,11 +20,7 @@ fn the_posture_loops_beat_the_nominal_ellipses_and_respect_the_damper() {
     let (setup, model, robot, q0) = common::controller_at_rest();
     let settings = ReorientSettings::default();
     let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
-    let limits = Limits {
-        speed,
-        max_amplitude: settings.max_amplitude,
-        safety_distance: setup.scenario.sca_safety_distance,
-    };
+    let limits = common::default_loop_limits(&setup);
     let damper = damper_of(&setup);
     let pairs = CollisionPairs::new(&model, robot.base).unwrap();
     let q = ARMS_FORWARD

@@ -7,7 +7,7 @@
 mod common;
 
 use floatsim::config::scenario::ReorientSettings;
-use floatsim::reorient::fourier::{optimise_axes, rate, Limits, RANGE_MARGIN};
+use floatsim::reorient::fourier::{optimise_axes, rate, RANGE_MARGIN};
 use floatsim::reorient::primitive::search;
 use floatsim::robot::collision_pairs::CollisionPairs;
 use nalgebra::Vector3;
@@ -17,11 +17,7 @@ fn each_axis_loop_is_as_fast_as_its_ellipse_and_a_fourier_loop_keeps_ranges_and_
     let (setup, model, robot, q0) = common::controller_at_rest();
     let settings = ReorientSettings::default();
     let speed = setup.scenario.max_joint_velocity * settings.speed_fraction;
-    let limits = Limits {
-        speed,
-        max_amplitude: settings.max_amplitude,
-        safety_distance: setup.scenario.sca_safety_distance,
-    };
+    let limits = common::default_loop_limits(&setup);
     let searched = search(&model, &robot, &q0, settings.max_amplitude).unwrap();
     let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
     let found = optimise_axes(&model, &robot, &q0, &searched, &axes, limits).unwrap();

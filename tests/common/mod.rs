@@ -181,3 +181,16 @@ pub fn controller_at_rest() -> (floatsim::config::setup::Setup, Arc<Model>, Robo
     let q0 = setup.controller.configuration().qpos().to_vec();
     (setup, model, robot, q0)
 }
+
+/// The guide's loop limits on the default reorientation settings of `setup` (its joint speed at
+/// the allowed fraction of the limit, the largest amplitude, the SCA safety distance).
+pub fn default_loop_limits(
+    setup: &floatsim::config::setup::Setup,
+) -> floatsim::reorient::fourier::Limits {
+    let settings = floatsim::config::scenario::ReorientSettings::default();
+    floatsim::reorient::fourier::Limits {
+        speed: setup.scenario.max_joint_velocity * settings.speed_fraction,
+        max_amplitude: settings.max_amplitude,
+        safety_distance: setup.scenario.sca_safety_distance,
+    }
+}
