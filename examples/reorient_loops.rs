@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
         .unwrap_or(floatsim::reorient::fourier::ITERATIONS);
     let show =
         |what: &str, s: &Scored, axis: &Vector3<f64>| {
-            let period = (s.primitive.peak_speed(s.amplitude, 1.0) / speed).max(1.0);
+            let period = s.primitive.period(s.amplitude, speed);
             let along = s.rotation.dot(axis).to_degrees();
             println!(
             "  {what}: {} amplitude {:.3}: {along:.2}°/cycle ({:.2}° off), {period:.2} s, {:.2}°/s",
@@ -84,7 +84,7 @@ fn main() -> anyhow::Result<()> {
                 "  {what}: nearest pair along the cycle {:.1} mm",
                 1e3 * nearest
             );
-            let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+            let period = l.primitive.period(l.amplitude, speed);
             let m =
                 l.primitive
                     .measure(&setup.physics, &setup.robot, &q0, l.amplitude, 1.0, period);
@@ -101,7 +101,7 @@ fn main() -> anyhow::Result<()> {
             {
                 let s = &p.optimised.scored;
                 show("at the loop posture", s, &axis);
-                let period = (s.primitive.peak_speed(s.amplitude, 1.0) / speed).max(1.0);
+                let period = s.primitive.period(s.amplitude, speed);
                 let c = floatsim::reorient::damper::clearance(
                     &s.primitive,
                     &model,

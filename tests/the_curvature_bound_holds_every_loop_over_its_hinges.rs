@@ -9,20 +9,16 @@ use floatsim::reorient::bound::{curvature, curvature_bound};
 use floatsim::reorient::fourier::optimise_axes;
 use floatsim::reorient::primitive::{search, Primitive, Scored};
 use floatsim::robot::configuration::{Configuration, FrameRef};
+use floatsim::robot::parts::Hinge;
 use nalgebra::Vector3;
-
-fn hinge(robot: &floatsim::robot::parts::Robot, name: &str) -> usize {
-    robot
-        .hinges
-        .iter()
-        .position(|h| h.name == name)
-        .unwrap_or_else(|| panic!("no hinge {name}"))
-}
 
 #[test]
 fn the_curvature_times_the_area_is_a_small_loops_rotation() {
     let (_, model, robot, q0) = common::controller_at_rest();
-    let (sag, lat) = (hinge(&robot, "RHipSag"), hinge(&robot, "RHipLat"));
+    let (sag, lat) = (
+        robot.hinge("RHipSag").unwrap(),
+        robot.hinge("RHipLat").unwrap(),
+    );
     let base = Configuration::new(model.clone(), &q0)
         .unwrap()
         .pose(FrameRef::Body(robot.base))
@@ -33,12 +29,8 @@ fn the_curvature_times_the_area_is_a_small_loops_rotation() {
         // A circle of radius 0.04 rad about q0, integrated finely on its own.
         let r = 0.04;
         let mut centre = q0.clone();
-        centre[robot.hinges[sag].qpos] -= r;
-        let circle = Primitive::ellipse(
-            "circle".into(),
-            &[(robot.hinges[sag].qpos, 1.0)],
-            &[(robot.hinges[lat].qpos, 1.0)],
-        );
+        centre[sag.qpos] -= r;
+        let circle = Primitive::ellipse("circle".into(), &[(sag.qpos, 1.0)], &[(lat.qpos, 1.0)]);
         let world = circle.predict(&model, &robot, &centre, r, 1.0).unwrap();
         let turned = (base.inverse() * world).dot(&axis);
         let stokes = omega[(0, 1)] * std::f64::consts::PI * r * r;
@@ -51,28 +43,26 @@ fn the_curvature_times_the_area_is_a_small_loops_rotation() {
 }
 
 /// A loop's hinges and the box of positions it sweeps.
-fn swept(
+fn swept<'r>(
     l: &Scored,
-    robot: &floatsim::robot::parts::Robot,
+    robot: &'r floatsim::robot::parts::Robot,
     q0: &[f64],
-) -> (Vec<usize>, Vec<f64>, Vec<f64>) {
-    let hinges: Vec<usize> = l
+) -> (Vec<&'r Hinge>, Vec<f64>, Vec<f64>) {
+    let hinges: Vec<&Hinge> = l
         .primitive
         .terms
         .iter()
-        .map(|t| robot.hinges.iter().position(|h| h.qpos == t.qpos).unwrap())
+        .map(|t| robot.hinge_at(t.qpos).unwrap())
         .collect();
-    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) = hinges
-        .iter()
-        .map(|&h| (q0[robot.hinges[h].qpos], q0[robot.hinges[h].qpos]))
-        .unzip();
+    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) =
+        hinges.iter().map(|h| (q0[h.qpos], q0[h.qpos])).unzip();
     let mut q = q0.to_vec();
     for k in 0..=256 {
         l.primitive
             .posture(q0, l.amplitude, 1.0, k as f64 / 256.0, &mut q);
-        for (i, &h) in hinges.iter().enumerate() {
-            lo[i] = lo[i].min(q[robot.hinges[h].qpos]);
-            hi[i] = hi[i].max(q[robot.hinges[h].qpos]);
+        for (i, h) in hinges.iter().enumerate() {
+            lo[i] = lo[i].min(q[h.qpos]);
+            hi[i] = hi[i].max(q[h.qpos]);
         }
     }
     (hinges, lo, hi)

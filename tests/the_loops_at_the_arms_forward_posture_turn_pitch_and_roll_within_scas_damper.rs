@@ -35,11 +35,11 @@ fn the_posture_loops_beat_the_nominal_ellipses_and_respect_the_damper() {
         let l = &p.optimised.scored;
         // Its rate along the axis (not less what it turns off it: a roll loop there leans
         // toward the vertical, and the guide plays it conjugated by a pitch).
-        let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+        let period = l.primitive.period(l.amplitude, speed);
         let along = l.rotation.dot(&axis).abs().to_degrees() / period;
         let ellipse = &ranked(&nominal, &axis)[0];
         let theirs = ellipse.rotation.dot(&axis).abs().to_degrees()
-            / (ellipse.primitive.peak_speed(ellipse.amplitude, 1.0) / speed).max(1.0);
+            / ellipse.primitive.period(ellipse.amplitude, speed);
         assert!(
             along >= at_least_deg_s && along > theirs,
             "{name}: {} turns {along:.2}°/s about the axis, the nominal's {} {theirs:.2}°/s",
@@ -70,7 +70,7 @@ fn the_posture_loops_beat_the_nominal_ellipses_and_respect_the_damper() {
     }
     // The check can fail: the nominal's pitch ellipse closes the thigh on the waist too fast.
     let ellipse = &ranked(&nominal, &Vector3::y())[0];
-    let period = (ellipse.primitive.peak_speed(ellipse.amplitude, 1.0) / speed).max(1.0);
+    let period = ellipse.primitive.period(ellipse.amplitude, speed);
     let c = clearance(
         &ellipse.primitive,
         &model,

@@ -31,7 +31,7 @@ fn the_bound_is_above_every_cycles_rate_and_scales_with_the_speed_limit() {
         let mut best: f64 = 0.0;
         for l in &searched {
             // The guide's cycle: its peak joint speed at the allowed fraction of the limit.
-            let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+            let period = l.primitive.period(l.amplitude, speed);
             let rate = l.rotation.dot(&axis).abs() / period;
             assert!(
                 rate <= bound,

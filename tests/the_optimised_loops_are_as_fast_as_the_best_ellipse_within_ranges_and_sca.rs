@@ -58,7 +58,7 @@ fn each_axis_loop_is_as_fast_as_its_ellipse_and_a_fourier_loop_keeps_ranges_and_
             1e3 * nearest
         );
         // The period the guide gives it keeps every joint below the allowed speed.
-        let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+        let period = l.primitive.period(l.amplitude, speed);
         assert!(l.primitive.peak_speed(l.amplitude, period) <= speed * (1.0 + 1e-9));
     }
     assert!(fourier >= 1, "no axis has a Fourier loop that fits");

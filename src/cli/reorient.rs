@@ -216,7 +216,7 @@ fn print_posture_loops(planned: &floatsim::reorient::plan::GuideLoops, speed: f6
         return Ok(());
     };
     for l in std::iter::once(&p.optimised.scored).chain(&p.corrections) {
-        let period = (l.primitive.peak_speed(l.amplitude, 1.0) / speed).max(1.0);
+        let period = l.primitive.period(l.amplitude, speed);
         let r = l.rotation.map(f64::to_degrees);
         super::outln!(
             "  at the loop posture ({}): {}: amplitude {:.2} rad, ({:.2}, {:.2}, {:.2})° per cycle predicted, {:.1} s, {:.2}°/s",

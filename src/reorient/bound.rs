@@ -26,7 +26,7 @@ use rand::{Rng, SeedableRng};
 use crate::mujoco::{Model, MujocoError};
 use crate::reorient::primitive::Primitive;
 use crate::robot::configuration::{Configuration, FrameRef};
-use crate::robot::parts::Robot;
+use crate::robot::parts::{Hinge, Robot};
 
 /// Postures at which the curvature is sampled (besides the box's centre).
 pub const SAMPLES: usize = 16;
@@ -54,13 +54,13 @@ pub struct CurvatureBound {
     pub postures: usize,
 }
 
-/// The curvature about `axis` (unit, base frame) in every plane of two of `hinges` (indices
-/// into `robot.hinges`) at the posture `q`, as the k × k antisymmetric matrix `Ω_u(q)`.
+/// The curvature about `axis` (unit, base frame) in every plane of two of `hinges` at the
+/// posture `q`, as the k × k antisymmetric matrix `Ω_u(q)`.
 pub fn curvature(
     model: &Arc<Model>,
     robot: &Robot,
     q: &[f64],
-    hinges: &[usize],
+    hinges: &[&Hinge],
     axis: &Vector3<f64>,
 ) -> Result<DMatrix<f64>, MujocoError> {
     let k = hinges.len();
@@ -71,7 +71,7 @@ pub fn curvature(
     let mut omega = DMatrix::zeros(k, k);
     for a in 0..k {
         for b in a + 1..k {
-            let (ha, hb) = (&robot.hinges[hinges[a]], &robot.hinges[hinges[b]]);
+            let (ha, hb) = (hinges[a], hinges[b]);
             // A circle through q centred PROBE_RADIUS along the first hinge: move its centre
             // to q, so that the curvature is q's.
             let mut centre = q.to_vec();
@@ -94,7 +94,7 @@ pub fn curvature(
     Ok(omega)
 }
 
-/// The bound for loops over `hinges` (indices into `robot.hinges`, at least two) within the box
+/// The bound for loops over `hinges` (at least two) within the box
 /// `lo ≤ q ≤ hi` of their positions, about `axis` (unit, base frame), every joint at most
 /// `max_speed` [rad/s]; the other coordinates as in `q0`.
 #[allow(clippy::too_many_arguments)]
@@ -102,7 +102,7 @@ pub fn curvature_bound(
     model: &Arc<Model>,
     robot: &Robot,
     q0: &[f64],
-    hinges: &[usize],
+    hinges: &[&Hinge],
     lo: &[f64],
     hi: &[f64],
     axis: &Vector3<f64>,
@@ -116,23 +116,15 @@ pub fn curvature_bound(
         for (i, &h) in hinges.iter().enumerate() {
             // The centre first, then uniform draws.
             let t = if sample == 0 { 0.5 } else { rng.gen::<f64>() };
-            q[robot.hinges[h].qpos] = lo[i] + t * (hi[i] - lo[i]);
+            q[h.qpos] = lo[i] + t * (hi[i] - lo[i]);
         }
         let omega = curvature(model, robot, &q, hinges, axis)?;
-        let top = omega
-            .clone()
-            .singular_values()
-            .iter()
-            .copied()
-            .fold(0.0, f64::max);
+        let top = omega.singular_values().iter().copied().fold(0.0, f64::max);
         if top > kappa {
             kappa = top;
             // The plane named is the entry of largest magnitude (the comass may mix planes).
             let (a, b) = largest_entry(&omega);
-            plane = (
-                robot.hinges[hinges[a]].name.clone(),
-                robot.hinges[hinges[b]].name.clone(),
-            );
+            plane = (hinges[a].name.clone(), hinges[b].name.clone());
         }
     }
     let radius = 0.5

@@ -156,11 +156,6 @@ fn excursion(l: &Primitive, robot: &Robot, q0: &[f64], max_amplitude: f64) -> (f
     (widest, excess)
 }
 
-/// A cycle's period at `speed` [s] (the guide's: at least a second).
-fn period(l: &Primitive, speed: f64) -> f64 {
-    (l.peak_speed(1.0, 1.0) / speed).max(1.0)
-}
-
 /// One loop's rotation per cycle (world, at amplitude 1) and the nearest self-distance along it.
 fn rotation_and_distance(
     l: &Primitive,
@@ -209,7 +204,7 @@ impl Problem<'_> {
         let along = r.dot(&self.axis);
         let off = (r - along * self.axis).norm();
         Ok(
-            (along - OFF_AXIS_WEIGHT * off) / period(&l, self.limits.speed)
+            (along - OFF_AXIS_WEIGHT * off) / l.period(1.0, self.limits.speed)
                 - PENALTY * (excess * excess + short * short),
         )
     }
@@ -364,7 +359,7 @@ pub fn optimise(
 /// [rad/s].
 pub fn rate(s: &Scored, axis: &Vector3<f64>, speed: f64) -> f64 {
     let along = s.rotation.dot(axis);
-    let period = (s.primitive.peak_speed(s.amplitude, 1.0) / speed).max(1.0);
+    let period = s.primitive.period(s.amplitude, speed);
     (along.abs() - OFF_AXIS_WEIGHT * (s.rotation - along * axis).norm()) / period
 }
 
@@ -411,7 +406,7 @@ fn name_of(robot: &Robot, l: &Primitive) -> String {
         .terms
         .iter()
         .filter(|t| t.cos.iter().chain(&t.sin).any(|v| *v != 0.0))
-        .filter_map(|t| robot.hinges.iter().find(|h| h.qpos == t.qpos))
+        .filter_map(|t| robot.hinge_at(t.qpos))
         .map(|h| h.name.as_str())
         .collect();
     format!("Fourier H{HARMONICS}: {}", joints.join(", "))

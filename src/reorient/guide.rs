@@ -306,7 +306,7 @@ impl Guide {
         for l in &mut loops {
             l.rotation = r0.inverse() * l.rotation;
         }
-        let period = (best.primitive.peak_speed(best.amplitude, 1.0) / speed).max(1.0);
+        let period = best.primitive.period(best.amplitude, speed);
         let stages = stages_of(planned.plan, &r0, &target, &loops[0].rotation);
         let (first_at, stage_aim) = stages[0];
         let e = r0.inverse() * (stage_aim * r0.inverse()).scaled_axis();
@@ -377,7 +377,9 @@ impl Guide {
 
     /// A cycle's duration: its peak joint speed at the allowed fraction of the limit.
     fn period_of(&self, loop_index: usize, amplitude: f64) -> f64 {
-        (self.loops[loop_index].primitive.peak_speed(amplitude, 1.0) / self.speed).max(1.0)
+        self.loops[loop_index]
+            .primitive
+            .period(amplitude, self.speed)
     }
 
     /// The base's attitude on the controller's model.

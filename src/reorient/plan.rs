@@ -165,7 +165,7 @@ fn safe_about(
         if rate(&s, axis, speed) <= 0.0 || safe.len() >= SAFE_PER_AXIS {
             break;
         }
-        let period = (s.primitive.peak_speed(s.amplitude, 1.0) / speed).max(1.0);
+        let period = s.primitive.period(s.amplitude, speed);
         let c = clearance(
             &s.primitive,
             model,
@@ -213,7 +213,7 @@ pub fn posture_loops(
         crate::reorient::fourier::ITERATIONS,
     )?;
     let s = &optimised.scored;
-    let period = (s.primitive.peak_speed(s.amplitude, 1.0) / limits.speed).max(1.0);
+    let period = s.primitive.period(s.amplitude, limits.speed);
     let c = clearance(
         &s.primitive,
         model,

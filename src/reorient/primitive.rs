@@ -140,6 +140,12 @@ impl Primitive {
         a * c * PEAK_PHASE_RATE / period
     }
 
+    /// The guide's cycle of amplitude `a` [rad]: its peak joint speed at `speed` [rad/s], and
+    /// at least a second [s].
+    pub fn period(&self, a: f64, speed: f64) -> f64 {
+        (self.peak_speed(a, 1.0) / speed).max(1.0)
+    }
+
     /// Whether the loop of amplitude `a` stays `margin` inside every joint's range.
     pub fn fits(&self, robot: &Robot, q0: &[f64], a: f64, margin: f64) -> bool {
         let mut q = q0.to_vec();
@@ -299,7 +305,7 @@ impl Primitive {
     pub fn mirrored(&self, robot: &Robot) -> Option<Primitive> {
         let mut terms = Vec::new();
         for t in &self.terms {
-            let h = robot.hinges.iter().find(|h| h.qpos == t.qpos)?;
+            let h = robot.hinge_at(t.qpos)?;
             let other = match mirror(&h.name) {
                 Some(m) => robot.hinges.iter().find(|k| k.name == m)?,
                 None => h,

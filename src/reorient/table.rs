@@ -53,23 +53,19 @@ pub fn table(
     let q0 = setup.controller.configuration().qpos().to_vec();
     let axis = turn_axis(setup)?;
     // The bound takes the axis in the base's frame: a turn about it leaves it there.
-    let base = crate::robot::configuration::Configuration::new(model.clone(), &q0)?
+    let base = setup
+        .controller
+        .configuration()
         .pose(crate::robot::configuration::FrameRef::Body(robot.base))
         .rotation;
+    let base_axis = base.inverse() * axis;
     let reach = 2.0 * setup.scenario.reorient.unwrap_or_default().max_amplitude;
     let mut rows = Vec::new();
     for best in loops {
-        let bound = family_bound(
-            setup,
-            &robot,
-            &q0,
-            &best.primitive,
-            &(base.inverse() * axis),
-            reach,
-        )?;
+        let bound = family_bound(setup, &robot, &q0, &best.primitive, &base_axis, reach)?;
         for f in [0.5, 0.75, 1.0] {
             let a = best.amplitude * f;
-            let period = (best.primitive.peak_speed(a, 1.0) / speed).max(1.0);
+            let period = best.primitive.period(a, speed);
             let predicted = best.primitive.predict(&model, &robot, &q0, a, 1.0)?;
             let measured =
                 best.primitive
@@ -100,15 +96,14 @@ pub fn family_bound(
     reach: f64,
 ) -> Result<crate::reorient::bound::CurvatureBound, crate::mujoco::MujocoError> {
     let margin = crate::reorient::fourier::RANGE_MARGIN;
-    let hinges: Vec<usize> = primitive
+    let hinges: Vec<&crate::robot::parts::Hinge> = primitive
         .terms
         .iter()
-        .filter_map(|t| robot.hinges.iter().position(|h| h.qpos == t.qpos))
+        .filter_map(|t| robot.hinge_at(t.qpos))
         .collect();
     let (lo, hi): (Vec<f64>, Vec<f64>) = hinges
         .iter()
-        .map(|&i| {
-            let h = &robot.hinges[i];
+        .map(|h| {
             let q = q0[h.qpos];
             (
                 (q - reach).max(h.range.0 + margin),

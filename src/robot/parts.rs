@@ -255,6 +255,11 @@ impl Robot {
             })
     }
 
+    /// The hinge whose position is `qpos[index]`, if one is.
+    pub fn hinge_at(&self, index: usize) -> Option<&Hinge> {
+        self.hinges.iter().find(|h| h.qpos == index)
+    }
+
     /// The initial posture's qpos (length nq).
     pub fn initial_qpos(&self) -> Vec<f64> {
         self.model.key_qpos(self.initial_key).to_vec()
