@@ -6,6 +6,14 @@
 //! has one (`(ATT / VS / P)`: the camera cannot trade the attitude away), the posture back at
 //! its nominal below both.
 //!
+//! Loops do not commute, and no loop turns exactly about the turn's axis (COMAN's hip loop
+//! leans 10.6° from the vertical): a turn at one posture is planned as a [`Sequence`] of three
+//! turns, one loop's, another's, the first's again (Davenport's angles about their axes as
+//! measured), the quickest at the loops' rates, re-planned every cycle, at the loop posture;
+//! a turn split into stages at two postures ([`stages_of`]: yaw, pitch and yaw) has its stages as its sequence,
+//! and about the vertical the longer yaw first, the pitch re-planned about the yaw loop's axis
+//! as its cycles measured it.
+//!
 //! The end of the turn: with CMC the attitude changes only through the posture, so what the
 //! cycles leave `ATT` takes by bending the posture away from its nominal (about 0.03 rad a
 //! degree on COMAN). The cycles therefore run down to `settle_below_deg` (0.5° by default),
@@ -17,70 +25,21 @@
 //! loops would.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use serde::Serialize;
 
 use crate::config::scenario::ReorientSettings;
 use crate::config::setup::Setup;
 use crate::control::context::Observation;
 use crate::control::supervisor::{Supervision, Supervisor};
 use crate::mujoco::{BodyId, MujocoError};
+use crate::reorient::cycle::{best_cycle, cycle_for, measured_cycle};
 use crate::reorient::plan::limits_of;
 pub use crate::reorient::plan::{plan_loops, GuideLoops, TurnPlan};
 use crate::reorient::primitive::{ranked, Scored};
-use crate::reorient::stages::stages_of;
+pub use crate::reorient::record::{Cycle, Record};
+use crate::reorient::sequence::{self, LoopTurn, Sequence, WAYPOINT_DEG};
+use crate::reorient::stages::{stages_of, yaws_and_pitch, Split};
 use crate::robot::configuration::{Configuration, FrameRef};
 use crate::robot::frames::quat_wxyz;
-
-/// One finished cycle.
-#[derive(Debug, Clone, Serialize)]
-pub struct Cycle {
-    /// When it started [s].
-    pub start_s: f64,
-    /// The loop.
-    pub primitive: String,
-    /// Its amplitude [rad].
-    pub amplitude: f64,
-    /// Its direction (±1).
-    pub direction: f64,
-    /// The rotation the model predicted for it [deg].
-    pub predicted_deg: f64,
-    /// The attitude error after it, measured [deg].
-    pub error_after_deg: f64,
-    /// The attitude error after it on the controller's model [deg].
-    pub commanded_error_after_deg: f64,
-}
-
-/// What the guide did.
-#[derive(Debug, Clone, Serialize)]
-pub struct Record {
-    /// The primitive about the turn's axis.
-    pub primitive: String,
-    /// Every loop the cycles may use: that one (the Fourier loop optimised about the turn's
-    /// axis, or the ellipse where it is not faster), then the best ellipses about world x, y
-    /// and z.
-    pub loops: Vec<String>,
-    /// Its largest amplitude [rad].
-    pub max_amplitude: f64,
-    /// Its predicted rotation per cycle at that amplitude [deg].
-    pub rotation_per_cycle_deg: f64,
-    /// A full-amplitude cycle's duration [s].
-    pub period_s: f64,
-    /// The cycles run.
-    pub cycles: Vec<Cycle>,
-    /// When `ATT` took over [s] (None: the cycles never ended).
-    pub settling_from_s: Option<f64>,
-    /// When `VS` joined `ATT`, the pattern in view [s] (None: never, or no VS in the stack).
-    pub visual_from_s: Option<f64>,
-    /// The commanded posture's largest joint offset from its nominal at the last tick [rad].
-    pub posture_from_nominal_rad: f64,
-    /// Why the cycles stopped (None: they never did).
-    pub stopped_because: Option<String>,
-    /// The posture the cycles were played around, when not the nominal.
-    pub loop_posture: Option<String>,
-    /// When the posture was back at its nominal after the cycles [s] (None: never left it, or
-    /// not yet back).
-    pub back_at_nominal_s: Option<f64>,
-}
 
 /// The cycles stop when the next would take off less than this per second of its duration, or
 /// the last two did [deg/s].
@@ -90,14 +49,8 @@ pub const MIN_RATE_DEG_S: f64 = 0.25;
 /// full-amplitude rotation (below it the servos' lag dominates what is measured).
 const LEARN_SHARE: f64 = 0.05;
 
-/// A loop's first cycle turns at most this share of its predicted full-amplitude rotation (half
-/// its amplitude): a probe, whose measured rotation then plans the next (a loop the SCA bends
-/// can turn about another axis altogether).
-const PROBE_SHARE: f64 = 0.25;
-
-/// A waypoint of the plan counts as reached within this [deg] (the next stage is planned from
-/// the measured attitude, so what is left is taken on the way).
-const WAYPOINT_DEG: f64 = 2.0;
+/// No cycle is shorter than this share of its loop's full-amplitude cycle.
+const MIN_PERIOD_SHARE: f64 = 0.5;
 
 /// How long a move to or from the loop posture holds its end for the servos to settle [s].
 const MOVE_HOLD_S: f64 = 0.5;
@@ -157,39 +110,16 @@ pub struct Guide {
     measured_rotation: Vec<[Option<Vector3<f64>>; 2]>,
     /// Cycles in a row that took off less than [`MIN_RATE_DEG_S`].
     slow: usize,
-}
-
-/// A cycle of `l` that turns along its axis by the error's component at most: (amplitude,
-/// direction, the error left after it).
-fn cycle_for(l: &Scored, e: &Vector3<f64>) -> (f64, f64, Vector3<f64>) {
-    let r_max = l.rotation.norm();
-    let u = l.rotation / r_max;
-    let needed = e.dot(&u);
-    // The rotation of a loop grows with the area it encloses, about a².
-    let f = (needed.abs() / r_max).min(1.0);
-    (
-        l.amplitude * f.sqrt(),
-        needed.signum(),
-        e - needed.signum() * f * r_max * u,
-    )
-}
-
-/// The loop and cycle that leave the smallest error: (loop, amplitude, direction, error left).
-fn best_cycle(
-    loops: &[Scored],
-    allowed: &[bool],
-    e: &Vector3<f64>,
-) -> (usize, f64, f64, Vector3<f64>) {
-    loops
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| allowed[*i])
-        .map(|(i, l)| {
-            let (a, d, left) = cycle_for(l, e);
-            (i, a, d, left)
-        })
-        .min_by(|x, y| x.3.norm().total_cmp(&y.3.norm()))
-        .expect("at least one loop")
+    /// The sequence under way (the current cycle's, as planned at its start).
+    plan: Option<Sequence>,
+    /// Whether the cycles are planned as [`Sequence`]s: at the loop posture, whose loops about
+    /// every axis are quick (a turn split into yaw, pitch and yaw has its stages as its
+    /// sequence; at the nominal, the pitch loops are slow and SCA bends them, and the loop
+    /// that leaves the least error is played).
+    sequences: bool,
+    /// Whether the turn is split into yaw, pitch and yaw, the longer yaw first: the pitch is
+    /// then re-planned about the yaw loop's axis as measured.
+    long_yaw_first: bool,
 }
 
 /// The turn of `setup` on its controller's model, base `base`: its axis (unit, world frame;
@@ -257,7 +187,7 @@ fn loops_of(
             let n = loops.len();
             (loops, vec![1; n])
         }
-        (Some(p), TurnPlan::YawPitchYaw) => {
+        (Some(p), TurnPlan::YawPitchYaw | TurnPlan::LongYawFirst) => {
             let yaw = ranked(searched, &(*r0 * Vector3::z())).into_iter().next();
             let mut loops = nominal_loops(yaw.ok_or_else(crate::reorient::plan::no_loop)?);
             let mut at = vec![0; loops.len()];
@@ -309,9 +239,6 @@ impl Guide {
         let period = best.primitive.period(best.amplitude, speed);
         let stages = stages_of(planned.plan, &r0, &target, &loops[0].rotation);
         let (first_at, stage_aim) = stages[0];
-        let e = r0.inverse() * (stage_aim * r0.inverse()).scaled_axis();
-        let allowed: Vec<bool> = loop_center.iter().map(|&c| c == first_at).collect();
-        let (loop_index, amplitude, direction, _) = best_cycle(&loops, &allowed, &e);
         let record = Record {
             primitive: best.primitive.name.clone(),
             loops: loops.iter().map(|l| l.primitive.name.clone()).collect(),
@@ -326,21 +253,12 @@ impl Guide {
             loop_posture,
             back_at_nominal_s: None,
         };
-        let phase = if first_at == 0 {
-            Phase::Cycle {
-                start: 0.0,
-                loop_index,
-                amplitude,
-                direction,
-            }
-        } else {
-            Phase::Move {
-                start: 0.0,
-                from: 0,
-                to: first_at,
-            }
+        let phase = Phase::Move {
+            start: 0.0,
+            from: 0,
+            to: first_at,
         };
-        Ok(Guide {
+        let mut guide = Guide {
             cycle_start: r0,
             measured_rotation: vec![[None; 2]; loops.len()],
             slow: 0,
@@ -361,7 +279,20 @@ impl Guide {
             settings,
             phase,
             record,
-        })
+            plan: None,
+            sequences: planned.plan == TurnPlan::AtPosture,
+            long_yaw_first: planned.plan == TurnPlan::LongYawFirst,
+        };
+        if first_at == 0 {
+            let (loop_index, amplitude, direction, _) = guide.next_cycle(&r0, true);
+            guide.phase = Phase::Cycle {
+                start: 0.0,
+                loop_index,
+                amplitude,
+                direction,
+            };
+        }
+        Ok(guide)
     }
 
     /// What it did so far.
@@ -375,11 +306,17 @@ impl Guide {
         &self.loops
     }
 
-    /// A cycle's duration: its peak joint speed at the allowed fraction of the limit.
+    /// A cycle's duration: its peak joint speed at the allowed fraction of the limit, and no
+    /// shorter than [`MIN_PERIOD_SHARE`] of the loop's full-amplitude cycle (a small cycle at
+    /// full speed is a fast one: its accelerations, and the servos' lag, the torso's most,
+    /// grow as its period shrinks; a 0.13 rad torso cycle put 2.5° between the commanded and
+    /// the measured attitude).
     fn period_of(&self, loop_index: usize, amplitude: f64) -> f64 {
-        self.loops[loop_index]
-            .primitive
+        let l = &self.loops[loop_index];
+        let full = l.primitive.period(l.amplitude, self.speed);
+        l.primitive
             .period(amplitude, self.speed)
+            .max(MIN_PERIOD_SHARE * full)
     }
 
     /// The base's attitude on the controller's model.
@@ -439,13 +376,12 @@ impl Guide {
                 self.at = to;
                 self.aim = self.aim_at();
                 self.cycle_start = r;
+                self.plan = None;
                 if self.record.settling_from_s.is_some() {
                     self.record.back_at_nominal_s = Some(t);
                     self.phase = Phase::Settle;
                 } else {
-                    let e = r.inverse() * self.error(&r);
-                    let (loop_index, amplitude, direction, _) =
-                        best_cycle(&self.loops, &self.allowed(), &e);
+                    let (loop_index, amplitude, direction, _) = self.next_cycle(&r, true);
                     self.phase = Phase::Cycle {
                         start: t,
                         loop_index,
@@ -486,6 +422,7 @@ impl Guide {
             predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2)).to_degrees(),
             error_after_deg: e.norm().to_degrees(),
             commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
+            plan_deg: self.plan.map(|p| p.angles.map(f64::to_degrees)),
         });
         // The controller's model re-anchored on the measured attitude at rest between
         // cycles: its base, integrated from the commanded velocities, drifts as the
@@ -495,15 +432,29 @@ impl Guide {
         }
         self.learn(loop_index, amplitude, direction, &r, t - start);
         // The loops' rotations are in the base's frame.
-        let (mut next, mut a, mut d, left) = self.measured_cycle(&(r.inverse() * e));
-        let rate = (e.norm() - left.norm()).to_degrees() / self.period_of(next, a);
+        let (mut next, mut a, mut d, progress) = self.next_cycle(&r, false);
+        let rate = progress.to_degrees() / self.period_of(next, a);
         let mut stop = self.why_stop(e.norm(), a, rate);
         self.cycle_start = r;
-        // A stage's aim reached (to its own tolerance): on to the next, at its posture.
-        if !self.stages.is_empty() && (stop.is_some() || e.norm().to_degrees() < WAYPOINT_DEG) {
-            let (at, aim) = self.stages.remove(0);
+        // A stage's aim reached (to its own tolerance): on to the next, at its posture. The
+        // last stage turns about one loop's axis: what the one before leaves off it, it leaves.
+        let tolerance = if self.stages.len() == 1 {
+            self.settings.settle_below_deg
+        } else {
+            WAYPOINT_DEG
+        };
+        if !self.stages.is_empty() && (stop.is_some() || e.norm().to_degrees() < tolerance) {
+            let (at, mut aim) = self.stages.remove(0);
+            if self.long_yaw_first && self.stages.len() == 1 {
+                // The pitch between the yaws, about the yaw loop's axis as its cycles measured
+                // it (the short yaw after it also takes what the long one left).
+                let u = self.axis_of(0);
+                let (_, pitch) = yaws_and_pitch(&r, &self.target, &u, Split::LongerYawFirst);
+                aim = r * pitch;
+            }
             self.stage_aim = aim;
             self.slow = 0;
+            self.plan = None;
             if at != self.at {
                 self.phase = Phase::Move {
                     start: t,
@@ -513,8 +464,7 @@ impl Guide {
                 return;
             }
             self.aim = self.aim_at();
-            let e = self.error(&r);
-            (next, a, d, _) = self.measured_cycle(&(r.inverse() * e));
+            (next, a, d, _) = self.next_cycle(&r, false);
             stop = None;
         }
         self.phase = match stop {
@@ -603,7 +553,7 @@ impl Guide {
             let turned = (self.cycle_start.inverse() * r).scaled_axis();
             self.measured_rotation[i][usize::from(d < 0.0)] = Some(turned / share);
         }
-        let took = (self.error(&self.cycle_start).norm() - self.error(r).norm()).to_degrees();
+        let took = (self.remaining(&self.cycle_start) - self.remaining(r)).to_degrees();
         self.slow = if took / period < MIN_RATE_DEG_S {
             self.slow + 1
         } else {
@@ -652,6 +602,83 @@ impl Guide {
         (index, a, d, left)
     }
 
+    /// The next cycle from the measured attitude `r`: (loop, amplitude, direction, the rotation
+    /// it takes off [rad]). Of the [`Sequence`] the aim needs, the one begun before followed to
+    /// its end, else the loop and cycle that leave the least error; `first`: a loop is planned
+    /// as predicted, at full amplitude (the guide's first cycle, and the first after a move),
+    /// not probed.
+    fn next_cycle(&mut self, r: &UnitQuaternion<f64>, first: bool) -> (usize, f64, f64, f64) {
+        let e = r.inverse() * self.aim;
+        self.plan = match self.plan {
+            Some(p) => sequence::followed(&p, &e, &self.turns()),
+            None if self.sequences => sequence::best(&e, &self.turns()),
+            None => None,
+        };
+        if let Some(p) = self.plan {
+            let (k, angle) = if p.stage == 0 {
+                (p.a, p.angles[0])
+            } else {
+                (p.b, p.angles[1])
+            };
+            let e = angle * self.axis_of(k).normalize();
+            let (a, d, left) = if first {
+                cycle_for(&self.loops[k], &e)
+            } else {
+                let (_, a, d, left) = measured_cycle(
+                    std::slice::from_ref(&self.loops[k]),
+                    &self.measured_rotation[k..=k],
+                    &e,
+                );
+                (a, d, left)
+            };
+            return (k, a, d, e.norm() - left.norm());
+        }
+        let e = r.inverse() * self.error(r);
+        let (i, a, d, left) = if first {
+            best_cycle(&self.loops, &self.allowed(), &e)
+        } else {
+            self.measured_cycle(&e)
+        };
+        (i, a, d, e.norm() - left.norm())
+    }
+
+    /// Loop `i`'s rotation at full amplitude in its direction +1 (base frame): as its last
+    /// cycle measured it (either way), else as predicted.
+    fn axis_of(&self, i: usize) -> Vector3<f64> {
+        match self.measured_rotation[i] {
+            [Some(plus), _] => plus,
+            [None, Some(minus)] => -minus,
+            [None, None] => self.loops[i].rotation,
+        }
+    }
+
+    /// Loop `k`'s rate at full amplitude [rad/s].
+    fn rate_of(&self, k: usize) -> f64 {
+        self.axis_of(k).norm() / self.period_of(k, self.loops[k].amplitude)
+    }
+
+    /// This posture's loops for a [`Sequence`]: their axes as measured, their rates.
+    fn turns(&self) -> Vec<LoopTurn> {
+        let allowed = self.allowed();
+        (0..self.loops.len())
+            .filter(|&k| allowed[k])
+            .map(|index| LoopTurn {
+                index,
+                rotation: self.axis_of(index),
+                rate: self.rate_of(index),
+            })
+            .collect()
+    }
+
+    /// What is left to turn from `r` [rad]: the turns of the sequence under way, or the
+    /// error.
+    fn remaining(&self, r: &UnitQuaternion<f64>) -> f64 {
+        let e = r.inverse() * self.aim;
+        self.plan
+            .and_then(|p| sequence::followed(&p, &e, &self.turns()))
+            .map_or_else(|| e.angle(), |s| s.angles.iter().map(|t| t.abs()).sum())
+    }
+
     /// Which loops are played at the current posture.
     fn allowed(&self) -> Vec<bool> {
         self.loop_center.iter().map(|&c| c == self.at).collect()
@@ -666,40 +693,6 @@ impl Guide {
             self.stage_aim * self.move_rotation
         }
     }
-}
-
-/// The loop and cycle that leave the smallest error `e` (base frame), each loop's rotation each
-/// way as `measured` (full amplitude, direction +1 then −1; a loop measured the other way only:
-/// the opposite of that; neither way: as predicted, in a probe cycle of at most
-/// [`PROBE_SHARE`] of it, since the prediction can be far off): (loop, amplitude, direction,
-/// error left).
-fn measured_cycle(
-    loops: &[Scored],
-    measured: &[[Option<Vector3<f64>>; 2]],
-    e: &Vector3<f64>,
-) -> (usize, f64, f64, Vector3<f64>) {
-    let mut best = (0, 0.0, 1.0, *e);
-    for (i, (l, &[plus, minus])) in loops.iter().zip(measured).enumerate() {
-        for (d, this, other) in [(1.0, plus, minus), (-1.0, minus, plus)] {
-            let (r, cap) = match (this, other) {
-                (Some(r), _) => (r, 1.0),
-                (None, Some(r)) => (-r, 1.0),
-                (None, None) => (d * l.rotation, PROBE_SHARE),
-            };
-            let r_max = r.norm();
-            let needed = e.dot(&r) / r_max;
-            if !(needed > 0.0 && r_max > 0.0) {
-                continue;
-            }
-            // The rotation of a loop grows with the area it encloses, about a².
-            let f = (needed / r_max).min(cap);
-            let left = e - f * r;
-            if left.norm() < best.3.norm() {
-                best = (i, l.amplitude * f.sqrt(), d, left);
-            }
-        }
-    }
-    best
 }
 
 impl Supervisor for Guide {
@@ -719,44 +712,5 @@ impl Supervisor for Guide {
             "reorient.json",
             serde_json::to_string_pretty(self.record()).expect("serializes") + "\n",
         )]
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::reorient::primitive::Primitive;
-
-    fn about(name: &str, rotation: Vector3<f64>) -> Scored {
-        Scored {
-            primitive: Primitive::ellipse(name.into(), &[(7, 1.0)], &[(8, 1.0)]),
-            amplitude: 0.5,
-            rotation,
-        }
-    }
-
-    #[test]
-    fn an_unmeasured_loop_is_probed_at_half_its_amplitude() {
-        let loops = [about("z", Vector3::new(0.0, 0.0, 0.2))];
-        let (i, a, d, left) = measured_cycle(&loops, &[[None, None]], &Vector3::new(0.0, 0.0, 0.3));
-        assert_eq!((i, d), (0, 1.0));
-        assert!((a - 0.25).abs() < 1e-12, "{a}");
-        assert!((left.z - 0.25).abs() < 1e-12, "{left:?}");
-    }
-
-    #[test]
-    fn a_loop_is_planned_with_what_it_was_measured_to_turn() {
-        // Predicted about x, measured about −z: the error about z is taken off the other way.
-        let loops = [about("bent", Vector3::new(0.1, 0.0, 0.0))];
-        let measured = [[Some(Vector3::new(0.0, 0.0, -0.2)), None]];
-        let (_, a, d, left) = measured_cycle(&loops, &measured, &Vector3::new(0.0, 0.0, 0.05));
-        // Measured one way only: the other way turns the opposite, a full cycle allowed.
-        assert_eq!(d, -1.0);
-        assert!((a - 0.25).abs() < 1e-12, "{a}");
-        assert!(left.norm() < 1e-12, "{left:?}");
-        // Nothing to take off about x with it: it is left alone.
-        let (_, a, _, left) = measured_cycle(&loops, &measured, &Vector3::new(0.05, 0.0, 0.0));
-        assert_eq!(a, 0.0);
-        assert!((left.x - 0.05).abs() < 1e-12);
     }
 }

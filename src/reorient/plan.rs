@@ -15,12 +15,18 @@ use crate::reorient::fourier::{optimise, optimise_axes, rate, Limits, Optimised,
 use crate::reorient::guide::turn_of;
 use crate::reorient::posture::ARMS_FORWARD;
 use crate::reorient::primitive::{ranked, search, Scored};
+use crate::reorient::stages::{yaws_and_pitch, Split};
 use crate::robot::collision_pairs::CollisionPairs;
 use crate::robot::parts::Robot;
 
 /// The loop posture is tried for a turn whose axis leans more than this from the base's
 /// vertical [deg] (about the vertical, the nominal posture's hip loop is the fastest).
 pub const POSTURE_FROM_VERTICAL_DEG: f64 = 45.0;
+
+/// A turn about the vertical is split into yaw, pitch and yaw, the longer yaw first
+/// ([`TurnPlan::LongYawFirst`]) when the hip loop's yaw alone would end further than this off
+/// its target, and the two yaws add up to no more than the turn and this [deg].
+pub const PITCH_BETWEEN_YAWS_FROM_DEG: f64 = 5.0;
 
 /// Safe loops kept per axis at the loop posture (the optimisation's channels come from them).
 const SAFE_PER_AXIS: usize = 4;
@@ -67,6 +73,11 @@ pub enum TurnPlan {
     /// posture with its hip loop, the fastest there, the pitch at the loop posture with its
     /// arms' loop (an oblique axis, where no loop at either posture is faster).
     YawPitchYaw,
+    /// A turn about the vertical whose hip loop's lean would leave more than
+    /// [`PITCH_BETWEEN_YAWS_FROM_DEG`] (see there): yaw, pitch and yaw as [`TurnPlan::YawPitchYaw`], the
+    /// longer yaw first, the pitch re-planned about the yaw loop's axis as its cycles measured
+    /// it (a half turn: 169° of yaw, 21° of pitch, 11° of yaw).
+    LongYawFirst,
 }
 
 /// No loop fits the robot.
@@ -99,12 +110,13 @@ pub fn damper_of(setup: &Setup) -> Damper {
 /// The loops of a turn of `setup` under `settings`: one search serves every axis (a loop's
 /// rotation does not depend on the turn), and the fastest ellipse about the turn's axis starts
 /// the optimisation of its Fourier loop; for a turn about a horizontal axis, the loops at the
-/// loop posture too, kept when they are faster.
+/// loop posture too, kept when they are faster; for one about the vertical, the pitch loops
+/// there when the hip loop's lean calls for a pitch between two yaws.
 pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoops, MujocoError> {
     let model = setup.controller.model().clone();
     let robot = Robot::new(model.clone(), &setup.robot.names)?;
     let q0 = setup.controller.configuration().qpos().to_vec();
-    let (axis, _, r0) = turn_of(setup, robot.base);
+    let (axis, target, r0) = turn_of(setup, robot.base);
     let searched = search(&model, &robot, &q0, settings.max_amplitude)?;
     if searched.is_empty() {
         return Err(no_loop());
@@ -115,7 +127,28 @@ pub fn plan_loops(setup: &Setup, settings: &ReorientSettings) -> Result<GuideLoo
         .ok_or_else(no_loop)?;
     let vertical = r0 * Vector3::z();
     let leans = axis.dot(&vertical).abs() < POSTURE_FROM_VERTICAL_DEG.to_radians().cos();
+    // About the vertical, the hip loop's own lean: a turn about its axis ends off the target
+    // by a pitch, which only the loop posture turns fast; split into yaw, pitch and yaw when
+    // the yaws add up to no more than the turn (a half turn; a quarter turn's add up to 126°).
+    let split_pays = ranked(&searched, &vertical).first().is_some_and(|l| {
+        let u = r0.inverse() * l.rotation;
+        let (yaw, pitch) = yaws_and_pitch(&r0, &target, &u, Split::LongerYawFirst);
+        let e = r0.inverse() * target;
+        let yaws = yaw.angle() + ((yaw * pitch).inverse() * e).angle();
+        pitch.angle().to_degrees() > PITCH_BETWEEN_YAWS_FROM_DEG
+            && yaws <= e.angle() + PITCH_BETWEEN_YAWS_FROM_DEG.to_radians()
+    });
     let (at_posture, plan) = match ARMS_FORWARD.apply(&robot, &q0) {
+        Some(q) if !leans && split_pays => {
+            let pitch = r0 * Vector3::y();
+            let p = posture_loops(&model, &robot, &q, &pitch, limits, &damper_of(setup))?;
+            let plan = if p.is_some() {
+                TurnPlan::LongYawFirst
+            } else {
+                TurnPlan::Nominal
+            };
+            (p, plan)
+        }
         Some(q) if leans => {
             let damper = damper_of(setup);
             let p = posture_loops(&model, &robot, &q, &axis, limits, &damper)?.filter(|p| {
