@@ -47,6 +47,10 @@ pub struct CollisionSkip {
     /// This step's stage-velocity bound per dof (scratch, length nv).
     speeds: Vec<f64>,
     steps: CollisionSteps,
+    /// The step begun by [`CollisionSkip::forward`]: whether it leaves the collision pass
+    /// out, and the state (time, qpos, qvel) its forward pass was computed at.
+    begun: Option<bool>,
+    begun_at: Vec<f64>,
 }
 
 impl CollisionSkip {
@@ -84,6 +88,8 @@ impl CollisionSkip {
             every_step: false,
             speeds: vec![0.0; model.nv()],
             steps: CollisionSteps::default(),
+            begun: None,
+            begun_at: Vec::with_capacity(1 + model.nq() + model.nv()),
         }
     }
 
@@ -105,12 +111,52 @@ impl CollisionSkip {
     /// One `mj_step` of `physics`, without the collision pass when `nearest` (a bound from
     /// below on every pair's distance at this state [m], None if unknown) rules out a contact.
     pub fn step(&mut self, physics: &mut Data, nearest: Option<f64>) {
+        self.begin(physics);
+        self.forward(physics, nearest);
+        self.finish(physics);
+    }
+
+    /// The start of a step at this state: checks it and places the links (`mj_kinematics`),
+    /// so that their distances can be measured for [`CollisionSkip::forward`].
+    pub fn begin(&mut self, physics: &mut Data) {
+        physics.begin_step();
+    }
+
+    /// The step's forward pass up to the velocity stage at this state (after
+    /// [`CollisionSkip::begin`]), without the collision pass when `nearest` (a bound from below
+    /// on every pair's distance at this state [m], None if unknown) rules out a contact: every
+    /// quantity of MuJoCo's forward pass that depends on positions and velocities only is
+    /// then current (bodies, CoM, `cvel`, cameras), before the controller sets `ctrl`.
+    pub fn forward(&mut self, physics: &mut Data, nearest: Option<f64>) {
         let clear = self.can_skip()
             && nearest.is_some_and(|d| d - self.margin - SLACK > 2.0 * self.reach(physics));
-        match self.twin.as_ref().filter(|_| clear) {
-            Some(twin) => {
-                physics.step_without_collisions(twin);
-                self.steps.skipped += 1;
+        let twin = self.twin.as_ref().filter(|_| clear);
+        physics.forward_to_velocity(twin);
+        self.begun = Some(clear);
+        state_of(physics, &mut self.begun_at);
+    }
+
+    /// The end of the step begun by [`CollisionSkip::forward`], under the `ctrl` set since:
+    /// the same `mj_step` bit for bit. A state changed since, or no step begun, gets a whole
+    /// `mj_step`.
+    pub fn finish(&mut self, physics: &mut Data) {
+        let begun = self.begun.take();
+        let unchanged = {
+            let (t, q, v) = (physics.time(), physics.qpos(), physics.qvel());
+            let at = &self.begun_at;
+            at.len() == 1 + q.len() + v.len()
+                && at[0].to_bits() == t.to_bits()
+                && same_bits(&at[1..1 + q.len()], q)
+                && same_bits(&at[1 + q.len()..], v)
+        };
+        match begun.filter(|_| unchanged) {
+            Some(clear) => {
+                physics.finish_step(self.twin.as_ref().filter(|_| clear));
+                if clear {
+                    self.steps.skipped += 1;
+                } else {
+                    self.steps.full += 1;
+                }
             }
             None => {
                 physics.step();
@@ -139,6 +185,19 @@ impl CollisionSkip {
             .fold(0.0, f64::max);
         self.timestep * fastest
     }
+}
+
+/// Time, qpos and qvel of `physics` into `out`.
+fn state_of(physics: &Data, out: &mut Vec<f64>) {
+    out.clear();
+    out.push(physics.time());
+    out.extend_from_slice(physics.qpos());
+    out.extend_from_slice(physics.qvel());
+}
+
+/// Whether two slices hold the same numbers bit for bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// The dofs that move geom `g` and, for each, a bound on the distance from its axis to any

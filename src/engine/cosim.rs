@@ -5,7 +5,9 @@
 //! command source (floatsim's stack or a user's controller) computes its command from what the
 //! camera saw and sends it to the servos (at the control rate); then `mj_step` advances to t_k+1
 //! under that command. So the `ctrl` applied over [t_k, t_k+1] is the command computed at tick k
-//! (a unit test below pins it). A tick is two halves, [`Cosim::sense`] and [`Cosim::act`], so
+//! (a unit test below pins it). The step is `mj_step` cut where `ctrl` is first read: its
+//! forward pass up to the velocity stage runs at the start of tick k and is what the ground
+//! truth and the camera read; the rest runs after the command ([`crate::mujoco::step_halves`]). A tick is two halves, [`Cosim::sense`] and [`Cosim::act`], so
 //! that a caller that steps the loop (Python) can look at the observation in between.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,11 +21,12 @@ use crate::engine::collision_skip::{CollisionSkip, CollisionSteps};
 use crate::engine::control::ControlStage;
 use crate::engine::ground_truth::GroundTruth;
 use crate::engine::recorder::Recorder;
-use crate::mujoco::{Data, MujocoError, RenderQuality};
+use crate::mujoco::{Contact, Data, MujocoError, RenderQuality};
 use crate::report::atomic::WriteError;
 use crate::report::record::Row;
 use crate::report::summary::{Summary, SummaryBuilder};
 use crate::report::trace::Trace;
+use crate::robot::collision_pairs::PairDistance;
 use crate::scene::contact_probe::ContactProbe;
 use crate::timing::{DurationHistogram, Stage, StageTimes};
 use crate::vision::disturbance::CameraDisturbance;
@@ -84,8 +87,15 @@ pub struct Cosim {
     recorder: Recorder,
     contacts: ContactProbe,
     collision_skip: CollisionSkip,
-    /// The bound on every pair's distance found at a tick's comparison (tick, bound [m]).
-    nearest: Option<(u64, Option<f64>)>,
+    /// The physics' nearest pair of links at this tick, at a compared one.
+    nearest: Option<PairDistance>,
+    /// The contacts of the last collision pass of the step into this tick's state (the
+    /// forward pass at the state runs its own before the probe reads them).
+    stepped_contacts: Vec<Contact>,
+    /// Whether this tick's step was begun at its measurement (its forward pass serves both).
+    begun: bool,
+    /// Working memory of the quaternions' check.
+    scratch: Vec<f64>,
     builder: SummaryBuilder,
     observation: Observation,
     measured_joints: Vec<f64>,
@@ -95,6 +105,8 @@ pub struct Cosim {
     encoder_qdot: Vec<f64>,
     intrinsics: crate::vision::pinhole::CameraModel,
     hinges: Vec<crate::robot::parts::Hinge>,
+    /// Where the base's pose starts in qpos.
+    base_qpos: usize,
     tick: u64,
     times: StageTimes,
     /// Camera latency in physics ticks, and the features on their way to the controller (tick
@@ -188,6 +200,9 @@ impl Cosim {
             contacts,
             collision_skip,
             nearest: None,
+            stepped_contacts: Vec::new(),
+            begun: false,
+            scratch: Vec::new(),
             builder,
             observation: Observation::default(),
             measured_joints: vec![0.0; n],
@@ -196,6 +211,7 @@ impl Cosim {
             encoder_qdot: vec![0.0; n],
             intrinsics: camera_model,
             hinges: robot.hinges.clone(),
+            base_qpos: robot.base_qpos,
             truth,
             physics,
             tick: 0,
@@ -278,20 +294,23 @@ impl Cosim {
         let at_end = tick >= self.total_ticks;
         let last = at_end || interrupted;
         let logged = tick.is_multiple_of(clock.log_every) || last;
-        let measured = self.truth.measure(
-            &mut self.physics,
-            tick.is_multiple_of(clock.camera_every) || logged,
-        );
         // The base's attitude as an IMU measures it (a reorientation plans from it).
-        let b = &measured.base;
+        let b = &self.physics.qpos()[self.base_qpos..self.base_qpos + 7];
         self.observation.base_attitude = Some([b[3], b[4], b[5], b[6]]);
-        // Physics trouble ends the run with what was recorded so far.
+        // Physics trouble ends the run with what was recorded so far (checked before the
+        // step's own checks, which reset a bad state).
         let trouble = self.truth.trouble(&self.physics, t);
         self.times.add(Stage::GroundTruth, started);
         if let Some(why) = trouble {
             self.builder.summary.stopped_early = Some(why);
             return Ok(false);
         }
+        let compared = tick.is_multiple_of(clock.control_every) || last;
+        let measured = self.measure(
+            tick.is_multiple_of(clock.camera_every) || logged,
+            compared,
+            last,
+        );
 
         // Camera: what the robot sees in the physics state.
         if tick.is_multiple_of(clock.camera_every) {
@@ -351,6 +370,56 @@ impl Cosim {
         Ok(true)
     }
 
+    /// The ground truth at this tick, the physics' nearest pair at a `compared` one. Before
+    /// the `last` tick, the step to the next tick begins here when it can: its forward pass up
+    /// to the velocity stage computes what the ground truth and the camera read at this state.
+    /// It cannot when `mj_step`'s own `mj_kinematics` would normalize the base quaternion once
+    /// more than the measurement's (it does so in the last bits now and then): the measurement
+    /// then computes what it reads itself, and the step runs whole, as without the split.
+    fn measure(
+        &mut self,
+        with_camera: bool,
+        compared: bool,
+        last: bool,
+    ) -> crate::engine::ground_truth::Measured {
+        let started = std::time::Instant::now();
+        self.physics.contacts_into(&mut self.stepped_contacts);
+        self.begun = !last && self.physics.normalizes_once(&mut self.scratch);
+        if !self.begun {
+            let measured = self.truth.measure(&mut self.physics, with_camera);
+            self.nearest = compared
+                .then(|| self.truth.nearest_pair(&self.physics))
+                .flatten();
+            self.times.add(Stage::GroundTruth, started);
+            return measured;
+        }
+        self.collision_skip.begin(&mut self.physics);
+        let placed = self.times.add(Stage::Physics, started);
+        self.nearest = compared
+            .then(|| self.truth.nearest_pair(&self.physics))
+            .flatten();
+        let bound = self.skip_bound(compared);
+        let bounded = self.times.add(Stage::GroundTruth, placed);
+        self.collision_skip.forward(&mut self.physics, bound);
+        let forwarded = self.times.add(Stage::Physics, bounded);
+        let measured = self.truth.measure_forwarded(&mut self.physics, with_camera);
+        self.times.add(Stage::GroundTruth, forwarded);
+        measured
+    }
+
+    /// A bound from below on every pair's distance at this tick's state, to leave the
+    /// collision pass out with (None: not worth one, or unknown): the `compared` tick's
+    /// nearest pair, else the distances computed for it.
+    fn skip_bound(&self, compared: bool) -> Option<f64> {
+        match self.nearest {
+            _ if !self.collision_skip.can_skip() => None,
+            nearest if compared => nearest
+                .map(|d| d.closest.distance.min(self.truth.rigid_distance()))
+                .filter(|_| self.truth.covers_every_pair()),
+            _ => self.truth.nearest_bound(&self.physics),
+        }
+    }
+
     /// The second half of tick k (after [`Cosim::sense`] returned true): at a control tick the
     /// source commands on its own configuration and the joint references go to the servos; then
     /// `mj_step` to t_k+1. Returns false when the source's error ended the run (recorded in the
@@ -381,12 +450,13 @@ impl Cosim {
             }
         }
         let started = std::time::Instant::now();
-        let nearest = match self.nearest {
-            _ if !self.collision_skip.can_skip() => None,
-            Some((tick, bound)) if tick == self.tick => bound,
-            _ => self.truth.nearest_bound(&self.physics),
-        };
-        self.collision_skip.step(&mut self.physics, nearest);
+        if self.begun {
+            self.collision_skip.finish(&mut self.physics);
+        } else {
+            let bound = self.skip_bound(self.at_control_tick());
+            self.collision_skip.step(&mut self.physics, bound);
+        }
+        self.begun = false;
         self.times.add(Stage::Physics, started);
         self.tick += 1;
         Ok(true)
@@ -405,20 +475,16 @@ impl Cosim {
         let logged = self.tick.is_multiple_of(self.clock.log_every) || last;
         let c = self
             .truth
-            .compare(&self.physics, measured, controller, logged);
+            .compare(&self.physics, measured, self.nearest, controller, logged);
         self.truth
             .summarize(&c, &self.physics, controller, t, &mut self.builder);
         let compared = self.times.add(Stage::GroundTruth, started);
         let nearest = c
             .measured_nearest
             .map(|(d, _)| d.min(self.truth.rigid_distance()));
-        let depth = self.contacts.probe(&self.physics, nearest);
-        if self.collision_skip.can_skip() {
-            self.nearest = Some((
-                self.tick,
-                nearest.filter(|_| self.truth.covers_every_pair()),
-            ));
-        }
+        let depth = self
+            .contacts
+            .probe(&self.physics, &self.stepped_contacts, nearest);
         let probe = &self.contacts;
         self.builder
             .contacts(probe.pairs(), depth, |p| probe.pair_name(p));

@@ -221,9 +221,18 @@ impl GroundTruth {
         physics.kinematics();
         physics.com_pos();
         physics.com_vel();
+        if with_camera {
+            physics.camlight();
+        }
+        self.measure_forwarded(physics, with_camera)
+    }
+
+    /// Reads MuJoCo's state once the forward pass's position and velocity stages are current
+    /// at it ([`crate::engine::collision_skip::CollisionSkip::forward`]): only the subtree
+    /// velocities are left to compute (`mj_forward` computes them for sensors that need them).
+    pub fn measure_forwarded(&self, physics: &mut Data, with_camera: bool) -> Measured {
         physics.subtree_vel();
         let camera = with_camera.then(|| {
-            physics.camlight();
             let cam = self.camera.index();
             let m = &physics.cam_xmat()[9 * cam..9 * cam + 9];
             let p = &physics.cam_xpos()[3 * cam..3 * cam + 3];
@@ -285,12 +294,21 @@ impl GroundTruth {
             })
     }
 
-    /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick);
-    /// the controller model's nearest links only at a `logged` row.
+    /// The nearest pair of links in the physics at its current kinematics (None for a robot
+    /// whose shapes the distances do not cover); once per compared tick, before
+    /// [`GroundTruth::compare`], which it starts from the last call's nearest pair.
+    pub fn nearest_pair(&mut self, physics: &Data) -> Option<PairDistance> {
+        self.physics_pairs.as_mut().and_then(|p| p.nearest(physics))
+    }
+
+    /// Commanded against measured at this tick (unwraps the yaw angles, so call it once per tick),
+    /// with the physics' `nearest` pair from [`GroundTruth::nearest_pair`]; the controller
+    /// model's nearest links only at a `logged` row.
     pub fn compare(
         &mut self,
         physics: &Data,
         measured: Measured,
+        nearest: Option<PairDistance>,
         controller: &dyn CommandSource,
         logged: bool,
     ) -> Comparison {
@@ -321,11 +339,7 @@ impl GroundTruth {
                 (Vector3::from_column_slice(&physics.xpos()[3 * b..3 * b + 3]) - p0).norm() * 1000.0
             })
             .fold(if self.feet.is_empty() { f64::NAN } else { 0.0 }, f64::max);
-        let measured_nearest = self
-            .physics_pairs
-            .as_mut()
-            .and_then(|p| p.nearest(physics))
-            .map(|d| (d.closest.distance, d.pair));
+        let measured_nearest = nearest.map(|d| (d.closest.distance, d.pair));
         let commanded_nearest = self
             .controller_pairs
             .as_mut()

@@ -39,20 +39,26 @@ impl CollisionFreeTwin {
             of: model.as_ptr(),
         }
     }
+
+    /// The twin, to step `data` on: panics unless `data` is a state of the twin's original
+    /// (the Arc in `data` keeps that model alive, so its address names it, and every size the
+    /// mjData was allocated for is the twin's too).
+    pub(crate) fn model_of(&self, data: &Data) -> *const sys::mjModel {
+        assert!(
+            std::ptr::eq(data.model().as_ptr(), self.of),
+            "a step on a twin needs the twin of this state's model"
+        );
+        self.twin.as_ptr()
+    }
 }
 
 impl Data {
     /// One physics step (`mj_step`) without MuJoCo's collision pass: the same as [`Data::step`]
     /// bit for bit when no pair of geoms is within its margin at any RK4 stage.
     pub fn step_without_collisions(&mut self, twin: &CollisionFreeTwin) {
-        assert!(
-            std::ptr::eq(self.model().as_ptr(), twin.of),
-            "step_without_collisions needs the twin of this state's model"
-        );
-        // SAFETY: the twin is a copy of this state's model (checked above; the Arc in self
-        // keeps that model alive, so its address names it), so every size the mjData was
-        // allocated for is the twin's too.
-        unsafe { sys::mj_step(twin.twin.as_ptr(), self.as_mut_ptr()) }
+        let m = twin.model_of(self);
+        // SAFETY: m is the twin of this state's model (checked in model_of).
+        unsafe { sys::mj_step(m, self.as_mut_ptr()) }
     }
 }
 

@@ -230,20 +230,26 @@ impl Data {
 
     /// The contacts of the last collision pass.
     pub fn contacts(&self) -> Vec<Contact> {
+        let mut out = Vec::new();
+        self.contacts_into(&mut out);
+        out
+    }
+
+    /// The contacts of the last collision pass, into `out` (cleared first).
+    pub fn contacts_into(&self, out: &mut Vec<Contact>) {
+        out.clear();
         let d = self.raw();
         let n = d.ncon.max(0) as usize;
         if n == 0 {
-            return Vec::new();
+            return;
         }
         // SAFETY: d.contact holds ncon valid entries after mj_collision / mj_forward.
         let raw = unsafe { std::slice::from_raw_parts(d.contact, n) };
-        raw.iter()
-            .map(|c| Contact {
-                geom1: c.geom1 as usize,
-                geom2: c.geom2 as usize,
-                dist: c.dist,
-            })
-            .collect()
+        out.extend(raw.iter().map(|c| Contact {
+            geom1: c.geom1 as usize,
+            geom2: c.geom2 as usize,
+            dist: c.dist,
+        }));
     }
 
     pipeline_stage!(

@@ -10,6 +10,7 @@ pub mod error;
 pub mod ids;
 pub mod model;
 pub mod render;
+pub mod step_halves;
 mod sys;
 
 pub use collision_free::CollisionFreeTwin;

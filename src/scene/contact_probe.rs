@@ -11,7 +11,7 @@
 
 use std::sync::Arc;
 
-use crate::mujoco::{Data, GeomId, Model, ObjectId, ObjectKind};
+use crate::mujoco::{Contact, Data, GeomId, Model, ObjectId, ObjectKind};
 
 /// Nearest links farther apart than this [m] plus their margins cannot be in contact.
 pub const SKIP_DISTANCE: f64 = 1e-3;
@@ -82,11 +82,13 @@ impl ContactProbe {
     }
 
     /// Finds the distinct body pairs in contact in `physics`'s configuration ([`pairs`](Self::pairs))
-    /// and returns the deepest penetration among them [m] (0 without contact). `nearest` [m]
-    /// bounds every pair's distance from below (None if unknown): far enough, the collision
-    /// pass is skipped.
-    pub fn probe(&mut self, physics: &Data, nearest: Option<f64>) -> f64 {
+    /// and returns the deepest penetration among them [m] (0 without contact). A probe
+    /// [`in_physics`](Self::in_physics) reads `stepped`, the contacts of the physics' last
+    /// collision pass (the step into this state). `nearest` [m] bounds every pair's distance
+    /// from below (None if unknown): far enough, the collision pass is skipped.
+    pub fn probe(&mut self, physics: &Data, stepped: &[Contact], nearest: Option<f64>) -> f64 {
         self.pairs.clear();
+        let found;
         let contacts = match &mut self.data {
             Some(probe) => {
                 if !self.every_tick && nearest.is_some_and(|d| d > self.skip_beyond) {
@@ -95,12 +97,13 @@ impl ContactProbe {
                 probe.qpos_mut().copy_from_slice(physics.qpos());
                 probe.kinematics();
                 probe.collision();
-                probe.contacts()
+                found = probe.contacts();
+                &found
             }
-            None => physics.contacts(),
+            None => stepped,
         };
         let mut depth: f64 = 0.0;
-        for c in &contacts {
+        for c in contacts {
             depth = depth.max(-c.dist);
             let (a, b) = (self.geom_body[c.geom1], self.geom_body[c.geom2]);
             let pair = if self.body_names[a] <= self.body_names[b] {
@@ -143,9 +146,9 @@ mod tests {
         // The exact distance of the two capsules, beyond SKIP_DISTANCE but within the margins.
         let nearest = 0.043 - 0.04;
         assert!(nearest > SKIP_DISTANCE);
-        probe.probe(&physics, Some(nearest));
+        probe.probe(&physics, &[], Some(nearest));
         let mut every = ContactProbe::separate(model).every_tick();
-        every.probe(&physics, Some(nearest));
+        every.probe(&physics, &[], Some(nearest));
         assert_eq!(
             every.pairs().len(),
             1,
