@@ -390,6 +390,9 @@ impl CascadeWorkspace {
     /// The first non-finite entry of the level's cost (an overflow of finite task numbers).
     fn non_finite_cost(&self) -> Option<String> {
         let p = &self.problem;
+        if all_finite(p.hessian.as_slice()) && all_finite(p.gradient.as_slice()) {
+            return None;
+        }
         let n = p.gradient.len();
         if let Some(k) = p.hessian.as_slice().iter().position(|v| !v.is_finite()) {
             return Some(format!("hessian[({}, {})]", k % n, k / n));
@@ -405,10 +408,23 @@ impl CascadeWorkspace {
 /// storage: most entries are exactly I's, which settles them without the tolerance.
 fn is_identity(m: &nalgebra::DMatrix<f64>) -> bool {
     let n = m.nrows();
-    m.as_slice().iter().enumerate().all(|(k, &v)| {
-        let e = if k % (n + 1) == 0 { 1.0 } else { 0.0 };
-        v == e || relative_eq(v, e)
-    })
+    // Column by column (the storage's order), without a division per entry.
+    n == 0
+        || m.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {
+            column.iter().enumerate().all(|(r, &v)| {
+                let e = if r == c { 1.0 } else { 0.0 };
+                v == e || relative_eq(v, e)
+            })
+        })
+}
+
+/// Whether every number of `s` is finite, in one pass without branches (the common case of
+/// the checks that then name the first one that is not).
+fn all_finite(s: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    s.iter().fold(0u64, |bad, v| {
+        bad | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+    }) == 0
 }
 
 /// approx's `relative_eq!(a, b, epsilon = 0.0)` for f64 (what `is_identity(0.0)` applies).
@@ -497,6 +513,20 @@ fn validate_constraints(nv: usize, constraints: &[LinearConstraint]) -> Result<(
                     bound.len()
                 )));
             }
+        }
+        // Every bound sound and every entry finite: nothing to name (the rows one by one
+        // below find the first fault otherwise).
+        let sound = |(&l, &u): (&f64, &f64)| {
+            !(l.is_nan() || u.is_nan() || l > u || l == f64::INFINITY || u == f64::NEG_INFINITY)
+        };
+        if constraint
+            .lower
+            .iter()
+            .zip(constraint.upper.iter())
+            .all(sound)
+            && all_finite(constraint.matrix.as_slice())
+        {
+            continue;
         }
         for i in 0..c {
             let (l, u) = (constraint.lower[i], constraint.upper[i]);

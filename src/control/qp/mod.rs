@@ -293,10 +293,12 @@ impl QpProblem {
 /// Whether `h` has no entry off its diagonal (a posture level: `J = I`).
 fn is_diagonal(h: &nalgebra::DMatrix<f64>) -> bool {
     let n = h.nrows();
-    h.as_slice()
-        .iter()
-        .enumerate()
-        .all(|(k, &v)| v == 0.0 || k % n == k / n)
+    // Column by column (the storage's order), without a division per entry.
+    n == 0
+        || h.as_slice()
+            .chunks_exact(n)
+            .enumerate()
+            .all(|(c, column)| column.iter().enumerate().all(|(r, &v)| v == 0.0 || r == c))
 }
 
 /// The inequality sides that `x` holds within `tolerance · (1 + |bound|)`, into `held`.
