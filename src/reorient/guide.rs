@@ -7,12 +7,12 @@
 //! its nominal below both.
 //!
 //! Loops do not commute, and no loop turns exactly about the turn's axis (COMAN's hip loop
-//! leans 10.6° from the vertical): a turn at one posture is planned as a [`Sequence`] of three
-//! turns, one loop's, another's, the first's again (Davenport's angles about their axes as
-//! measured), the quickest at the loops' rates, re-planned every cycle, at the loop posture;
-//! a turn split into stages at two postures ([`stages_of`]: yaw, pitch and yaw) has its stages as its sequence,
-//! and about the vertical the longer yaw first, the pitch re-planned about the yaw loop's axis
-//! as its cycles measured it.
+//! leans 10.6° from the vertical). At the loop posture the cycles are planned as a
+//! [`Sequence`] of three turns (one loop's, another's, the first's again, by Davenport's angles
+//! about their axes as measured), the quickest at the loops' rates, re-planned every cycle. A
+//! turn split into stages at two postures ([`stages_of`]: yaw, pitch and yaw) has its stages as
+//! its sequence; about the vertical the longer yaw comes first, and the pitch is re-planned
+//! about the yaw loop's axis as its cycles measured it.
 //!
 //! The end of the turn: with CMC the attitude changes only through the posture, so what the
 //! cycles leave `ATT` takes by bending the posture away from its nominal (about 0.03 rad a
