@@ -111,15 +111,14 @@ pub struct Guide {
     /// Cycles in a row that took off less than [`MIN_RATE_DEG_S`].
     slow: usize,
     /// The sequence under way (the current cycle's, as planned at its start).
-    plan: Option<Sequence>,
-    /// Whether the cycles are planned as [`Sequence`]s: at the loop posture, whose loops about
-    /// every axis are quick (a turn split into yaw, pitch and yaw has its stages as its
-    /// sequence; at the nominal, the pitch loops are slow and SCA bends them, and the loop
-    /// that leaves the least error is played).
-    sequences: bool,
-    /// Whether the turn is split into yaw, pitch and yaw, the longer yaw first: the pitch is
-    /// then re-planned about the yaw loop's axis as measured.
-    long_yaw_first: bool,
+    sequence: Option<Sequence>,
+    /// How the turn is played: at the loop posture ([`TurnPlan::AtPosture`]) the cycles are
+    /// planned as [`Sequence`]s, whose loops there about every axis are quick (a turn split
+    /// into yaw, pitch and yaw has its stages as its sequence; at the nominal, the pitch loops
+    /// are slow and SCA bends them, and the loop that leaves the least error is played); in a
+    /// [`TurnPlan::LongYawFirst`], the pitch is re-planned about the yaw loop's axis as
+    /// measured.
+    turn_plan: TurnPlan,
 }
 
 /// The turn of `setup` on its controller's model, base `base`: its axis (unit, world frame;
@@ -279,9 +278,8 @@ impl Guide {
             settings,
             phase,
             record,
-            plan: None,
-            sequences: planned.plan == TurnPlan::AtPosture,
-            long_yaw_first: planned.plan == TurnPlan::LongYawFirst,
+            sequence: None,
+            turn_plan: planned.plan,
         };
         if first_at == 0 {
             let (loop_index, amplitude, direction, _) = guide.next_cycle(&r0, true);
@@ -376,7 +374,7 @@ impl Guide {
                 self.at = to;
                 self.aim = self.aim_at();
                 self.cycle_start = r;
-                self.plan = None;
+                self.sequence = None;
                 if self.record.settling_from_s.is_some() {
                     self.record.back_at_nominal_s = Some(t);
                     self.phase = Phase::Settle;
@@ -422,7 +420,7 @@ impl Guide {
             predicted_deg: (l.rotation.norm() * (amplitude / l.amplitude).powi(2)).to_degrees(),
             error_after_deg: e.norm().to_degrees(),
             commanded_error_after_deg: self.error(&self.commanded(cfg)).norm().to_degrees(),
-            plan_deg: self.plan.map(|p| p.angles.map(f64::to_degrees)),
+            plan_deg: self.sequence.map(|p| p.angles.map(f64::to_degrees)),
         });
         // The controller's model re-anchored on the measured attitude at rest between
         // cycles: its base, integrated from the commanded velocities, drifts as the
@@ -445,7 +443,7 @@ impl Guide {
         };
         if !self.stages.is_empty() && (stop.is_some() || e.norm().to_degrees() < tolerance) {
             let (at, mut aim) = self.stages.remove(0);
-            if self.long_yaw_first && self.stages.len() == 1 {
+            if self.turn_plan == TurnPlan::LongYawFirst && self.stages.len() == 1 {
                 // The pitch between the yaws, about the yaw loop's axis as its cycles measured
                 // it (the short yaw after it also takes what the long one left).
                 let u = self.axis_of(0);
@@ -454,7 +452,7 @@ impl Guide {
             }
             self.stage_aim = aim;
             self.slow = 0;
-            self.plan = None;
+            self.sequence = None;
             if at != self.at {
                 self.phase = Phase::Move {
                     start: t,
@@ -609,12 +607,12 @@ impl Guide {
     /// not probed.
     fn next_cycle(&mut self, r: &UnitQuaternion<f64>, first: bool) -> (usize, f64, f64, f64) {
         let e = r.inverse() * self.aim;
-        self.plan = match self.plan {
+        self.sequence = match self.sequence {
             Some(p) => sequence::followed(&p, &e, &self.turns()),
-            None if self.sequences => sequence::best(&e, &self.turns()),
+            None if self.turn_plan == TurnPlan::AtPosture => sequence::best(&e, &self.turns()),
             None => None,
         };
-        if let Some(p) = self.plan {
+        if let Some(p) = self.sequence {
             let (k, angle) = if p.stage == 0 {
                 (p.a, p.angles[0])
             } else {
@@ -674,7 +672,7 @@ impl Guide {
     /// error.
     fn remaining(&self, r: &UnitQuaternion<f64>) -> f64 {
         let e = r.inverse() * self.aim;
-        self.plan
+        self.sequence
             .and_then(|p| sequence::followed(&p, &e, &self.turns()))
             .map_or_else(|| e.angle(), |s| s.angles.iter().map(|t| t.abs()).sum())
     }
