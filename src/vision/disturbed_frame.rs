@@ -12,7 +12,7 @@ use image::RgbImage;
 
 use super::blur::BlurKernel;
 use super::philox::{philox4x32, philox4x32_lanes};
-use super::pixel_source::PixelSource;
+use super::pixel_source::{candidates_by_bounds, PixelSource};
 use super::rounded_gaussian::RoundedGaussian;
 
 /// Side of the tiles whose channel ranges bound a blurred pixel [px].
@@ -438,16 +438,11 @@ impl PixelSource for DisturbedFrame {
         test: impl Fn([u8; 3], [u8; 3]) -> bool,
         out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
     ) {
-        out.clear();
         if !self.senses() {
-            for (i, &x) in xs.iter().enumerate() {
-                let (lo, hi) = self.bounds_with(x, y, [0; 4]);
-                if test(lo, hi) {
-                    out.push((i, lo, hi));
-                }
-            }
-            return;
+            let clean = |x, y| self.bounds_with(x, y, [0; 4]);
+            return candidates_by_bounds(xs, y, clean, test, out);
         }
+        out.clear();
         // The row's tile ranges (or clean pixels) are looked up once, so that the loop over the
         // samples holds only the draws, their shifts and the test (inlined: what it does not
         // read of the bounds is computed only for the samples kept).

@@ -35,13 +35,7 @@ pub trait PixelSource {
         test: impl Fn([u8; 3], [u8; 3]) -> bool,
         out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
     ) {
-        out.clear();
-        for (i, &x) in xs.iter().enumerate() {
-            let (lo, hi) = self.bounds(x, y);
-            if test(lo, hi) {
-                out.push((i, lo, hi));
-            }
-        }
+        candidates_by_bounds(xs, y, |x, y| self.bounds(x, y), test, out);
     }
 
     /// Whether reading a pixel computes it (a disturbed frame): a scan of such a frame is worth
@@ -74,5 +68,23 @@ impl PixelSource for Clean<'_> {
 
     fn image(&self) -> &RgbImage {
         self.0
+    }
+}
+
+/// The samples `(x, y)`, `x` of `xs`, whose `bounds` pass `test`, as `(index into xs, lo, hi)`,
+/// into `out` (cleared first): [`PixelSource::candidates_row`] one sample at a time.
+pub(crate) fn candidates_by_bounds(
+    xs: &[u32],
+    y: u32,
+    bounds: impl Fn(u32, u32) -> ([u8; 3], [u8; 3]),
+    test: impl Fn([u8; 3], [u8; 3]) -> bool,
+    out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
+) {
+    out.clear();
+    for (i, &x) in xs.iter().enumerate() {
+        let (lo, hi) = bounds(x, y);
+        if test(lo, hi) {
+            out.push((i, lo, hi));
+        }
     }
 }
