@@ -86,6 +86,8 @@ pub struct CascadeWorkspace {
     reports: Vec<Option<LevelReport>>,
     /// Rows of `problem` the last solve filled (the others are free).
     used: usize,
+    /// A task Jacobian's rows, one after the other (for `JᵀWJ`).
+    rows_of_j: Vec<f64>,
 }
 
 /// What one level's QP did.
@@ -338,6 +340,7 @@ impl CascadeWorkspace {
     fn level_cost(&mut self, level: &CascadeLevel, eps: f64) {
         let h = &mut self.problem.hessian;
         let g = &mut self.problem.gradient;
+        let rows_of_j = &mut self.rows_of_j;
         // ε I, written directly (the same numbers as `I · ε`: ε is finite and not negative).
         let n = h.nrows();
         let hs = h.as_mut_slice();
@@ -356,23 +359,28 @@ impl CascadeWorkspace {
                 continue;
             }
             // JᵀWJ row by row into the lower triangle (a few rows of n: nothing to block), and
-            // JᵀW v_r; no buffer, so nothing to allocate.
+            // JᵀW v_r. The rows of J are copied out first (J is stored by columns), so that
+            // the innermost loop reads contiguous numbers; what is added, and in which order,
+            // is the same.
             let (m, n) = term.jacobian.shape();
             let j = term.jacobian.as_slice();
+            rows_of_j.clear();
+            rows_of_j.extend((0..m).flat_map(|r| (0..n).map(move |c| j[r + c * m])));
             let hs = h.as_mut_slice();
             for r in 0..m {
                 let w = term.weight[r];
                 if w == 0.0 {
                     continue;
                 }
+                let row = &rows_of_j[r * n..(r + 1) * n];
                 for c in 0..n {
-                    let a = w * j[r + c * m];
+                    let a = w * row[c];
                     if a == 0.0 {
                         continue;
                     }
                     g[c] -= a * term.reference[r];
-                    for i in c..n {
-                        hs[i + c * n] += a * j[r + i * m];
+                    for (hi, &ji) in hs[c + c * n..(c + 1) * n].iter_mut().zip(&row[c..]) {
+                        *hi += a * ji;
                     }
                 }
             }

@@ -121,6 +121,43 @@ pub(super) struct PivotedQr {
     pub(super) rank: usize,
     /// First row the reflectors act on.
     start: usize,
+    /// `a_row,j + vᵀ a_j` of the columns a reflector is applied to.
+    dots: Vec<f64>,
+}
+
+/// `a_row,j + Σ_i v_i a_i,j` (i from `row + 1`) of each `n`-long column of `columns`, into
+/// `dots`: four columns at a time, so that four sums are in flight instead of one, each still
+/// added in row order.
+fn reflector_dots(v: &[f64], row: usize, n: usize, columns: &[f64], dots: &mut Vec<f64>) {
+    dots.clear();
+    let mut fours = columns.chunks_exact(4 * n);
+    for four in fours.by_ref() {
+        let (c0, rest) = four.split_at(n);
+        let (c1, rest) = rest.split_at(n);
+        let (c2, c3) = rest.split_at(n);
+        let (mut d0, mut d1, mut d2, mut d3) = (c0[row], c1[row], c2[row], c3[row]);
+        let below = row + 1..n;
+        for ((((&vi, &a0), &a1), &a2), &a3) in v
+            .iter()
+            .zip(&c0[below.clone()])
+            .zip(&c1[below.clone()])
+            .zip(&c2[below.clone()])
+            .zip(&c3[below])
+        {
+            d0 += vi * a0;
+            d1 += vi * a1;
+            d2 += vi * a2;
+            d3 += vi * a3;
+        }
+        dots.extend([d0, d1, d2, d3]);
+    }
+    for column in fours.remainder().chunks_exact(n) {
+        let mut d = column[row];
+        for (&vi, &a) in v.iter().zip(&column[row + 1..]) {
+            d += vi * a;
+        }
+        dots.push(d);
+    }
 }
 
 impl PivotedQr {
@@ -134,6 +171,7 @@ impl PivotedQr {
         self.tau.resize(m, 0.0);
         self.perm.resize(m, 0);
         self.norms.resize(m, 0.0);
+        self.dots.reserve(m.saturating_sub(self.dots.len()));
     }
 
     /// Factors columns `0..m` of `self.a` on rows `start..n`.
@@ -171,17 +209,18 @@ impl PivotedQr {
             }
             self.a[(row, k)] = beta;
             self.tau[k] = tau;
-            for j in k + 1..m {
-                let mut dot = self.a[(row, j)];
-                for i in row + 1..n {
-                    dot += self.a[(i, k)] * self.a[(i, j)];
-                }
+            let (left, right) = self.a.as_mut_slice().split_at_mut((k + 1) * n);
+            let v = &left[k * n + row + 1..(k + 1) * n];
+            let after = &mut right[..(m - k - 1) * n];
+            reflector_dots(v, row, n, after, &mut self.dots);
+            for (column, &dot) in after.chunks_exact_mut(n).zip(&self.dots) {
                 let f = tau * dot;
-                self.a[(row, j)] -= f;
-                for i in row + 1..n {
-                    let vik = self.a[(i, k)];
-                    self.a[(i, j)] -= f * vik;
+                column[row] -= f;
+                for (a, &vi) in column[row + 1..].iter_mut().zip(v) {
+                    *a -= f * vi;
                 }
+            }
+            for j in k + 1..m {
                 self.norms[j] = self.a.view((row + 1, j), (n - row - 1, 1)).norm();
             }
             self.rank = k + 1;
@@ -253,6 +292,31 @@ mod tests {
             assert!((x[i] - expected[i]).abs() < 1e-11, "{i}");
         }
         assert!(!c.factor(&(-h), false, 1e-14), "not positive definite");
+    }
+
+    #[test]
+    fn reflector_dots_are_the_plain_sums_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (n, row, count) in [(1, 0, 1), (5, 2, 3), (35, 0, 14), (35, 9, 9), (36, 35, 5)] {
+            // Magnitudes far apart, where the order of adding shows.
+            let mut draw = || rng.gen_range(-1.0..1.0) * 10f64.powi(rng.gen_range(-8..8));
+            let columns: Vec<f64> = (0..n * count).map(|_| draw()).collect();
+            let v: Vec<f64> = (row + 1..n).map(|_| draw()).collect();
+            let mut dots = Vec::new();
+            reflector_dots(&v, row, n, &columns, &mut dots);
+            assert_eq!(dots.len(), count);
+            for (j, column) in columns.chunks_exact(n).enumerate() {
+                let mut plain = column[row];
+                for i in row + 1..n {
+                    plain += v[i - row - 1] * column[i];
+                }
+                assert_eq!(
+                    dots[j].to_bits(),
+                    plain.to_bits(),
+                    "n {n}, row {row}, column {j}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -114,13 +114,28 @@ impl QpProblem {
         x.iter().enumerate().map(|(k, xk)| c[i + k * m] * xk).sum()
     }
 
-    /// `C_i x` of every row `rows` lists, into `cx` (free rows are left alone: they always hold).
+    /// `C_i x` of every row `rows` lists, into `cx`, each bit for bit [`QpProblem::row_dot`]'s
+    /// (the free rows among them get a value too, which nothing reads: they always hold).
     pub(super) fn constrained_values(&self, rows: &Rows, x: &DVector<f64>, cx: &mut DVector<f64>) {
-        if cx.len() != self.constraints.nrows() {
-            *cx = DVector::zeros(self.constraints.nrows());
+        let m = self.constraints.nrows();
+        if cx.len() != m {
+            *cx = DVector::zeros(m);
         }
-        for &i in &rows.constrained {
-            cx[i] = self.row_dot(i, x);
+        let Some(&last) = rows.constrained.last() else {
+            return;
+        };
+        // Down the columns (the storage's order) for all rows up to the last constrained one:
+        // contiguous loads, and still each row's products added in column order from the
+        // empty sum, as `row_dot` adds them.
+        let rows_up_to = last + 1;
+        let c = self.constraints.as_slice();
+        let out = &mut cx.as_mut_slice()[..rows_up_to];
+        out.fill(std::iter::empty::<f64>().sum());
+        for (k, &xk) in x.iter().enumerate() {
+            let column = &c[k * m..k * m + rows_up_to];
+            for (o, &v) in out.iter_mut().zip(column) {
+                *o += v * xk;
+            }
         }
     }
 

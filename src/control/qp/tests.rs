@@ -504,4 +504,41 @@ mod warm_start {
             "the active-set step solves most drifting problems ({exact_paths}/150)"
         );
     }
+
+    #[test]
+    fn constrained_values_are_row_dot_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        for (m, n) in [(1, 1), (7, 3), (40, 35), (93, 35)] {
+            let mut problem = QpProblem::default();
+            problem.constraints = DMatrix::from_fn(m, n, |_, _| {
+                // Zeros, signed zeros and magnitudes far apart, where the order of adding shows.
+                match rng.gen_range(0..6) {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 => rng.gen_range(-1e12..1e12),
+                    _ => rng.gen_range(-1.0..1.0),
+                }
+            });
+            problem.lower =
+                DVector::from_fn(m, |i, _| if i % 5 == 4 { f64::NEG_INFINITY } else { -1.0 });
+            problem.upper =
+                DVector::from_fn(m, |i, _| if i % 5 == 4 { f64::INFINITY } else { 1.0 });
+            let mut rows = problem::Rows::default();
+            rows.classify(&problem);
+            for x in [
+                DVector::from_fn(n, |_, _| rng.gen_range(-3.0..3.0)),
+                DVector::from_element(n, -0.0),
+            ] {
+                let mut cx = DVector::zeros(0);
+                problem.constrained_values(&rows, &x, &mut cx);
+                for &i in &rows.constrained {
+                    assert_eq!(
+                        cx[i].to_bits(),
+                        problem.row_dot(i, &x).to_bits(),
+                        "{m}×{n}, row {i}"
+                    );
+                }
+            }
+        }
+    }
 }
