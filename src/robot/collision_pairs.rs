@@ -141,6 +141,8 @@ pub struct CollisionPairs {
     rigid_distance: f64,
     /// The pairs left out because they overlap in every posture.
     left_out: Vec<LeftOut>,
+    /// Each geom's bounding-sphere centre at the last [`CollisionPairs::nearest`] call.
+    centres: Vec<[f64; 3]>,
 }
 
 /// A pair that overlaps at every one of [`RIGID_SAMPLES`] postures drawn within the joint
@@ -178,6 +180,13 @@ fn sphere_centre(data: &Data, g: &Geom) -> [f64; 3] {
             ]
         }
     }
+}
+
+/// The gap between the bounding spheres of geoms `a` and `b` centred at `ca` and `cb` [m]: a
+/// lower bound on their distance.
+fn sphere_gap(a: &Geom, ca: [f64; 3], b: &Geom, cb: [f64; 3]) -> f64 {
+    let d2 = (0..3).map(|c| (ca[c] - cb[c]).powi(2)).sum::<f64>();
+    d2.sqrt() - a.reach - b.reach
 }
 
 /// Robot geom `id` with the bounding sphere of the primitive its distance uses.
@@ -274,6 +283,7 @@ impl CollisionPairs {
             last_nearest: 0,
             rigid_distance: f64::INFINITY,
             left_out: Vec::new(),
+            centres: Vec::new(),
         };
         let sampled = all.sample(model)?;
         all.rigid_distance = sampled.rigid_distance;
@@ -435,9 +445,7 @@ impl CollisionPairs {
     fn lower_bound(&self, data: &Data, k: usize) -> f64 {
         let (i, j) = self.pairs[k];
         let (a, b) = (&self.geoms[i], &self.geoms[j]);
-        let (ca, cb) = (sphere_centre(data, a), sphere_centre(data, b));
-        let d2 = (0..3).map(|c| (ca[c] - cb[c]).powi(2)).sum::<f64>();
-        d2.sqrt() - a.reach - b.reach
+        sphere_gap(a, sphere_centre(data, a), b, sphere_centre(data, b))
     }
 
     /// The exact distance of pair `k` at `data`: in closed form for two primitives, by
@@ -508,10 +516,7 @@ impl CollisionPairs {
         for k in 0..self.pairs.len() {
             let (i, j) = self.pairs[k];
             let (a, b) = (&self.geoms[i], &self.geoms[j]);
-            // The sum lower_bound takes, in its order.
-            let (ca, cb) = (centres[i], centres[j]);
-            let d2 = (0..3).map(|c| (ca[c] - cb[c]).powi(2)).sum::<f64>();
-            if d2.sqrt() - a.reach - b.reach >= within {
+            if sphere_gap(a, centres[i], b, centres[j]) >= within {
                 continue;
             }
             // Closed forms cost less than the bound.
@@ -524,7 +529,7 @@ impl CollisionPairs {
                 }
                 continue;
             }
-            let pose = RelativePose::between(data, a.id, b.id, cb);
+            let pose = RelativePose::between(data, a.id, b.id, centres[j]);
             if memory.lower_bound(k, &pose, b.reach) >= within {
                 continue;
             }
@@ -545,14 +550,20 @@ impl CollisionPairs {
         }
         // Last call's nearest first: it is usually still the nearest, and prunes the most.
         let mut best = self.distance(data, self.last_nearest.min(self.pairs.len() - 1));
-        for k in 0..self.pairs.len() {
-            if k != best.pair && self.lower_bound(data, k) < best.closest.distance {
+        // Each geom's centre once, not once per pair it is in (the same numbers).
+        let mut centres = std::mem::take(&mut self.centres);
+        centres.clear();
+        centres.extend(self.geoms.iter().map(|g| sphere_centre(data, g)));
+        for (k, &(i, j)) in self.pairs.iter().enumerate() {
+            let (a, b) = (&self.geoms[i], &self.geoms[j]);
+            if k != best.pair && sphere_gap(a, centres[i], b, centres[j]) < best.closest.distance {
                 let d = self.distance(data, k);
                 if d.closest.distance < best.closest.distance {
                     best = d;
                 }
             }
         }
+        self.centres = centres;
         self.last_nearest = best.pair;
         Some(best)
     }
@@ -592,6 +603,7 @@ pub fn distance_between_geoms(
         last_nearest: 0,
         rigid_distance: f64::INFINITY,
         left_out: Vec::new(),
+        centres: Vec::new(),
     };
     Ok(pairs.distance(data, 0).closest)
 }
