@@ -27,7 +27,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::constraint::LinearConstraint;
-use super::qp::{ActiveSet, QpError, QpOptions, QpProblem, QpStatus, QpWorkspace, SolvePath};
+use super::qp::{
+    nonzeros, ActiveSet, QpError, QpOptions, QpProblem, QpStatus, QpWorkspace, SolvePath,
+};
 use super::task::TaskTerm;
 
 /// One level of the cascade: its task terms (a soft-priority sum) and which of them take part
@@ -363,9 +365,16 @@ impl CascadeWorkspace {
             // the innermost loop reads contiguous numbers; what is added, and in which order,
             // is the same.
             let (m, n) = term.jacobian.shape();
+            if m == 0 {
+                continue;
+            }
             let j = term.jacobian.as_slice();
-            rows_of_j.clear();
-            rows_of_j.extend((0..m).flat_map(|r| (0..n).map(move |c| j[r + c * m])));
+            rows_of_j.resize(m * n, 0.0);
+            for (c, column) in j.chunks_exact(m).enumerate() {
+                for (r, &v) in column.iter().enumerate() {
+                    rows_of_j[r * n + c] = v;
+                }
+            }
             let hs = h.as_mut_slice();
             for r in 0..m {
                 let w = term.weight[r];
@@ -416,8 +425,17 @@ impl CascadeWorkspace {
 /// storage: most entries are exactly I's, which settles them without the tolerance.
 fn is_identity(m: &nalgebra::DMatrix<f64>) -> bool {
     let n = m.nrows();
+    if n == 0 {
+        return true;
+    }
+    // Exactly I, the common case, without a branch per entry.
+    let exact = m.is_square()
+        && m.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {
+            let (above, rest) = column.split_at(c);
+            rest[0] == 1.0 && nonzeros(above) + nonzeros(&rest[1..]) == 0
+        });
     // Column by column (the storage's order), without a division per entry.
-    n == 0
+    exact
         || m.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {
             column.iter().enumerate().all(|(r, &v)| {
                 let e = if r == c { 1.0 } else { 0.0 };

@@ -37,24 +37,49 @@ impl Cholesky {
         }
         self.l.copy_from(h);
         let l = self.l.as_mut_slice();
-        // Column-major, left-looking: column j from the columns before it.
-        for j in 0..n {
-            for k in 0..j {
-                let ljk = l[j + k * n];
-                if ljk != 0.0 {
-                    for i in j..n {
-                        l[i + j * n] -= l[i + k * n] * ljk;
+        // Column-major, left-looking: column j from the columns before it, two columns at a
+        // time (each column k before them read once for both); every entry still takes its
+        // updates in the order of k.
+        let mut j = 0;
+        while j < n {
+            let (done, rest) = l.split_at_mut(j * n);
+            let two = j + 1 < n;
+            let (cj, next) = rest.split_at_mut(n);
+            let cj1 = if two { &mut next[..n] } else { &mut [][..] };
+            for column in done.chunks_exact(n) {
+                let a = column[j];
+                let b = if two { column[j + 1] } else { 0.0 };
+                if a != 0.0 {
+                    cj[j] -= column[j] * a;
+                }
+                let below = &column[j + 1..];
+                match (a != 0.0, b != 0.0) {
+                    (true, true) => {
+                        for ((x, y), &lik) in
+                            cj[j + 1..].iter_mut().zip(&mut cj1[j + 1..]).zip(below)
+                        {
+                            *x -= lik * a;
+                            *y -= lik * b;
+                        }
                     }
+                    (true, false) => axpy_minus(&mut cj[j + 1..], below, a),
+                    (false, true) => axpy_minus(&mut cj1[j + 1..], below, b),
+                    (false, false) => {}
                 }
             }
-            let d = l[j + j * n];
-            if !(d > floor) {
+            if !finish_column(cj, j, floor) {
                 return false;
             }
-            let s = d.sqrt();
-            for i in j..n {
-                l[i + j * n] /= s;
+            if two {
+                let ljk = cj[j + 1];
+                if ljk != 0.0 {
+                    axpy_minus(&mut cj1[j + 1..], &cj[j + 1..], ljk);
+                }
+                if !finish_column(cj1, j + 1, floor) {
+                    return false;
+                }
             }
+            j += 2;
         }
         true
     }
@@ -98,6 +123,27 @@ impl Cholesky {
             b[j] = s / l[j + j * n];
         }
     }
+}
+
+/// `y ← y − x·a`, entry by entry.
+fn axpy_minus(y: &mut [f64], x: &[f64], a: f64) {
+    for (y, &x) in y.iter_mut().zip(x) {
+        *y -= x * a;
+    }
+}
+
+/// Divides column `column`'s entries from row `j` by the square root of its pivot; false when
+/// the pivot is not above `floor`.
+fn finish_column(column: &mut [f64], j: usize, floor: f64) -> bool {
+    let d = column[j];
+    if !(d > floor) {
+        return false;
+    }
+    let s = d.sqrt();
+    for v in &mut column[j..] {
+        *v /= s;
+    }
+    true
 }
 
 /// Householder QR with column pivoting of the rows `start..n` of an n × m matrix: `A P = Q R`,
@@ -292,6 +338,47 @@ mod tests {
             assert!((x[i] - expected[i]).abs() < 1e-11, "{i}");
         }
         assert!(!c.factor(&(-h), false, 1e-14), "not positive definite");
+    }
+
+    #[test]
+    fn cholesky_is_the_plain_left_looking_one_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for n in [1, 2, 3, 8, 35] {
+            let m = random(&mut rng, n, n);
+            let mut h = m.tr_mul(&m) + DMatrix::identity(n, n) * n as f64;
+            // Zeros below the diagonal, where the updates are skipped.
+            if n > 2 {
+                h[(n - 1, 0)] = 0.0;
+                h[(0, n - 1)] = 0.0;
+            }
+            let mut plain = h.clone();
+            let l = plain.as_mut_slice();
+            for j in 0..n {
+                for k in 0..j {
+                    let ljk = l[j + k * n];
+                    if ljk != 0.0 {
+                        for i in j..n {
+                            l[i + j * n] -= l[i + k * n] * ljk;
+                        }
+                    }
+                }
+                let s = l[j + j * n].sqrt();
+                for i in j..n {
+                    l[i + j * n] /= s;
+                }
+            }
+            let mut c = Cholesky::default();
+            assert!(c.factor(&h, false, 1e-14));
+            for col in 0..n {
+                for row in col..n {
+                    assert_eq!(
+                        c.l[(row, col)].to_bits(),
+                        plain[(row, col)].to_bits(),
+                        "n {n}: ({row}, {col})"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

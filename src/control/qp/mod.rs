@@ -295,10 +295,15 @@ fn is_diagonal(h: &nalgebra::DMatrix<f64>) -> bool {
     let n = h.nrows();
     // Column by column (the storage's order), without a division per entry.
     n == 0
-        || h.as_slice()
-            .chunks_exact(n)
-            .enumerate()
-            .all(|(c, column)| column.iter().enumerate().all(|(r, &v)| v == 0.0 || r == c))
+        || h.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {
+            let (above, rest) = column.split_at(c);
+            nonzeros(above) + nonzeros(&rest[1..]) == 0
+        })
+}
+
+/// How many entries of `s` are not zero (NaN counts), without a branch per entry.
+pub(crate) fn nonzeros(s: &[f64]) -> u64 {
+    s.iter().map(|&v| u64::from(v != 0.0)).sum()
 }
 
 /// The inequality sides that `x` holds within `tolerance · (1 + |bound|)`, into `held`.

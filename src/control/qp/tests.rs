@@ -541,4 +541,25 @@ mod warm_start {
             }
         }
     }
+
+    #[test]
+    fn is_diagonal_is_every_off_diagonal_entry_zero() {
+        let plain = |h: &DMatrix<f64>| {
+            (0..h.nrows()).all(|r| (0..h.ncols()).all(|c| r == c || h[(r, c)] == 0.0))
+        };
+        let mut cases = vec![DMatrix::zeros(0, 0), DMatrix::identity(35, 35) * 2.0];
+        for (r, c, v) in [
+            (0, 34, 1e-300),
+            (34, 0, -0.0),
+            (3, 4, f64::NAN),
+            (5, 5, f64::NAN),
+        ] {
+            let mut h = DMatrix::identity(35, 35);
+            h[(r, c)] = v;
+            cases.push(h);
+        }
+        for h in &cases {
+            assert_eq!(super::super::is_diagonal(h), plain(h), "{h}");
+        }
+    }
 }
