@@ -90,6 +90,8 @@ pub struct CascadeWorkspace {
     used: usize,
     /// A task Jacobian's rows, one after the other (for `JᵀWJ`).
     rows_of_j: Vec<f64>,
+    /// The rows of a constraint that constrain something.
+    constraint_rows: Vec<usize>,
 }
 
 /// What one level's QP did.
@@ -230,17 +232,26 @@ impl Ihqp {
         }
         // The shared rows that constrain something, once: every level starts from them.
         let p = &mut ws.problem;
+        let rows = &mut ws.constraint_rows;
+        let dst_rows = p.constraints.nrows();
         let mut r = 0;
         for c in constraints {
-            for i in 0..c.matrix.nrows() {
-                if c.is_free(i) {
-                    continue;
-                }
-                p.constraints.row_mut(r).copy_from(&c.matrix.row(i));
-                p.lower[r] = c.lower[i];
-                p.upper[r] = c.upper[i];
-                r += 1;
+            rows.clear();
+            rows.extend((0..c.matrix.nrows()).filter(|&i| !c.is_free(i)));
+            for (k, &i) in rows.iter().enumerate() {
+                p.lower[r + k] = c.lower[i];
+                p.upper[r + k] = c.upper[i];
             }
+            // Column by column: both matrices are stored so.
+            let src_rows = c.matrix.nrows();
+            let (src, dst) = (c.matrix.as_slice(), p.constraints.as_mut_slice());
+            for col in 0..nv {
+                let (from, to) = (&src[col * src_rows..], &mut dst[col * dst_rows + r..]);
+                for (k, &i) in rows.iter().enumerate() {
+                    to[k] = from[i];
+                }
+            }
+            r += rows.len();
         }
         let shared = r;
         // Rows the last solve used beyond them are free now.
