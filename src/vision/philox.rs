@@ -33,25 +33,33 @@ pub fn philox4x32(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
 /// are independent, so the processor overlaps them instead of waiting on one chain of ten rounds.
 ///
 /// Kept out of line: inlined into a row loop, rustc 1.95 (LLVM 22) at opt-level 3 vectorised it
-/// with spills, slower, and on some shapes gave blocks that differ from [`philox4x32`]'s.
+/// with spills, slower, and on some shapes gave blocks that differ from [`philox4x32`]'s. Out of
+/// line, with each word of all lanes in one array, it becomes vector multiplies (`pmuludq`)
+/// without spills.
 #[inline(never)]
 pub fn philox4x32_lanes<const N: usize>(counters: [[u32; 4]; N], key: [u32; 2]) -> [[u32; 4]; N] {
-    let mut c = counters;
+    // Word by word across the lanes (each word of all lanes in one array), so that a round is
+    // the same operation on N numbers at once: what the compiler turns into vector multiplies.
+    let mut c: [[u32; N]; 4] = std::array::from_fn(|w| counters.map(|lane| lane[w]));
     let [mut k0, mut k1] = key;
     for round in 0..10 {
         if round > 0 {
             k0 = k0.wrapping_add(W0);
             k1 = k1.wrapping_add(W1);
         }
-        for lane in c.iter_mut() {
-            let p0 = u64::from(M0) * u64::from(lane[0]);
-            let p1 = u64::from(M1) * u64::from(lane[2]);
-            let (hi0, lo0) = ((p0 >> 32) as u32, p0 as u32);
-            let (hi1, lo1) = ((p1 >> 32) as u32, p1 as u32);
-            *lane = [hi1 ^ lane[1] ^ k0, lo1, hi0 ^ lane[3] ^ k1, lo0];
+        let [c0, c1, c2, c3] = c;
+        let mut next = [[0u32; N]; 4];
+        for lane in 0..N {
+            let p0 = u64::from(M0) * u64::from(c0[lane]);
+            let p1 = u64::from(M1) * u64::from(c2[lane]);
+            next[0][lane] = (p1 >> 32) as u32 ^ c1[lane] ^ k0;
+            next[1][lane] = p1 as u32;
+            next[2][lane] = (p0 >> 32) as u32 ^ c3[lane] ^ k1;
+            next[3][lane] = p0 as u32;
         }
+        c = next;
     }
-    c
+    std::array::from_fn(|lane| [c[0][lane], c[1][lane], c[2][lane], c[3][lane]])
 }
 
 #[cfg(test)]
@@ -88,6 +96,23 @@ mod tests {
         let lanes = philox4x32_lanes(counters, key);
         for (c, got) in counters.iter().zip(lanes) {
             assert_eq!(got, philox4x32(*c, key), "counter {c:?}");
+        }
+        // Other widths, and many counters and keys.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u32
+        };
+        for _ in 0..200 {
+            let key = [next(), next()];
+            let three: [[u32; 4]; 3] = std::array::from_fn(|_| [next(), next(), next(), next()]);
+            for (c, got) in three.iter().zip(philox4x32_lanes(three, key)) {
+                assert_eq!(got, philox4x32(*c, key), "counter {c:?}, key {key:?}");
+            }
+            let one = [[next(), next(), next(), next()]];
+            assert_eq!(philox4x32_lanes(one, key)[0], philox4x32(one[0], key));
         }
     }
 }
