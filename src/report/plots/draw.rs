@@ -69,17 +69,42 @@ pub(super) fn write_png(
     path: &Path,
     width: u32,
     height: u32,
-    pixels: Vec<u8>,
+    pixels: &[u8],
 ) -> Result<(), WriteError> {
-    let img = image::RgbImage::from_raw(width, height, pixels).ok_or_else(|| WriteError {
-        path: path.to_path_buf(),
-        source: std::io::Error::other("the pixel buffer is not width × height × 3"),
-    })?;
+    use image::ImageEncoder;
+    if pixels.len() != (width * height * 3) as usize {
+        return Err(WriteError {
+            path: path.to_path_buf(),
+            source: std::io::Error::other("the pixel buffer is not width × height × 3"),
+        });
+    }
     write_atomic_with(path, |buf| {
-        image::DynamicImage::ImageRgb8(img)
-            .write_to(&mut std::io::Cursor::new(buf), image::ImageFormat::Png)
+        image::codecs::png::PngEncoder::new(std::io::Cursor::new(buf))
+            .write_image(pixels, width, height, image::ExtendedColorType::Rgb8)
             .map_err(std::io::Error::other)
     })
+}
+
+thread_local! {
+    /// The canvases of this thread's last figure (its pixels, and a panel's data layer), for
+    /// its next one: a tall figure's are several MB each, which fresh pages would make the
+    /// kernel clear before the white fill.
+    static CANVASES: std::cell::RefCell<[Vec<u8>; 2]> = const { std::cell::RefCell::new([Vec::new(), Vec::new()]) };
+}
+
+/// A white canvas of `size` bytes, from this thread's last figure when there was one.
+fn white_canvas(slot: usize, size: usize) -> Vec<u8> {
+    let mut canvas = CANVASES
+        .try_with(|c| std::mem::take(&mut c.borrow_mut()[slot]))
+        .unwrap_or_default();
+    canvas.clear();
+    canvas.resize(size, 255);
+    canvas
+}
+
+/// Keeps `canvas` for this thread's next figure.
+fn keep_canvas(slot: usize, canvas: Vec<u8>) {
+    let _ = CANVASES.try_with(|c| c.borrow_mut()[slot] = canvas);
 }
 
 fn layout<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Layout {
@@ -138,16 +163,21 @@ pub fn draw(dir: &Path, stem: &str, fig: &Figure) -> Result<FigureInfo, WriteErr
         source: std::io::Error::other(e),
     };
     let size = (WIDTH * h * 3) as usize;
-    let mut pixels = vec![255u8; size];
+    let mut pixels = white_canvas(0, size);
     let drawn = {
         let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, h)).into_drawing_area();
         let drawn = render(&root, fig, Layer::Frame).map_err(|e| fail(&png, e))?;
         root.present().map_err(|e| fail(&png, e.to_string()))?;
         drawn
     };
-    let mut layer = vec![255u8; size];
+    let mut layer = white_canvas(1, size);
     for (i, panel) in drawn.panels.iter().enumerate() {
-        layer.fill(255);
+        // Only the panel's plot is composited, so only it must start white: what the panels
+        // before drew elsewhere is never read (a full fill per panel was most of a tall
+        // figure's memory traffic).
+        if i > 0 {
+            whiten(&mut layer, WIDTH, panel.plot);
+        }
         {
             let root = BitMapBackend::with_buffer(&mut layer, (WIDTH, h)).into_drawing_area();
             render(&root, fig, Layer::Data(i)).map_err(|e| fail(&png, e))?;
@@ -155,7 +185,9 @@ pub fn draw(dir: &Path, stem: &str, fig: &Figure) -> Result<FigureInfo, WriteErr
         }
         composite(&mut pixels, &layer, WIDTH, panel.plot);
     }
-    write_png(&dir.join(&png), WIDTH, h, pixels)?;
+    keep_canvas(1, layer);
+    write_png(&dir.join(&png), WIDTH, h, &pixels)?;
+    keep_canvas(0, pixels);
     let mut frame = String::new();
     {
         let root = SVGBackend::with_string(&mut frame, (WIDTH, h)).into_drawing_area();
@@ -206,6 +238,21 @@ fn svg_body(text: &str) -> &str {
 
 /// Copies the drawn (non-white) pixels of `layer` inside `rect` onto `pixels`: the data layer
 /// is white where nothing was drawn, and no series is white.
+/// Sets the pixels of `rect` (clipped to the image) white.
+fn whiten(pixels: &mut [u8], width: u32, rect: PixelRect) {
+    let w = width as i32;
+    let h = (pixels.len() / 3) as i32 / w;
+    let [x0, y0, x1, y1] = rect;
+    let (x0, x1) = (x0.max(0), x1.min(w));
+    if x0 >= x1 {
+        return;
+    }
+    for y in y0.max(0)..y1.min(h) {
+        let row = (y * w) as usize * 3;
+        pixels[row + x0 as usize * 3..row + x1 as usize * 3].fill(255);
+    }
+}
+
 fn composite(pixels: &mut [u8], layer: &[u8], width: u32, rect: PixelRect) {
     let w = width as i32;
     let h = (pixels.len() / 3) as i32 / w;

@@ -84,7 +84,7 @@ pub fn draw_heat_map(dir: &Path, stem: &str, map: &HeatMap) -> Result<FigureInfo
         root.present().map_err(|e| fail(&png, e.to_string()))?;
         drawn
     };
-    write_png(&dir.join(&png), WIDTH, HEIGHT, pixels)?;
+    write_png(&dir.join(&png), WIDTH, HEIGHT, &pixels)?;
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, (WIDTH, HEIGHT)).into_drawing_area();
