@@ -492,3 +492,62 @@ fn a_random_sweep_draws_each_run_as_a_dot_inside_the_plot() {
         }
     }
 }
+
+/// A figure's files do not depend on what its thread drew before: a two-panel figure drawn after
+/// a taller one and after a smaller one (whose canvases the thread keeps) is the same bytes as
+/// in a fresh thread.
+#[test]
+fn a_figure_is_the_same_bytes_whatever_its_thread_drew_before() {
+    let tmp = common::tempdir();
+    let x: Vec<f64> = (0..300).map(|i| i as f64 * 0.1).collect();
+    let panel = |title: &str, scale: f64| plots::Panel {
+        title: Some(title.into()),
+        y_label: "[1]".into(),
+        series: vec![Series::line(
+            title,
+            &x,
+            // Spikes far out of the panel's range: their strokes run over the other panels.
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| if i % 50 == 7 { 1e4 } else { (v * scale).sin() })
+                .collect(),
+            Stroke::nth(0),
+        )],
+        hlines: vec![],
+        log_y: false,
+    };
+    let two = plots::Figure::new("two", "t [s]", vec![panel("a", 1.0), panel("b", 2.0)]);
+    let four = plots::Figure::new(
+        "four",
+        "t [s]",
+        (0..4).map(|k| panel("c", 0.5 + k as f64)).collect(),
+    );
+    let one = plots::Figure::new("one", "t [s]", vec![panel("d", 3.0)]);
+    let bytes = |dir: &Path, stem: &str| std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
+    let fresh = tmp.path().join("fresh");
+    std::fs::create_dir_all(&fresh).unwrap();
+    std::thread::scope(|s| {
+        s.spawn(|| plots::draw(&fresh, "two", &two).unwrap());
+    });
+    let after = tmp.path().join("after");
+    std::fs::create_dir_all(&after).unwrap();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            plots::draw(&after, "four", &four).unwrap();
+            plots::draw(&after, "two_after_four", &two).unwrap();
+            plots::draw(&after, "one", &one).unwrap();
+            plots::draw(&after, "two_after_one", &two).unwrap();
+        });
+    });
+    let want = bytes(&fresh, "two");
+    assert_eq!(
+        bytes(&after, "two_after_four"),
+        want,
+        "after a taller figure"
+    );
+    assert_eq!(
+        bytes(&after, "two_after_one"),
+        want,
+        "after a smaller figure"
+    );
+}
