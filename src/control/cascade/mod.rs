@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::constraint::LinearConstraint;
 use super::qp::{
-    nonzeros, ActiveSet, QpError, QpOptions, QpProblem, QpStatus, QpWorkspace, SolvePath,
+    is_diagonal, ActiveSet, QpError, QpOptions, QpProblem, QpStatus, QpWorkspace, SolvePath,
 };
 use super::task::TaskTerm;
 
@@ -440,11 +440,7 @@ fn is_identity(m: &nalgebra::DMatrix<f64>) -> bool {
         return true;
     }
     // Exactly I, the common case, without a branch per entry.
-    let exact = m.is_square()
-        && m.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {
-            let (above, rest) = column.split_at(c);
-            rest[0] == 1.0 && nonzeros(above) + nonzeros(&rest[1..]) == 0
-        });
+    let exact = m.is_square() && (0..n).all(|i| m[(i, i)] == 1.0) && is_diagonal(m);
     // Column by column (the storage's order), without a division per entry.
     exact
         || m.as_slice().chunks_exact(n).enumerate().all(|(c, column)| {

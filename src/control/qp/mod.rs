@@ -291,7 +291,7 @@ impl QpProblem {
 }
 
 /// Whether `h` has no entry off its diagonal (a posture level: `J = I`).
-fn is_diagonal(h: &nalgebra::DMatrix<f64>) -> bool {
+pub(crate) fn is_diagonal(h: &nalgebra::DMatrix<f64>) -> bool {
     let n = h.nrows();
     // Column by column (the storage's order), without a division per entry.
     n == 0
@@ -302,7 +302,7 @@ fn is_diagonal(h: &nalgebra::DMatrix<f64>) -> bool {
 }
 
 /// How many entries of `s` are not zero (NaN counts), without a branch per entry.
-pub(crate) fn nonzeros(s: &[f64]) -> u64 {
+fn nonzeros(s: &[f64]) -> u64 {
     s.iter().map(|&v| u64::from(v != 0.0)).sum()
 }
 

@@ -86,14 +86,15 @@ pub(super) fn write_png(
 }
 
 thread_local! {
-    /// The canvases of this thread's last figure (its pixels, and a panel's data layer), for
+    /// The canvases of this thread's last figure (its pixels, and a panel's data layer; a heat
+    /// map's pixels), for
     /// its next one: a tall figure's are several MB each, which fresh pages would make the
     /// kernel clear before the white fill.
     static CANVASES: std::cell::RefCell<[Vec<u8>; 2]> = const { std::cell::RefCell::new([Vec::new(), Vec::new()]) };
 }
 
 /// A white canvas of `size` bytes, from this thread's last figure when there was one.
-fn white_canvas(slot: usize, size: usize) -> Vec<u8> {
+pub(super) fn white_canvas(slot: usize, size: usize) -> Vec<u8> {
     let mut canvas = CANVASES
         .try_with(|c| std::mem::take(&mut c.borrow_mut()[slot]))
         .unwrap_or_default();
@@ -103,7 +104,7 @@ fn white_canvas(slot: usize, size: usize) -> Vec<u8> {
 }
 
 /// Keeps `canvas` for this thread's next figure.
-fn keep_canvas(slot: usize, canvas: Vec<u8>) {
+pub(super) fn keep_canvas(slot: usize, canvas: Vec<u8>) {
     let _ = CANVASES.try_with(|c| c.borrow_mut()[slot] = canvas);
 }
 
@@ -238,30 +239,35 @@ fn svg_body(text: &str) -> &str {
 
 /// Copies the drawn (non-white) pixels of `layer` inside `rect` onto `pixels`: the data layer
 /// is white where nothing was drawn, and no series is white.
+/// The byte ranges of `rect`'s rows (clipped to an RGB image of `len` bytes, `width` wide).
+fn rect_rows(
+    len: usize,
+    width: u32,
+    rect: PixelRect,
+) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let w = width as i32;
+    let h = (len / 3) as i32 / w;
+    let [x0, y0, x1, y1] = rect;
+    let x0 = x0.clamp(0, w);
+    let x1 = x1.clamp(x0, w);
+    (y0.max(0)..y1.min(h)).map(move |y| ((y * w + x0) * 3) as usize..((y * w + x1) * 3) as usize)
+}
+
 /// Sets the pixels of `rect` (clipped to the image) white.
 fn whiten(pixels: &mut [u8], width: u32, rect: PixelRect) {
-    let w = width as i32;
-    let h = (pixels.len() / 3) as i32 / w;
-    let [x0, y0, x1, y1] = rect;
-    let (x0, x1) = (x0.max(0), x1.min(w));
-    if x0 >= x1 {
-        return;
-    }
-    for y in y0.max(0)..y1.min(h) {
-        let row = (y * w) as usize * 3;
-        pixels[row + x0 as usize * 3..row + x1 as usize * 3].fill(255);
+    for row in rect_rows(pixels.len(), width, rect) {
+        pixels[row].fill(255);
     }
 }
 
 fn composite(pixels: &mut [u8], layer: &[u8], width: u32, rect: PixelRect) {
-    let w = width as i32;
-    let h = (pixels.len() / 3) as i32 / w;
-    let [x0, y0, x1, y1] = rect;
-    for y in y0.max(0)..y1.min(h) {
-        for x in x0.max(0)..x1.min(w) {
-            let k = ((y * w + x) * 3) as usize;
-            if layer[k..k + 3] != [255, 255, 255] {
-                pixels[k..k + 3].copy_from_slice(&layer[k..k + 3]);
+    for row in rect_rows(pixels.len(), width, rect) {
+        for (p, l) in pixels[row.clone()]
+            .chunks_exact_mut(3)
+            .zip(layer[row].chunks_exact(3))
+        {
+            if l != [255, 255, 255] {
+                p.copy_from_slice(l);
             }
         }
     }

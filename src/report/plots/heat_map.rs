@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::draw::{write_png, Title};
+use super::draw::{keep_canvas, white_canvas, write_png, Title};
 use super::*;
 
 /// A value per cell of two categorical axes.
@@ -77,7 +77,7 @@ pub fn draw_heat_map(dir: &Path, stem: &str, map: &HeatMap) -> Result<FigureInfo
         path: dir.join(file),
         source: std::io::Error::other(e),
     };
-    let mut pixels = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    let mut pixels = white_canvas(0, (WIDTH * HEIGHT * 3) as usize);
     let (axes, panel) = {
         let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
         let drawn = render(&root, map).map_err(|e| fail(&png, e))?;
@@ -85,6 +85,7 @@ pub fn draw_heat_map(dir: &Path, stem: &str, map: &HeatMap) -> Result<FigureInfo
         drawn
     };
     write_png(&dir.join(&png), WIDTH, HEIGHT, &pixels)?;
+    keep_canvas(0, pixels);
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, (WIDTH, HEIGHT)).into_drawing_area();
