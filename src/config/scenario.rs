@@ -337,6 +337,17 @@ pub struct ScenarioError {
 }
 
 impl Scenario {
+    /// The run's camera disturbances.
+    pub fn camera_disturbance(&self) -> crate::vision::disturbance::CameraDisturbance {
+        crate::vision::disturbance::CameraDisturbance {
+            seed: self.seed,
+            noise_sigma: self.camera_noise_sigma,
+            salt_pepper: self.camera_salt_pepper,
+            blur: self.camera_blur,
+            drop_probability: self.camera_drop_probability,
+        }
+    }
+
     /// Parses a TOML configuration; unknown keys are rejected by name.
     pub fn from_toml(text: &str) -> Result<Self, String> {
         toml::from_str(text).map_err(|e| e.to_string())

@@ -29,7 +29,6 @@ use crate::report::trace::Trace;
 use crate::robot::collision_pairs::PairDistance;
 use crate::scene::contact_probe::ContactProbe;
 use crate::timing::{DurationHistogram, Stage, StageTimes};
-use crate::vision::disturbance::CameraDisturbance;
 use crate::vision::features::VisionError;
 
 /// What a run produced (the files are written by `runs::experiment`).
@@ -164,13 +163,7 @@ impl Cosim {
             &goal,
             quality,
             scenario.images,
-            CameraDisturbance {
-                seed: scenario.seed,
-                noise_sigma: scenario.camera_noise_sigma,
-                salt_pepper: scenario.camera_salt_pepper,
-                blur: scenario.camera_blur,
-                drop_probability: scenario.camera_drop_probability,
-            },
+            scenario.camera_disturbance(),
         )?;
         camera.read_by_controller(source.reads_frames());
         times.add(Stage::Render, started);

@@ -20,6 +20,7 @@ use crate::robot::centroidal::CentroidalMomentum;
 use crate::robot::configuration::{Axes, Configuration, FrameRef};
 use crate::runs::experiment::{run_experiment, ExperimentError};
 use crate::timing::TickStats;
+use crate::vision::disturbed_frame::DisturbedFrame;
 use crate::vision::features::{FeatureExtractor, FeatureSettings};
 use crate::vision::pinhole::IMAGE_SIZE;
 
@@ -36,6 +37,10 @@ pub struct Workloads {
     renderer: OffscreenRenderer,
     frame: RgbImage,
     extractor: FeatureExtractor,
+    /// The frame under the disturbances of [`ratios::disturbed`], and its own tracker.
+    disturbed: DisturbedFrame,
+    disturbed_extractor: FeatureExtractor,
+    disturbed_frames: u64,
     physics: Data,
 }
 
@@ -75,6 +80,10 @@ impl Workloads {
         let mut extractor =
             FeatureExtractor::new(FeatureSettings::default()).expect("default settings are valid");
         extractor.reset_to(setup.goal.desired_px);
+        let disturbed_extractor = extractor.clone();
+        let disturbed = ratios::disturbed(Scenario::default())
+            .camera_disturbance()
+            .frame();
         // A random-looking but fixed state for the kinematic workloads.
         let mut q = setup.robot.initial_qpos();
         for (i, hinge) in setup.robot.hinges.iter().enumerate() {
@@ -93,6 +102,9 @@ impl Workloads {
             renderer,
             frame,
             extractor,
+            disturbed,
+            disturbed_extractor,
+            disturbed_frames: 0,
             physics,
             setup,
             with_sca,
@@ -157,6 +169,18 @@ impl Workloads {
     pub fn features(&mut self) -> f64 {
         self.extractor
             .extract(&self.frame)
+            .map(|b| b[0].centre.u)
+            .unwrap_or(f64::NAN)
+    }
+
+    /// `features_disturbed`: the same frame under the ratio's camera disturbances (a new
+    /// frame index each time, so new noise), loaded and its four dots found.
+    pub fn features_disturbed(&mut self) -> f64 {
+        self.disturbed_frames += 1;
+        self.disturbed
+            .load(self.frame.clone(), self.disturbed_frames);
+        self.disturbed_extractor
+            .extract_from(&mut self.disturbed)
             .map(|b| b[0].centre.u)
             .unwrap_or(f64::NAN)
     }
@@ -281,6 +305,10 @@ pub fn run_suite(
         ("control_tick", time(samples, || w.control_tick())),
         ("sca", time(samples, || w.sca_tick())),
         ("features", time(samples / 10, || w.features())),
+        (
+            "features_disturbed",
+            time(samples / 10, || w.features_disturbed()),
+        ),
         ("render", time(samples / 10, || w.render())),
         ("physics_step", time(samples, || w.physics_step())),
     ];

@@ -11,7 +11,7 @@ use std::ops::Range;
 use image::RgbImage;
 
 use super::blur::BlurKernel;
-use super::philox::{philox4x32, philox4x32_lanes};
+use super::philox::{philox4x32, philox4x32_words};
 use super::pixel_source::{candidates_by_bounds, PixelSource};
 use super::rounded_gaussian::RoundedGaussian;
 
@@ -100,11 +100,12 @@ impl DisturbedFrame {
         )
     }
 
-    /// [`draws`](Self::draws) of the pixels with raster indices `pixels`, side by side.
+    /// [`draws`](Self::draws) of the pixels with raster indices `pixels`, side by side, word by
+    /// word (`[w][lane]`).
     #[inline(always)]
-    fn draws_lanes(&self, pixels: [u32; LANES]) -> [[u32; 4]; LANES] {
+    fn draws_lanes(&self, pixels: [u32; LANES]) -> [[u32; LANES]; 4] {
         let (lo, hi) = (self.index as u32, (self.index >> 32) as u32);
-        philox4x32_lanes(pixels.map(|p| [p, lo, hi, 0]), self.key)
+        philox4x32_words([pixels, [lo; LANES], [hi; LANES], [0; LANES]], self.key)
     }
 
     /// For each `x` of `xs`, `f(x, block of (x, y))`: the blocks drawn [`LANES`] at a time.
@@ -117,8 +118,9 @@ impl DisturbedFrame {
             for (p, &x) in pixels.iter_mut().zip(chunk) {
                 *p += x;
             }
-            for (&x, d) in chunk.iter().zip(self.draws_lanes(pixels)) {
-                f(x, d);
+            let d = self.draws_lanes(pixels);
+            for (lane, &x) in chunk.iter().enumerate() {
+                f(x, d.map(|w| w[lane]));
             }
         }
     }
@@ -206,7 +208,6 @@ impl DisturbedFrame {
         let (w, h) = self.clean.dimensions();
         let (tx, ty) = (w.div_ceil(TILE) as usize, h.div_ceil(TILE) as usize);
         let row_bytes = w as usize * 3;
-        let tile = TILE as usize;
         for b in self.tiles.iter_mut() {
             b.clear();
             b.resize(tx * ty, 0);
@@ -214,25 +215,9 @@ impl DisturbedFrame {
         let raw = self.clean.as_raw();
         let [a, b, c, d, e, f] = &mut self.tiles;
         let tiles = [a, b, c, d, e, f].map(|t| &mut t[..]);
-        let band_bytes = row_bytes * tile;
-        // The bands are independent: split in two when a core is spare.
-        if ty >= 2 * SPLIT_BANDS && crate::cores::spare() > 0 {
-            let half = ty / 2;
-            let (top, bottom) = raw.split_at(half * band_bytes);
-            let mut first = Vec::with_capacity(6);
-            let mut second = Vec::with_capacity(6);
-            for t in tiles {
-                let (x, y) = t.split_at_mut(half * tx);
-                first.push(x);
-                second.push(y);
-            }
-            crate::cores::join(
-                || bound_bands(top, row_bytes, tx, first),
-                || bound_bands(bottom, row_bytes, tx, second),
-            );
-        } else {
-            bound_bands(raw, row_bytes, tx, tiles.into());
-        }
+        // On one thread: split in two, the pass cost more than it saved (measured in
+        // `bench`'s `features_disturbed`).
+        bound_bands(raw, row_bytes, tx, tiles.into());
         // Grow each tile's range by the tiles within the blur's radius, along x, then along y.
         let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as usize;
         for (c, b) in self.tiles.iter_mut().enumerate() {
@@ -282,9 +267,6 @@ impl RowOptics<'_> {
         }
     }
 }
-
-/// Fewest bands of tiles per half of a split [`DisturbedFrame::bound_tiles`].
-const SPLIT_BANDS: usize = 16;
 
 /// The channel ranges of the clean pixels of each tile of the bands of `raw` (rows of
 /// `row_bytes`, [`TILE`] rows a band, `tx` tiles a band) into `tiles` (`r, g, b` minima, then

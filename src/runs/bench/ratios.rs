@@ -147,6 +147,17 @@ fn fixed_cost(tmp: &std::path::Path) -> Result<FixedCost, BenchError> {
     Ok(best.expect("REPEATS > 0"))
 }
 
+/// `clean` with the disturbances whose cost is measured: `camera_noise_sigma = 10`,
+/// `camera_salt_pepper = 0.01`, `camera_blur = 1`.
+pub fn disturbed(clean: Scenario) -> Scenario {
+    Scenario {
+        camera_noise_sigma: 10.0,
+        camera_salt_pepper: 0.01,
+        camera_blur: 1.0,
+        ..clean
+    }
+}
+
 /// Every ratio, with scratch files under `tmp`.
 pub fn measure(tmp: &std::path::Path) -> Result<RunRatios, BenchError> {
     let clean = Scenario {
@@ -154,12 +165,7 @@ pub fn measure(tmp: &std::path::Path) -> Result<RunRatios, BenchError> {
         images: false,
         ..Scenario::default()
     };
-    let disturbed = Scenario {
-        camera_noise_sigma: 10.0,
-        camera_salt_pepper: 0.01,
-        camera_blur: 1.0,
-        ..clean.clone()
-    };
+    let disturbed = disturbed(clean.clone());
     let (disturbed_over_clean, _) = ratio(&disturbed, &clean)?;
     let physical = Scenario {
         stack: super::SCA_STACK.into(),
