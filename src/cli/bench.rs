@@ -80,6 +80,8 @@ fn sweep_scaling() -> Result<SweepScaling> {
         jobs1_runs_per_s: one,
         jobs2_runs_per_s: two,
         jobs2_over_jobs1: two / one,
+        compute_loop_jobs2_over_jobs1: ratios::compute_loop_scaling(),
+        memory_loop_jobs2_over_jobs1: ratios::memory_loop_scaling(),
     })
 }
 
@@ -191,12 +193,14 @@ fn print_table(
     );
     if let Some(w) = &r.sweep {
         super::outln!(
-            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×)",
+            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
             ratios::SWEEP_RUNS,
             ratios::SWEEP_RUN_S,
             w.jobs1_runs_per_s,
             w.jobs2_runs_per_s,
-            w.jobs2_over_jobs1
+            w.jobs2_over_jobs1,
+            w.compute_loop_jobs2_over_jobs1,
+            w.memory_loop_jobs2_over_jobs1
         );
     }
     match report.reproduce_wall_s {

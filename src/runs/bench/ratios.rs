@@ -75,6 +75,69 @@ pub struct SweepScaling {
     pub jobs2_runs_per_s: f64,
     /// The second over the first.
     pub jobs2_over_jobs1: f64,
+    /// The same ratio for a loop of arithmetic that reads no memory ([`compute_loop_scaling`]),
+    /// measured alongside: what this machine's two cores give work that shares nothing.
+    pub compute_loop_jobs2_over_jobs1: f64,
+    /// The same ratio for copies of 2 MB buffers, one pair per thread ([`memory_loop_scaling`]):
+    /// what the two cores give work that streams through the shared cache past their own, as
+    /// rendering a frame (a 2.4 MB framebuffer), reading it back and flipping it do.
+    pub memory_loop_jobs2_over_jobs1: f64,
+}
+
+/// Throughput of two threads running `work` at once over one thread's, the best of [`REPEATS`]
+/// alternating.
+fn two_threads_over_one(work: fn() -> f64) -> f64 {
+    let (mut one, mut two) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..REPEATS {
+        let started = Instant::now();
+        std::hint::black_box(work());
+        one = one.min(started.elapsed().as_secs_f64());
+        let started = Instant::now();
+        std::thread::scope(|s| {
+            let other = s.spawn(work);
+            std::hint::black_box(work());
+            std::hint::black_box(other.join().ok());
+        });
+        two = two.min(started.elapsed().as_secs_f64());
+    }
+    // Two calls' work in `two` against one call's in `one`.
+    2.0 * one / two
+}
+
+/// [`two_threads_over_one`] of a loop of integer and floating-point arithmetic on registers (no
+/// memory traffic, nothing shared). On a virtual machine whose two cores are threads of one
+/// physical core, or whose host is busy, this is well below 2, and a sweep cannot scale better.
+pub fn compute_loop_scaling() -> f64 {
+    // Sixteen independent chains, so that the loop is bound by the core's arithmetic, not by
+    // one chain's latency (about 0.1 s a call).
+    fn work() -> f64 {
+        let mut x: [f64; 8] = std::array::from_fn(|k| k as f64);
+        let mut n: [u64; 8] = std::array::from_fn(|k| k as u64 + 1);
+        for _ in 0..20_000_000u32 {
+            for k in 0..8 {
+                x[k] = x[k] * 0.999_999 + 1.0;
+                n[k] = n[k].wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (n[k] >> 29);
+            }
+            std::hint::black_box(&mut n);
+        }
+        x.iter().sum::<f64>() + n.iter().fold(0, |a, &b| a ^ b) as f64
+    }
+    two_threads_over_one(work)
+}
+
+/// [`two_threads_over_one`] of 200 copies of a 2 MB buffer into another (each thread its own
+/// buffers, so nothing is shared but the cache they stream through).
+pub fn memory_loop_scaling() -> f64 {
+    fn work() -> f64 {
+        let from = vec![1u8; 2 << 20];
+        let mut to = vec![0u8; 2 << 20];
+        for k in 0..200 {
+            to.copy_from_slice(std::hint::black_box(&from));
+            to[k] = to[k + 1].wrapping_add(1);
+        }
+        f64::from(std::hint::black_box(&to)[5])
+    }
+    two_threads_over_one(work)
 }
 
 struct Quiet;
