@@ -174,7 +174,9 @@ impl Workloads {
     }
 
     /// `features_disturbed`: the same frame under the ratio's camera disturbances (a new
-    /// frame index each time, so new noise), loaded and its four dots found.
+    /// frame index each time, so new noise), loaded and its four dots found. The frame is
+    /// copied in each time (about a twentieth of the workload), where a run moves its rendered
+    /// frame in.
     pub fn features_disturbed(&mut self) -> f64 {
         self.disturbed_frames += 1;
         self.disturbed

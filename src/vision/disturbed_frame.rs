@@ -215,9 +215,9 @@ impl DisturbedFrame {
         let raw = self.clean.as_raw();
         let [a, b, c, d, e, f] = &mut self.tiles;
         let tiles = [a, b, c, d, e, f].map(|t| &mut t[..]);
-        // On one thread: split in two, the pass cost more than it saved (measured in
-        // `bench`'s `features_disturbed`).
-        bound_bands(raw, row_bytes, tx, tiles.into());
+        // On one thread: split in two bands, the pass cost more than it saved (a thread's start
+        // and the second core's wake-up cost about what the half saved).
+        bound_bands(raw, row_bytes, tx, tiles);
         // Grow each tile's range by the tiles within the blur's radius, along x, then along y.
         let reach = self.blur.as_ref().map_or(0, |k| k.radius().div_ceil(TILE)) as usize;
         for (c, b) in self.tiles.iter_mut().enumerate() {
@@ -274,7 +274,7 @@ impl RowOptics<'_> {
 ///
 /// Written as whole-row minima and maxima of bytes, which the compiler vectorises: the pass
 /// costs a fraction of what blurring the frame would.
-fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: Vec<&mut [u8]>) {
+fn bound_bands(raw: &[u8], row_bytes: usize, tx: usize, mut tiles: [&mut [u8]; 6]) {
     let tile = TILE as usize;
     let (mut lo, mut hi) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
     let (mut lo2, mut hi2) = (vec![0u8; row_bytes], vec![0u8; row_bytes]);
@@ -513,36 +513,24 @@ impl PixelSource for DisturbedFrame {
 mod tests {
     use super::*;
 
-    /// The tile ranges of bands bounded in two halves are those of the bands in one pass, and
-    /// each tile's own, on a frame whose last band and last column of tiles are short.
+    /// Each tile's range is that of its own pixels, on a frame whose last band and last column
+    /// of tiles are short.
     #[test]
-    fn bands_bounded_in_two_halves_give_the_ranges_of_one_pass() {
+    fn each_tile_has_the_range_of_its_own_pixels() {
         let (w, h) = (97u32, 155u32);
         let image = RgbImage::from_fn(w, h, |x, y| {
             image::Rgb([(x * 7 + y) as u8, (y * 13) as u8, (x * y) as u8])
         });
         let (tx, ty) = (w.div_ceil(TILE) as usize, h.div_ceil(TILE) as usize);
         let row_bytes = w as usize * 3;
-        let mut whole = vec![vec![0u8; tx * ty]; 6];
+        let mut whole: [Vec<u8>; 6] = std::array::from_fn(|_| vec![0u8; tx * ty]);
         bound_bands(
             image.as_raw(),
             row_bytes,
             tx,
-            whole.iter_mut().map(|t| &mut t[..]).collect(),
+            whole.each_mut().map(|t| &mut t[..]),
         );
-        let mut halves = vec![vec![0u8; tx * ty]; 6];
-        let half = ty / 2;
-        let (top, bottom) = image.as_raw().split_at(half * row_bytes * TILE as usize);
-        let (mut first, mut second) = (Vec::new(), Vec::new());
-        for t in halves.iter_mut() {
-            let (a, b) = t.split_at_mut(half * tx);
-            first.push(a);
-            second.push(b);
-        }
-        bound_bands(top, row_bytes, tx, first);
-        bound_bands(bottom, row_bytes, tx, second);
-        assert_eq!(halves, whole);
-        // Each tile's range is that of its own pixels, channel by channel.
+        // Channel by channel.
         for (t, (i, j)) in (0..ty)
             .flat_map(|j| (0..tx).map(move |i| (i, j)))
             .enumerate()

@@ -118,19 +118,21 @@ fn median_excess(image: &RgbImage, region: Rect) -> Vec<u8> {
     let columns: Vec<usize> = (0..w + 2)
         .map(|i| clamp(i64::from(region.x0) + i as i64 - 1, width))
         .collect();
-    let rim: Vec<Vec<u8>> = (0..h + 2)
-        .map(|j| {
-            let y = clamp(i64::from(region.y0) + j as i64 - 1, height);
-            let row = &raw[y * width as usize * 3..][..width as usize * 3];
+    let mut rim = Vec::with_capacity((w + 2) * (h + 2));
+    for j in 0..h + 2 {
+        let y = clamp(i64::from(region.y0) + j as i64 - 1, height);
+        let row = &raw[y * width as usize * 3..][..width as usize * 3];
+        rim.extend(
             columns
                 .iter()
-                .map(|&x| excess(&row[x * 3..x * 3 + 3]).clamp(0, 255) as u8)
-                .collect()
-        })
-        .collect();
+                .map(|&x| excess(&row[x * 3..x * 3 + 3]).clamp(0, 255) as u8),
+        );
+    }
     let mut medians = vec![0u8; w];
-    for rows in rim.windows(3) {
-        let window: [&[u8]; 9] = std::array::from_fn(|k| &rows[k / 3][k % 3..k % 3 + w]);
+    for j in 0..h {
+        // Rim rows j, j + 1, j + 2 are the rows above, at and below output row j.
+        let window: [&[u8]; 9] =
+            std::array::from_fn(|k| &rim[(j + k / 3) * (w + 2) + k % 3..][..w]);
         for (i, m) in medians.iter_mut().enumerate() {
             *m = median9(window.map(|r| r[i]));
         }
