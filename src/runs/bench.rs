@@ -176,7 +176,8 @@ impl Workloads {
     /// `features_disturbed`: the same frame under the ratio's camera disturbances (a new
     /// frame index each time, so new noise), loaded and its four dots found. The frame is
     /// copied in each time (about a twentieth of the workload), where a run moves its rendered
-    /// frame in.
+    /// frame in. As in a run, the scan grid's noise of the next frame is drawn on the spare
+    /// core, if there is one, while this one is timed: this is the run's thread's share.
     pub fn features_disturbed(&mut self) -> f64 {
         self.disturbed_frames += 1;
         self.disturbed

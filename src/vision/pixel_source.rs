@@ -38,11 +38,10 @@ pub trait PixelSource {
         candidates_by_bounds(xs, y, |x, y| self.bounds(x, y), test, out);
     }
 
-    /// Whether reading a pixel computes it (a disturbed frame): a scan of such a frame is worth
-    /// splitting across cores.
-    fn computed(&self) -> bool {
-        false
-    }
+    /// The grid `xs × ys` the scan is about to read through
+    /// [`candidates_row`](Self::candidates_row): a disturbed frame draws its noise there at once,
+    /// or has it drawn already.
+    fn plan_scan(&mut self, _xs: &[u32], _ys: &[u32]) {}
 
     /// Makes the pixels of `xs × ys` readable through [`image`](Self::image).
     fn prepare(&mut self, xs: Range<u32>, ys: Range<u32>);

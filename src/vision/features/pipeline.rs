@@ -12,8 +12,6 @@ use crate::vision::pixel_source::{Clean, PixelSource};
 
 /// Above this many candidate regions one full-frame crop is cheaper than many small ones.
 const MAX_CROPS: usize = 64;
-/// Fewest grid rows per thread of a split scan: below it a thread costs more than it saves.
-const SPLIT_ROWS: usize = 16;
 
 /// Which search produced the last result; only speed differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,7 +98,7 @@ impl Pipeline {
     }
 
     /// [`run`](Self::run) on a frame whose pixels may be computed on demand.
-    pub(super) fn run_on<P: PixelSource + Sync>(
+    pub(super) fn run_on<P: PixelSource>(
         &self,
         image: &mut P,
         windows: &[Rect],
@@ -111,6 +109,7 @@ impl Pipeline {
         }
         let xs = grid(width, self.step);
         let ys = grid(height, self.step);
+        image.plan_scan(&xs, &ys);
         let hits = self.scan(image, &xs, &ys);
         if !windows.is_empty() {
             // The windows stand in for the grid labelling: each hit joins the first window holding it, and each
@@ -143,41 +142,10 @@ impl Pipeline {
     /// Every component of the opened mask contains a full `(2k+1)²` square of green pixels (clipped by the image
     /// border), and a grid of step `2k+1` that includes the last row and column samples every such square. So
     /// every blob contains a hit, and a crop that keeps all hits where its opening is exact misses no blob.
-    fn scan<P: PixelSource + Sync>(
-        &self,
-        image: &P,
-        xs: &[u32],
-        ys: &[u32],
-    ) -> Vec<(usize, usize)> {
-        // A computed frame's rows split in two when a core is spare: the hits come in the
-        // same order as from one thread.
-        // Alternate rows, so that each thread gets its share of the blobs (whose pixels cost
-        // most to read).
-        if image.computed() && ys.len() >= 2 * SPLIT_ROWS && crate::cores::spare() > 0 {
-            let (even, odd) = crate::cores::join(
-                || self.scan_rows(image, xs, ys, (0..ys.len()).step_by(2)),
-                || self.scan_rows(image, xs, ys, (1..ys.len()).step_by(2)),
-            );
-            let mut hits = [even, odd].concat();
-            // Row by row as one thread finds them: stable, and a row is one thread's.
-            hits.sort_by_key(|&(_, j)| j);
-            return hits;
-        }
-        self.scan_rows(image, xs, ys, 0..ys.len())
-    }
-
-    /// [`scan`](Self::scan) of the grid rows `rows`.
-    fn scan_rows<P: PixelSource>(
-        &self,
-        image: &P,
-        xs: &[u32],
-        ys: &[u32],
-        rows: impl Iterator<Item = usize>,
-    ) -> Vec<(usize, usize)> {
+    fn scan<P: PixelSource>(&self, image: &P, xs: &[u32], ys: &[u32]) -> Vec<(usize, usize)> {
         let mut hits = Vec::new();
         let mut row = Vec::new();
-        for j in rows {
-            let y = ys[j];
+        for (j, &y) in ys.iter().enumerate() {
             // Bounds first: a disturbed frame then computes few pixels exactly.
             image.candidates_row(xs, y, |lo, hi| self.may_be_green(lo, hi), &mut row);
             for &(i, lo, hi) in &row {
@@ -418,10 +386,11 @@ mod tests {
     use crate::vision::disturbed_frame::DisturbedFrame;
     use image::{Rgb, RgbImage};
 
-    /// A scan split over alternate rows finds the hits of a scan in one piece, in the same order, on disturbed frames
-    /// with green squares scattered over a grey ground.
+    /// A scan of a planned grid, its noise drawn now or ahead (frames 1 to 3 on a spare core),
+    /// finds the hits of a scan that draws each row as it reads it, on disturbed frames with
+    /// green squares scattered over a grey ground.
     #[test]
-    fn a_scan_split_over_alternate_rows_finds_the_hits_of_one_scan_in_order() {
+    fn a_scan_of_a_planned_grid_finds_the_hits_of_an_unplanned_one() {
         let pipeline = Pipeline::new(FeatureSettings::default()).expect("valid");
         let mut image = RgbImage::from_pixel(320, 240, Rgb([120, 124, 118]));
         for s in 0..40u32 {
@@ -434,24 +403,20 @@ mod tests {
         }
         let xs = grid(320, pipeline.step);
         let ys = grid(240, pipeline.step);
-        for (index, (sigma, salt, blur)) in [(10.0, 0.01, 1.0), (25.0, 0.0, 0.0)]
-            .into_iter()
-            .enumerate()
-        {
-            let mut frame = DisturbedFrame::new(7, sigma, salt, blur);
-            frame.load(image.clone(), index as u64);
-            assert!(frame.computed());
-            let whole = pipeline.scan_rows(&frame, &xs, &ys, 0..ys.len());
-            assert!(whole.len() > 40, "σ {sigma}: {} hits", whole.len());
-            let mut split = [
-                pipeline.scan_rows(&frame, &xs, &ys, (0..ys.len()).step_by(2)),
-                pipeline.scan_rows(&frame, &xs, &ys, (1..ys.len()).step_by(2)),
-            ]
-            .concat();
-            assert_ne!(split, whole, "σ {sigma}: the halves interleave");
-            split.sort_by_key(|&(_, j)| j);
-            assert_eq!(split, whole, "σ {sigma}");
-            assert_eq!(pipeline.scan(&frame, &xs, &ys), whole, "σ {sigma}");
+        for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (25.0, 0.0, 0.0)] {
+            let (mut planned, mut unplanned) = (
+                DisturbedFrame::new(7, sigma, salt, blur),
+                DisturbedFrame::new(7, sigma, salt, blur),
+            );
+            for index in 0..4 {
+                unplanned.load(image.clone(), index);
+                let want = pipeline.scan(&unplanned, &xs, &ys);
+                assert!(want.len() > 40, "σ {sigma}: {} hits", want.len());
+                planned.load(image.clone(), index);
+                planned.plan_scan(&xs, &ys);
+                let hits = pipeline.scan(&planned, &xs, &ys);
+                assert_eq!(hits, want, "σ {sigma}, frame {index}");
+            }
         }
     }
 }

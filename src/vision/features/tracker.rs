@@ -51,7 +51,7 @@ impl FeatureExtractor {
     /// [`extract`](Self::extract) from a frame whose pixels may be computed on demand (a
     /// [`DisturbedFrame`](crate::vision::disturbed_frame::DisturbedFrame)): the same features,
     /// bit for bit, as from the whole frame.
-    pub fn extract_from<P: PixelSource + Sync>(
+    pub fn extract_from<P: PixelSource>(
         &mut self,
         image: &mut P,
     ) -> Result<[Blob; 4], VisionError> {
