@@ -6,11 +6,21 @@
 //! scan then only adds them to the frame's bounds. The draws are the same whichever thread makes
 //! them and whenever it does.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use super::sensor_noise::SensorNoise;
+
+/// Frames of this process whose scan took its noise from a thread that drew it ahead.
+static TAKEN: AtomicU64 = AtomicU64::new(0);
+
+/// How many frames of this process so far scanned noise drawn ahead (for the tests and the bench
+/// to tell the two ways apart; the bytes are the same).
+pub fn frames_drawn_ahead() -> u64 {
+    TAKEN.load(Ordering::Relaxed)
+}
 
 /// The samples a feature scan reads: `xs × ys` of a frame `width` pixels wide.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -143,7 +153,10 @@ impl NoiseAhead {
         };
         self.in_flight = None;
         match drawn {
-            Some(n) if n.index == index && *n.grid == *grid => Ok(n),
+            Some(n) if n.index == index && *n.grid == *grid => {
+                TAKEN.fetch_add(1, Ordering::Relaxed);
+                Ok(n)
+            }
             Some(n) => Err(Some(n.offsets)),
             // The thread is gone (it panicked): no more drawing ahead.
             None => {
