@@ -12,11 +12,12 @@ use floatsim::vision::noise_ahead::frames_drawn_ahead;
 
 mod common;
 
-/// Runs a 2 s disturbed run into `out`; returns how many frames took noise drawn ahead.
-fn run(out: &std::path::Path) -> u64 {
+/// Runs a 2 s disturbed run into `out` (with the report's images, whose animation makes every
+/// second frame whole, if `images`); returns how many frames took noise drawn ahead.
+fn run(out: &std::path::Path, images: bool) -> u64 {
     let scenario = Scenario {
         duration: 2.0,
-        images: false,
+        images,
         camera_noise_sigma: 10.0,
         camera_salt_pepper: 0.01,
         camera_blur: 1.0,
@@ -35,20 +36,33 @@ fn a_disturbed_run_is_the_same_bytes_with_its_noise_drawn_ahead_or_as_read() {
         return;
     }
     let dir = common::tempdir();
-    let (ahead, inline) = (dir.path().join("ahead"), dir.path().join("inline"));
-    let drawn_ahead = run(&ahead);
-    // Every core claimed, as by other runs: the run draws its noise itself.
-    let claims: Vec<Claim> = (0..cores::available()).map(|_| Claim::new()).collect();
-    let drawn_inline = run(&inline);
-    drop(claims);
-    // 20 frames at 10 Hz: all but the first (and any the thread had not begun) drawn ahead.
-    assert!(drawn_ahead >= 15, "{drawn_ahead} frames drawn ahead");
-    assert_eq!(drawn_inline, 0, "no core was spare");
-    for f in ["timeseries.csv", "summary.json", "figures.json"] {
-        let (a, b) = (
-            std::fs::read(ahead.join(f)).expect(f),
-            std::fs::read(inline.join(f)).expect(f),
+    for images in [false, true] {
+        let ahead = dir.path().join(format!("ahead-{images}"));
+        let inline = dir.path().join(format!("inline-{images}"));
+        let drawn_ahead = run(&ahead, images);
+        // Every core claimed, as by other runs: the run draws its noise itself.
+        let claims: Vec<Claim> = (0..cores::available()).map(|_| Claim::new()).collect();
+        let drawn_inline = run(&inline, images);
+        drop(claims);
+        // 20 frames at 10 Hz: all but the first (and any the thread had not begun) drawn ahead.
+        assert!(
+            drawn_ahead >= 15,
+            "images {images}: {drawn_ahead} frames drawn ahead"
         );
-        assert!(a == b, "{f} differs with the noise drawn ahead and as read");
+        assert_eq!(drawn_inline, 0, "no core was spare");
+        let mut files = vec!["timeseries.csv", "summary.json", "figures.json"];
+        if images {
+            files.extend(["camera_start.png", "camera_end.png", "camera.gif"]);
+        }
+        for f in files {
+            let (a, b) = (
+                std::fs::read(ahead.join(f)).expect(f),
+                std::fs::read(inline.join(f)).expect(f),
+            );
+            assert!(
+                a == b,
+                "images {images}: {f} differs drawn ahead and as read"
+            );
+        }
     }
 }

@@ -47,26 +47,31 @@ impl BlurKernel {
     pub fn horizontal(&self, row: &[u8], width: u32, xs: std::ops::Range<u32>, out: &mut Vec<u32>) {
         let r = i64::from(self.radius());
         let last = i64::from(width) - 1;
-        for x in xs {
-            let mut acc = [0u32; 3];
-            let (from, to) = (i64::from(x) - r, i64::from(x) + r);
-            if from >= 0 && to <= last {
-                // Away from the borders: the taps are one contiguous run of pixels.
-                let taps = &row[from as usize * 3..(to as usize + 1) * 3];
-                for (&w, p) in self.weights.iter().zip(taps.chunks_exact(3)) {
-                    acc[0] += w * u32::from(p[0]);
-                    acc[1] += w * u32::from(p[1]);
-                    acc[2] += w * u32::from(p[2]);
-                }
-            } else {
-                for (i, &w) in self.weights.iter().enumerate() {
-                    let at = (from + i as i64).clamp(0, last) as usize * 3;
-                    for c in 0..3 {
-                        acc[c] += w * u32::from(row[at + c]);
-                    }
+        let start = out.len();
+        out.resize(start + xs.len() * 3, 0);
+        let sums = &mut out[start..];
+        // The columns whose taps all lie in the row, tap by tap over their bytes (loops that
+        // vectorise); integer sums, so the order of the terms does not change them.
+        let inner = i64::from(xs.start).max(r)..i64::from(xs.end).min(last - r + 1);
+        if !inner.is_empty() {
+            let n = (inner.end - inner.start) as usize * 3;
+            let into = &mut sums[(inner.start - i64::from(xs.start)) as usize * 3..][..n];
+            for (j, &w) in self.weights.iter().enumerate() {
+                let taps = &row[(inner.start - r) as usize * 3 + j * 3..][..n];
+                for (a, &p) in into.iter_mut().zip(taps) {
+                    *a += w * u32::from(p);
                 }
             }
-            out.extend_from_slice(&acc);
+        }
+        // The columns near the row's ends, with the edge pixels repeated.
+        for x in xs.clone().filter(|&x| !inner.contains(&i64::from(x))) {
+            let acc = &mut sums[(x - xs.start) as usize * 3..][..3];
+            for (i, &w) in self.weights.iter().enumerate() {
+                let at = (i64::from(x) - r + i as i64).clamp(0, last) as usize * 3;
+                for c in 0..3 {
+                    acc[c] += w * u32::from(row[at + c]);
+                }
+            }
         }
     }
 

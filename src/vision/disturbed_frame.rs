@@ -39,6 +39,13 @@ pub struct DisturbedFrame {
     /// The sensor's offsets on the scan's grid in frame `scan.index` (current when that is the
     /// loaded frame's).
     scan: Option<GridNoise>,
+    /// The sensor's offsets on every pixel of frame `whole.index`, when drawn ahead.
+    whole: Option<GridNoise>,
+    /// Whether frames are made whole (the report's animation, a controller that reads them):
+    /// then the thread draws every pixel's noise ahead, not only the scan's.
+    made_whole: bool,
+    /// Buffers of offsets to draw into.
+    buffers: Vec<Vec<[i16; 4]>>,
     /// The thread that draws the next frame's, started when a core is spare.
     ahead: Option<NoiseAhead>,
 }
@@ -58,6 +65,9 @@ impl DisturbedFrame {
             sums: Vec::new(),
             scratch: Vec::new(),
             scan: None,
+            whole: None,
+            made_whole: false,
+            buffers: Vec::new(),
             ahead: None,
         }
     }
@@ -78,6 +88,7 @@ impl DisturbedFrame {
     /// The whole disturbed frame.
     pub fn full(&mut self) -> &RgbImage {
         let (w, h) = self.clean.dimensions();
+        self.made_whole = true;
         self.prepare(0..w, 0..h);
         &self.out
     }
@@ -129,6 +140,15 @@ impl DisturbedFrame {
                 RowOptics::Tiles(&self.ranges[at..at + tx])
             }
             None => RowOptics::Clean(&self.clean.as_raw()[y as usize * w * 3..][..w * 3]),
+        }
+    }
+
+    /// Lets a buffer of offsets be drawn into again.
+    fn recycle(&mut self, noise: Option<GridNoise>) {
+        if let Some(n) = noise {
+            if self.buffers.len() < 2 {
+                self.buffers.push(n.offsets);
+            }
         }
     }
 
@@ -193,6 +213,13 @@ impl RowOptics<'_> {
             }
         }
     }
+}
+
+/// `whole`, if it holds the offsets of every pixel of frame `index`, of size `(w, h)`.
+fn current_whole(whole: &Option<GridNoise>, index: u64, (w, h): (u32, u32)) -> Option<&GridNoise> {
+    whole
+        .as_ref()
+        .filter(|n| n.index == index && n.grid.is_whole(w, h))
 }
 
 /// Keeps sample `i` with `bounds` if they pass `test`.
@@ -341,26 +368,49 @@ impl PixelSource for DisturbedFrame {
                 ys: ys.to_vec(),
             }),
         };
-        let previous = self.scan.take().map(|s| s.offsets);
-        // This frame's draws: made ahead, else now.
-        let (current, spare) = match self.ahead.as_mut().map(|a| a.take(index, &grid)) {
-            Some(Ok(drawn)) => (drawn, previous.unwrap_or_default()),
-            taken => {
-                let returned = taken.and_then(Result::err).flatten();
-                let mut buffers = previous.into_iter().chain(returned);
-                let into = buffers.next().unwrap_or_default();
-                let drawn = GridNoise::draw(&self.sensor, index, grid.clone(), into);
-                (drawn, buffers.next().unwrap_or_default())
+        let old = self.scan.take();
+        self.recycle(old);
+        // This frame's draws: made ahead (on the whole frame when frames are made whole), else
+        // now.
+        let drawn = match self.ahead.as_mut().map(|a| a.take(index)) {
+            Some(Ok(drawn)) => Some(drawn),
+            Some(Err(Some(buffer))) => {
+                self.buffers.push(buffer);
+                None
             }
+            _ => None,
         };
-        self.scan = Some(current);
+        let into = self.buffers.pop().unwrap_or_default();
+        self.scan = Some(match drawn {
+            Some(d) if *d.grid == *grid => d,
+            Some(d) if d.grid.is_whole(width, self.clean.height()) => {
+                let scan = d.gather(grid.clone(), into);
+                let old = self.whole.replace(d);
+                self.recycle(old);
+                scan
+            }
+            other => {
+                self.recycle(other);
+                GridNoise::draw(&self.sensor, index, grid.clone(), into)
+            }
+        });
         // The next frame's, on a spare core while the physics runs (a dropped frame's are let go).
         if crate::cores::spare() > 0 {
             if self.ahead.is_none() {
                 self.ahead = NoiseAhead::start(self.sensor.clone());
             }
+            let next = if self.made_whole {
+                let (w, h) = self.clean.dimensions();
+                match &self.whole {
+                    Some(n) if n.grid.is_whole(w, h) => n.grid.clone(),
+                    _ => Arc::new(ScanGrid::whole(w, h)),
+                }
+            } else {
+                grid
+            };
+            let buffer = self.buffers.pop().unwrap_or_default();
             if let Some(ahead) = &mut self.ahead {
-                ahead.post(index + 1, grid, spare);
+                ahead.post(index + 1, next, buffer);
             }
         }
     }
@@ -427,17 +477,19 @@ impl PixelSource for DisturbedFrame {
             }
             let weights = k.weights();
             let out = self.out.as_mut();
+            let mut sum = vec![0u32; cw * 3];
             for (dy, y) in ys.clone().enumerate() {
                 let row = &mut out[(y as usize * w as usize + xs.start as usize) * 3..][..cw * 3];
-                for (dx, px) in row.chunks_exact_mut(3).enumerate() {
-                    let mut sum = [0u32; 3];
-                    for (j, &wj) in weights.iter().enumerate() {
-                        let h = &self.sums[((dy + j) * cw + dx) * 3..][..3];
-                        sum[0] += wj * h[0];
-                        sum[1] += wj * h[1];
-                        sum[2] += wj * h[2];
+                // Row by row of the horizontal sums, over whole rows (loops that vectorise).
+                sum.fill(0);
+                for (j, &wj) in weights.iter().enumerate() {
+                    let h = &self.sums[(dy + j) * cw * 3..][..cw * 3];
+                    for (s, &v) in sum.iter_mut().zip(h) {
+                        *s += wj * v;
                     }
-                    px.copy_from_slice(&sum.map(BlurKernel::round));
+                }
+                for (o, &s) in row.iter_mut().zip(&sum) {
+                    *o = BlurKernel::round(s);
                 }
             }
         } else {
@@ -447,7 +499,17 @@ impl PixelSource for DisturbedFrame {
                 self.out.as_mut()[span.clone()].copy_from_slice(&self.clean.as_raw()[span]);
             }
         }
-        if self.sensor.is_active() {
+        if let Some(whole) = current_whole(&self.whole, self.index, self.clean.dimensions()) {
+            let out = self.out.as_mut();
+            for y in ys {
+                let at = y as usize * w as usize + xs.start as usize;
+                let row = &mut out[at * 3..][..cw * 3];
+                for (px, k) in row.chunks_exact_mut(3).zip(&whole.offsets[at..at + cw]) {
+                    let noisy = shifted([px[0], px[1], px[2]], [k[0], k[1], k[2]].map(i32::from));
+                    px.copy_from_slice(&noisy);
+                }
+            }
+        } else if self.sensor.is_active() {
             let columns: Vec<u32> = xs.clone().collect();
             let out = self.out.as_mut();
             for y in ys {
@@ -503,18 +565,26 @@ mod tests {
         }
     }
 
+    /// A 53 × 7 frame and the grid its scan plans: every third column, as the scan reads them
+    /// (18 samples: two chunks of lanes and a short one), and rows 0, 2, 4 and 6 (the others
+    /// drawn as they are read).
+    fn scanned_frame() -> (RgbImage, Vec<u32>, Vec<u32>) {
+        let image = RgbImage::from_fn(53, 7, |x, y| {
+            image::Rgb([(x * 5) as u8, (y * 30 + x) as u8, (200 - x * 3) as u8])
+        });
+        (
+            image,
+            (0..53).step_by(3).collect(),
+            (0..7).step_by(2).collect(),
+        )
+    }
+
     /// The grid scan's rows of candidates, drawn eight pixels at a time (with a short last
     /// chunk), for the planned grid (now, or ahead for the next frame) or not planned, are the
     /// samples whose bounds, each pixel's alone, pass the test, and the bounds hold the pixel.
     #[test]
     fn a_row_of_candidates_drawn_side_by_side_is_each_pixels_bounds() {
-        let image = RgbImage::from_fn(53, 7, |x, y| {
-            image::Rgb([(x * 5) as u8, (y * 30 + x) as u8, (200 - x * 3) as u8])
-        });
-        // Every third column, as the scan reads them: 18 samples, two chunks and a short one.
-        let xs: Vec<u32> = (0..53).step_by(3).collect();
-        // Rows 0, 2, 4 and 6 planned: the others are drawn as they are read.
-        let ys: Vec<u32> = (0..7).step_by(2).collect();
+        let (image, xs, ys) = scanned_frame();
         for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (10.0, 0.0, 0.0), (0.0, 0.05, 2.0)] {
             let mut frame = DisturbedFrame::new(9, sigma, salt, blur);
             for (index, planned) in [(4, false), (5, true), (6, true), (8, true)] {
@@ -556,6 +626,31 @@ mod tests {
         }
     }
 
+    /// Frames made whole, their noise drawn ahead on the whole frame from the second on (a core
+    /// spare) or as they are made, hold each pixel drawn alone; their scans' candidates are each
+    /// pixel's bounds.
+    #[test]
+    fn frames_made_whole_hold_each_pixel_drawn_alone() {
+        let (image, xs, ys) = scanned_frame();
+        for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (25.0, 0.03, 0.0)] {
+            let mut frame = DisturbedFrame::new(3, sigma, salt, blur);
+            // Frame 3 is dropped: its whole noise, drawn ahead, is let go.
+            for index in [0, 1, 2, 4, 5] {
+                frame.load(image.clone(), index);
+                frame.plan_scan(&xs, &ys);
+                candidates_are_each_pixels_bounds(&frame, &xs, sigma);
+                let made = frame.full().clone();
+                for (x, y, p) in made.enumerate_pixels() {
+                    assert_eq!(
+                        p.0,
+                        frame.pixel(x, y),
+                        "σ {sigma}, frame {index}, ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
+
     /// A prepared region, its noise drawn eight pixels at a time, holds each pixel's value drawn
     /// alone.
     #[test]
@@ -563,19 +658,23 @@ mod tests {
         let image = RgbImage::from_fn(40, 12, |x, y| {
             image::Rgb([(x * 6) as u8, (y * 20 + x) as u8, (250 - x * 5) as u8])
         });
-        for (sigma, salt, blur) in [(10.0, 0.01, 1.0), (25.0, 0.03, 0.0)] {
+        let cases = [(10.0, 0.01, 1.0), (25.0, 0.03, 0.0), (5.0, 0.0, 2.5)];
+        for (sigma, salt, blur) in cases {
             let mut frame = DisturbedFrame::new(5, sigma, salt, blur);
             frame.load(image.clone(), 11);
-            // 13 columns: one chunk of lanes and a short one.
-            frame.prepare(3..16, 2..9);
-            for y in 2..9 {
-                for x in 3..16 {
-                    let want = frame.pixel(x, y);
-                    assert_eq!(
-                        frame.image().get_pixel(x, y).0,
-                        want,
-                        "σ {sigma}, ({x}, {y})"
-                    );
+            // 13 columns (one chunk of lanes and a short one), then regions at the frame's
+            // edges, some narrower than the blur's reach of 8 px at σ 2.5.
+            for (xs, ys) in [(3..16, 2..9), (0..5, 0..12), (30..40, 6..12), (0..40, 5..6)] {
+                frame.prepare(xs.clone(), ys.clone());
+                for y in ys {
+                    for x in xs.clone() {
+                        let want = frame.pixel(x, y);
+                        assert_eq!(
+                            frame.image().get_pixel(x, y).0,
+                            want,
+                            "σ {sigma}, blur {blur}, ({x}, {y})"
+                        );
+                    }
                 }
             }
         }

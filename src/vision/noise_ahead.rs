@@ -34,9 +34,27 @@ pub struct ScanGrid {
 }
 
 impl ScanGrid {
+    /// Every pixel of a `width × height` frame.
+    pub fn whole(width: u32, height: u32) -> Self {
+        ScanGrid {
+            width,
+            xs: (0..width).collect(),
+            ys: (0..height).collect(),
+        }
+    }
+
     /// Whether this is the grid `xs × ys` of a frame `width` pixels wide.
     pub fn is(&self, width: u32, xs: &[u32], ys: &[u32]) -> bool {
         self.width == width && self.xs == xs && self.ys == ys
+    }
+
+    /// Whether this is every pixel of a `width × height` frame (its samples are increasing).
+    pub fn is_whole(&self, width: u32, height: u32) -> bool {
+        self.width == width
+            && self.xs.len() == width as usize
+            && self.ys.len() == height as usize
+            && self.xs.last().is_none_or(|&x| x + 1 == width)
+            && self.ys.last().is_none_or(|&y| y + 1 == height)
     }
 }
 
@@ -64,6 +82,24 @@ impl GridNoise {
             index,
             grid,
             offsets,
+        }
+    }
+
+    /// This whole frame's offsets (see [`ScanGrid::is_whole`]) on the samples of `grid`, into
+    /// `into`'s space: what drawing them would give.
+    pub fn gather(&self, grid: Arc<ScanGrid>, mut into: Vec<[i16; 4]>) -> GridNoise {
+        debug_assert!(self.grid.width == grid.width);
+        let w = self.grid.width as usize;
+        into.clear();
+        into.reserve(grid.xs.len() * grid.ys.len());
+        for &y in &grid.ys {
+            let row = &self.offsets[y as usize * w..][..w];
+            into.extend(grid.xs.iter().map(|&x| row[x as usize]));
+        }
+        GridNoise {
+            index: self.index,
+            grid,
+            offsets: into,
         }
     }
 
@@ -131,14 +167,10 @@ impl NoiseAhead {
         }
     }
 
-    /// Frame `index`'s noise on `grid`, if it was posted (waiting for it to be drawn). A frame
-    /// posted and not wanted (a dropped frame, another grid) is let go when it is done, without
-    /// waiting for it; its buffer comes back as `Err`.
-    pub fn take(
-        &mut self,
-        index: u64,
-        grid: &ScanGrid,
-    ) -> Result<GridNoise, Option<Vec<[i16; 4]>>> {
+    /// Frame `index`'s noise, on the grid it was posted with, if it was posted (waiting for it to
+    /// be drawn). A frame posted and not wanted (a dropped frame) is let go when it is done,
+    /// without waiting for it; its buffer comes back as `Err`.
+    pub fn take(&mut self, index: u64) -> Result<GridNoise, Option<Vec<[i16; 4]>>> {
         let Some(posted) = self.in_flight else {
             return Err(None);
         };
@@ -153,7 +185,7 @@ impl NoiseAhead {
         };
         self.in_flight = None;
         match drawn {
-            Some(n) if n.index == index && *n.grid == *grid => {
+            Some(n) if n.index == index => {
                 TAKEN.fetch_add(1, Ordering::Relaxed);
                 Ok(n)
             }
@@ -181,8 +213,8 @@ impl Drop for NoiseAhead {
 mod tests {
     use super::*;
 
-    /// A frame's noise drawn ahead on the thread is its noise drawn now; a frame not posted is
-    /// not there, and one posted for another grid gives its buffer back.
+    /// A frame's noise drawn ahead on the thread is its noise drawn now, on a grid or on the whole
+    /// frame; a frame not posted is not there, nor is another frame's.
     #[test]
     fn noise_drawn_ahead_is_the_noise_drawn_now() {
         let noise = SensorNoise::new(11, 10.0, 0.01);
@@ -192,22 +224,24 @@ mod tests {
             ys: (0..48).step_by(3).collect(),
         });
         let mut ahead = NoiseAhead::start(noise.clone()).expect("a thread");
-        assert!(matches!(ahead.take(3, &grid), Err(None)));
+        assert!(matches!(ahead.take(3), Err(None)));
         ahead.post(3, grid.clone(), Vec::new());
-        let drawn = ahead.take(3, &grid).expect("posted");
+        let drawn = ahead.take(3).expect("posted");
         let now = GridNoise::draw(&noise, 3, grid.clone(), Vec::new());
         assert_eq!(drawn.index, 3);
         assert_eq!(drawn.offsets, now.offsets);
         assert_eq!(drawn.offsets.len(), 22 * 16);
-        let other = ScanGrid {
-            width: 64,
-            xs: vec![0, 5],
-            ys: vec![1],
-        };
-        ahead.post(4, grid.clone(), drawn.offsets);
-        assert!(matches!(ahead.take(4, &other), Err(Some(b)) if b.len() == 22 * 16));
+        // A whole frame drawn ahead, gathered on the grid: the grid's own draws.
+        let whole = Arc::new(ScanGrid::whole(64, 48));
+        assert!(whole.is_whole(64, 48) && !grid.is_whole(64, 48));
+        ahead.post(4, whole.clone(), drawn.offsets);
+        let four = ahead.take(4).expect("posted");
+        assert_eq!(four.offsets.len(), 64 * 48);
+        let gathered = four.gather(grid.clone(), Vec::new());
+        let now = GridNoise::draw(&noise, 4, grid.clone(), Vec::new());
+        assert_eq!((gathered.index, &gathered.offsets), (4, &now.offsets));
         // Posted for frame 5, asked for frame 6 (5 was dropped): not the other frame's.
         ahead.post(5, grid.clone(), Vec::new());
-        assert!(ahead.take(6, &grid).is_err());
+        assert!(ahead.take(6).is_err());
     }
 }
