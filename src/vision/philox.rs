@@ -153,13 +153,7 @@ mod tests {
             assert_eq!(got, philox4x32(*c, key), "counter {c:?}");
         }
         // Other widths, and many counters and keys.
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x as u32
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1du64);
         for _ in 0..200 {
             let key = [next(), next()];
             let three: [[u32; 4]; 3] = std::array::from_fn(|_| [next(), next(), next(), next()]);
@@ -171,17 +165,21 @@ mod tests {
         }
     }
 
-    /// Word by word, over two groups of eight and a short third (whose empty lanes must not
-    /// leak into the counters given).
-    #[test]
-    fn word_by_word_gives_the_blocks_of_one_counter_at_a_time() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
+    /// Marsaglia's xorshift64 from `seed`, its low words: counters and keys that look random.
+    fn xorshift(mut x: u64) -> impl FnMut() -> u32 {
+        move || {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;
             x as u32
-        };
+        }
+    }
+
+    /// Word by word, over two groups of eight and a short third (whose empty lanes must not
+    /// leak into the counters given).
+    #[test]
+    fn word_by_word_gives_the_blocks_of_one_counter_at_a_time() {
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15u64);
         for _ in 0..100 {
             let key = [next(), next()];
             let words: [[u32; 19]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
