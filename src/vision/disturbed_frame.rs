@@ -143,11 +143,11 @@ impl DisturbedFrame {
         }
     }
 
-    /// Lets a buffer of offsets be drawn into again.
-    fn recycle(&mut self, noise: Option<GridNoise>) {
-        if let Some(n) = noise {
+    /// Lets a buffer of offsets be drawn into again (two are kept).
+    fn recycle(&mut self, offsets: Option<Vec<[i16; 4]>>) {
+        if let Some(b) = offsets {
             if self.buffers.len() < 2 {
-                self.buffers.push(n.offsets);
+                self.buffers.push(b);
             }
         }
     }
@@ -232,6 +232,23 @@ fn keep_candidate(
 ) {
     if test(lo, hi) {
         out.push((i, lo, hi));
+    }
+}
+
+/// The samples of `xs` whose `bounds`, shifted by their sensor `offsets`, pass `test`, as
+/// `(index into xs, lo, hi)` into `out`.
+#[inline(always)]
+fn keep_shifted(
+    xs: &[u32],
+    offsets: &[[i16; 4]],
+    bounds: impl Fn(u32) -> ([u8; 3], [u8; 3]),
+    test: &impl Fn([u8; 3], [u8; 3]) -> bool,
+    out: &mut Vec<(usize, [u8; 3], [u8; 3])>,
+) {
+    for (i, (&x, k)) in xs.iter().zip(offsets).enumerate() {
+        let (lo, hi) = bounds(x);
+        let k = [k[0], k[1], k[2]].map(i32::from);
+        keep_candidate(i, (shifted(lo, k), shifted(hi, k)), test, out);
     }
 }
 
@@ -368,29 +385,29 @@ impl PixelSource for DisturbedFrame {
                 ys: ys.to_vec(),
             }),
         };
-        let old = self.scan.take();
+        let old = self.scan.take().map(|s| s.offsets);
         self.recycle(old);
         // This frame's draws: made ahead (on the whole frame when frames are made whole), else
         // now.
         let drawn = match self.ahead.as_mut().map(|a| a.take(index)) {
             Some(Ok(drawn)) => Some(drawn),
-            Some(Err(Some(buffer))) => {
-                self.buffers.push(buffer);
+            Some(Err(returned)) => {
+                self.recycle(returned);
                 None
             }
-            _ => None,
+            None => None,
         };
         let into = self.buffers.pop().unwrap_or_default();
         self.scan = Some(match drawn {
             Some(d) if *d.grid == *grid => d,
             Some(d) if d.grid.is_whole(width, self.clean.height()) => {
                 let scan = d.gather(grid.clone(), into);
-                let old = self.whole.replace(d);
+                let old = self.whole.replace(d).map(|w| w.offsets);
                 self.recycle(old);
                 scan
             }
             other => {
-                self.recycle(other);
+                self.recycle(other.map(|o| o.offsets));
                 GridNoise::draw(&self.sensor, index, grid.clone(), into)
             }
         });
@@ -441,21 +458,13 @@ impl PixelSource for DisturbedFrame {
                 i += 1;
             });
         };
-        let offsets = offsets.iter().map(|k| [k[0], k[1], k[2]].map(i32::from));
         // One loop per kind of row, so that the loop holds no branch on it.
         match optics {
             RowOptics::Tiles(tiles) => {
-                for (i, (&x, k)) in xs.iter().zip(offsets).enumerate() {
-                    let (lo, hi) = tile_bounds(tiles[(x / TILE) as usize]);
-                    keep_candidate(i, (shifted(lo, k), shifted(hi, k)), &test, out);
-                }
+                let bounds = |x: u32| tile_bounds(tiles[(x / TILE) as usize]);
+                keep_shifted(xs, offsets, bounds, &test, out);
             }
-            RowOptics::Clean(_) => {
-                for (i, (&x, k)) in xs.iter().zip(offsets).enumerate() {
-                    let (lo, hi) = optics.bounds(x);
-                    keep_candidate(i, (shifted(lo, k), shifted(hi, k)), &test, out);
-                }
-            }
+            RowOptics::Clean(_) => keep_shifted(xs, offsets, |x| optics.bounds(x), &test, out),
         }
     }
 

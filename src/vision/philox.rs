@@ -29,12 +29,6 @@ pub fn philox4x32(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     [c0, c1, c2, c3]
 }
 
-/// [`philox4x32`] of `N` counters under one key, side by side (see [`philox4x32_words`]).
-pub fn philox4x32_lanes<const N: usize>(counters: [[u32; 4]; N], key: [u32; 2]) -> [[u32; 4]; N] {
-    let words = philox4x32_words(std::array::from_fn(|w| counters.map(|c| c[w])), key);
-    std::array::from_fn(|lane| words.map(|w| w[lane]))
-}
-
 /// [`philox4x32`] of `N` counters under one key, given and returned word by word: `words[w][i]`
 /// is word `w` of counter `i`.
 ///
@@ -120,6 +114,12 @@ fn philox4x32_x8(words: [[u32; 8]; 4], key: [u32; 2]) -> [[u32; 8]; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`philox4x32_words`] of `N` whole counters, block by block.
+    fn philox4x32_lanes<const N: usize>(counters: [[u32; 4]; N], key: [u32; 2]) -> [[u32; 4]; N] {
+        let words = philox4x32_words(std::array::from_fn(|w| counters.map(|c| c[w])), key);
+        std::array::from_fn(|lane| words.map(|w| w[lane]))
+    }
 
     /// Random123's known-answer vectors for philox4x32 with 10 rounds (`kat_vectors`).
     #[test]
