@@ -20,4 +20,4 @@ pub use ids::{
     ActuatorId, BodyId, CameraId, EqualityId, GeomId, JointId, KeyId, ObjectId, ObjectKind, SiteId,
 };
 pub use model::{GeomType, JointType, Model};
-pub use render::{Frame, OffscreenRenderer, RenderQuality, View, MAX_PIXELS};
+pub use render::{gl_contexts_made, Frame, OffscreenRenderer, RenderQuality, View, MAX_PIXELS};

@@ -3,7 +3,8 @@
 use std::marker::PhantomData;
 use std::mem::ManuallyDrop;
 use std::os::raw::c_void;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use super::data::Data;
 use super::error::MujocoError;
@@ -112,26 +113,34 @@ impl GlContext {
 impl Drop for GlContext {
     fn drop(&mut self) {
         // SAFETY: ctx was created by OSMesaCreateContextExt and is destroyed once, after the
-        // mjrContext that used it (field order of OffscreenRenderer), when its thread's pool
-        // lets it go.
+        // mjrContext that used it (field order of OffscreenRenderer), when the pool lets it
+        // go.
         unsafe { sys::OSMesaDestroyContext(self.ctx) }
     }
 }
 
-/// Most GL contexts a thread keeps for its next renderers.
-const POOLED_CONTEXTS: usize = 2;
+/// The GL contexts of dropped renderers, for the next ones of any thread: llvmpipe compiles its
+/// shaders once per context (about a third of a short run's fixed cost), so a sweep pays that
+/// once per worker working at once, not once a run, nor once per thread a pool ever started.
+static CONTEXTS: Mutex<Vec<GlContext>> = Mutex::new(Vec::new());
 
-thread_local! {
-    /// The GL contexts of this thread's dropped renderers, for its next ones: llvmpipe compiles
-    /// its shaders once per context (about a third of a short run's fixed cost), so a sweep
-    /// worker pays that once, not once a run. Per thread: an OSMesa context belongs to its thread.
-    static CONTEXTS: std::cell::RefCell<Vec<GlContext>> = const { std::cell::RefCell::new(Vec::new()) };
+/// GL contexts this process has made.
+static MADE: AtomicUsize = AtomicUsize::new(0);
+
+/// How many GL contexts this process has made: each one compiles llvmpipe's shaders anew.
+pub fn gl_contexts_made() -> usize {
+    MADE.load(Ordering::Relaxed)
 }
 
+// SAFETY: an OSMesa context may be made current on any thread as long as it is current on at
+// most one at a time; a context moves between threads only through `CONTEXTS`, and
+// `give_back` releases it from its thread before it goes in.
+unsafe impl Send for GlContext {}
+
 impl GlContext {
-    /// A context of this thread's pool or a new one, drawing into `width × height` pixels.
+    /// A context of the pool or a new one, drawing into `width × height` pixels.
     fn take(width: usize, height: usize) -> Result<Self, MujocoError> {
-        let pooled = CONTEXTS.with(|c| c.borrow_mut().pop());
+        let pooled = CONTEXTS.lock().unwrap_or_else(|p| p.into_inner()).pop();
         let mut gl = match pooled {
             Some(gl) => gl,
             None => {
@@ -144,6 +153,7 @@ impl GlContext {
                         "OSMesaCreateContextExt failed (is libosmesa6 installed?)".into(),
                     ));
                 }
+                MADE.fetch_add(1, Ordering::Relaxed);
                 GlContext {
                     ctx,
                     buffer: Vec::new(),
@@ -159,15 +169,17 @@ impl GlContext {
         Ok(gl)
     }
 
-    /// Back to this thread's pool (or destroyed, past [`POOLED_CONTEXTS`]).
+    /// Released from this thread, then back to the pool (or destroyed, past one per core: no
+    /// more renderers than that draw at once in a sweep).
     fn give_back(self) {
-        // At thread exit the pool may be gone already: the context is then destroyed here.
-        let _ = CONTEXTS.try_with(|c| {
-            let mut pool = c.borrow_mut();
-            if pool.len() < POOLED_CONTEXTS {
-                pool.push(self);
-            }
-        });
+        // SAFETY: with a null context and buffer, OSMesaMakeCurrent only unbinds this
+        // thread's current context, which is this one (the renderer made it current to free
+        // its MuJoCo resources).
+        unsafe { sys::OSMesaMakeCurrent(std::ptr::null_mut(), std::ptr::null_mut(), 0, 0, 0) };
+        let mut pool = CONTEXTS.lock().unwrap_or_else(|p| p.into_inner());
+        if pool.len() < crate::cores::available().max(2) {
+            pool.push(self);
+        }
     }
 }
 
@@ -191,11 +203,11 @@ impl Drop for Scene {
     }
 }
 
-/// Renders views of one model offscreen. Not `Send`: an OSMesa context belongs to its thread;
-/// make one renderer per thread.
+/// Renders views of one model offscreen. Not `Send`: its GL context is made current on the
+/// thread that renders with it; make one renderer per thread.
 pub struct OffscreenRenderer {
     // Dropped by hand: MuJoCo's GL resources are freed with the GL context current, then the
-    // context goes back to the thread's pool.
+    // context goes back to the pool.
     context: ManuallyDrop<RenderContext>,
     scene: Scene,
     option: Box<sys::mjvOption>,
