@@ -85,7 +85,8 @@ impl Recorder {
         Ok(())
     }
 
-    /// Writes the collected rows to disk (whole rows) and syncs the file.
+    /// Writes the collected rows to disk (whole rows) and syncs the file (now, or at the end of
+    /// the run's [`deferred`](crate::report::atomic::deferred) scope).
     pub fn flush(&mut self) -> Result<(), WriteError> {
         let full = std::mem::replace(&mut self.csv, memory_writer());
         let bytes = full.into_inner().expect("flushing to memory cannot fail");
@@ -93,7 +94,13 @@ impl Recorder {
             return Ok(());
         };
         file.write_all(&bytes)
-            .and_then(|_| file.sync_data())
+            .and_then(|_| {
+                if crate::report::atomic::defer_sync(path) {
+                    Ok(())
+                } else {
+                    file.sync_data()
+                }
+            })
             .map_err(|source| WriteError {
                 path: path.clone(),
                 source,

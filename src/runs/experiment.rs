@@ -156,9 +156,13 @@ pub fn run_setup_with(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    let outcome = run_claimed(setup, source, dir, interrupt, progress);
+    // The run's files are synced together once it is over, before its claim goes.
+    let (outcome, synced) =
+        crate::report::atomic::deferred(|| run_claimed(setup, source, dir, interrupt, progress));
     dir.release();
-    outcome
+    let outcome = outcome?;
+    synced?;
+    Ok(outcome)
 }
 
 fn run_claimed(
