@@ -59,21 +59,25 @@ pub fn run(a: Args) -> Result<()> {
     print_table(&report, &python)
 }
 
-/// A sweep of short runs with one worker and with two, alternating, the faster of each.
+/// A sweep of short runs with one worker and with two, alternating, the faster of each; after
+/// one untimed sweep with two workers, which leaves a GL context for each (its shaders compiled):
+/// what a sweep's workers have after their first runs.
 fn sweep_scaling() -> Result<SweepScaling> {
     let tmp = tempfile::tempdir()?;
+    let sweep = |name: String, jobs| {
+        floatsim::sweep::throughput::runs_per_s(
+            &tmp.path().join(name),
+            ratios::SWEEP_RUNS,
+            ratios::SWEEP_RUN_S,
+            jobs,
+        )
+        .map_err(anyhow::Error::msg)
+    };
+    sweep("warm-up".into(), 2)?;
     let (mut one, mut two) = (0.0f64, 0.0f64);
-    for k in 0..ratios::REPEATS {
+    for k in 0..ratios::SWEEP_REPEATS {
         for (jobs, best) in [(1, &mut one), (2, &mut two)] {
-            let out = tmp.path().join(format!("sweep{jobs}-{k}"));
-            let rate = floatsim::sweep::throughput::runs_per_s(
-                &out,
-                ratios::SWEEP_RUNS,
-                ratios::SWEEP_RUN_S,
-                jobs,
-            )
-            .map_err(anyhow::Error::msg)?;
-            *best = best.max(rate);
+            *best = best.max(sweep(format!("sweep{jobs}-{k}"), jobs)?);
         }
     }
     Ok(SweepScaling {
@@ -193,7 +197,7 @@ fn print_table(
     );
     if let Some(w) = &r.sweep {
         super::outln!(
-            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
+            "sweep of {} runs of {} s, its workers' GL contexts made (after a first sweep): {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
             ratios::SWEEP_RUNS,
             ratios::SWEEP_RUN_S,
             w.jobs1_runs_per_s,

@@ -26,6 +26,10 @@ pub const REPEATS: usize = 2;
 /// Simulated seconds of each run of a ratio.
 pub const RATIO_RUN_S: f64 = 5.0;
 
+/// Each sweep of the scaling is timed this many times, alternating (a sweep is shorter than a
+/// ratio's runs, and shorter spells of load weigh on it more).
+pub const SWEEP_REPEATS: usize = 3;
+
 /// Runs in the sweep whose throughput is timed with one and with two workers.
 pub const SWEEP_RUNS: usize = 8;
 
@@ -66,7 +70,8 @@ pub struct FixedCost {
     pub total_ms: f64,
 }
 
-/// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s ([`crate::sweep::throughput`]).
+/// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s ([`crate::sweep::throughput`]),
+/// the best of [`SWEEP_REPEATS`], after an untimed one that made each worker's GL context.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepScaling {
     /// Runs per wall second with `--jobs 1`.
