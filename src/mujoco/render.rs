@@ -113,16 +113,55 @@ impl GlContext {
 impl Drop for GlContext {
     fn drop(&mut self) {
         // SAFETY: ctx was created by OSMesaCreateContextExt and is destroyed once, after the
-        // mjrContext that used it (field order of OffscreenRenderer), when the pool lets it
+        // mjrContext that used it (field order of OffscreenRenderer), when a pool lets it
         // go.
         unsafe { sys::OSMesaDestroyContext(self.ctx) }
     }
 }
 
-/// The GL contexts of dropped renderers, for the next ones of any thread: llvmpipe compiles its
-/// shaders once per context (about a third of a short run's fixed cost), so a sweep pays that
-/// once per worker working at once, not once a run, nor once per thread a pool ever started.
-static CONTEXTS: Mutex<Vec<GlContext>> = Mutex::new(Vec::new());
+/// Most GL contexts a thread keeps for its next renderers.
+const POOLED_CONTEXTS: usize = 2;
+
+/// A thread's GL contexts of its dropped renderers, for its next ones: llvmpipe compiles its
+/// shaders once per context (about a third of a short run's fixed cost), so a sweep worker pays
+/// that once, not once a run. They stay current on the thread (Mesa frees all it made for a
+/// context only if it is destroyed so); when the thread ends they are released from it and go
+/// to [`ENDED_THREADS`].
+struct ThreadContexts(std::cell::RefCell<Vec<GlContext>>);
+
+thread_local! {
+    static CONTEXTS: ThreadContexts = const { ThreadContexts(std::cell::RefCell::new(Vec::new())) };
+}
+
+/// The GL contexts of threads that ended, for any thread's next renderers: a sweep's or
+/// `reproduce`'s next workers, a Python session's next environments, take them instead of
+/// compiling anew.
+static ENDED_THREADS: Mutex<Vec<GlContext>> = Mutex::new(Vec::new());
+
+impl Drop for ThreadContexts {
+    fn drop(&mut self) {
+        let contexts = self.0.take();
+        if contexts.is_empty() {
+            return;
+        }
+        // SAFETY: with a null context and buffer, OSMesaMakeCurrent only unbinds this ending
+        // thread's current context (one of these or none), so that another thread may make
+        // them current.
+        unsafe { sys::OSMesaMakeCurrent(std::ptr::null_mut(), std::ptr::null_mut(), 0, 0, 0) };
+        let mut ended = ENDED_THREADS.lock().unwrap_or_else(|p| p.into_inner());
+        for gl in contexts {
+            // As many as can draw at once; any more are destroyed here.
+            if ended.len() < crate::cores::available().max(POOLED_CONTEXTS) {
+                ended.push(gl);
+            }
+        }
+    }
+}
+
+// SAFETY: an OSMesa context may be made current on any thread as long as it is current on at
+// most one at a time; a context moves to another thread only through `ENDED_THREADS`, which it
+// enters released from the thread that ended.
+unsafe impl Send for GlContext {}
 
 /// GL contexts this process has made.
 static MADE: AtomicUsize = AtomicUsize::new(0);
@@ -132,15 +171,14 @@ pub fn gl_contexts_made() -> usize {
     MADE.load(Ordering::Relaxed)
 }
 
-// SAFETY: an OSMesa context may be made current on any thread as long as it is current on at
-// most one at a time; a context moves between threads only through `CONTEXTS`, and
-// `give_back` releases it from its thread before it goes in.
-unsafe impl Send for GlContext {}
-
 impl GlContext {
-    /// A context of the pool or a new one, drawing into `width × height` pixels.
+    /// A context of this thread's pool, else of a thread that ended, else a new one, drawing
+    /// into `width × height` pixels.
     fn take(width: usize, height: usize) -> Result<Self, MujocoError> {
-        let pooled = CONTEXTS.lock().unwrap_or_else(|p| p.into_inner()).pop();
+        let pooled = CONTEXTS.with(|c| c.0.borrow_mut().pop()).or_else(|| {
+            let mut ended = ENDED_THREADS.lock().unwrap_or_else(|p| p.into_inner());
+            ended.pop()
+        });
         let mut gl = match pooled {
             Some(gl) => gl,
             None => {
@@ -169,17 +207,15 @@ impl GlContext {
         Ok(gl)
     }
 
-    /// Released from this thread, then back to the pool (or destroyed, past one per core: no
-    /// more renderers than that draw at once in a sweep).
+    /// Back to this thread's pool (or destroyed, past [`POOLED_CONTEXTS`]).
     fn give_back(self) {
-        // SAFETY: with a null context and buffer, OSMesaMakeCurrent only unbinds this
-        // thread's current context, which is this one (the renderer made it current to free
-        // its MuJoCo resources).
-        unsafe { sys::OSMesaMakeCurrent(std::ptr::null_mut(), std::ptr::null_mut(), 0, 0, 0) };
-        let mut pool = CONTEXTS.lock().unwrap_or_else(|p| p.into_inner());
-        if pool.len() < crate::cores::available().max(2) {
-            pool.push(self);
-        }
+        // At thread exit the pool may be gone already: the context is then destroyed here.
+        let _ = CONTEXTS.try_with(|c| {
+            let mut pool = c.0.borrow_mut();
+            if pool.len() < POOLED_CONTEXTS {
+                pool.push(self);
+            }
+        });
     }
 }
 
@@ -207,7 +243,7 @@ impl Drop for Scene {
 /// thread that renders with it; make one renderer per thread.
 pub struct OffscreenRenderer {
     // Dropped by hand: MuJoCo's GL resources are freed with the GL context current, then the
-    // context goes back to the pool.
+    // context goes back to the thread's pool.
     context: ManuallyDrop<RenderContext>,
     scene: Scene,
     option: Box<sys::mjvOption>,
