@@ -95,7 +95,7 @@ impl Recorder {
         };
         file.write_all(&bytes)
             .and_then(|_| {
-                if crate::report::atomic::defer_sync(path) {
+                if crate::report::atomic::defer_sync(path, file) {
                     Ok(())
                 } else {
                     file.sync_data()

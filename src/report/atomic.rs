@@ -45,7 +45,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
         .tempfile_in(&dir)
         .map_err(err)?;
     tmp.write_all(bytes).map_err(err)?;
-    if !defer_sync(path) {
+    if !defer_sync(path, tmp.as_file()) {
         tmp.as_file().sync_all().map_err(err)?;
     }
     tmp.persist(path).map_err(|e| err(e.error))?;
@@ -58,10 +58,13 @@ thread_local! {
     static DEFERRED: RefCell<Option<Vec<PathBuf>>> = const { RefCell::new(None) };
 }
 
-/// Whether the sync of the file written at `path` waits for the end of this thread's open
-/// [`deferred`] scope (which then syncs it); if false, the caller syncs it now.
-pub fn defer_sync(path: &Path) -> bool {
-    DEFERRED.with(|d| {
+/// Whether the sync of `file`, written at `path`, waits for the end of this thread's open
+/// [`deferred`] scope (which then syncs it); if false, the caller syncs it now. A deferred file
+/// starts going to disk at once, without a wait (Linux writes a file's dirty pages back on the
+/// advice that they will not be read again, as a run's outputs are not), so that little is left
+/// for the scope's sync.
+pub fn defer_sync(path: &Path, file: &std::fs::File) -> bool {
+    let deferred = DEFERRED.with(|d| {
         let mut d = d.borrow_mut();
         let Some(paths) = d.as_mut() else {
             return false;
@@ -70,7 +73,12 @@ pub fn defer_sync(path: &Path) -> bool {
             paths.push(path.to_path_buf());
         }
         true
-    })
+    });
+    if deferred {
+        // Advice only: the scope's sync is what makes the file safe.
+        let _ = rustix::fs::fadvise(file, 0, None, rustix::fs::Advice::DontNeed);
+    }
+    deferred
 }
 
 /// Runs `f` with the syncs of this thread's atomic writes held back to its end, then syncs the
@@ -167,7 +175,8 @@ mod tests {
     fn a_deferred_scope_holds_back_the_syncs_and_ends_however_it_ends() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.txt");
-        assert!(!defer_sync(&p), "no scope is open");
+        let any = std::fs::File::create(dir.path().join("any")).unwrap();
+        assert!(!defer_sync(&p, &any), "no scope is open");
         let ((), synced) = deferred(|| {
             write_atomic(&p, b"one").unwrap();
             // Complete and in place before the scope ends.
@@ -184,11 +193,11 @@ mod tests {
             );
         });
         synced.unwrap();
-        assert!(!defer_sync(&p), "the scope closed");
+        assert!(!defer_sync(&p, &any), "the scope closed");
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         let panicked = std::panic::catch_unwind(|| deferred(|| panic!("in the scope")));
         assert!(panicked.is_err());
-        assert!(!defer_sync(&p), "a panic closes the scope too");
+        assert!(!defer_sync(&p, &any), "a panic closes the scope too");
     }
 
     #[test]
