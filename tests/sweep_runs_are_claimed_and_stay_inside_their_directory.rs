@@ -98,6 +98,28 @@ fn a_run_held_by_another_process_is_left_to_it_then_found_complete() {
 }
 
 #[test]
+fn a_run_that_still_holds_its_claim_is_run_again() {
+    let tmp = common::tempdir();
+    let spec = tmp.path().join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let out = tmp.path().join("s");
+    assert!(sweep(&spec, &out).output().unwrap().status.success());
+    // As a crash of the machine leaves a run whose files were all in place but not all synced
+    // to disk: its directory's claim, let go only after the sync, is still there.
+    let run = out.join("runs/0001-yaw_target=0.6");
+    assert!(run.join("summary.json").is_file() && run.join("timing.json").is_file());
+    std::fs::write(run.join(".floatsim-run"), "").unwrap();
+    let o = sweep(&spec, &out).output().unwrap();
+    assert_eq!(common::exit_code(&o), 0, "{}", common::stderr(&o));
+    assert!(
+        common::stdout(&o).contains("\n4 runs: 4 done (3 were complete already)"),
+        "{}",
+        common::stdout(&o)
+    );
+    assert!(!run.join(".floatsim-run").exists(), "run again and let go");
+}
+
+#[test]
 fn an_incomplete_run_that_is_a_link_is_replaced_and_its_target_kept() {
     let tmp = common::tempdir();
     let spec = tmp.path().join("spec.toml");

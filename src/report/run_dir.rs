@@ -168,6 +168,12 @@ impl RunDir {
     }
 }
 
+/// Whether the run directory `path` still holds its claim: a run is writing it, or one ended
+/// before its files were complete and synced to disk (a crash of the machine).
+pub fn claimed(path: &Path) -> bool {
+    path.join(CLAIM).exists()
+}
+
 /// The run directory that `path` would be written into, if any: the nearest existing
 /// directory at or above it that holds a run (its claim, or its `config.toml` and
 /// `summary.json`). floatsim never writes into an earlier run, whatever the command.

@@ -321,8 +321,8 @@ fn read_run_file(path: &Path) -> Result<Option<String>, SweepError> {
 }
 
 /// The summary of run `e` of the sweep in `dir` if its files are complete: its summary is
-/// complete (not interrupted, not stopped early), its config has the planned hash and its
-/// timing is written.
+/// complete (not interrupted, not stopped early), its config has the planned hash, its timing
+/// is written and its claim is gone (which its run lets go only once every file is synced).
 fn complete_summary(dir: &Path, e: &PlanEntry) -> Result<Option<Summary>, SweepError> {
     let run = dir.join("runs").join(&e.name);
     let Some(text) = read_run_file(&run.join("summary.json"))? else {
@@ -337,7 +337,8 @@ fn complete_summary(dir: &Path, e: &PlanEntry) -> Result<Option<Summary>, SweepE
     Ok((!summary.interrupted
         && summary.stopped_early.is_none()
         && config_hash(&config) == e.hash
-        && run.join("timing.json").is_file())
+        && run.join("timing.json").is_file()
+        && !crate::report::run_dir::claimed(&run))
     .then_some(summary))
 }
 
