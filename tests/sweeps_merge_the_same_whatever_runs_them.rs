@@ -130,13 +130,17 @@ fn a_killed_sweep_resumes_to_the_same_results() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // Kill it outright (as a node failure would) once some runs are complete.
+    // Kill it outright (as a node failure would) once some runs are complete: their files
+    // written and synced, their claims let go.
     let started = std::time::Instant::now();
     loop {
         let done = std::fs::read_dir(cut.join("runs"))
             .map(|d| {
                 d.filter_map(|e| e.ok())
-                    .filter(|e| e.path().join("timing.json").exists())
+                    .filter(|e| {
+                        e.path().join("timing.json").exists()
+                            && !e.path().join(".floatsim-run").exists()
+                    })
                     .count()
             })
             .unwrap_or(0);

@@ -510,8 +510,9 @@ pub fn run_local(
     let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
     let finished = Mutex::new(0usize);
     std::thread::scope(|s| {
+        let mut workers = Vec::new();
         for _ in 0..jobs.max(1).min(plan.runs.len().max(1)) {
-            s.spawn(|| loop {
+            workers.push(s.spawn(|| loop {
                 if interrupt.load(Ordering::SeqCst) {
                     break;
                 }
@@ -555,7 +556,14 @@ pub fn run_local(
                     *f
                 };
                 progress(done, plan.runs.len());
-            });
+            }));
+        }
+        // Joined here rather than at the scope's end, which waits only for their work: so that
+        // their threads have ended, each handing on its GL contexts, when the sweep returns.
+        for w in workers {
+            if let Err(panic) = w.join() {
+                std::panic::resume_unwind(panic);
+            }
         }
     });
     if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
