@@ -183,8 +183,7 @@ pub fn enclosing_run(path: &Path) -> Option<PathBuf> {
         .ancestors()
         .filter_map(|a| std::fs::canonicalize(a).ok())
         .find(|a| {
-            a.join(CLAIM).exists()
-                || (a.join("config.toml").is_file() && a.join("summary.json").is_file())
+            claimed(a) || (a.join("config.toml").is_file() && a.join("summary.json").is_file())
         })
 }
 

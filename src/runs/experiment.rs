@@ -137,7 +137,8 @@ pub fn run_experiment(
 
 /// Runs a checked `setup` into the new directory `dir` (build the setup before creating the
 /// directory, so that bad input leaves nothing behind); `progress` as for [`run_experiment`].
-/// The directory's claim is given up when its files are complete, also after an error.
+/// The directory's claim is given up when its files are complete and synced, also after an
+/// error (not when the sync itself fails).
 pub fn run_setup(
     setup: Setup,
     dir: &RunDir,
@@ -156,10 +157,13 @@ pub fn run_setup_with(
     interrupt: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Outcome, ExperimentError> {
-    // The run's files are synced together once it is over, before its claim goes.
+    // The run's files are synced together once it is over, before its claim goes; a claim let
+    // go says they are safe on disk, so it stays when their sync failed.
     let (outcome, synced) =
         crate::report::atomic::deferred(|| run_claimed(setup, source, dir, interrupt, progress));
-    dir.release();
+    if synced.is_ok() {
+        dir.release();
+    }
     let outcome = outcome?;
     synced?;
     Ok(outcome)
