@@ -17,13 +17,19 @@ fn sweep(spec: &Path, out: &Path) -> Command {
     c
 }
 
+/// The spec written into `tmp` and the sweep directory `tmp/name` it was run into, complete.
+fn swept(tmp: &Path, name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let spec = tmp.join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let out = tmp.join(name);
+    assert!(sweep(&spec, &out).output().unwrap().status.success());
+    (spec, out)
+}
+
 #[test]
 fn two_sweeps_resuming_one_directory_at_once_both_end_with_every_run_done() {
     let tmp = common::tempdir();
-    let spec = tmp.path().join("spec.toml");
-    std::fs::write(&spec, SPEC).unwrap();
-    let reference = tmp.path().join("reference");
-    assert!(sweep(&spec, &reference).output().unwrap().status.success());
+    let (spec, reference) = swept(tmp.path(), "reference");
 
     // Planned (a dry run prepares the directory and runs nothing), then resumed twice at once.
     let shared = tmp.path().join("shared");
@@ -65,10 +71,7 @@ fn two_sweeps_resuming_one_directory_at_once_both_end_with_every_run_done() {
 #[test]
 fn a_run_held_by_another_process_is_left_to_it_then_found_complete() {
     let tmp = common::tempdir();
-    let spec = tmp.path().join("spec.toml");
-    std::fs::write(&spec, SPEC).unwrap();
-    let out = tmp.path().join("s");
-    assert!(sweep(&spec, &out).output().unwrap().status.success());
+    let (spec, out) = swept(tmp.path(), "s");
     // Run 2 looks half-written, and another process holds its claim while this one resumes.
     let run = out.join("runs/0002-yaw_target=0.7");
     std::fs::remove_file(run.join("timing.json")).unwrap();
@@ -100,10 +103,7 @@ fn a_run_held_by_another_process_is_left_to_it_then_found_complete() {
 #[test]
 fn a_run_that_still_holds_its_claim_is_run_again() {
     let tmp = common::tempdir();
-    let spec = tmp.path().join("spec.toml");
-    std::fs::write(&spec, SPEC).unwrap();
-    let out = tmp.path().join("s");
-    assert!(sweep(&spec, &out).output().unwrap().status.success());
+    let (spec, out) = swept(tmp.path(), "s");
     // As a crash of the machine leaves a run whose files were all in place but not all synced
     // to disk: its directory's claim, let go only after the sync, is still there.
     let run = out.join("runs/0001-yaw_target=0.6");
@@ -122,10 +122,7 @@ fn a_run_that_still_holds_its_claim_is_run_again() {
 #[test]
 fn an_incomplete_run_that_is_a_link_is_replaced_and_its_target_kept() {
     let tmp = common::tempdir();
-    let spec = tmp.path().join("spec.toml");
-    std::fs::write(&spec, SPEC).unwrap();
-    let out = tmp.path().join("s");
-    assert!(sweep(&spec, &out).output().unwrap().status.success());
+    let (spec, out) = swept(tmp.path(), "s");
     let elsewhere = tmp.path().join("elsewhere");
     std::fs::create_dir(&elsewhere).unwrap();
     std::fs::write(elsewhere.join("precious.txt"), "keep").unwrap();
