@@ -15,7 +15,7 @@ use image::RgbImage;
 use super::blur::BlurKernel;
 use super::noise_ahead::{GridNoise, NoiseAhead, ScanGrid};
 use super::pixel_source::{candidates_by_bounds, PixelSource};
-use super::sensor_noise::{shifted, SensorNoise};
+use super::sensor_noise::{channels, shifted, SensorNoise};
 
 /// Side of the tiles whose channel ranges bound a blurred pixel [px].
 const TILE: u32 = 4;
@@ -247,7 +247,7 @@ fn keep_shifted(
 ) {
     for (i, (&x, k)) in xs.iter().zip(offsets).enumerate() {
         let (lo, hi) = bounds(x);
-        let k = [k[0], k[1], k[2]].map(i32::from);
+        let k = channels(k);
         keep_candidate(i, (shifted(lo, k), shifted(hi, k)), test, out);
     }
 }
@@ -514,7 +514,7 @@ impl PixelSource for DisturbedFrame {
                 let at = y as usize * w as usize + xs.start as usize;
                 let row = &mut out[at * 3..][..cw * 3];
                 for (px, k) in row.chunks_exact_mut(3).zip(&whole.offsets[at..at + cw]) {
-                    let noisy = shifted([px[0], px[1], px[2]], [k[0], k[1], k[2]].map(i32::from));
+                    let noisy = shifted([px[0], px[1], px[2]], channels(k));
                     px.copy_from_slice(&noisy);
                 }
             }

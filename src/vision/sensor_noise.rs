@@ -96,6 +96,12 @@ impl SensorNoise {
     }
 }
 
+/// The three channel offsets of a pixel's stored offsets (the fourth lane is padding).
+#[inline(always)]
+pub fn channels(k: &[i16; 4]) -> [i32; 3] {
+    [k[0], k[1], k[2]].map(i32::from)
+}
+
 /// `p + k` per channel, clamped to 0–255.
 #[inline(always)]
 pub fn shifted(p: [u8; 3], k: [i32; 3]) -> [u8; 3] {
