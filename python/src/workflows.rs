@@ -190,7 +190,15 @@ pub fn _sweep(
             let plan = engine::prepare(&sweep, &text, &out, 1).map_err(self::config)?;
             let jobs =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()));
-            engine::run_local(&out, &plan, jobs, &NEVER, &|_, _| {}).map_err(self::run)?;
+            engine::run_local(
+                &out,
+                &plan,
+                jobs,
+                engine::Workers::Threads,
+                &NEVER,
+                &|_, _| {},
+            )
+            .map_err(self::run)?;
             let status = merge(&out).map_err(self::run)?;
             if status.failed > 0 {
                 return Err(Failure::Run(format!(

@@ -51,7 +51,9 @@ pub fn run(a: Args) -> Result<()> {
     let setup = floatsim::config::setup::Setup::new(Default::default())?;
     let trip = floatsim::runs::bench::lockstep::round_trip(&exe, &setup, a.samples)?;
     report.workloads.push(("lockstep_round_trip", trip));
-    report.ratios.sweep = Some(sweep_scaling()?);
+    report.ratios.sweep = Some(sweep_scaling(
+        &floatsim::sweep::worker_process::this_binary()?,
+    )?);
     let python = super::python_bench::measure();
     if a.json {
         return print_json(&report, &python);
@@ -59,21 +61,30 @@ pub fn run(a: Args) -> Result<()> {
     print_table(&report, &python)
 }
 
-/// A sweep of short runs with one worker and with two, alternating, the faster of each; after
-/// one untimed sweep with two workers, which leaves a GL context for each (its shaders compiled):
-/// what a sweep's workers have after their first runs.
-fn sweep_scaling() -> Result<SweepScaling> {
+/// A sweep of short runs with one worker and with two, alternating, the faster of each: one
+/// worker in this process, two in worker processes; after an untimed sweep of each, which
+/// leaves each worker its GL context (its shaders compiled) and its libraries loaded: what a
+/// sweep's workers have after their first runs.
+fn sweep_scaling(exe: &std::path::Path) -> Result<SweepScaling> {
+    use floatsim::sweep::engine::Workers;
     let tmp = tempfile::tempdir()?;
     let sweep = |name: String, jobs| {
+        let workers = if jobs > 1 {
+            Workers::Processes(exe)
+        } else {
+            Workers::Threads
+        };
         floatsim::sweep::throughput::runs_per_s(
             &tmp.path().join(name),
             ratios::SWEEP_RUNS,
             ratios::SWEEP_RUN_S,
             jobs,
+            workers,
         )
         .map_err(anyhow::Error::msg)
     };
-    sweep("warm-up".into(), 2)?;
+    sweep("warm-up-1".into(), 1)?;
+    sweep("warm-up-2".into(), 2)?;
     let (mut one, mut two) = (0.0f64, 0.0f64);
     for k in 0..ratios::SWEEP_REPEATS {
         for (jobs, best) in [(1, &mut one), (2, &mut two)] {
@@ -197,7 +208,7 @@ fn print_table(
     );
     if let Some(w) = &r.sweep {
         super::outln!(
-            "sweep of {} runs of {} s, its workers' GL contexts made (after a first sweep): {:.2} runs/s with --jobs 1, {:.2} with --jobs 2 ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
+            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1 (in this process), {:.2} with --jobs 2 (two worker processes), each after a first sweep that made its workers' GL contexts ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
             ratios::SWEEP_RUNS,
             ratios::SWEEP_RUN_S,
             w.jobs1_runs_per_s,

@@ -148,6 +148,15 @@ fn signal_name(signal: i32) -> &'static str {
 /// Ends runs cleanly on SIGINT, SIGTERM and SIGHUP (`timeout`, `kill`, a CI cancel, a dropped ssh
 /// session): the first finishes the files, a second ends the process at once.
 fn install_interrupt() {
+    install_interrupt_saying(true);
+}
+
+/// As [`install_interrupt`], silent: a sweep's worker process, whose parent has said it.
+fn install_quiet_interrupt() {
+    install_interrupt_saying(false);
+}
+
+fn install_interrupt_saying(say: bool) {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
         return;
@@ -158,6 +167,9 @@ fn install_interrupt() {
                 std::process::exit(signal_status(signal));
             }
             SIGNAL.store(signal, Ordering::SeqCst);
+            if !say {
+                continue;
+            }
             warn(format_args!(
                 "\nfloatsim: {} received; finishing the files of what was simulated (send it again to quit at once)",
                 signal_name(signal)

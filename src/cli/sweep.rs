@@ -7,11 +7,12 @@ use std::sync::atomic::Ordering;
 use anyhow::{bail, Context, Result};
 
 use floatsim::sweep::arrays::{self, Limits};
-use floatsim::sweep::engine::{self, Plan, RunOutcome};
+use floatsim::sweep::engine::{self, Plan, RunOutcome, Workers};
 use floatsim::sweep::merge::merge;
 use floatsim::sweep::queue;
 use floatsim::sweep::slurm::{self, SlurmOptions};
 use floatsim::sweep::spec::Sweep;
+use floatsim::sweep::worker_process;
 
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -30,7 +31,8 @@ struct Start {
     /// The sweep directory: new, or one of the same spec to resume; default: runs/sweep-NNN.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads of the local pool (each run single-threaded); default: the cores.
+    /// Workers of the local pool (each run single-threaded; more than one run in processes of
+    /// their own); default: the cores.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     jobs: Option<u16>,
     /// Submit a Slurm job array instead of running here.
@@ -89,6 +91,13 @@ enum SweepCommand {
         #[arg(long)]
         index: usize,
     },
+    /// A local sweep's worker process: runs the plan entries its parent sends on standard input.
+    #[command(hide = true)]
+    Worker {
+        /// The sweep's process, whose end interrupts the worker.
+        #[arg(long)]
+        parent: u32,
+    },
     /// Count the done, failed and missing runs of a sweep directory, and name the runs whose
     /// attempts were lost (and redone).
     Status {
@@ -123,6 +132,16 @@ pub fn run(a: Args) -> Result<()> {
             for (i, outcome) in engine::run_task(&dir, index, &super::INTERRUPT)? {
                 super::outln!("run {i}: {}", describe(&outcome));
             }
+            Ok(())
+        }
+        (Some(SweepCommand::Worker { parent }), _) => {
+            super::install_quiet_interrupt();
+            worker_process::follow_parent(parent)?;
+            worker_process::serve(
+                &super::INTERRUPT,
+                std::io::stdin().lock(),
+                std::io::stdout().lock(),
+            )?;
             Ok(())
         }
         (Some(SweepCommand::Status { dir }), _) => {
@@ -222,8 +241,16 @@ fn start_sweep(a: Start) -> Result<()> {
     );
     bar.set_prefix("sweep");
     bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    // One worker in this process; more in processes of their own (see `worker_process`).
+    let exe =
+        worker_process::this_binary().context("finding the floatsim binary for the workers")?;
+    let workers = if jobs > 1 {
+        Workers::Processes(&exe)
+    } else {
+        Workers::Threads
+    };
     let start = std::time::Instant::now();
-    let outcomes = engine::run_local(&out, &plan, jobs, &super::INTERRUPT, &|done, _| {
+    let outcomes = engine::run_local(&out, &plan, jobs, workers, &super::INTERRUPT, &|done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
@@ -231,7 +258,7 @@ fn start_sweep(a: Start) -> Result<()> {
     let status = merge(&out)?;
     super::outln!("{}", out.display());
     super::outln!(
-        "{} runs: {} done ({} were complete already), {} failed, {} missing; {wall:.1} s on {jobs} workers; results: {}",
+        "{} runs: {} done ({} were complete already), {} failed, {} missing; {wall:.1} s on {jobs} {}; results: {}",
         status.total,
         status.done,
         outcomes
@@ -240,6 +267,7 @@ fn start_sweep(a: Start) -> Result<()> {
             .count(),
         status.failed,
         status.missing,
+        if jobs > 1 { "worker processes" } else { "worker" },
         out.join("sweep.html").display()
     );
     for (i, o) in &outcomes {

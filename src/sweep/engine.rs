@@ -4,7 +4,7 @@
 //! planned hash, so any engine, any number of times, only runs what is missing.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
@@ -17,6 +17,7 @@ use crate::report::summary::Summary;
 use crate::runs::experiment::run_experiment;
 use crate::sweep::run_claim::{ClaimError, RunClaim};
 use crate::sweep::spec::{config_hash, Sweep};
+use crate::sweep::worker_process::WorkerProcess;
 
 /// Why a sweep cannot go on.
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +42,9 @@ pub enum SweepError {
     /// A file of the sweep directory refused as input (a pipe, too large).
     #[error(transparent)]
     Input(Box<crate::input::InputError>),
+    /// A worker process of a local sweep (what it said, or why it could not be used).
+    #[error("{0}")]
+    Worker(String),
 }
 
 /// The largest `plan.json` [bytes]: room for the most runs a spec expands to.
@@ -381,7 +385,7 @@ pub fn status(dir: &Path) -> Result<Status, SweepError> {
 }
 
 /// What one run did.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RunOutcome {
     /// Already complete: skipped.
     Skipped,
@@ -455,17 +459,23 @@ pub fn run_entry(
     };
     crate::sweep::attempts::ended(dir, e.index, how)?;
     match &outcome {
-        RunOutcome::Failed(why) => {
-            std::fs::create_dir_all(dir.join("failed"))
-                .map_err(|err| dir_error(dir, err.to_string()))?;
-            write_atomic(&failed, format!("{why}\n").as_bytes())?;
-        }
+        RunOutcome::Failed(why) => record_failure(dir, e.index, why)?,
         RunOutcome::Done => {
             let _ = std::fs::remove_file(&failed);
         }
         _ => {}
     }
     Ok(outcome)
+}
+
+/// Writes why run `index` failed to `failed/<index>.txt`.
+fn record_failure(dir: &Path, index: usize, why: &str) -> Result<(), SweepError> {
+    std::fs::create_dir_all(dir.join("failed")).map_err(|err| dir_error(dir, err.to_string()))?;
+    write_atomic(
+        &dir.join("failed").join(format!("{index}.txt")),
+        format!("{why}\n").as_bytes(),
+    )?;
+    Ok(())
 }
 
 /// Runs array task `task` of the plan in `dir` (runs `task·chunk` … `(task+1)·chunk − 1`), as
@@ -495,12 +505,121 @@ pub fn run_task(
     Ok(out)
 }
 
-/// Runs every incomplete run of the plan in `dir` on `jobs` worker threads (each run single-
-/// threaded, so results do not depend on `jobs`); `progress(finished, total)` after each run.
+/// Where a local sweep's workers run.
+#[derive(Debug, Clone, Copy)]
+pub enum Workers<'a> {
+    /// Threads of this process.
+    Threads,
+    /// Processes of the floatsim binary at this path, one per worker
+    /// ([`worker_process`](crate::sweep::worker_process)): no frame waits for another's.
+    Processes(&'a Path),
+}
+
+/// One worker's way of running an entry: in this thread, or in its worker process (taken on
+/// its first run, and again after one ends mid-run).
+enum Runner<'a> {
+    Thread,
+    Process {
+        exe: &'a Path,
+        build: &'a str,
+        live: &'a Mutex<Vec<u32>>,
+        interrupt: &'a AtomicBool,
+        worker: Option<WorkerProcess>,
+    },
+}
+
+impl Runner<'_> {
+    fn run(
+        &mut self,
+        dir: &Path,
+        e: &PlanEntry,
+        interrupt: &AtomicBool,
+        wait: bool,
+    ) -> Result<RunOutcome, SweepError> {
+        let Runner::Process {
+            exe,
+            build,
+            live,
+            worker,
+            ..
+        } = self
+        else {
+            return run_entry(dir, e, interrupt, wait);
+        };
+        // A worker that ended before it took the run (idle, between sweeps) is replaced once.
+        for replaced in [false, true] {
+            if worker.is_none() {
+                let w = WorkerProcess::take(exe)?;
+                lock(live).push(w.pid());
+                *worker = Some(w);
+            }
+            let answered = worker
+                .as_mut()
+                .expect("taken above")
+                .run(dir, build, e, wait);
+            let ended = match answered {
+                Ok(Some(outcome)) => return Ok(outcome),
+                Ok(None) => worker.take().expect("taken above"),
+                Err(err) => {
+                    if let Some(w) = worker.take() {
+                        unlist(live, w.pid());
+                    }
+                    return Err(err);
+                }
+            };
+            let pid = ended.pid();
+            unlist(live, pid);
+            let how = ended.end();
+            if replaced || crate::sweep::attempts::is_open(dir, e.index) {
+                // The run's claim went with the process: no other process writes to it.
+                let why = format!("its sweep worker process {pid} ended while running it ({how})");
+                crate::sweep::attempts::ended(dir, e.index, "failed")?;
+                record_failure(dir, e.index, &why)?;
+                return Ok(RunOutcome::Failed(why));
+            }
+        }
+        unreachable!("the second worker's end returns")
+    }
+}
+
+/// Takes worker process `pid` out of the list of live ones, before it is reaped or kept: a pid
+/// is never signalled once its process is gone (the pid could be another's by then).
+fn unlist(live: &Mutex<Vec<u32>>, pid: u32) {
+    lock(live).retain(|&p| p != pid);
+}
+
+impl Drop for Runner<'_> {
+    fn drop(&mut self) {
+        if let Runner::Process {
+            live,
+            interrupt,
+            worker,
+            ..
+        } = self
+        {
+            if let Some(w) = worker.take() {
+                unlist(live, w.pid());
+                // An interrupted worker has its own interrupt set: it ends with this sweep.
+                if !interrupt.load(Ordering::SeqCst) {
+                    w.give_back();
+                }
+            }
+        }
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Runs every incomplete run of the plan in `dir` on `jobs` workers (each run single-threaded,
+/// so results depend neither on `jobs` nor on `workers`); `progress(finished, total)` after
+/// each run. With [`Workers::Processes`], `interrupt` is forwarded to the worker processes.
 pub fn run_local(
     dir: &Path,
     plan: &Plan,
     jobs: usize,
+    workers: Workers,
     interrupt: &AtomicBool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<(usize, RunOutcome)>, SweepError> {
@@ -509,58 +628,69 @@ pub fn run_local(
     let results = Mutex::new(Vec::new());
     let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
     let finished = Mutex::new(0usize);
+    let live: Mutex<Vec<u32>> = Mutex::new(Vec::new());
+    let count = jobs.max(1).min(plan.runs.len().max(1));
+    let working = AtomicUsize::new(count);
     std::thread::scope(|s| {
-        let mut workers = Vec::new();
-        for _ in 0..jobs.max(1).min(plan.runs.len().max(1)) {
-            workers.push(s.spawn(|| loop {
-                if interrupt.load(Ordering::SeqCst) {
-                    break;
-                }
-                // The runs in order; then those another process held, waiting for each.
-                let (e, wait) = {
-                    let mut n = next.lock().unwrap_or_else(|p| p.into_inner());
-                    if let Some(e) = plan.runs.get(*n) {
-                        *n += 1;
-                        (e, false)
-                    } else {
-                        let held = deferred.lock().unwrap_or_else(|p| p.into_inner()).pop();
-                        match held {
-                            Some(i) => (&plan.runs[i], true),
-                            None => break,
-                        }
-                    }
+        if let Workers::Processes(_) = workers {
+            s.spawn(|| forward_interrupt(interrupt, &live, &working));
+        }
+        let mut handles = Vec::new();
+        for _ in 0..count {
+            handles.push(s.spawn(|| {
+                let mut runner = match workers {
+                    Workers::Threads => Runner::Thread,
+                    Workers::Processes(exe) => Runner::Process {
+                        exe,
+                        build: &plan.build,
+                        live: &live,
+                        interrupt,
+                        worker: None,
+                    },
                 };
-                match run_entry(dir, e, interrupt, wait) {
-                    Ok(RunOutcome::Taken) => {
-                        deferred
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .push(e.index);
-                        continue;
-                    }
-                    Ok(o) => results
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .push((e.index, o)),
-                    Err(err) => {
-                        first_error
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .get_or_insert(err);
+                loop {
+                    if interrupt.load(Ordering::SeqCst) {
                         break;
                     }
+                    // The runs in order; then those another process held, waiting for each.
+                    let (e, wait) = {
+                        let mut n = lock(&next);
+                        if let Some(e) = plan.runs.get(*n) {
+                            *n += 1;
+                            (e, false)
+                        } else {
+                            let held = lock(&deferred).pop();
+                            match held {
+                                Some(i) => (&plan.runs[i], true),
+                                None => break,
+                            }
+                        }
+                    };
+                    match runner.run(dir, e, interrupt, wait) {
+                        Ok(RunOutcome::Taken) => {
+                            lock(&deferred).push(e.index);
+                            continue;
+                        }
+                        Ok(o) => lock(&results).push((e.index, o)),
+                        Err(err) => {
+                            lock(&first_error).get_or_insert(err);
+                            break;
+                        }
+                    }
+                    let done = {
+                        let mut f = lock(&finished);
+                        *f += 1;
+                        *f
+                    };
+                    progress(done, plan.runs.len());
                 }
-                let done = {
-                    let mut f = finished.lock().unwrap_or_else(|p| p.into_inner());
-                    *f += 1;
-                    *f
-                };
-                progress(done, plan.runs.len());
+                drop(runner);
+                working.fetch_sub(1, Ordering::SeqCst);
             }));
         }
         // Joined here rather than at the scope's end, which waits only for their work: so that
         // their threads have ended, each handing on its GL contexts, when the sweep returns.
-        for w in workers {
+        for w in handles {
             if let Err(panic) = w.join() {
                 std::panic::resume_unwind(panic);
             }
@@ -572,4 +702,20 @@ pub fn run_local(
     let mut r = results.into_inner().unwrap_or_else(|p| p.into_inner());
     r.sort_by_key(|(i, _)| *i);
     Ok(r)
+}
+
+/// Until no worker is left: once `interrupt` is set, interrupts each worker process once.
+fn forward_interrupt(interrupt: &AtomicBool, live: &Mutex<Vec<u32>>, working: &AtomicUsize) {
+    let mut sent: Vec<u32> = Vec::new();
+    while working.load(Ordering::SeqCst) > 0 {
+        if interrupt.load(Ordering::SeqCst) {
+            for &pid in lock(live).iter() {
+                if !sent.contains(&pid) {
+                    crate::sweep::worker_process::interrupt(pid);
+                    sent.push(pid);
+                }
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
 }

@@ -16,3 +16,4 @@ pub mod sbatch_value;
 pub mod slurm;
 pub mod spec;
 pub mod throughput;
+pub mod worker_process;

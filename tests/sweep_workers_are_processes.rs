@@ -1,0 +1,261 @@
+//! A local sweep with more than one worker runs each in a process of its own (Mesa rasterizes a
+//! process's frames one at a time): the results are those of one worker; a worker killed in a
+//! run fails that run alone, named, and a resume redoes it; a signal to the sweep alone reaches
+//! its workers; and a process's next sweep is served by the same, idle workers.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn spec(dir: &Path, runs: usize, duration: f64) -> std::path::PathBuf {
+    let p = dir.join(format!("spec-{runs}-{duration}.toml"));
+    std::fs::write(
+        &p,
+        format!("repeats = {runs}\n[base]\nduration = {duration}\nimages = false\n[axes]\nyaw_target = [0.8]\n"),
+    )
+    .unwrap();
+    p
+}
+
+/// The processes that started a run of the sweep in `dir`, by its `attempts/` files; and how
+/// many attempts have not ended.
+fn attempts(dir: &Path) -> (BTreeSet<u32>, usize) {
+    let mut pids = BTreeSet::new();
+    let mut open = 0;
+    for e in std::fs::read_dir(dir.join("attempts"))
+        .into_iter()
+        .flatten()
+    {
+        let text = std::fs::read_to_string(e.unwrap().path()).unwrap_or_default();
+        for line in text.lines() {
+            if let Some(pid) = line.strip_prefix("started on this machine, process ") {
+                pids.insert(pid.parse().unwrap());
+                open += 1;
+            } else if line.starts_with("ended ") {
+                open -= 1;
+            }
+        }
+    }
+    (pids, open)
+}
+
+/// Waits (at most a minute) until `ready` holds for the sweep in `dir`.
+fn wait_for(dir: &Path, ready: impl Fn(&BTreeSet<u32>, usize) -> bool) -> BTreeSet<u32> {
+    let start = Instant::now();
+    loop {
+        let (pids, open) = attempts(dir);
+        if ready(&pids, open) {
+            return pids;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{pids:?}, {open} open"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn start(spec: &Path, out: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_floatsim"))
+        .args(["sweep", spec.to_str().unwrap(), "--jobs", "2", "--out"])
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Its output, once it ends: within two minutes, else it is killed and the test fails.
+fn finish(mut sweep: std::process::Child) -> std::process::Output {
+    let start = Instant::now();
+    while sweep.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(120) {
+            sweep.kill().unwrap();
+            panic!("the sweep did not end: {:?}", sweep.wait_with_output());
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    sweep.wait_with_output().unwrap()
+}
+
+fn alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+#[test]
+fn two_jobs_run_in_two_worker_processes_with_the_results_of_one() {
+    let tmp = common::tempdir();
+    let spec = spec(tmp.path(), 4, 0.3);
+    let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
+    let o = common::floatsim(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let sweep = start(&spec, &two);
+    let parent = sweep.id();
+    let o = finish(sweep);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (workers, open) = attempts(&two);
+    assert_eq!(open, 0);
+    assert_eq!(workers.len(), 2, "two worker processes: {workers:?}");
+    assert!(
+        !workers.contains(&parent),
+        "not the sweep's own process {parent}"
+    );
+    assert_eq!(attempts(&one).0, BTreeSet::from([o_pid(&one)]));
+    for run in std::fs::read_dir(one.join("runs")).unwrap() {
+        let name = run.unwrap().file_name();
+        for file in ["summary.json", "timeseries.csv", "config.toml"] {
+            assert_eq!(
+                std::fs::read(one.join("runs").join(&name).join(file)).unwrap(),
+                std::fs::read(two.join("runs").join(&name).join(file)).unwrap(),
+                "{name:?}/{file}"
+            );
+        }
+    }
+}
+
+/// The one process that ran every run of `dir`.
+fn o_pid(dir: &Path) -> u32 {
+    let pids = attempts(dir).0;
+    assert_eq!(pids.len(), 1, "{pids:?}");
+    *pids.first().unwrap()
+}
+
+#[test]
+fn a_worker_killed_in_a_run_fails_that_run_alone_and_a_resume_redoes_it() {
+    let tmp = common::tempdir();
+    let spec = spec(tmp.path(), 4, 3.0);
+    let out = tmp.path().join("sweep");
+    let sweep = start(&spec, &out);
+    let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
+    let victim = *workers.first().unwrap();
+    let killed = Command::new("kill")
+        .args(["-KILL", &victim.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = finish(sweep);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "its sweep worker process {victim} ended while running it (signal: 9 (SIGKILL))"
+        )),
+        "{err}"
+    );
+    assert!(err.contains("1 of 4 runs failed"), "{err}");
+    let failed: Vec<_> = std::fs::read_dir(out.join("failed")).unwrap().collect();
+    assert_eq!(failed.len(), 1);
+    let status = common::floatsim(&["sweep", "status", out.to_str().unwrap()]);
+    assert!(
+        common::stdout(&status).starts_with("4 runs: 3 done, 1 failed, 0 missing"),
+        "{}",
+        common::stdout(&status)
+    );
+    // The other worker went on with the sweep; a new one took the killed one's place.
+    let (after, _) = attempts(&out);
+    assert!(after.len() >= 2, "{after:?}");
+    let o = finish(start(&spec, &out));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        common::stdout(&o).contains("4 runs: 4 done (3 were complete already)"),
+        "{}",
+        common::stdout(&o)
+    );
+}
+
+#[test]
+fn a_signal_to_the_sweep_alone_interrupts_its_workers_and_leaves_complete_files() {
+    let tmp = common::tempdir();
+    // Runs far longer than the test waits: only the forwarded signal ends them.
+    let spec = spec(tmp.path(), 2, 600.0);
+    let out = tmp.path().join("sweep");
+    let sweep = start(&spec, &out);
+    let parent = sweep.id();
+    let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
+    // Both runs under way: their directories made.
+    let start = Instant::now();
+    let runs = loop {
+        let runs: Vec<_> = std::fs::read_dir(out.join("runs"))
+            .into_iter()
+            .flatten()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.join("config.toml").exists())
+            .collect();
+        if runs.len() == 2 || start.elapsed() > Duration::from_secs(60) {
+            break runs;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(runs.len(), 2);
+    let signalled = Command::new("kill")
+        .args(["-TERM", &parent.to_string()])
+        .status()
+        .unwrap();
+    assert!(signalled.success());
+    let o = finish(sweep);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(128 + 15), "{err}");
+    assert!(err.contains("sweep interrupted by SIGTERM"), "{err}");
+    // Said once, by the sweep: its workers are quiet.
+    assert_eq!(err.matches("received").count(), 1, "{err}");
+    for run in &runs {
+        let s = common::summary(run);
+        assert_eq!(s["interrupted"], true, "{}", run.display());
+        assert!(!run.join(".floatsim-run").exists(), "{}", run.display());
+    }
+    for pid in workers {
+        assert!(!alive(pid), "worker {pid} ended with its sweep");
+    }
+}
+
+/// Runs a sweep of `runs` short runs into `out` on two worker processes of this test's
+/// process; the processes that ran it.
+fn swept_here(tmp: &Path, out: &Path, runs: usize) -> BTreeSet<u32> {
+    use floatsim::sweep::engine::{self, RunOutcome, Workers};
+    let exe = Path::new(env!("CARGO_BIN_EXE_floatsim"));
+    let path = spec(tmp, runs, 0.2);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let sweep = floatsim::sweep::spec::Sweep::parse(&text, &path).unwrap();
+    let plan = engine::prepare(&sweep, &text, out, 1).unwrap();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let outcomes =
+        engine::run_local(out, &plan, 2, Workers::Processes(exe), &never, &|_, _| {}).unwrap();
+    assert_eq!(outcomes.len(), runs);
+    assert!(
+        outcomes.iter().all(|(_, o)| *o == RunOutcome::Done),
+        "{outcomes:?}"
+    );
+    attempts(out).0
+}
+
+// One test, since the idle workers are the test process's.
+#[test]
+fn the_next_sweep_of_a_process_is_served_by_its_idle_workers_or_new_ones_if_they_died() {
+    let tmp = common::tempdir();
+    let first = swept_here(tmp.path(), &tmp.path().join("first"), 2);
+    assert_eq!(first.len(), 2, "{first:?}");
+    assert!(first.iter().all(|&p| alive(p)), "idle, not ended");
+    let second = swept_here(tmp.path(), &tmp.path().join("second"), 3);
+    assert_eq!(first, second, "the second sweep's workers are the first's");
+    // Idle workers that died (the OOM killer, a stray kill) are replaced, no run failed.
+    for pid in &second {
+        let killed = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+    }
+    let third = swept_here(tmp.path(), &tmp.path().join("third"), 2);
+    assert_eq!(third.len(), 2, "{third:?}");
+    assert!(third.is_disjoint(&second), "{third:?} against {second:?}");
+}
