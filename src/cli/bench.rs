@@ -27,6 +27,10 @@ pub struct Args {
     /// print their ratio.
     #[arg(long, value_name = "PROFILE", conflicts_with_all = ["quick", "sweep_bookkeeping"])]
     robot: Option<PathBuf>,
+    /// Time only a sweep's throughput with one worker, two worker processes and two worker
+    /// threads (`ratios.sweep` of `--json`; about a minute).
+    #[arg(long, conflicts_with_all = ["quick", "sweep_bookkeeping", "robot"])]
+    sweep_scaling: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -43,6 +47,15 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let exe = std::env::current_exe()?;
+    if a.sweep_scaling {
+        let w = sweep_scaling(&floatsim::sweep::worker_process::this_binary()?)?;
+        if a.json {
+            super::outln!("{}", serde_json::to_string_pretty(&w)?);
+        } else {
+            print_sweep_scaling(&w)?;
+        }
+        return Ok(());
+    }
     if a.sweep_bookkeeping {
         return super::sweep::print_bookkeeping(&exe);
     }
@@ -61,19 +74,15 @@ pub fn run(a: Args) -> Result<()> {
     print_table(&report, &python)
 }
 
-/// A sweep of short runs with one worker and with two, alternating, the faster of each: one
-/// worker in this process, two in worker processes; after an untimed sweep of each, which
+/// A sweep of short runs with one worker in this process, two in worker processes and two
+/// worker threads of this process, alternating, the faster of each; after an untimed sweep of
+/// each, which
 /// leaves each worker its GL context (its shaders compiled) and its libraries loaded: what a
 /// sweep's workers have after their first runs.
 fn sweep_scaling(exe: &std::path::Path) -> Result<SweepScaling> {
     use floatsim::sweep::engine::Workers;
     let tmp = tempfile::tempdir()?;
-    let sweep = |name: String, jobs| {
-        let workers = if jobs > 1 {
-            Workers::Processes(exe)
-        } else {
-            Workers::Threads
-        };
+    let sweep = |name: String, jobs, workers| {
         floatsim::sweep::throughput::runs_per_s(
             &tmp.path().join(name),
             ratios::SWEEP_RUNS,
@@ -83,21 +92,48 @@ fn sweep_scaling(exe: &std::path::Path) -> Result<SweepScaling> {
         )
         .map_err(anyhow::Error::msg)
     };
-    sweep("warm-up-1".into(), 1)?;
-    sweep("warm-up-2".into(), 2)?;
-    let (mut one, mut two) = (0.0f64, 0.0f64);
-    for k in 0..ratios::SWEEP_REPEATS {
-        for (jobs, best) in [(1, &mut one), (2, &mut two)] {
-            *best = best.max(sweep(format!("sweep{jobs}-{k}"), jobs)?);
+    let ways = [
+        (1, Workers::Threads),
+        (2, Workers::Processes(exe)),
+        (2, Workers::Threads),
+    ];
+    for (k, &(jobs, workers)) in ways.iter().enumerate() {
+        sweep(format!("warm-up-{k}"), jobs, workers)?;
+    }
+    let mut best = [0.0f64; 3];
+    for round in 0..ratios::SWEEP_REPEATS {
+        for (k, &(jobs, workers)) in ways.iter().enumerate() {
+            best[k] = best[k].max(sweep(format!("sweep{k}-{round}"), jobs, workers)?);
         }
     }
+    let [one, two, two_threads] = best;
     Ok(SweepScaling {
         jobs1_runs_per_s: one,
         jobs2_runs_per_s: two,
         jobs2_over_jobs1: two / one,
+        jobs2_threads_runs_per_s: two_threads,
+        jobs2_threads_over_jobs1: two_threads / one,
         compute_loop_jobs2_over_jobs1: ratios::compute_loop_scaling(),
         memory_loop_jobs2_over_jobs1: ratios::memory_loop_scaling(),
     })
+}
+
+/// The sweep scaling's sentence.
+fn print_sweep_scaling(w: &SweepScaling) -> Result<()> {
+    super::outln!(
+        "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1 (in this process), {:.2} with --jobs 2 (two worker processes; {:.2}×), {:.2} with two worker threads instead ({:.2}×); each the best of {} alternating, after a first sweep that made its workers' GL contexts (on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
+        ratios::SWEEP_RUNS,
+        ratios::SWEEP_RUN_S,
+        w.jobs1_runs_per_s,
+        w.jobs2_runs_per_s,
+        w.jobs2_over_jobs1,
+        w.jobs2_threads_runs_per_s,
+        w.jobs2_threads_over_jobs1,
+        ratios::SWEEP_REPEATS,
+        w.compute_loop_jobs2_over_jobs1,
+        w.memory_loop_jobs2_over_jobs1
+    );
+    Ok(())
 }
 
 /// The report as one JSON object, the Python peers' timings under `python`.
@@ -207,16 +243,7 @@ fn print_table(
         f.report_ms
     );
     if let Some(w) = &r.sweep {
-        super::outln!(
-            "sweep of {} runs of {} s: {:.2} runs/s with --jobs 1 (in this process), {:.2} with --jobs 2 (two worker processes), each after a first sweep that made its workers' GL contexts ({:.2}×; on this machine two threads of arithmetic alone give {:.2}×, of 2 MB copies {:.2}×)",
-            ratios::SWEEP_RUNS,
-            ratios::SWEEP_RUN_S,
-            w.jobs1_runs_per_s,
-            w.jobs2_runs_per_s,
-            w.jobs2_over_jobs1,
-            w.compute_loop_jobs2_over_jobs1,
-            w.memory_loop_jobs2_over_jobs1
-        );
+        print_sweep_scaling(w)?;
     }
     match report.reproduce_wall_s {
         Some(t) => super::outln!(

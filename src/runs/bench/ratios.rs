@@ -28,7 +28,7 @@ pub const RATIO_RUN_S: f64 = 5.0;
 
 /// Each sweep of the scaling is timed this many times, alternating (a sweep is shorter than a
 /// ratio's runs, and shorter spells of load weigh on it more).
-pub const SWEEP_REPEATS: usize = 3;
+pub const SWEEP_REPEATS: usize = 5;
 
 /// Runs in the sweep whose throughput is timed with one and with two workers.
 pub const SWEEP_RUNS: usize = 8;
@@ -71,15 +71,22 @@ pub struct FixedCost {
 }
 
 /// Throughput of a sweep of [`SWEEP_RUNS`] runs of [`SWEEP_RUN_S`] s ([`crate::sweep::throughput`]),
-/// the best of [`SWEEP_REPEATS`], after an untimed one that made each worker's GL context.
+/// the best of [`SWEEP_REPEATS`], after an untimed one that made each worker's GL context: with
+/// one worker, with two worker processes and with two worker threads.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepScaling {
     /// Runs per wall second with `--jobs 1`.
     pub jobs1_runs_per_s: f64,
-    /// Runs per wall second with `--jobs 2`.
+    /// Runs per wall second with `--jobs 2` (two worker processes, as `floatsim sweep` runs them).
     pub jobs2_runs_per_s: f64,
     /// The second over the first.
     pub jobs2_over_jobs1: f64,
+    /// Runs per wall second with two worker threads of this process instead, timed alongside
+    /// (how a sweep from the Python API runs, and how `floatsim sweep` ran before its workers
+    /// were processes).
+    pub jobs2_threads_runs_per_s: f64,
+    /// That over `--jobs 1`.
+    pub jobs2_threads_over_jobs1: f64,
     /// The same ratio for a loop of arithmetic that reads no memory ([`compute_loop_scaling`]),
     /// measured alongside: what this machine's two cores give work that shares nothing.
     pub compute_loop_jobs2_over_jobs1: f64,
