@@ -252,9 +252,11 @@ fn start_sweep(a: Start) -> Result<()> {
     let start = std::time::Instant::now();
     let outcomes = engine::run_local(&out, &plan, jobs, workers, &super::INTERRUPT, &|done, _| {
         bar.set_position(done as u64)
-    })?;
-    bar.finish_and_clear();
+    });
     let wall = start.elapsed().as_secs_f64();
+    worker_process::WorkerProcess::end_idle();
+    bar.finish_and_clear();
+    let outcomes = outcomes?;
     let status = merge(&out)?;
     super::outln!("{}", out.display());
     super::outln!(

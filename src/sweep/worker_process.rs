@@ -131,6 +131,14 @@ impl WorkerProcess {
         }
     }
 
+    /// Ends every idle worker and waits for each (a command's end: none is left behind it).
+    pub fn end_idle() {
+        let idle = std::mem::take(&mut *IDLE.lock().unwrap_or_else(|p| p.into_inner()));
+        for w in idle {
+            w.end();
+        }
+    }
+
     fn spawn(exe: &Path) -> Result<Self, SweepError> {
         let mut command = Command::new(exe);
         command
