@@ -59,13 +59,22 @@ fn wait_for(dir: &Path, ready: impl Fn(&BTreeSet<u32>, usize) -> bool) -> BTreeS
 }
 
 fn start(spec: &Path, out: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_floatsim"))
-        .args(["sweep", spec.to_str().unwrap(), "--jobs", "2", "--out"])
+    start_with(spec, out, "2", false)
+}
+
+/// `floatsim sweep SPEC --jobs JOBS --out OUT`, in a process group of its own if `group` (as a
+/// terminal's foreground job is).
+fn start_with(spec: &Path, out: &Path, jobs: &str, group: bool) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(env!("CARGO_BIN_EXE_floatsim"));
+    c.args(["sweep", spec.to_str().unwrap(), "--jobs", jobs, "--out"])
         .arg(out)
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+        .stderr(Stdio::piped());
+    if group {
+        c.process_group(0);
+    }
+    c.spawn().unwrap()
 }
 
 /// Its output, once it ends: within two minutes, else it is killed and the test fails.
@@ -90,15 +99,15 @@ fn two_jobs_run_in_two_worker_processes_with_the_results_of_one() {
     let tmp = common::tempdir();
     let spec = spec(tmp.path(), 4, 0.3);
     let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
-    let o = common::floatsim(&[
-        "sweep",
-        spec.to_str().unwrap(),
-        "--jobs",
-        "1",
-        "--out",
-        one.to_str().unwrap(),
-    ]);
+    let alone = start_with(&spec, &one, "1", false);
+    let itself = alone.id();
+    let o = finish(alone);
     assert!(o.status.success(), "{}", common::stderr(&o));
+    assert_eq!(
+        attempts(&one).0,
+        BTreeSet::from([itself]),
+        "--jobs 1 runs in the sweep's process"
+    );
     let sweep = start(&spec, &two);
     let parent = sweep.id();
     let o = finish(sweep);
@@ -110,7 +119,6 @@ fn two_jobs_run_in_two_worker_processes_with_the_results_of_one() {
         !workers.contains(&parent),
         "not the sweep's own process {parent}"
     );
-    assert_eq!(attempts(&one).0, BTreeSet::from([o_pid(&one)]));
     for run in std::fs::read_dir(one.join("runs")).unwrap() {
         let name = run.unwrap().file_name();
         for file in ["summary.json", "timeseries.csv", "config.toml"] {
@@ -123,17 +131,11 @@ fn two_jobs_run_in_two_worker_processes_with_the_results_of_one() {
     }
 }
 
-/// The one process that ran every run of `dir`.
-fn o_pid(dir: &Path) -> u32 {
-    let pids = attempts(dir).0;
-    assert_eq!(pids.len(), 1, "{pids:?}");
-    *pids.first().unwrap()
-}
-
 #[test]
 fn a_worker_killed_in_a_run_fails_that_run_alone_and_a_resume_redoes_it() {
     let tmp = common::tempdir();
-    let spec = spec(tmp.path(), 4, 3.0);
+    // Runs long enough that the worker is killed in one, not between two.
+    let spec = spec(tmp.path(), 4, 8.0);
     let out = tmp.path().join("sweep");
     let sweep = start(&spec, &out);
     let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
@@ -163,7 +165,7 @@ fn a_worker_killed_in_a_run_fails_that_run_alone_and_a_resume_redoes_it() {
     );
     // The other worker went on with the sweep; a new one took the killed one's place.
     let (after, _) = attempts(&out);
-    assert!(after.len() >= 2, "{after:?}");
+    assert!(after.len() >= 3, "{after:?}");
     let o = finish(start(&spec, &out));
     assert!(o.status.success(), "{}", common::stderr(&o));
     assert!(
@@ -173,13 +175,26 @@ fn a_worker_killed_in_a_run_fails_that_run_alone_and_a_resume_redoes_it() {
     );
 }
 
-#[test]
-fn a_signal_to_the_sweep_alone_interrupts_its_workers_and_leaves_complete_files() {
+/// Whom a test's signal reaches.
+#[derive(Clone, Copy, PartialEq)]
+enum Signalled {
+    /// The sweep's process alone (`kill PID`, a CI runner's timeout).
+    Sweep,
+    /// The sweep and its workers (a terminal's Ctrl-C, `scancel`): each gets it, and the
+    /// workers get it again from the sweep.
+    Group,
+    /// None: the sweep is killed outright (`kill -9`, the OOM killer).
+    SweepKilled,
+}
+
+/// A sweep of two runs far longer than the test waits, signalled once both are under way: only
+/// the signal, however it reaches them, ends its workers' runs. The files of both runs are
+/// complete and say so; no worker is left; the sweep's output.
+fn interrupted(how: Signalled) -> std::process::Output {
     let tmp = common::tempdir();
-    // Runs far longer than the test waits: only the forwarded signal ends them.
     let spec = spec(tmp.path(), 2, 600.0);
     let out = tmp.path().join("sweep");
-    let sweep = start(&spec, &out);
+    let sweep = start_with(&spec, &out, "2", how == Signalled::Group);
     let parent = sweep.id();
     let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
     // Both runs under way: their directories made.
@@ -197,25 +212,59 @@ fn a_signal_to_the_sweep_alone_interrupts_its_workers_and_leaves_complete_files(
         std::thread::sleep(Duration::from_millis(20));
     };
     assert_eq!(runs.len(), 2);
+    let (signal, target) = match how {
+        Signalled::Sweep => ("-TERM", parent.to_string()),
+        Signalled::Group => ("-INT", format!("-{parent}")),
+        Signalled::SweepKilled => ("-KILL", parent.to_string()),
+    };
     let signalled = Command::new("kill")
-        .args(["-TERM", &parent.to_string()])
+        .args([signal, "--", &target])
         .status()
         .unwrap();
     assert!(signalled.success());
     let o = finish(sweep);
-    let err = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(128 + 15), "{err}");
-    assert!(err.contains("sweep interrupted by SIGTERM"), "{err}");
-    // Said once, by the sweep: its workers are quiet.
-    assert_eq!(err.matches("received").count(), 1, "{err}");
+    // The workers end by themselves once their sweep is gone: within a minute, not 600 s.
+    let start = Instant::now();
+    while workers.iter().any(|&p| alive(p)) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "workers {workers:?} left running"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
     for run in &runs {
         let s = common::summary(run);
         assert_eq!(s["interrupted"], true, "{}", run.display());
         assert!(!run.join(".floatsim-run").exists(), "{}", run.display());
     }
-    for pid in workers {
-        assert!(!alive(pid), "worker {pid} ended with its sweep");
-    }
+    assert!(!out.join("failed").exists(), "no run failed");
+    o
+}
+
+#[test]
+fn a_signal_to_the_sweep_alone_is_passed_on_to_its_workers() {
+    let o = interrupted(Signalled::Sweep);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(128 + 15), "{err}");
+    assert!(err.contains("sweep interrupted by SIGTERM"), "{err}");
+    // Said once, by the sweep: its workers are quiet.
+    assert_eq!(err.matches("received").count(), 1, "{err}");
+}
+
+#[test]
+fn a_signal_to_the_sweep_and_its_workers_at_once_finishes_every_runs_files() {
+    // Each worker gets it twice (from the terminal and from the sweep): still not a quit.
+    let o = interrupted(Signalled::Group);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(128 + 2), "{err}");
+    assert!(err.contains("sweep interrupted by SIGINT"), "{err}");
+    assert_eq!(err.matches("received").count(), 1, "{err}");
+}
+
+#[test]
+fn workers_of_a_killed_sweep_finish_their_runs_files_and_end() {
+    let o = interrupted(Signalled::SweepKilled);
+    assert_eq!(o.status.code(), None, "killed by a signal");
 }
 
 /// Runs a sweep of `runs` short runs into `out` on two worker processes of this test's

@@ -106,6 +106,7 @@ fn sweep_scaling(exe: &std::path::Path) -> Result<SweepScaling> {
             best[k] = best[k].max(sweep(format!("sweep{k}-{round}"), jobs, workers)?);
         }
     }
+    floatsim::sweep::worker_process::WorkerProcess::end_idle();
     let [one, two, two_threads] = best;
     Ok(SweepScaling {
         jobs1_runs_per_s: one,

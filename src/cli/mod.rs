@@ -151,8 +151,11 @@ fn install_interrupt() {
     install_interrupt_saying(true);
 }
 
-/// As [`install_interrupt`], silent: a sweep's worker process, whose parent has said it.
-fn install_quiet_interrupt() {
+/// For a sweep's worker process: each signal only asks it to finish its run's files, silently
+/// (its sweep says it). The same signal may come twice, from the terminal or `scancel` to every
+/// process and from the sweep passing it on. A worker whose sweep quit at once finishes its
+/// run's files, then ends with its input.
+fn install_worker_interrupt() {
     install_interrupt_saying(false);
 }
 
@@ -164,6 +167,9 @@ fn install_interrupt_saying(say: bool) {
     std::thread::spawn(move || {
         for signal in signals.forever() {
             if INTERRUPT.swap(true, Ordering::SeqCst) {
+                if !say {
+                    continue;
+                }
                 std::process::exit(signal_status(signal));
             }
             SIGNAL.store(signal, Ordering::SeqCst);

@@ -135,7 +135,7 @@ pub fn run(a: Args) -> Result<()> {
             Ok(())
         }
         (Some(SweepCommand::Worker { parent }), _) => {
-            super::install_quiet_interrupt();
+            super::install_worker_interrupt();
             worker_process::follow_parent(parent)?;
             worker_process::serve(
                 &super::INTERRUPT,

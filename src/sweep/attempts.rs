@@ -44,14 +44,6 @@ fn append(dir: &Path, index: usize, line: &str) -> Result<(), SweepError> {
         .map_err(fail)
 }
 
-/// Whether run `index` has an attempt started and not ended (its last line).
-pub fn is_open(dir: &Path, index: usize) -> bool {
-    std::fs::read_to_string(file(dir, index))
-        .ok()
-        .and_then(|t| t.lines().rev().find(|l| !l.is_empty()).map(str::to_owned))
-        .is_some_and(|l| l.starts_with("started on "))
-}
-
 /// Records that this process starts run `index`.
 pub fn started(dir: &Path, index: usize) -> Result<(), SweepError> {
     append(dir, index, &format!("started on {}", worker()))

@@ -4,7 +4,7 @@
 //! planned hash, so any engine, any number of times, only runs what is missing.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,7 @@ use crate::report::summary::Summary;
 use crate::runs::experiment::run_experiment;
 use crate::sweep::run_claim::{ClaimError, RunClaim};
 use crate::sweep::spec::{config_hash, Sweep};
-use crate::sweep::worker_process::WorkerProcess;
+use crate::sweep::worker_process::{Answer, WorkerProcess};
 
 /// Why a sweep cannot go on.
 #[derive(Debug, thiserror::Error)]
@@ -409,6 +409,17 @@ pub fn run_entry(
     interrupt: &AtomicBool,
     wait: bool,
 ) -> Result<RunOutcome, SweepError> {
+    run_entry_with(dir, e, interrupt, wait, || {})
+}
+
+/// As [`run_entry`], calling `started` once the run is claimed and its attempt recorded.
+pub fn run_entry_with(
+    dir: &Path,
+    e: &PlanEntry,
+    interrupt: &AtomicBool,
+    wait: bool,
+    started: impl FnOnce(),
+) -> Result<RunOutcome, SweepError> {
     if is_complete(dir, e)? {
         return Ok(RunOutcome::Skipped);
     }
@@ -428,6 +439,7 @@ pub fn run_entry(
         return Ok(RunOutcome::Skipped);
     }
     crate::sweep::attempts::started(dir, e.index)?;
+    started();
     let run = dir.join("runs").join(&e.name);
     if std::fs::symlink_metadata(&run).is_ok() {
         // Under the claim, an incomplete directory is an attempt that ended: no process
@@ -546,8 +558,13 @@ impl Runner<'_> {
         else {
             return run_entry(dir, e, interrupt, wait);
         };
-        // A worker that ended before it took the run (idle, between sweeps) is replaced once.
-        for replaced in [false, true] {
+        // A worker that ended before it began the run (idle between sweeps, killed), or that
+        // was interrupted alone (its interrupt stays set), is replaced once.
+        let mut replaced = false;
+        loop {
+            if interrupt.load(Ordering::SeqCst) {
+                return Ok(RunOutcome::Interrupted);
+            }
             if worker.is_none() {
                 let w = WorkerProcess::take(exe)?;
                 lock(live).push(w.pid());
@@ -557,9 +574,21 @@ impl Runner<'_> {
                 .as_mut()
                 .expect("taken above")
                 .run(dir, build, e, wait);
-            let ended = match answered {
-                Ok(Some(outcome)) => return Ok(outcome),
-                Ok(None) => worker.take().expect("taken above"),
+            let (ended, began) = match answered {
+                Ok(Answer::Outcome(RunOutcome::Interrupted))
+                    if !interrupt.load(Ordering::SeqCst) =>
+                {
+                    let w = worker.take().expect("taken above");
+                    unlist(live, w.pid());
+                    drop(w);
+                    if replaced {
+                        return Ok(RunOutcome::Interrupted);
+                    }
+                    replaced = true;
+                    continue;
+                }
+                Ok(Answer::Outcome(outcome)) => return Ok(outcome),
+                Ok(Answer::Ended { began }) => (worker.take().expect("taken above"), began),
                 Err(err) => {
                     if let Some(w) = worker.take() {
                         unlist(live, w.pid());
@@ -570,15 +599,35 @@ impl Runner<'_> {
             let pid = ended.pid();
             unlist(live, pid);
             let how = ended.end();
-            if replaced || crate::sweep::attempts::is_open(dir, e.index) {
-                // The run's claim went with the process: no other process writes to it.
-                let why = format!("its sweep worker process {pid} ended while running it ({how})");
-                crate::sweep::attempts::ended(dir, e.index, "failed")?;
-                record_failure(dir, e.index, &why)?;
-                return Ok(RunOutcome::Failed(why));
+            if !began {
+                if interrupt.load(Ordering::SeqCst) {
+                    return Ok(RunOutcome::Interrupted);
+                }
+                if replaced {
+                    return Err(SweepError::Worker(format!(
+                        "sweep worker processes end before they begin a run: process {pid} ended ({how}) before run {}",
+                        e.index
+                    )));
+                }
+                replaced = true;
+                continue;
             }
+            // It began the run, and its claim went with it: the run failed, unless another
+            // process (a resume, an array task) has claimed it since.
+            let _claim = match RunClaim::try_claim(dir, e.index) {
+                Ok(c) => c,
+                Err(ClaimError::Taken) => return Ok(RunOutcome::Taken),
+                Err(ClaimError::Interrupted) => return Ok(RunOutcome::Interrupted),
+                Err(ClaimError::Io(path, err)) => return Err(dir_error(&path, err.to_string())),
+            };
+            if is_complete(dir, e)? {
+                return Ok(RunOutcome::Skipped);
+            }
+            let why = format!("its sweep worker process {pid} ended while running it ({how})");
+            crate::sweep::attempts::ended(dir, e.index, "failed")?;
+            record_failure(dir, e.index, &why)?;
+            return Ok(RunOutcome::Failed(why));
         }
-        unreachable!("the second worker's end returns")
     }
 }
 
@@ -630,7 +679,10 @@ pub fn run_local(
     let finished = Mutex::new(0usize);
     let live: Mutex<Vec<u32>> = Mutex::new(Vec::new());
     let count = jobs.max(1).min(plan.runs.len().max(1));
-    let working = AtomicUsize::new(count);
+    let working = Working {
+        left: Mutex::new(count),
+        gone: std::sync::Condvar::new(),
+    };
     std::thread::scope(|s| {
         if let Workers::Processes(_) = workers {
             s.spawn(|| forward_interrupt(interrupt, &live, &working));
@@ -638,6 +690,8 @@ pub fn run_local(
         let mut handles = Vec::new();
         for _ in 0..count {
             handles.push(s.spawn(|| {
+                // Counted out however the thread ends, a panic included.
+                let _leaving = Leaving(&working);
                 let mut runner = match workers {
                     Workers::Threads => Runner::Thread,
                     Workers::Processes(exe) => Runner::Process {
@@ -684,8 +738,6 @@ pub fn run_local(
                     };
                     progress(done, plan.runs.len());
                 }
-                drop(runner);
-                working.fetch_sub(1, Ordering::SeqCst);
             }));
         }
         // Joined here rather than at the scope's end, which waits only for their work: so that
@@ -704,10 +756,29 @@ pub fn run_local(
     Ok(r)
 }
 
-/// Until no worker is left: once `interrupt` is set, interrupts each worker process once.
-fn forward_interrupt(interrupt: &AtomicBool, live: &Mutex<Vec<u32>>, working: &AtomicUsize) {
+/// How many of a sweep's worker threads are left, and a wake-up when one leaves.
+struct Working {
+    left: Mutex<usize>,
+    gone: std::sync::Condvar,
+}
+
+/// A worker thread counted out of [`Working`] when it ends (after its runner, declared later,
+/// is dropped: its worker process given back or ended).
+struct Leaving<'a>(&'a Working);
+
+impl Drop for Leaving<'_> {
+    fn drop(&mut self) {
+        *lock(&self.0.left) -= 1;
+        self.0.gone.notify_all();
+    }
+}
+
+/// Until no worker thread is left: once `interrupt` is set, interrupts each worker process
+/// once. Woken when the last thread leaves, so that a sweep does not wait for its next look.
+fn forward_interrupt(interrupt: &AtomicBool, live: &Mutex<Vec<u32>>, working: &Working) {
     let mut sent: Vec<u32> = Vec::new();
-    while working.load(Ordering::SeqCst) > 0 {
+    let mut left = lock(&working.left);
+    while *left > 0 {
         if interrupt.load(Ordering::SeqCst) {
             for &pid in lock(live).iter() {
                 if !sent.contains(&pid) {
@@ -716,6 +787,10 @@ fn forward_interrupt(interrupt: &AtomicBool, live: &Mutex<Vec<u32>>, working: &A
                 }
             }
         }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        left = working
+            .gone
+            .wait_timeout(left, std::time::Duration::from_millis(20))
+            .unwrap_or_else(|p| p.into_inner())
+            .0;
     }
 }

@@ -6,12 +6,13 @@
 //! other. Processes share no rasterizer. Each run stays single-threaded and deterministic, so
 //! the results are the same bit for bit either way.
 //!
-//! The lines are JSON: a [`Request`] one way, `{"index":3,"outcome":"Done"}` or `{"error":"…"}`
-//! the other. A worker that ends its sweep well waits, idle, for the next sweep of its parent
-//! (as a thread's GL contexts do, see `mujoco::render`): its shaders are compiled and its
-//! libraries loaded. It sits in its own process group, so that a terminal's Ctrl-C reaches
-//! only the parent, which forwards it once (a second would end the worker at once). A worker
-//! whose parent dies is sent SIGINT (`PR_SET_PDEATHSIG`) and finishes the files of its run.
+//! The lines are JSON: a [`Request`] one way; `{"started":3}` once the run is claimed and its
+//! attempt recorded, then `{"index":3,"outcome":"Done"}` or `{"error":"…"}` the other. A worker
+//! that ends its sweep well waits, idle, for the next sweep of its parent (as a thread's GL
+//! contexts do, see `mujoco::render`): its shaders are compiled and its libraries loaded. A
+//! signal only asks a worker to finish its run's files (the terminal's Ctrl-C, `scancel`, the
+//! sweep passing its own on: the same signal may come twice). A worker whose parent dies is
+//! sent SIGINT (`PR_SET_PDEATHSIG`) and finishes its run's files too.
 
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::process::CommandExt;
@@ -23,7 +24,7 @@ use std::sync::{mpsc, Mutex, OnceLock};
 use serde::{Deserialize, Serialize};
 
 use crate::report::provenance::build_id;
-use crate::sweep::engine::{run_entry, PlanEntry, RunOutcome, SweepError};
+use crate::sweep::engine::{run_entry_with, PlanEntry, RunOutcome, SweepError};
 
 /// What the parent asks: run `entry` of the sweep in `dir` (absolute), waiting for its claim
 /// if `wait`, as `build` (the plan's build, which the worker must be).
@@ -39,12 +40,19 @@ struct Request {
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 enum Reply {
+    Started { started: usize },
     Outcome { index: usize, outcome: RunOutcome },
     Error { error: String },
 }
 
+fn send(output: &mut impl Write, reply: &Reply) -> std::io::Result<()> {
+    let text = serde_json::to_string(reply).map_err(std::io::Error::other)?;
+    writeln!(output, "{text}")?;
+    output.flush()
+}
+
 /// The worker's side: reads requests from `input` until it closes, runs each with
-/// [`run_entry`], answers on `output`. An error is answered, then ends the worker.
+/// [`run_entry_with`], answers on `output`. An error is answered, then ends the worker.
 pub fn serve(
     interrupt: &AtomicBool,
     input: impl BufRead,
@@ -64,19 +72,21 @@ pub fn serve(
                     build_id()
                 ),
             },
-            Ok(r) => match run_entry(&r.dir, &r.entry, interrupt, r.wait) {
-                Ok(outcome) => Reply::Outcome {
-                    index: r.entry.index,
-                    outcome,
-                },
-                Err(err) => Reply::Error {
-                    error: err.to_string(),
-                },
-            },
+            Ok(r) => {
+                let index = r.entry.index;
+                // The parent learns that the run began: a worker that dies later failed it.
+                let began = || {
+                    let _ = send(&mut output, &Reply::Started { started: index });
+                };
+                match run_entry_with(&r.dir, &r.entry, interrupt, r.wait, began) {
+                    Ok(outcome) => Reply::Outcome { index, outcome },
+                    Err(err) => Reply::Error {
+                        error: err.to_string(),
+                    },
+                }
+            }
         };
-        let text = serde_json::to_string(&reply).map_err(std::io::Error::other)?;
-        writeln!(output, "{text}")?;
-        output.flush()?;
+        send(&mut output, &reply)?;
         if matches!(reply, Reply::Error { .. }) {
             break;
         }
@@ -95,6 +105,18 @@ pub fn follow_parent(parent: u32) -> std::io::Result<()> {
             "the sweep process {parent} that started this worker has ended"
         ))),
     }
+}
+
+/// How a worker answered a run.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Answer {
+    /// What the run did.
+    Outcome(RunOutcome),
+    /// The worker ended without saying (a crash, a kill), after it `began` the run or before.
+    Ended {
+        /// It had claimed the run and recorded its attempt.
+        began: bool,
+    },
 }
 
 /// The parent's side of one worker process.
@@ -147,8 +169,7 @@ impl WorkerProcess {
             .arg(std::process::id().to_string())
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .process_group(0);
+            .stderr(Stdio::inherit());
         let mut child = spawn_from_lasting_thread(command).map_err(|err| {
             SweepError::Worker(format!(
                 "starting a sweep worker process ({}): {err}",
@@ -170,15 +191,14 @@ impl WorkerProcess {
         self.child.id()
     }
 
-    /// Runs `e` of the sweep in `dir`, planned by `build`, in the worker. `Ok(None)`: the
-    /// worker ended without answering (a crash, a kill); see [`end`](Self::end) for how.
+    /// Runs `e` of the sweep in `dir`, planned by `build`, in the worker.
     pub fn run(
         &mut self,
         dir: &Path,
         build: &str,
         e: &PlanEntry,
         wait: bool,
-    ) -> Result<Option<RunOutcome>, SweepError> {
+    ) -> Result<Answer, SweepError> {
         let request = Request {
             dir: std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf()),
             build: build.to_string(),
@@ -191,22 +211,31 @@ impl WorkerProcess {
             None => Err(std::io::ErrorKind::BrokenPipe.into()),
         };
         if sent.is_err() {
-            return Ok(None);
+            // Ended already; it may have answered an earlier line (read on), or not.
+            self.to = None;
         }
-        let mut line = String::new();
-        match self.from.read_line(&mut line) {
-            Ok(0) | Err(_) => return Ok(None),
-            Ok(_) => {}
-        }
-        match serde_json::from_str::<Reply>(&line) {
-            Ok(Reply::Outcome { index, outcome }) if index == e.index => Ok(Some(outcome)),
-            Ok(Reply::Error { error }) => Err(SweepError::Worker(error)),
-            _ => Err(SweepError::Worker(format!(
-                "sweep worker process {} answered run {} with '{}'",
-                self.pid(),
-                e.index,
-                line.trim_end()
-            ))),
+        let mut began = false;
+        loop {
+            let mut line = String::new();
+            match self.from.read_line(&mut line) {
+                Ok(0) | Err(_) => return Ok(Answer::Ended { began }),
+                Ok(_) => {}
+            }
+            match serde_json::from_str::<Reply>(&line) {
+                Ok(Reply::Started { started }) if started == e.index && !began => began = true,
+                Ok(Reply::Outcome { index, outcome }) if index == e.index => {
+                    return Ok(Answer::Outcome(outcome))
+                }
+                Ok(Reply::Error { error }) => return Err(SweepError::Worker(error)),
+                _ => {
+                    return Err(SweepError::Worker(format!(
+                        "sweep worker process {} answered run {} with '{}'",
+                        self.pid(),
+                        e.index,
+                        line.trim_end()
+                    )))
+                }
+            }
         }
     }
 
@@ -222,7 +251,8 @@ impl WorkerProcess {
 
 impl Drop for WorkerProcess {
     fn drop(&mut self) {
-        // Its input closed, the worker ends after its run: reaped here, never left a zombie.
+        // Its input closed, the worker ends after its run, if any: reaped here, never left a
+        // zombie.
         self.to = None;
         let _ = self.child.wait();
     }
