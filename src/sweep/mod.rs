@@ -6,6 +6,7 @@ pub mod attempts;
 pub mod bookkeeping;
 pub mod engine;
 pub mod figures;
+pub mod local_pool;
 pub mod merge;
 pub mod page;
 pub mod preflight;
