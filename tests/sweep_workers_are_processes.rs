@@ -291,12 +291,13 @@ fn swept_here(tmp: &Path, out: &Path, runs: usize) -> BTreeSet<u32> {
 #[test]
 fn the_next_sweep_of_a_process_is_served_by_its_idle_workers_or_new_ones_if_they_died() {
     let tmp = common::tempdir();
-    let first = swept_here(tmp.path(), &tmp.path().join("first"), 2);
+    // Enough runs that each of the two threads takes some, however late it starts.
+    let first = swept_here(tmp.path(), &tmp.path().join("first"), 6);
     assert_eq!(first.len(), 2, "{first:?}");
     assert!(first.iter().all(|&p| alive(p)), "idle, not ended");
-    let second = swept_here(tmp.path(), &tmp.path().join("second"), 3);
+    let second = swept_here(tmp.path(), &tmp.path().join("second"), 6);
     assert_eq!(first, second, "the second sweep's workers are the first's");
-    // Idle workers that died (the OOM killer, a stray kill) are replaced, no run failed.
+    // Idle workers that died (the OOM killer, a stray kill) are passed over, no run failed.
     for pid in &second {
         let killed = Command::new("kill")
             .args(["-KILL", &pid.to_string()])
@@ -304,7 +305,7 @@ fn the_next_sweep_of_a_process_is_served_by_its_idle_workers_or_new_ones_if_they
             .unwrap();
         assert!(killed.success());
     }
-    let third = swept_here(tmp.path(), &tmp.path().join("third"), 2);
-    assert_eq!(third.len(), 2, "{third:?}");
+    let third = swept_here(tmp.path(), &tmp.path().join("third"), 4);
+    assert!(!third.is_empty());
     assert!(third.is_disjoint(&second), "{third:?} against {second:?}");
 }

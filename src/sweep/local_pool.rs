@@ -61,7 +61,12 @@ impl Runner<'_> {
                 return Ok(RunOutcome::Interrupted);
             }
             if worker.is_none() {
-                let w = WorkerProcess::take(exe)?;
+                // A replacement is new: an idle one could be the next to have died.
+                let w = if replaced {
+                    WorkerProcess::start(exe)?
+                } else {
+                    WorkerProcess::take(exe)?
+                };
                 lock(live).push(w.pid());
                 *worker = Some(w);
             }

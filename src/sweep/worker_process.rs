@@ -132,16 +132,21 @@ pub struct WorkerProcess {
 static IDLE: Mutex<Vec<WorkerProcess>> = Mutex::new(Vec::new());
 
 impl WorkerProcess {
-    /// An idle worker of `exe` (a floatsim binary), else a new one.
+    /// An idle worker of `exe` (a floatsim binary) that still lives, else a new one.
     pub fn take(exe: &Path) -> Result<Self, SweepError> {
-        let idle = {
-            let mut idle = IDLE.lock().unwrap_or_else(|p| p.into_inner());
-            let at = idle.iter().position(|w| w.exe == exe);
-            at.map(|i| idle.swap_remove(i))
-        };
-        match idle {
-            Some(w) => Ok(w),
-            None => Self::spawn(exe),
+        loop {
+            let idle = {
+                let mut idle = IDLE.lock().unwrap_or_else(|p| p.into_inner());
+                let at = idle.iter().position(|w| w.exe == exe);
+                at.map(|i| idle.swap_remove(i))
+            };
+            let Some(mut w) = idle else {
+                return Self::start(exe);
+            };
+            // One that died idle (the OOM killer, a stray kill) is reaped and passed over.
+            if matches!(w.child.try_wait(), Ok(None)) {
+                return Ok(w);
+            }
         }
     }
 
@@ -161,7 +166,8 @@ impl WorkerProcess {
         }
     }
 
-    fn spawn(exe: &Path) -> Result<Self, SweepError> {
+    /// A new worker of `exe`.
+    pub fn start(exe: &Path) -> Result<Self, SweepError> {
         let mut command = Command::new(exe);
         command
             .arg0("floatsim")
