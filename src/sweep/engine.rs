@@ -423,21 +423,10 @@ pub fn run_entry_with(
     if is_complete(dir, e)? {
         return Ok(RunOutcome::Skipped);
     }
-    let claimed = if wait {
-        RunClaim::claim(dir, e.index, interrupt)
-    } else {
-        RunClaim::try_claim(dir, e.index)
-    };
-    let _claim = match claimed {
+    let _claim = match claim_incomplete(dir, e, interrupt, wait)? {
         Ok(c) => c,
-        Err(ClaimError::Taken) => return Ok(RunOutcome::Taken),
-        Err(ClaimError::Interrupted) => return Ok(RunOutcome::Interrupted),
-        Err(ClaimError::Io(path, err)) => return Err(dir_error(&path, err.to_string())),
+        Err(outcome) => return Ok(outcome),
     };
-    // Another process may have completed it between the check and the claim.
-    if is_complete(dir, e)? {
-        return Ok(RunOutcome::Skipped);
-    }
     crate::sweep::attempts::started(dir, e.index)?;
     started();
     let run = dir.join("runs").join(&e.name);
@@ -478,6 +467,33 @@ pub fn run_entry_with(
         _ => {}
     }
     Ok(outcome)
+}
+
+/// Claims run `e` (waiting while another process holds it if `wait`), then checks it is still
+/// incomplete: the claim, or the outcome that ends the attempt here (another process holds
+/// it, interrupted while waiting, completed by another process between the check and the
+/// claim).
+pub(crate) fn claim_incomplete(
+    dir: &Path,
+    e: &PlanEntry,
+    interrupt: &AtomicBool,
+    wait: bool,
+) -> Result<Result<RunClaim, RunOutcome>, SweepError> {
+    let claimed = if wait {
+        RunClaim::claim(dir, e.index, interrupt)
+    } else {
+        RunClaim::try_claim(dir, e.index)
+    };
+    let claim = match claimed {
+        Ok(c) => c,
+        Err(ClaimError::Taken) => return Ok(Err(RunOutcome::Taken)),
+        Err(ClaimError::Interrupted) => return Ok(Err(RunOutcome::Interrupted)),
+        Err(ClaimError::Io(path, err)) => return Err(dir_error(&path, err.to_string())),
+    };
+    if is_complete(dir, e)? {
+        return Ok(Err(RunOutcome::Skipped));
+    }
+    Ok(Ok(claim))
 }
 
 /// Writes why run `index` failed to `failed/<index>.txt`.

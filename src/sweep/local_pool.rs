@@ -7,9 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use crate::sweep::engine::{
-    dir_error, is_complete, record_failure, run_entry, Plan, PlanEntry, RunOutcome, SweepError,
+    claim_incomplete, record_failure, run_entry, Plan, PlanEntry, RunOutcome, SweepError,
 };
-use crate::sweep::run_claim::{ClaimError, RunClaim};
 use crate::sweep::worker_process::{Answer, WorkerProcess};
 
 /// Where a local sweep's workers run.
@@ -114,15 +113,10 @@ impl Runner<'_> {
             }
             // It began the run, and its claim went with it: the run failed, unless another
             // process (a resume, an array task) has claimed it since.
-            let _claim = match RunClaim::try_claim(dir, e.index) {
+            let _claim = match claim_incomplete(dir, e, interrupt, false)? {
                 Ok(c) => c,
-                Err(ClaimError::Taken) => return Ok(RunOutcome::Taken),
-                Err(ClaimError::Interrupted) => return Ok(RunOutcome::Interrupted),
-                Err(ClaimError::Io(path, err)) => return Err(dir_error(&path, err.to_string())),
+                Err(outcome) => return Ok(outcome),
             };
-            if is_complete(dir, e)? {
-                return Ok(RunOutcome::Skipped);
-            }
             let why = format!("its sweep worker process {pid} ended while running it ({how})");
             crate::sweep::attempts::ended(dir, e.index, "failed")?;
             record_failure(dir, e.index, &why)?;
