@@ -42,20 +42,40 @@ fn attempts(dir: &Path) -> (BTreeSet<u32>, usize) {
     (pids, open)
 }
 
-/// Waits (at most a minute) until `ready` holds for the sweep in `dir`.
-fn wait_for(dir: &Path, ready: impl Fn(&BTreeSet<u32>, usize) -> bool) -> BTreeSet<u32> {
+/// Polls `check` until it gives a value, for at most `within` (`None` after).
+fn poll_for<T>(within: Duration, mut check: impl FnMut() -> Option<T>) -> Option<T> {
     let start = Instant::now();
     loop {
-        let (pids, open) = attempts(dir);
-        if ready(&pids, open) {
-            return pids;
+        if let Some(v) = check() {
+            return Some(v);
         }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "{pids:?}, {open} open"
-        );
+        if start.elapsed() > within {
+            return None;
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// As [`poll_for`]; the test fails, saying `what`, if nothing comes within `within`.
+fn poll<T>(what: &str, within: Duration, check: impl FnMut() -> Option<T>) -> T {
+    poll_for(within, check).unwrap_or_else(|| panic!("{what}: not within {within:?}"))
+}
+
+/// Waits (at most a minute) until `ready` holds for the sweep in `dir`.
+fn wait_for(dir: &Path, ready: impl Fn(&BTreeSet<u32>, usize) -> bool) -> BTreeSet<u32> {
+    poll("the sweep's attempts", Duration::from_secs(60), || {
+        let (pids, open) = attempts(dir);
+        ready(&pids, open).then_some(pids)
+    })
+}
+
+/// Sends `signal` (`-KILL`, …) to `target` (a pid, or `-PGID` for a process group).
+fn send(signal: &str, target: &str) {
+    let sent = Command::new("kill")
+        .args([signal, "--", target])
+        .status()
+        .unwrap();
+    assert!(sent.success(), "kill {signal} {target}");
 }
 
 fn start(spec: &Path, out: &Path) -> std::process::Child {
@@ -77,15 +97,11 @@ fn start_with(spec: &Path, out: &Path, jobs: &str, group: bool) -> std::process:
     c.spawn().unwrap()
 }
 
-/// Its output, once it ends: within two minutes, else it is killed and the test fails.
+/// Its output, once it ends: within two minutes, else the test fails.
 fn finish(mut sweep: std::process::Child) -> std::process::Output {
-    let start = Instant::now();
-    while sweep.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(120) {
-            sweep.kill().unwrap();
-            panic!("the sweep did not end: {:?}", sweep.wait_with_output());
-        }
-        std::thread::sleep(Duration::from_millis(50));
+    if poll_for(Duration::from_secs(120), || sweep.try_wait().unwrap()).is_none() {
+        sweep.kill().unwrap();
+        panic!("the sweep did not end: {:?}", sweep.wait_with_output());
     }
     sweep.wait_with_output().unwrap()
 }
@@ -140,11 +156,7 @@ fn a_worker_killed_in_a_run_fails_that_run_alone_and_a_resume_redoes_it() {
     let sweep = start(&spec, &out);
     let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
     let victim = *workers.first().unwrap();
-    let killed = Command::new("kill")
-        .args(["-KILL", &victim.to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
+    send("-KILL", &victim.to_string());
     let o = finish(sweep);
     let err = common::stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -198,40 +210,28 @@ fn interrupted(how: Signalled) -> std::process::Output {
     let parent = sweep.id();
     let workers = wait_for(&out, |pids, open| pids.len() == 2 && open == 2);
     // Both runs under way: their directories made.
-    let start = Instant::now();
-    let runs = loop {
+    let runs = poll("both run directories", Duration::from_secs(60), || {
         let runs: Vec<_> = std::fs::read_dir(out.join("runs"))
             .into_iter()
             .flatten()
             .map(|e| e.unwrap().path())
             .filter(|p| p.join("config.toml").exists())
             .collect();
-        if runs.len() == 2 || start.elapsed() > Duration::from_secs(60) {
-            break runs;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    assert_eq!(runs.len(), 2);
+        (runs.len() == 2).then_some(runs)
+    });
     let (signal, target) = match how {
         Signalled::Sweep => ("-TERM", parent.to_string()),
         Signalled::Group => ("-INT", format!("-{parent}")),
         Signalled::SweepKilled => ("-KILL", parent.to_string()),
     };
-    let signalled = Command::new("kill")
-        .args([signal, "--", &target])
-        .status()
-        .unwrap();
-    assert!(signalled.success());
+    send(signal, &target);
     let o = finish(sweep);
     // The workers end by themselves once their sweep is gone: within a minute, not 600 s.
-    let start = Instant::now();
-    while workers.iter().any(|&p| alive(p)) {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "workers {workers:?} left running"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    poll(
+        &format!("the end of workers {workers:?}"),
+        Duration::from_secs(60),
+        || (!workers.iter().any(|&p| alive(p))).then_some(()),
+    );
     for run in &runs {
         let s = common::summary(run);
         assert_eq!(s["interrupted"], true, "{}", run.display());
@@ -241,24 +241,27 @@ fn interrupted(how: Signalled) -> std::process::Output {
     o
 }
 
+/// The sweep's output says it was interrupted by `signal`, once (its workers are quiet), and
+/// its exit status is 128 + `number`.
+fn said_once(o: &std::process::Output, signal: &str, number: i32) {
+    let err = common::stderr(o);
+    assert_eq!(o.status.code(), Some(128 + number), "{err}");
+    assert!(
+        err.contains(&format!("sweep interrupted by {signal}")),
+        "{err}"
+    );
+    assert_eq!(err.matches("received").count(), 1, "{err}");
+}
+
 #[test]
 fn a_signal_to_the_sweep_alone_is_passed_on_to_its_workers() {
-    let o = interrupted(Signalled::Sweep);
-    let err = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(128 + 15), "{err}");
-    assert!(err.contains("sweep interrupted by SIGTERM"), "{err}");
-    // Said once, by the sweep: its workers are quiet.
-    assert_eq!(err.matches("received").count(), 1, "{err}");
+    said_once(&interrupted(Signalled::Sweep), "SIGTERM", 15);
 }
 
 #[test]
 fn a_signal_to_the_sweep_and_its_workers_at_once_finishes_every_runs_files() {
     // Each worker gets it twice (from the terminal and from the sweep): still not a quit.
-    let o = interrupted(Signalled::Group);
-    let err = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(128 + 2), "{err}");
-    assert!(err.contains("sweep interrupted by SIGINT"), "{err}");
-    assert_eq!(err.matches("received").count(), 1, "{err}");
+    said_once(&interrupted(Signalled::Group), "SIGINT", 2);
 }
 
 #[test]
@@ -299,11 +302,7 @@ fn the_next_sweep_of_a_process_is_served_by_its_idle_workers_or_new_ones_if_they
     assert_eq!(first, second, "the second sweep's workers are the first's");
     // Idle workers that died (the OOM killer, a stray kill) are passed over, no run failed.
     for pid in &second {
-        let killed = Command::new("kill")
-            .args(["-KILL", &pid.to_string()])
-            .status()
-            .unwrap();
-        assert!(killed.success());
+        send("-KILL", &pid.to_string());
     }
     let third = swept_here(tmp.path(), &tmp.path().join("third"), 4);
     assert!(!third.is_empty());

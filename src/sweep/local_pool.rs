@@ -77,9 +77,7 @@ impl Runner<'_> {
                 Ok(Answer::Outcome(RunOutcome::Interrupted))
                     if !interrupt.load(Ordering::SeqCst) =>
                 {
-                    let w = worker.take().expect("taken above");
-                    unlist(live, w.pid());
-                    drop(w);
+                    release(worker, live);
                     if replaced {
                         return Ok(RunOutcome::Interrupted);
                     }
@@ -87,16 +85,13 @@ impl Runner<'_> {
                     continue;
                 }
                 Ok(Answer::Outcome(outcome)) => return Ok(outcome),
-                Ok(Answer::Ended { began }) => (worker.take().expect("taken above"), began),
+                Ok(Answer::Ended { began }) => (release(worker, live).expect("taken above"), began),
                 Err(err) => {
-                    if let Some(w) = worker.take() {
-                        unlist(live, w.pid());
-                    }
+                    release(worker, live);
                     return Err(err);
                 }
             };
             let pid = ended.pid();
-            unlist(live, pid);
             let how = ended.end();
             if !began {
                 if interrupt.load(Ordering::SeqCst) {
@@ -125,10 +120,13 @@ impl Runner<'_> {
     }
 }
 
-/// Takes worker process `pid` out of the list of live ones, before it is reaped or kept: a pid
-/// is never signalled once its process is gone (the pid could be another's by then).
-fn unlist(live: &Mutex<Vec<u32>>, pid: u32) {
-    lock(live).retain(|&p| p != pid);
+/// Takes the worker process out of `worker` and out of the list of live ones, before it is
+/// reaped or kept: a pid is never signalled once its process is gone (the pid could be
+/// another's by then).
+fn release(worker: &mut Option<WorkerProcess>, live: &Mutex<Vec<u32>>) -> Option<WorkerProcess> {
+    let w = worker.take()?;
+    lock(live).retain(|&p| p != w.pid());
+    Some(w)
 }
 
 impl Drop for Runner<'_> {
@@ -140,8 +138,7 @@ impl Drop for Runner<'_> {
             ..
         } = self
         {
-            if let Some(w) = worker.take() {
-                unlist(live, w.pid());
+            if let Some(w) = release(worker, live) {
                 // An interrupted worker has its own interrupt set: it ends with this sweep.
                 if !interrupt.load(Ordering::SeqCst) {
                     w.give_back();
